@@ -1,0 +1,1 @@
+//! Planar shapes of the payload's contact face.

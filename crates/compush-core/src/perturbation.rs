@@ -1,0 +1,1 @@
+//! Wheel slip and attitude-correction perturbations of the pushing robot.
