@@ -1,1 +1,1266 @@
-//! Planar shapes of the payload's contact face.
+//! Planar shapes of the payload's contact face: polygons, their moments, boundary queries and the support grid.
+//!
+//! Units are SI throughout: lengths in metres, areas in m², second moments of
+//! area in m⁴, angles in radians.
+
+use std::f64::consts::PI;
+use std::fmt;
+
+use serde::{Deserialize, Serialize};
+
+/// A point or displacement in the plane \[m\].
+pub type Vec2 = nalgebra::Vector2<f64>;
+
+/// Polygons with |signed area| below this are rejected as degenerate \[m²\].
+const MIN_AREA: f64 = 1e-12;
+
+/// Points closer than this to a boundary do not count as strictly inside \[m\].
+const BOUNDARY_TOL: f64 = 1e-12;
+
+/// Number of sides of the polygon that stands in for a disk when clipping.
+const DISK_OUTLINE_SIDES: usize = 256;
+
+/// Clipped grid pieces smaller than this fraction of a full square are dropped.
+const MIN_PIECE_FRACTION: f64 = 1e-9;
+
+/// Why a polygon (or another shape parameter) was rejected.
+#[derive(Debug, Clone, PartialEq)]
+pub enum GeometryError {
+    /// Fewer than three vertices were given; `count` is how many there were.
+    TooFewVertices {
+        /// Number of vertices supplied.
+        count: usize,
+    },
+    /// A vertex has a NaN or infinite coordinate.
+    NonFiniteVertex {
+        /// Position of the offending vertex in the input list.
+        index: usize,
+    },
+    /// A vertex equals its (cyclic) predecessor.
+    DuplicateVertex {
+        /// Position of the vertex that repeats its predecessor (0 when the
+        /// last vertex equals the first).
+        index: usize,
+    },
+    /// The polygon's |area| is below 1e-12 m².
+    ZeroArea,
+    /// Two non-adjacent edges intersect or touch, or two adjacent edges fold
+    /// back over each other. Edge `k` runs from vertex `k` to vertex `k+1`
+    /// (cyclically), in input order.
+    SelfIntersecting {
+        /// Index of the first offending edge.
+        edge_a: usize,
+        /// Index of the second offending edge.
+        edge_b: usize,
+    },
+    /// A radius or side length \[m\] is not a finite positive number.
+    NonPositiveRadius {
+        /// The rejected value \[m\].
+        radius: f64,
+    },
+    /// The prescribed mean of a maximum-entropy distribution is not strictly
+    /// inside the convex hull of the cell centres (or so close to its edge that
+    /// the dual solver cannot converge).
+    TargetOutsideHull,
+}
+
+impl fmt::Display for GeometryError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            GeometryError::TooFewVertices { count } => {
+                write!(f, "polygon needs at least 3 vertices, got {count}")
+            }
+            GeometryError::NonFiniteVertex { index } => {
+                write!(f, "polygon vertex {index} has a non-finite coordinate")
+            }
+            GeometryError::DuplicateVertex { index } => {
+                write!(f, "polygon vertex {index} repeats the previous vertex")
+            }
+            GeometryError::ZeroArea => {
+                write!(f, "polygon area is below {MIN_AREA:e} m^2")
+            }
+            GeometryError::SelfIntersecting { edge_a, edge_b } => {
+                write!(
+                    f,
+                    "polygon is not simple: edges {edge_a} and {edge_b} intersect or overlap"
+                )
+            }
+            GeometryError::NonPositiveRadius { radius } => {
+                write!(f, "size must be finite and positive, got {radius} m")
+            }
+            GeometryError::TargetOutsideHull => write!(
+                f,
+                "maximum-entropy target is not strictly inside the convex hull of the cell centres"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for GeometryError {}
+
+/// 2-D cross product (z component of a × b) [m² for two lengths].
+fn cross(a: Vec2, b: Vec2) -> f64 {
+    a.x * b.y - a.y * b.x
+}
+
+/// Area \[m²\], first moment \[m³\] and polar second moment \[m⁴\] of the closed
+/// vertex loop, all taken about `origin`.
+///
+/// Green's theorem turns each area integral into a sum over edges; with
+/// `c_i = x_i y_{i+1} - x_{i+1} y_i` (coordinates relative to `origin`):
+/// * A = ½ Σ c_i (shoelace formula),
+/// * ∫ r dA = ⅙ Σ c_i (p_i + p_{i+1}),
+/// * ∫ |r|² dA = 1/12 Σ c_i (x_i² + x_i x_{i+1} + x_{i+1}² + y_i² + y_i y_{i+1} + y_{i+1}²).
+///
+/// Because these are boundary integrals, degenerate back-and-forth edges (as
+/// Sutherland–Hodgman produces for non-convex input) cancel exactly.
+fn loop_moments(vertices: &[Vec2], origin: Vec2) -> (f64, Vec2, f64) {
+    let n = vertices.len();
+    let mut area2 = 0.0;
+    let mut first6 = Vec2::zeros();
+    let mut second12 = 0.0;
+    for i in 0..n {
+        let a = vertices[i] - origin;
+        let b = vertices[(i + 1) % n] - origin;
+        let c = cross(a, b);
+        area2 += c;
+        first6 += (a + b) * c;
+        second12 += c * (a.x * a.x + a.x * b.x + b.x * b.x + a.y * a.y + a.y * b.y + b.y * b.y);
+    }
+    (area2 / 2.0, first6 / 6.0, second12 / 12.0)
+}
+
+/// Distance \[m\] from `p` to the segment `a`–`b`.
+fn point_segment_distance(p: Vec2, a: Vec2, b: Vec2) -> f64 {
+    let e = b - a;
+    let len2 = e.norm_squared();
+    let t = if len2 > 0.0 {
+        ((p - a).dot(&e) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (p - (a + e * t)).norm()
+}
+
+/// Whether the closed segments `p1`–`p2` and `q1`–`q2` share at least one
+/// point (proper crossing, touching, or collinear overlap), by the standard
+/// orientation test.
+fn segments_touch(p1: Vec2, p2: Vec2, q1: Vec2, q2: Vec2) -> bool {
+    let orient = |a: Vec2, b: Vec2, c: Vec2| cross(b - a, c - a);
+    // `c` lies in the bounding box of `a`–`b`; only called when collinear.
+    let on_segment = |a: Vec2, b: Vec2, c: Vec2| {
+        c.x >= a.x.min(b.x) && c.x <= a.x.max(b.x) && c.y >= a.y.min(b.y) && c.y <= a.y.max(b.y)
+    };
+    let d1 = orient(q1, q2, p1);
+    let d2 = orient(q1, q2, p2);
+    let d3 = orient(p1, p2, q1);
+    let d4 = orient(p1, p2, q2);
+    if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0))
+        && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0))
+    {
+        return true;
+    }
+    (d1 == 0.0 && on_segment(q1, q2, p1))
+        || (d2 == 0.0 && on_segment(q1, q2, p2))
+        || (d3 == 0.0 && on_segment(p1, p2, q1))
+        || (d4 == 0.0 && on_segment(p1, p2, q2))
+}
+
+/// Raw serialised form of [`Polygon`], validated on deserialisation so that a
+/// deserialised polygon upholds the same invariants as one from [`Polygon::new`].
+#[derive(Deserialize)]
+struct RawPolygon {
+    vertices: Vec<Vec2>,
+}
+
+impl TryFrom<RawPolygon> for Polygon {
+    type Error = GeometryError;
+    fn try_from(raw: RawPolygon) -> Result<Self, Self::Error> {
+        Polygon::new(raw.vertices)
+    }
+}
+
+/// A simple polygon stored counter-clockwise; vertices in metres.
+///
+/// Invariants (enforced by [`Polygon::new`] and on deserialisation): at least
+/// three finite vertices, no vertex equal to its cyclic predecessor, no
+/// self-intersection, area ≥ 1e-12 m², counter-clockwise order.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "RawPolygon")]
+pub struct Polygon {
+    vertices: Vec<Vec2>,
+}
+
+impl Polygon {
+    /// Validates `vertices` \[m\] as a simple polygon and stores it
+    /// counter-clockwise (a clockwise input is reversed, keeping its first
+    /// vertex first).
+    ///
+    /// Checks, in order: count ≥ 3, finite coordinates, no vertex equal to its
+    /// cyclic predecessor, no self-intersection, |area| ≥ 1e-12 m². Simplicity
+    /// is checked before the area so that a symmetric bowtie, whose signed
+    /// lobes cancel to zero area, is reported as `SelfIntersecting`; likewise
+    /// an all-collinear vertex list folds back on itself and is reported as
+    /// `SelfIntersecting`. Error indices refer to the input order. The
+    /// simplicity test is O(n²).
+    pub fn new(vertices: Vec<Vec2>) -> Result<Polygon, GeometryError> {
+        let n = vertices.len();
+        if n < 3 {
+            return Err(GeometryError::TooFewVertices { count: n });
+        }
+        if let Some(index) = vertices
+            .iter()
+            .position(|v| !(v.x.is_finite() && v.y.is_finite()))
+        {
+            return Err(GeometryError::NonFiniteVertex { index });
+        }
+        if let Some(index) = (0..n).find(|&i| vertices[i] == vertices[(i + n - 1) % n]) {
+            return Err(GeometryError::DuplicateVertex { index });
+        }
+        Self::check_simple(&vertices)?;
+        let (area, _, _) = loop_moments(&vertices, vertices[0]);
+        if area.abs() < MIN_AREA {
+            return Err(GeometryError::ZeroArea);
+        }
+        let mut vertices = vertices;
+        if area < 0.0 {
+            vertices[1..].reverse();
+        }
+        Ok(Polygon { vertices })
+    }
+
+    /// Rejects non-adjacent edges that share a point and adjacent edges that
+    /// fold back collinearly onto each other.
+    fn check_simple(v: &[Vec2]) -> Result<(), GeometryError> {
+        let n = v.len();
+        let edge = |k: usize| (v[k], v[(k + 1) % n]);
+        // Adjacent edges k and k+1 share vertex k+1; they overlap iff the
+        // turn there is a full reversal (collinear, opposite directions). A
+        // relative tolerance absorbs rounding in the cross product.
+        for k in 0..n {
+            let (a, b) = edge(k);
+            let c = v[(k + 2) % n];
+            let u = b - a;
+            let w = c - b;
+            if cross(u, w).abs() <= 1e-12 * u.norm() * w.norm() && u.dot(&w) < 0.0 {
+                let (lo, hi) = (k, (k + 1) % n);
+                return Err(GeometryError::SelfIntersecting {
+                    edge_a: lo.min(hi),
+                    edge_b: lo.max(hi),
+                });
+            }
+        }
+        for i in 0..n {
+            for j in (i + 2)..n {
+                // Edges 0 and n-1 are adjacent through vertex 0.
+                if i == 0 && j == n - 1 {
+                    continue;
+                }
+                let (p1, p2) = edge(i);
+                let (q1, q2) = edge(j);
+                if segments_touch(p1, p2, q1, q2) {
+                    return Err(GeometryError::SelfIntersecting {
+                        edge_a: i,
+                        edge_b: j,
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The vertices in counter-clockwise order \[m\].
+    pub fn vertices(&self) -> &[Vec2] {
+        &self.vertices
+    }
+
+    /// Area \[m²\], positive (shoelace formula, computed about the first vertex
+    /// to limit cancellation for polygons far from the origin).
+    pub fn area(&self) -> f64 {
+        loop_moments(&self.vertices, self.vertices[0]).0
+    }
+
+    /// Area centroid \[m\]: C = (1/6A) Σ c_i (p_i + p_{i+1}) (Green's theorem).
+    pub fn centroid(&self) -> Vec2 {
+        let o = self.vertices[0];
+        let (a, first, _) = loop_moments(&self.vertices, o);
+        o + first / a
+    }
+
+    /// Polar second moment of area about `p` \[m⁴\]: ∫ |r − p|² dA, from the
+    /// exact polygon formula
+    /// J = 1/12 Σ c_i (x_i² + x_i x_{i+1} + x_{i+1}² + y_i² + y_i y_{i+1} + y_{i+1}²)
+    /// with coordinates taken relative to `p`.
+    pub fn polar_second_moment_about(&self, p: Vec2) -> f64 {
+        loop_moments(&self.vertices, p).2
+    }
+
+    /// Whether `p` \[m\] lies strictly inside: inside by the even–odd crossing
+    /// rule and more than 1e-12 m from every edge.
+    pub fn contains(&self, p: Vec2) -> bool {
+        let n = self.vertices.len();
+        let mut inside = false;
+        for i in 0..n {
+            let a = self.vertices[i];
+            let b = self.vertices[(i + 1) % n];
+            // Half-open rule on y so a ray through a vertex counts once.
+            if (a.y > p.y) != (b.y > p.y) {
+                let x_cross = a.x + (p.y - a.y) * (b.x - a.x) / (b.y - a.y);
+                if p.x < x_cross {
+                    inside = !inside;
+                }
+            }
+        }
+        inside && self.distance_to_boundary(p) > BOUNDARY_TOL
+    }
+
+    /// Unsigned distance \[m\] from `p` to the nearest point of the boundary
+    /// (inside or outside alike).
+    pub fn distance_to_boundary(&self, p: Vec2) -> f64 {
+        let n = self.vertices.len();
+        (0..n)
+            .map(|i| point_segment_distance(p, self.vertices[i], self.vertices[(i + 1) % n]))
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Largest distance between two vertices \[m\] (equals the polygon's
+    /// diameter, since the farthest pair of points of a polygon are vertices).
+    pub fn diameter(&self) -> f64 {
+        let v = &self.vertices;
+        let mut best: f64 = 0.0;
+        for i in 0..v.len() {
+            for j in (i + 1)..v.len() {
+                best = best.max((v[i] - v[j]).norm());
+            }
+        }
+        best
+    }
+
+    /// A copy moved by `d` \[m\].
+    pub fn translated(&self, d: Vec2) -> Polygon {
+        Polygon {
+            vertices: self.vertices.iter().map(|v| v + d).collect(),
+        }
+    }
+
+    /// Axis-aligned bounding box as (min corner, max corner) \[m\].
+    pub fn bounding_box(&self) -> (Vec2, Vec2) {
+        let mut lo = Vec2::repeat(f64::INFINITY);
+        let mut hi = Vec2::repeat(f64::NEG_INFINITY);
+        for v in &self.vertices {
+            lo = lo.inf(v);
+            hi = hi.sup(v);
+        }
+        (lo, hi)
+    }
+
+    /// Unit inward normal of edge `k` (from vertex k to k+1): the left normal,
+    /// since the polygon is counter-clockwise.
+    fn inward_normal(&self, k: usize) -> Vec2 {
+        let n = self.vertices.len();
+        let e = self.vertices[(k + 1) % n] - self.vertices[k];
+        Vec2::new(-e.y, e.x) / e.norm()
+    }
+
+    /// Farthest intersection of the ray from `origin` along unit `dir` with
+    /// the boundary, and the inward normal there (at a vertex, the normalised
+    /// sum of both edges' inward normals).
+    fn farthest_ray_hit(&self, origin: Vec2, dir: Vec2) -> Option<(Vec2, Vec2)> {
+        // Tolerance on the edge parameter for treating a hit as a vertex hit;
+        // it absorbs rounding in the ray direction (cos/sin of the angle).
+        const VERTEX_TOL: f64 = 1e-9;
+        let n = self.vertices.len();
+        let mut best: Option<(f64, usize, f64)> = None; // (t, edge, s)
+        for k in 0..n {
+            let a = self.vertices[k] - origin;
+            let e = self.vertices[(k + 1) % n] - self.vertices[k];
+            let denom = cross(dir, e);
+            // A ray parallel to an edge meets it only at its end vertices,
+            // which the neighbouring edges report.
+            if denom.abs() <= 1e-15 * e.norm() {
+                continue;
+            }
+            // Solve t·dir = a + s·e.
+            let t = cross(a, e) / denom;
+            let s = cross(a, dir) / denom;
+            let on_edge = (-VERTEX_TOL..=1.0 + VERTEX_TOL).contains(&s);
+            if t >= 0.0 && on_edge && best.map_or(true, |(bt, _, _)| t > bt) {
+                best = Some((t, k, s));
+            }
+        }
+        let (t, k, s) = best?;
+        let vertex = if s <= VERTEX_TOL {
+            Some(k)
+        } else if s >= 1.0 - VERTEX_TOL {
+            Some((k + 1) % n)
+        } else {
+            None
+        };
+        match vertex {
+            Some(v) => {
+                let normal = self.inward_normal((v + n - 1) % n) + self.inward_normal(v);
+                Some((self.vertices[v], normal.normalize()))
+            }
+            None => Some((origin + dir * t, self.inward_normal(k))),
+        }
+    }
+}
+
+/// The payload's contact face in its own frame, whose origin is the face's
+/// centroid. Lengths in metres.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum Shape {
+    /// A disk of the given radius \[m\] centred on the origin.
+    Disk {
+        /// Radius \[m\].
+        radius: f64,
+    },
+    /// A simple polygon \[m\]; [`Shape::polygon`] places its centroid at the origin.
+    Polygon(Polygon),
+}
+
+impl Shape {
+    /// A disk of radius `radius` \[m\]; the radius must be finite and positive.
+    pub fn disk(radius: f64) -> Result<Shape, GeometryError> {
+        if !(radius.is_finite() && radius > 0.0) {
+            return Err(GeometryError::NonPositiveRadius { radius });
+        }
+        Ok(Shape::Disk { radius })
+    }
+
+    /// A `width` × `height` \[m\] rectangle centred on the origin, sides along
+    /// the axes. A non-finite or non-positive side is reported as
+    /// `NonPositiveRadius` carrying that side length.
+    pub fn rectangle(width: f64, height: f64) -> Result<Shape, GeometryError> {
+        for side in [width, height] {
+            if !(side.is_finite() && side > 0.0) {
+                return Err(GeometryError::NonPositiveRadius { radius: side });
+            }
+        }
+        let (hw, hh) = (width / 2.0, height / 2.0);
+        Polygon::new(vec![
+            Vec2::new(-hw, -hh),
+            Vec2::new(hw, -hh),
+            Vec2::new(hw, hh),
+            Vec2::new(-hw, hh),
+        ])
+        .map(Shape::Polygon)
+    }
+
+    /// A polygon face from `vertices` \[m\], validated as in [`Polygon::new`]
+    /// and translated so that its centroid is the origin.
+    pub fn polygon(vertices: Vec<Vec2>) -> Result<Shape, GeometryError> {
+        let p = Polygon::new(vertices)?;
+        let c = p.centroid();
+        Ok(Shape::Polygon(p.translated(-c)))
+    }
+
+    /// Exact area \[m²\] (π r² for a disk).
+    pub fn area(&self) -> f64 {
+        match self {
+            Shape::Disk { radius } => PI * radius * radius,
+            Shape::Polygon(p) => p.area(),
+        }
+    }
+
+    /// Diameter \[m\]: 2r for a disk, largest vertex distance for a polygon.
+    pub fn diameter(&self) -> f64 {
+        match self {
+            Shape::Disk { radius } => 2.0 * radius,
+            Shape::Polygon(p) => p.diameter(),
+        }
+    }
+
+    /// Whether `p` \[m\] is strictly inside (more than 1e-12 m from the boundary).
+    pub fn contains(&self, p: Vec2) -> bool {
+        match self {
+            Shape::Disk { radius } => radius - p.norm() > BOUNDARY_TOL,
+            Shape::Polygon(poly) => poly.contains(p),
+        }
+    }
+
+    /// Unsigned distance \[m\] from `p` to the boundary.
+    pub fn distance_to_boundary(&self, p: Vec2) -> f64 {
+        match self {
+            Shape::Disk { radius } => (radius - p.norm()).abs(),
+            Shape::Polygon(poly) => poly.distance_to_boundary(p),
+        }
+    }
+
+    /// Outline used for clipping \[m\]. A polygon is returned as is. The disk
+    /// becomes a regular 256-gon (first vertex on +x) whose circumradius R is
+    /// scaled so that its AREA equals π r² exactly: the n-gon's area is
+    /// (n/2) R² sin(2π/n), so R = r √(2π / (n sin(2π/n))). With that choice the
+    /// support grid's total area — and hence the mass it carries — matches
+    /// the disk's. (As a bonus the polar moment then differs from π r⁴/2 only
+    /// at O((2π/n)⁴), since the O((2π/n)²) terms cancel.)
+    pub fn outline(&self) -> Polygon {
+        match self {
+            Shape::Disk { radius } => {
+                let n = DISK_OUTLINE_SIDES;
+                let theta = 2.0 * PI / n as f64;
+                let big_r = radius * (2.0 * PI / (n as f64 * theta.sin())).sqrt();
+                let vertices = (0..n)
+                    .map(|k| {
+                        let a = theta * k as f64;
+                        Vec2::new(big_r * a.cos(), big_r * a.sin())
+                    })
+                    .collect();
+                // A regular polygon with positive radius is simple and CCW, so
+                // the O(n²) validation is skipped.
+                Polygon { vertices }
+            }
+            Shape::Polygon(p) => p.clone(),
+        }
+    }
+
+    /// Attachment point \[m\] on the boundary at polar angle `angle` \[rad\] from
+    /// +x, measured at the origin (the centroid), and the unit INWARD normal
+    /// there.
+    ///
+    /// Disk: exactly r(cos a, sin a) with normal −(cos a, sin a). Polygon: the
+    /// FARTHEST intersection of the ray from the origin with the boundary (the
+    /// outer edge a robot can reach), with the inward normal of the edge hit;
+    /// at a vertex (edge parameter within 1e-9 of an end) the normalised sum
+    /// of the two edges' inward normals. Returns `None` only if the ray hits
+    /// nothing (possible when the centroid lies outside a non-convex polygon),
+    /// or if `angle` is not finite.
+    pub fn boundary_point(&self, angle: f64) -> Option<(Vec2, Vec2)> {
+        if !angle.is_finite() {
+            return None;
+        }
+        let dir = Vec2::new(angle.cos(), angle.sin());
+        match self {
+            Shape::Disk { radius } => Some((dir * *radius, -dir)),
+            Shape::Polygon(p) => p.farthest_ray_hit(Vec2::zeros(), dir),
+        }
+    }
+}
+
+/// One support element of the contact patch: a grid square clipped to the outline.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Cell {
+    /// Centroid of the clipped piece \[m\].
+    pub center: Vec2,
+    /// Area of the clipped piece \[m²\].
+    pub area: f64,
+    /// Polar second moment of the piece about its own centroid,
+    /// ∫ |r − center|² dA \[m⁴\].
+    pub second_moment: f64,
+}
+
+/// Sutherland–Hodgman step: clips the closed loop `poly` to the half-plane
+/// `sign · (r[axis] − value) ≥ 0`. Crossing points get their `axis`
+/// coordinate set exactly to `value`, so neighbouring grid squares share
+/// identical cut lines and their areas tile the outline without gaps.
+fn clip_axis(poly: &[Vec2], axis: usize, value: f64, sign: f64) -> Vec<Vec2> {
+    let n = poly.len();
+    let mut out = Vec::with_capacity(n + 4);
+    if n == 0 {
+        return out;
+    }
+    let inside = |p: &Vec2| sign * (p[axis] - value) >= 0.0;
+    let crossing = |a: Vec2, b: Vec2| {
+        let t = (value - a[axis]) / (b[axis] - a[axis]);
+        let mut q = a + (b - a) * t;
+        q[axis] = value;
+        q
+    };
+    let mut prev = poly[n - 1];
+    for &cur in poly {
+        match (inside(&prev), inside(&cur)) {
+            (true, true) => out.push(cur),
+            (true, false) => out.push(crossing(prev, cur)),
+            (false, true) => {
+                out.push(crossing(prev, cur));
+                out.push(cur);
+            }
+            (false, false) => {}
+        }
+        prev = cur;
+    }
+    out
+}
+
+/// Square support grid over the shape's outline, clipped piece by piece.
+///
+/// The grid has `cells_across` squares along the larger side of the outline's
+/// bounding box (square cells of side s = L / cells_across; 0 is treated as
+/// 1), and ⌈extent / s⌉ squares along the other side. The grid is aligned to
+/// the box's min corner along the larger side and centred on the box along
+/// both, so it overhangs the box symmetrically. For a centred symmetric shape
+/// with an even count the origin therefore falls on a cell corner, which keeps
+/// the centroid off every cell centre (a centre-of-pressure target at the
+/// centroid is not pinned to one cell).
+///
+/// Each square is clipped to the outline by Sutherland–Hodgman: the convex
+/// square is the clip window and the possibly non-convex outline the subject.
+/// For non-convex input the clipped loop may contain zero-width bridges along
+/// the square's sides, but those cancel in the boundary integrals, so the
+/// piece's area, centroid and second moment are exact for simple polygons.
+/// Pieces with area below 1e-9 of a full square are dropped. Cells come in
+/// row-major order: rows from min y upward, and within a row from min x
+/// rightward. Never panics.
+pub fn support_grid(shape: &Shape, cells_across: usize) -> Vec<Cell> {
+    let across = cells_across.max(1);
+    let outline = shape.outline();
+    let (lo, hi) = outline.bounding_box();
+    let extent = hi - lo;
+    let side = extent.x.max(extent.y) / across as f64;
+    // The small allowance stops rounding in extent/side from adding a
+    // spurious extra column or row along the larger side.
+    let count = |e: f64| ((e / side - 1e-9).ceil() as usize).max(1);
+    let (nx, ny) = (count(extent.x), count(extent.y));
+    let x0 = lo.x - (nx as f64 * side - extent.x) / 2.0;
+    let y0 = lo.y - (ny as f64 * side - extent.y) / 2.0;
+    let min_area = MIN_PIECE_FRACTION * side * side;
+
+    let mut cells = Vec::new();
+    for j in 0..ny {
+        // Same expression for a row's top and the next row's bottom, so the
+        // cut lines coincide bit for bit.
+        let ya = y0 + j as f64 * side;
+        let yb = y0 + (j + 1) as f64 * side;
+        for i in 0..nx {
+            let xa = x0 + i as f64 * side;
+            let xb = x0 + (i + 1) as f64 * side;
+            let mut piece = clip_axis(outline.vertices(), 0, xa, 1.0);
+            piece = clip_axis(&piece, 0, xb, -1.0);
+            piece = clip_axis(&piece, 1, ya, 1.0);
+            piece = clip_axis(&piece, 1, yb, -1.0);
+            if piece.len() < 3 {
+                continue;
+            }
+            // Moments about the square's centre keep the numbers small.
+            let sq = Vec2::new((xa + xb) / 2.0, (ya + yb) / 2.0);
+            let (area, first, second) = loop_moments(&piece, sq);
+            // Also drops a NaN area (unreachable for a valid outline).
+            if area.is_nan() || area < min_area {
+                continue;
+            }
+            let offset = first / area;
+            // Parallel-axis theorem: J_c = J_sq − A |c − sq|².
+            let second_moment = (second - area * offset.norm_squared()).max(0.0);
+            cells.push(Cell {
+                center: sq + offset,
+                area,
+                second_moment,
+            });
+        }
+    }
+    cells
+}
+
+/// Convex hull (counter-clockwise, collinear points dropped) by Andrew's
+/// monotone chain.
+fn convex_hull(points: &[Vec2]) -> Vec<Vec2> {
+    let mut pts: Vec<Vec2> = points.to_vec();
+    pts.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+    pts.dedup();
+    if pts.len() < 3 {
+        return pts;
+    }
+    let mut hull: Vec<Vec2> = Vec::with_capacity(2 * pts.len());
+    for pass in 0..2 {
+        let start = hull.len();
+        let iter: Box<dyn Iterator<Item = &Vec2>> = if pass == 0 {
+            Box::new(pts.iter())
+        } else {
+            Box::new(pts.iter().rev())
+        };
+        for &p in iter {
+            while hull.len() >= start + 2 {
+                let a = hull[hull.len() - 2];
+                let b = hull[hull.len() - 1];
+                if cross(b - a, p - a) <= 0.0 {
+                    hull.pop();
+                } else {
+                    break;
+                }
+            }
+            hull.push(p);
+        }
+        // The last point of each chain is the first of the other.
+        hull.pop();
+    }
+    hull
+}
+
+/// Log-partition value f(λ) = log Σ A_i exp(λ·d_i), the weights w_i, the
+/// gradient Σ w_i d_i \[m\] and the covariance Hessian \[m²\], with the
+/// log-sum-exp shift for overflow safety.
+fn dual_eval(
+    areas: &[f64],
+    d: &[Vec2],
+    lambda: Vec2,
+) -> (f64, Vec<f64>, Vec2, nalgebra::Matrix2<f64>) {
+    let e: Vec<f64> = d.iter().map(|di| lambda.dot(di)).collect();
+    let m = e.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let mut w: Vec<f64> = areas
+        .iter()
+        .zip(&e)
+        .map(|(a, ei)| a * (ei - m).exp())
+        .collect();
+    let z: f64 = w.iter().sum();
+    for wi in &mut w {
+        *wi /= z;
+    }
+    let mut g = Vec2::zeros();
+    let mut s = nalgebra::Matrix2::zeros();
+    for (wi, di) in w.iter().zip(d) {
+        g += di * *wi;
+        s += di * di.transpose() * *wi;
+    }
+    let h = s - g * g.transpose();
+    (m + z.ln(), w, g, h)
+}
+
+/// Maximum-entropy cell weights with prescribed mean `target` \[m\].
+///
+/// Among all distributions over the cells with Σ w_i = 1 and
+/// Σ w_i c_i = target, the one of maximum entropy relative to the area
+/// measure (Jaynes 1957) is the exponential family
+/// w_i = A_i exp(λ·(c_i − target)) / Z. It is positive everywhere, unlike a
+/// linear pressure field, which goes negative for a disk's centre of pressure
+/// beyond R/4 of the centre. λ \[1/m\] minimises the convex dual
+/// f(λ) = log Σ A_i exp(λ·(c_i − target)), whose gradient is mean − target and
+/// whose Hessian is the weighted covariance of the centres; it is found by
+/// damped Newton (backtracking on f, or on |∇f| once f stalls at rounding
+/// level), converging to |mean − target| ≤ 1e-14 × the cells' extent (far
+/// below 1e-12 m for metre-scale patches).
+///
+/// Returns (weights in cell order, λ \[1/m\]). If `target` equals the
+/// area-weighted mean of the centres the weights are exactly A_i / ΣA with
+/// λ = 0. Cells with non-positive or non-finite area get weight 0.
+///
+/// Errors with `TargetOutsideHull` if `target` is not finite, not strictly
+/// inside the convex hull of the (positive-area) centres, or so close to the
+/// hull's edge that Newton does not converge within 200 iterations or
+/// |λ|·extent exceeds 1e6.
+pub fn max_entropy_weights(
+    cells: &[Cell],
+    target: Vec2,
+) -> Result<(Vec<f64>, Vec2), GeometryError> {
+    const MAX_ITER: usize = 200;
+    const MAX_LAMBDA_SCALED: f64 = 1e6;
+
+    if !(target.x.is_finite() && target.y.is_finite()) {
+        return Err(GeometryError::TargetOutsideHull);
+    }
+    let used: Vec<usize> = (0..cells.len())
+        .filter(|&i| {
+            let c = &cells[i];
+            c.area.is_finite() && c.area > 0.0 && c.center.x.is_finite() && c.center.y.is_finite()
+        })
+        .collect();
+    let centres: Vec<Vec2> = used.iter().map(|&i| cells[i].center).collect();
+
+    // Strict-interior test against the hull: the dual has a minimiser iff
+    // the target is in the relative interior of the hull.
+    let hull = convex_hull(&centres);
+    if hull.len() < 3 {
+        return Err(GeometryError::TargetOutsideHull);
+    }
+    for k in 0..hull.len() {
+        let a = hull[k];
+        let b = hull[(k + 1) % hull.len()];
+        if cross(b - a, target - a) <= 0.0 {
+            return Err(GeometryError::TargetOutsideHull);
+        }
+    }
+
+    let areas: Vec<f64> = used.iter().map(|&i| cells[i].area).collect();
+    let d: Vec<Vec2> = centres.iter().map(|c| c - target).collect();
+    let scale = d.iter().map(|di| di.norm()).fold(0.0, f64::max);
+    let tol = 1e-14 * scale;
+
+    let spread = |w: Vec<f64>| {
+        let mut full = vec![0.0; cells.len()];
+        for (&i, wi) in used.iter().zip(w) {
+            full[i] = wi;
+        }
+        full
+    };
+
+    // λ = 0: weights A_i/ΣA exactly; return them if the target is the
+    // area-weighted mean already.
+    let total: f64 = areas.iter().sum();
+    let uniform: Vec<f64> = areas.iter().map(|a| a / total).collect();
+    let g0: Vec2 = uniform.iter().zip(&d).map(|(w, di)| di * *w).sum();
+    if g0.norm() <= tol {
+        return Ok((spread(uniform), Vec2::zeros()));
+    }
+
+    let mut lambda = Vec2::zeros();
+    let (mut f, mut w, mut g, mut h) = dual_eval(&areas, &d, lambda);
+    for _ in 0..MAX_ITER {
+        if g.norm() <= tol {
+            return Ok((spread(w), lambda));
+        }
+        // Newton direction; fall back to steepest descent if the covariance
+        // is numerically singular (target extremely close to the hull).
+        let step = match h.try_inverse() {
+            Some(hinv) if (hinv * g).dot(&g) > 0.0 => -(hinv * g),
+            _ => -g / h.trace().max(f64::MIN_POSITIVE),
+        };
+        let slope = g.dot(&step);
+        let mut alpha = 1.0;
+        let mut accepted = None;
+        for _ in 0..60 {
+            let cand = lambda + step * alpha;
+            let (fc, wc, gc, hc) = dual_eval(&areas, &d, cand);
+            // Armijo on f; near the optimum f changes only at rounding level,
+            // so a decrease of |∇f| is accepted as well.
+            if fc <= f + 1e-4 * alpha * slope || gc.norm() < g.norm() {
+                accepted = Some((cand, fc, wc, gc, hc));
+                break;
+            }
+            alpha *= 0.5;
+        }
+        let Some((cand, fc, wc, gc, hc)) = accepted else {
+            break;
+        };
+        lambda = cand;
+        (f, w, g, h) = (fc, wc, gc, hc);
+        let scaled = lambda.norm() * scale;
+        if scaled.is_nan() || scaled > MAX_LAMBDA_SCALED {
+            break;
+        }
+    }
+    if g.norm() <= tol {
+        return Ok((spread(w), lambda));
+    }
+    Err(GeometryError::TargetOutsideHull)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn v(x: f64, y: f64) -> Vec2 {
+        Vec2::new(x, y)
+    }
+
+    fn close(a: f64, b: f64, tol: f64) -> bool {
+        (a - b).abs() <= tol
+    }
+
+    fn unit_square() -> Vec<Vec2> {
+        vec![v(0.0, 0.0), v(1.0, 0.0), v(1.0, 1.0), v(0.0, 1.0)]
+    }
+
+    /// 2 × 2 L: the unit square at the top right is missing.
+    fn l_shape() -> Vec<Vec2> {
+        vec![
+            v(0.0, 0.0),
+            v(2.0, 0.0),
+            v(2.0, 1.0),
+            v(1.0, 1.0),
+            v(1.0, 2.0),
+            v(0.0, 2.0),
+        ]
+    }
+
+    /// Thin-armed L whose centroid (9.5/7, 9.5/7) lies outside it, in the notch.
+    fn long_l() -> Vec<Vec2> {
+        vec![
+            v(0.0, 0.0),
+            v(4.0, 0.0),
+            v(4.0, 1.0),
+            v(1.0, 1.0),
+            v(1.0, 4.0),
+            v(0.0, 4.0),
+        ]
+    }
+
+    #[test]
+    fn unit_square_moments() {
+        let p = Polygon::new(unit_square()).unwrap();
+        assert!(close(p.area(), 1.0, 1e-15));
+        assert!((p.centroid() - v(0.5, 0.5)).norm() < 1e-15);
+        // About the centroid: m (w² + h²)/12 = 1/6; about a corner add |c|² A = 1/2.
+        assert!(close(
+            p.polar_second_moment_about(v(0.5, 0.5)),
+            1.0 / 6.0,
+            1e-15
+        ));
+        assert!(close(
+            p.polar_second_moment_about(v(0.0, 0.0)),
+            2.0 / 3.0,
+            1e-15
+        ));
+        assert!(close(p.diameter(), 2f64.sqrt(), 1e-15));
+        assert_eq!(p.bounding_box(), (v(0.0, 0.0), v(1.0, 1.0)));
+        assert!(close(p.distance_to_boundary(v(0.5, 0.5)), 0.5, 1e-15));
+        assert!(close(p.distance_to_boundary(v(2.0, 0.5)), 1.0, 1e-15));
+    }
+
+    #[test]
+    fn rectangle_moments() {
+        let (w, h) = (3.0, 2.0);
+        let s = Shape::rectangle(w, h).unwrap();
+        let Shape::Polygon(p) = &s else {
+            panic!("rectangle should be a polygon")
+        };
+        assert!(close(s.area(), w * h, 1e-14));
+        assert!(p.centroid().norm() < 1e-15);
+        let j = p.polar_second_moment_about(Vec2::zeros());
+        assert!(close(j, w * h * (w * w + h * h) / 12.0, 1e-13));
+        // Moved off the origin the moment about the new centroid is unchanged.
+        let q = p.translated(v(10.0, -7.0));
+        assert!(close(q.polar_second_moment_about(q.centroid()), 6.5, 1e-10));
+        assert!(close(s.diameter(), 13f64.sqrt(), 1e-15));
+        assert_eq!(
+            Shape::rectangle(0.0, 1.0),
+            Err(GeometryError::NonPositiveRadius { radius: 0.0 })
+        );
+    }
+
+    #[test]
+    fn triangle_moments() {
+        let p = Polygon::new(vec![v(0.0, 0.0), v(4.0, 0.0), v(0.0, 3.0)]).unwrap();
+        assert!(close(p.area(), 6.0, 1e-14));
+        assert!((p.centroid() - v(4.0 / 3.0, 1.0)).norm() < 1e-15);
+        // Polar moment about the centroid: A (a² + b² + c²) / 36 = 6·50/36.
+        assert!(close(
+            p.polar_second_moment_about(p.centroid()),
+            25.0 / 3.0,
+            1e-13
+        ));
+    }
+
+    #[test]
+    fn clockwise_input_is_reordered() {
+        let mut cw = unit_square();
+        cw.reverse(); // (0,1), (1,1), (1,0), (0,0)
+        let p = Polygon::new(cw.clone()).unwrap();
+        assert!(close(p.area(), 1.0, 1e-15));
+        let (signed, _, _) = loop_moments(p.vertices(), Vec2::zeros());
+        assert!(signed > 0.0);
+        assert_eq!(p.vertices()[0], cw[0]);
+        assert_eq!(
+            p.vertices(),
+            &[v(0.0, 1.0), v(0.0, 0.0), v(1.0, 0.0), v(1.0, 1.0)]
+        );
+    }
+
+    #[test]
+    fn invalid_polygons_are_rejected() {
+        let bowtie = vec![v(0.0, 0.0), v(1.0, 1.0), v(1.0, 0.0), v(0.0, 1.0)];
+        assert_eq!(
+            Polygon::new(bowtie),
+            Err(GeometryError::SelfIntersecting {
+                edge_a: 0,
+                edge_b: 2
+            })
+        );
+        let dup = vec![v(0.0, 0.0), v(1.0, 0.0), v(1.0, 0.0), v(0.0, 1.0)];
+        assert_eq!(
+            Polygon::new(dup),
+            Err(GeometryError::DuplicateVertex { index: 2 })
+        );
+        let wrap_dup = vec![v(0.0, 0.0), v(1.0, 0.0), v(0.0, 1.0), v(0.0, 0.0)];
+        assert_eq!(
+            Polygon::new(wrap_dup),
+            Err(GeometryError::DuplicateVertex { index: 0 })
+        );
+        assert_eq!(
+            Polygon::new(vec![v(0.0, 0.0), v(1.0, 0.0)]),
+            Err(GeometryError::TooFewVertices { count: 2 })
+        );
+        let nan = vec![v(0.0, 0.0), v(f64::NAN, 0.0), v(0.0, 1.0)];
+        assert_eq!(
+            Polygon::new(nan),
+            Err(GeometryError::NonFiniteVertex { index: 1 })
+        );
+        let tiny = vec![v(0.0, 0.0), v(1e-7, 0.0), v(0.0, 1e-7)];
+        assert_eq!(Polygon::new(tiny), Err(GeometryError::ZeroArea));
+        // All collinear: folds back on itself.
+        let flat = vec![v(0.0, 0.0), v(1.0, 0.0), v(2.0, 0.0)];
+        assert!(matches!(
+            Polygon::new(flat),
+            Err(GeometryError::SelfIntersecting { .. })
+        ));
+        // Two squares joined by a 1e-3 m wedge at (1, 1): simple, accepted.
+        let near_pinch = vec![
+            v(0.0, 0.0),
+            v(1.0, 0.0),
+            v(1.0, 1.0),
+            v(2.0, 1.0),
+            v(2.0, 2.0),
+            v(1.0, 2.0),
+            v(1.0, 1.0 + 1e-3),
+            v(0.0, 1.0),
+        ];
+        assert!(Polygon::new(near_pinch).is_ok());
+        // The same squares touching at the single point (1, 1): rejected.
+        let pinch = vec![
+            v(0.0, 0.0),
+            v(1.0, 0.0),
+            v(1.0, 1.0),
+            v(2.0, 1.0),
+            v(2.0, 2.0),
+            v(1.0, 2.0),
+            v(1.0, 1.0),
+            v(0.0, 1.0),
+        ];
+        assert!(matches!(
+            Polygon::new(pinch),
+            Err(GeometryError::SelfIntersecting { .. })
+        ));
+        assert_eq!(
+            Shape::disk(-1.0),
+            Err(GeometryError::NonPositiveRadius { radius: -1.0 })
+        );
+        assert!(Shape::disk(f64::NAN).is_err());
+        let msg = GeometryError::NonPositiveRadius { radius: -2.5 }.to_string();
+        assert!(msg.contains("-2.5"), "{msg}");
+        let msg = GeometryError::TooFewVertices { count: 2 }.to_string();
+        assert!(msg.contains('2'), "{msg}");
+    }
+
+    #[test]
+    fn l_shape_area_centroid_contains() {
+        let p = Polygon::new(l_shape()).unwrap();
+        assert!(close(p.area(), 3.0, 1e-15));
+        assert!((p.centroid() - v(5.0 / 6.0, 5.0 / 6.0)).norm() < 1e-15);
+        // Three unit squares: 3·(1/6) + (0.5 + 2.5 + 2.5) about the origin.
+        assert!(close(
+            p.polar_second_moment_about(Vec2::zeros()),
+            6.0,
+            1e-14
+        ));
+        assert!(!p.contains(v(1.5, 1.5)), "point in the notch");
+        assert!(p.contains(v(0.5, 0.5)));
+        assert!(p.contains(v(1.5, 0.5)));
+        assert!(p.contains(v(0.5, 1.5)));
+        assert!(!p.contains(v(1.0, 1.5)), "on the boundary");
+        assert!(!p.contains(v(1.0, 0.0)), "on the boundary");
+        assert!(!p.contains(v(3.0, 0.5)));
+        assert!(close(p.distance_to_boundary(v(1.5, 1.5)), 0.5, 1e-15));
+    }
+
+    #[test]
+    fn shape_polygon_is_recentred() {
+        let s = Shape::polygon(l_shape()).unwrap();
+        let Shape::Polygon(p) = &s else {
+            panic!("expected polygon")
+        };
+        assert!(p.centroid().norm() < 1e-15);
+        assert!(close(s.area(), 3.0, 1e-15));
+        assert!((p.vertices()[0] - v(-5.0 / 6.0, -5.0 / 6.0)).norm() < 1e-15);
+    }
+
+    #[test]
+    fn disk_outline_area_is_exact() {
+        for r in [0.086, 1.0, 3.7] {
+            let s = Shape::disk(r).unwrap();
+            let o = s.outline();
+            assert_eq!(o.vertices().len(), 256);
+            let exact = PI * r * r;
+            assert!(((o.area() - exact) / exact).abs() < 1e-12);
+            assert!(o.centroid().norm() < 1e-15 * r.max(1.0) * 10.0);
+            // The outline is a valid simple polygon.
+            assert!(Polygon::new(o.vertices().to_vec()).is_ok());
+        }
+        let s = Shape::disk(0.5).unwrap();
+        assert!(s.contains(v(0.49, 0.0)));
+        assert!(!s.contains(v(0.5, 0.0)));
+        assert!(close(s.distance_to_boundary(v(0.2, 0.0)), 0.3, 1e-15));
+        assert!(close(s.diameter(), 1.0, 0.0));
+    }
+
+    #[test]
+    fn disk_support_grid_moments() {
+        let r = 0.086;
+        let s = Shape::disk(r).unwrap();
+        let cells = support_grid(&s, 16);
+        assert!(cells.len() > 150 && cells.len() <= 256);
+        let total: f64 = cells.iter().map(|c| c.area).sum();
+        let exact = PI * r * r;
+        assert!(((total - exact) / exact).abs() < 1e-9, "area {total}");
+        let mean: Vec2 = cells.iter().map(|c| c.center * c.area).sum::<Vec2>() / total;
+        assert!(mean.norm() < 1e-12, "centroid {mean:?}");
+        let j: f64 = cells
+            .iter()
+            .map(|c| c.area * c.center.norm_squared() + c.second_moment)
+            .sum();
+        let j_disk = PI * r.powi(4) / 2.0;
+        assert!(((j - j_disk) / j_disk).abs() < 1e-4, "J {j} vs {j_disk}");
+        // Interior cells are full squares with J = s⁴/6.
+        let side = s.outline().bounding_box().1.x * 2.0 / 16.0;
+        let full = cells
+            .iter()
+            .filter(|c| close(c.area, side * side, 1e-15))
+            .count();
+        assert!(full > 100);
+        for c in &cells {
+            assert!(c.area > 0.0 && c.second_moment >= 0.0);
+            if close(c.area, side * side, 1e-15) {
+                assert!(close(c.second_moment, side.powi(4) / 6.0, 1e-18));
+            }
+        }
+        // Even count on a symmetric shape: no cell centre at the origin.
+        assert!(cells.iter().all(|c| c.center.norm() > side / 4.0));
+        // Row-major: y non-decreasing across rows.
+        assert!(cells[0].center.y < cells[cells.len() - 1].center.y);
+        // Zero across is treated as one.
+        let one = support_grid(&s, 0);
+        assert_eq!(one.len(), 1);
+        assert!(((one[0].area - exact) / exact).abs() < 1e-12);
+    }
+
+    #[test]
+    fn l_shape_support_grid_is_exact() {
+        let s = Shape::polygon(l_shape()).unwrap();
+        let Shape::Polygon(p) = &s else {
+            panic!("expected polygon")
+        };
+        for n in [1, 2, 3, 7, 16] {
+            let cells = support_grid(&s, n);
+            let total: f64 = cells.iter().map(|c| c.area).sum();
+            assert!(close(total, 3.0, 1e-12), "n={n}: area {total}");
+            let mean: Vec2 = cells.iter().map(|c| c.center * c.area).sum::<Vec2>() / total;
+            assert!(mean.norm() < 1e-12, "n={n}: centroid {mean:?}");
+            let j: f64 = cells
+                .iter()
+                .map(|c| c.area * c.center.norm_squared() + c.second_moment)
+                .sum();
+            let j_exact = p.polar_second_moment_about(Vec2::zeros());
+            assert!(close(j, j_exact, 1e-12), "n={n}: J {j} vs {j_exact}");
+        }
+        // With 2 across the notch square is its own cell and is dropped.
+        assert_eq!(support_grid(&s, 2).len(), 3);
+        // A concave piece: with one cell the whole L is a single piece.
+        let one = support_grid(&s, 1);
+        assert_eq!(one.len(), 1);
+        assert!(one[0].center.norm() < 1e-15);
+    }
+
+    #[test]
+    fn disk_boundary_points() {
+        let s = Shape::disk(0.086).unwrap();
+        let (p, n) = s.boundary_point(0.0).unwrap();
+        assert_eq!(p, v(0.086, 0.0));
+        assert_eq!(n, v(-1.0, 0.0));
+        let (p, n) = s.boundary_point(PI / 2.0).unwrap();
+        assert!((p - v(0.0, 0.086)).norm() < 1e-17);
+        assert!((n - v(0.0, -1.0)).norm() < 1e-16);
+        assert!(s.boundary_point(f64::NAN).is_none());
+    }
+
+    #[test]
+    fn square_boundary_points() {
+        let w = 0.2;
+        let s = Shape::rectangle(w, w).unwrap();
+        let (p, n) = s.boundary_point(0.0).unwrap();
+        assert!((p - v(w / 2.0, 0.0)).norm() < 1e-16);
+        assert!((n - v(-1.0, 0.0)).norm() < 1e-16);
+        let (p, n) = s.boundary_point(PI / 4.0).unwrap();
+        assert_eq!(p, v(w / 2.0, w / 2.0), "vertex hit");
+        let diag = -v(1.0, 1.0) / 2f64.sqrt();
+        assert!((n - diag).norm() < 1e-15, "{n:?}");
+        let (p, n) = s.boundary_point(PI).unwrap();
+        assert!((p - v(-w / 2.0, 0.0)).norm() < 1e-16);
+        assert!((n - v(1.0, 0.0)).norm() < 1e-16);
+    }
+
+    #[test]
+    fn l_shape_boundary_points() {
+        // Star-shaped from its centroid: ray along +x exits at x = 2.
+        let s = Shape::polygon(l_shape()).unwrap();
+        let (p, n) = s.boundary_point(0.0).unwrap();
+        assert!((p - v(7.0 / 6.0, 0.0)).norm() < 1e-15);
+        assert!((n - v(-1.0, 0.0)).norm() < 1e-15);
+
+        // Centroid outside the shape: the ray along −x crosses the vertical
+        // arm, entering at x = 1 and leaving at x = 0; the farthest is x = 0.
+        let c = 9.5 / 7.0;
+        let s = Shape::polygon(long_l()).unwrap();
+        assert!(!s.contains(Vec2::zeros()));
+        let (p, n) = s.boundary_point(PI).unwrap();
+        assert!((p - v(-c, 0.0)).norm() < 1e-14, "{p:?}");
+        assert!((n - v(1.0, 0.0)).norm() < 1e-15, "{n:?}");
+        // Through the reflex vertex (1,1) to the outer corner (0,0).
+        let (p, n) = s.boundary_point(5.0 * PI / 4.0).unwrap();
+        assert!((p - v(-c, -c)).norm() < 1e-14, "{p:?}");
+        assert!((n - v(1.0, 1.0) / 2f64.sqrt()).norm() < 1e-15, "{n:?}");
+        // Into the notch: nothing to hit.
+        assert!(s.boundary_point(0.0).is_none());
+        assert!(s.boundary_point(PI / 4.0).is_none());
+    }
+
+    fn disk_cells() -> Vec<Cell> {
+        support_grid(&Shape::disk(0.086).unwrap(), 16)
+    }
+
+    #[test]
+    fn max_entropy_uniform_target() {
+        let cells = disk_cells();
+        let total: f64 = cells.iter().map(|c| c.area).sum();
+        let mean: Vec2 = cells.iter().map(|c| c.center * c.area).sum::<Vec2>() / total;
+        let (w, lambda) = max_entropy_weights(&cells, mean).unwrap();
+        assert_eq!(lambda, Vec2::zeros());
+        for (wi, c) in w.iter().zip(&cells) {
+            assert!(close(*wi, c.area / total, 1e-18));
+        }
+    }
+
+    #[test]
+    fn max_entropy_offset_target() {
+        let cells = disk_cells();
+        let target = v(0.02268, -0.01512);
+        let (w, lambda) = max_entropy_weights(&cells, target).unwrap();
+        assert_eq!(w.len(), cells.len());
+        assert!(w.iter().all(|&wi| wi > 0.0));
+        assert!(close(w.iter().sum::<f64>(), 1.0, 1e-14));
+        let mean: Vec2 = w.iter().zip(&cells).map(|(wi, c)| c.center * *wi).sum();
+        assert!((mean - target).norm() < 1e-12, "mean {mean:?}");
+        // λ points towards the offset.
+        assert!(lambda.x > 0.0 && lambda.y < 0.0);
+        // The weights follow the exponential family.
+        let ratio = |i: usize| w[i] / (cells[i].area * lambda.dot(&cells[i].center).exp());
+        for i in 1..cells.len() {
+            assert!(close(ratio(i), ratio(0), 1e-12 * ratio(0)));
+        }
+    }
+
+    #[test]
+    fn max_entropy_rejects_outside_targets() {
+        let cells = disk_cells();
+        assert_eq!(
+            max_entropy_weights(&cells, v(0.1, 0.0)),
+            Err(GeometryError::TargetOutsideHull)
+        );
+        // Inside the disk but outside the hull of the cell centres.
+        assert_eq!(
+            max_entropy_weights(&cells, v(0.0859, 0.0)),
+            Err(GeometryError::TargetOutsideHull)
+        );
+        assert_eq!(
+            max_entropy_weights(&cells, v(f64::NAN, 0.0)),
+            Err(GeometryError::TargetOutsideHull)
+        );
+        assert_eq!(
+            max_entropy_weights(&[], Vec2::zeros()),
+            Err(GeometryError::TargetOutsideHull)
+        );
+        // Near the hull edge but inside still converges.
+        let (w, _) = max_entropy_weights(&cells, v(0.07, 0.0)).unwrap();
+        let mean: Vec2 = w.iter().zip(&cells).map(|(wi, c)| c.center * *wi).sum();
+        assert!((mean - v(0.07, 0.0)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn serde_round_trip_and_validation() {
+        let s = Shape::polygon(l_shape()).unwrap();
+        let json = serde_json::to_string(&s).unwrap();
+        let back: Shape = serde_json::from_str(&json).unwrap();
+        assert_eq!(back, s);
+        let bad = r#"{"vertices":[[0,0],[1,1],[1,0],[0,1]]}"#;
+        assert!(serde_json::from_str::<Polygon>(bad).is_err());
+        let cell = disk_cells()[5];
+        let back: Cell = serde_json::from_str(&serde_json::to_string(&cell).unwrap()).unwrap();
+        assert_eq!(back, cell);
+    }
+}
