@@ -1,4 +1,40 @@
 //! Push physics and the CoM-search task of the ComPush benchmark.
+//!
+//! A rigid planar payload rests on a floor with isotropic Coulomb friction; a robot attached
+//! at one edge point by a rotary joint pushes it along a heading set in the payload's frame, and
+//! the payload's measured rotation tells where its centre of mass lies (the line of action
+//! through the attachment point that does not turn it passes through the centre of friction,
+//! which is the CoM when friction is uniform).
+//!
+//! - [`scenario`]: every parameter as data, loaded from JSON presets and validated once.
+//! - [`model`] and [`body`]: derived quantities (inertia, pressure field, limit surface).
+//! - [`dynamics`]: one implicit friction step with exact stick.
+//! - [`sensing`], [`perturbation`]: motion capture, occlusion, wheel slip, attitude correction.
+//! - [`task`]: the search episode, its stop rule and the LoA intersection; [`batch`]: N at once.
+//! - [`sim`]: the physics without the task.
+//!
+//! The crate knows nothing about Python; `compush-py` binds it.
+
+pub mod batch;
+pub mod body;
+pub mod dynamics;
+pub mod error;
 pub mod geometry;
+pub mod model;
 pub mod perturbation;
+pub mod scenario;
 pub mod sensing;
+pub mod sim;
+pub mod task;
+pub mod window;
+
+pub use batch::{Batch, BatchError, BatchOutput};
+pub use error::{ConfigError, SimError};
+pub use geometry::Vec2;
+pub use model::Model;
+pub use scenario::Scenario;
+pub use sim::{SimState, Simulator};
+pub use task::{
+    Episode, EpisodeResult, LineOfAction, Observation, RewardTerms, StepOutcome, OBS_HIGH, OBS_LOW,
+    OBS_NAMES, OBS_SIZE,
+};

@@ -1,0 +1,243 @@
+//! Batch stepping: N independent episodes in one call over contiguous buffers, in parallel above a size threshold.
+//!
+//! Episodes share nothing mutable, so the result of a batch step is the same whatever the
+//! chunking or thread count: each episode is stepped exactly as it would be alone.
+
+use std::sync::Arc;
+
+use rayon::prelude::*;
+
+use crate::error::{ConfigError, SimError};
+use crate::geometry::Vec2;
+use crate::model::Model;
+use crate::task::{Episode, StepOutcome, OBS_SIZE};
+
+/// Below this many episodes a batch is stepped on the calling thread: rayon's fork-join costs
+/// more than it saves there.
+pub const PARALLEL_THRESHOLD: usize = 64;
+
+/// N episodes, each with its own model (scenario parameters may differ) and RNG streams.
+#[derive(Debug, Clone)]
+pub struct Batch {
+    episodes: Vec<Episode>,
+    parallel_threshold: usize,
+}
+
+/// Output buffers of one batch step, borrowed from the caller (e.g. numpy arrays).
+pub struct BatchOutput<'a> {
+    /// Observations, `N × OBS_SIZE`, row-major.
+    pub observations: &'a mut [f32],
+    /// Total reward per episode.
+    pub rewards: &'a mut [f64],
+    /// Error term of the reward per episode.
+    pub reward_error: &'a mut [f64],
+    /// Time term of the reward per episode.
+    pub reward_time: &'a mut [f64],
+    /// Whether the episode ended with this step.
+    pub terminated: &'a mut [bool],
+    /// Whether a phase ended with this step.
+    pub phase_ended: &'a mut [bool],
+}
+
+impl Batch {
+    /// `models.len()` episodes, episode i on `models[i]` seeded with `seeds[i]`.
+    pub fn new(models: Vec<Arc<Model>>, seeds: &[u64]) -> Result<Batch, ConfigError> {
+        if models.len() != seeds.len() {
+            return Err(ConfigError::invalid(
+                "seeds",
+                seeds.len(),
+                format!("need one seed per episode ({})", models.len()),
+            ));
+        }
+        let episodes = models
+            .into_iter()
+            .zip(seeds)
+            .map(|(m, s)| Episode::new(m, *s))
+            .collect::<Result<_, _>>()?;
+        Ok(Batch {
+            episodes,
+            parallel_threshold: PARALLEL_THRESHOLD,
+        })
+    }
+
+    /// `n` episodes of one model, seeds `seed, seed + 1, …`.
+    pub fn uniform(model: Arc<Model>, n: usize, seed: u64) -> Result<Batch, ConfigError> {
+        let seeds: Vec<u64> = (0..n as u64).map(|i| seed.wrapping_add(i)).collect();
+        Batch::new(vec![model; n], &seeds)
+    }
+
+    /// Sets the batch size above which steps run on rayon's pool (tests use it to prove that
+    /// results do not depend on it).
+    pub fn set_parallel_threshold(&mut self, threshold: usize) {
+        self.parallel_threshold = threshold;
+    }
+
+    /// Number of episodes.
+    pub fn len(&self) -> usize {
+        self.episodes.len()
+    }
+
+    /// Whether the batch is empty.
+    pub fn is_empty(&self) -> bool {
+        self.episodes.is_empty()
+    }
+
+    /// Episode `i`.
+    pub fn episode(&self, i: usize) -> Result<&Episode, SimError> {
+        let len = self.episodes.len();
+        self.episodes
+            .get(i)
+            .ok_or(SimError::Index { index: i, len })
+    }
+
+    /// All episodes.
+    pub fn episodes(&self) -> &[Episode] {
+        &self.episodes
+    }
+
+    /// Resets episode `i` (see [`Episode::reset`]) and writes its observation into row `i`.
+    pub fn reset(
+        &mut self,
+        i: usize,
+        seed: Option<u64>,
+        com: Option<Vec2>,
+        observations: &mut [f32],
+    ) -> Result<(), BatchError> {
+        let len = self.episodes.len();
+        check_len("observations", observations.len(), len * OBS_SIZE)?;
+        let episode = self
+            .episodes
+            .get_mut(i)
+            .ok_or(SimError::Index { index: i, len })?;
+        let obs = episode.reset(seed, com)?;
+        observations[i * OBS_SIZE..(i + 1) * OBS_SIZE].copy_from_slice(&obs.to_array());
+        Ok(())
+    }
+
+    /// Steps every episode with its heading [rad]; validates all inputs before stepping any.
+    pub fn step(&mut self, headings: &[f64], out: BatchOutput<'_>) -> Result<(), SimError> {
+        let n = self.episodes.len();
+        check_len("headings", headings.len(), n)?;
+        check_len("observations", out.observations.len(), n * OBS_SIZE)?;
+        check_len("rewards", out.rewards.len(), n)?;
+        check_len("reward_error", out.reward_error.len(), n)?;
+        check_len("reward_time", out.reward_time.len(), n)?;
+        check_len("terminated", out.terminated.len(), n)?;
+        check_len("phase_ended", out.phase_ended.len(), n)?;
+        for (h, e) in headings.iter().zip(&self.episodes) {
+            crate::error::finite("heading", *h)?;
+            if e.is_done() {
+                return Err(SimError::EpisodeOver);
+            }
+        }
+        if n >= self.parallel_threshold {
+            self.episodes
+                .par_iter_mut()
+                .zip(headings.par_iter())
+                .zip(out.observations.par_chunks_mut(OBS_SIZE))
+                .zip(out.rewards.par_iter_mut())
+                .zip(out.reward_error.par_iter_mut())
+                .zip(out.reward_time.par_iter_mut())
+                .zip(out.terminated.par_iter_mut())
+                .zip(out.phase_ended.par_iter_mut())
+                .for_each(|(((((((e, h), o), r), re), rt), term), phase)| {
+                    step_one(e, *h, o, r, re, rt, term, phase)
+                });
+        } else {
+            self.episodes
+                .iter_mut()
+                .zip(headings.iter())
+                .zip(out.observations.chunks_mut(OBS_SIZE))
+                .zip(out.rewards.iter_mut())
+                .zip(out.reward_error.iter_mut())
+                .zip(out.reward_time.iter_mut())
+                .zip(out.terminated.iter_mut())
+                .zip(out.phase_ended.iter_mut())
+                .for_each(|(((((((e, h), o), r), re), rt), term), phase)| {
+                    step_one(e, *h, o, r, re, rt, term, phase)
+                });
+        }
+        Ok(())
+    }
+}
+
+/// Steps one episode and writes its outputs; inputs were validated by the caller.
+fn step_one(
+    episode: &mut Episode,
+    heading: f64,
+    obs: &mut [f32],
+    reward: &mut f64,
+    reward_error: &mut f64,
+    reward_time: &mut f64,
+    terminated: &mut bool,
+    phase_ended: &mut bool,
+) {
+    match episode.step(heading) {
+        Ok(StepOutcome {
+            observation,
+            reward: terms,
+            terminated: t,
+            phase_ended: p,
+        }) => {
+            obs.copy_from_slice(&observation.to_array());
+            *reward = terms.total();
+            *reward_error = terms.error;
+            *reward_time = terms.time;
+            *terminated = t;
+            *phase_ended = p;
+        }
+        // Unreachable after validation; an ended episode reports itself as terminated.
+        Err(_) => {
+            obs.copy_from_slice(&episode.observation().to_array());
+            *reward = 0.0;
+            *reward_error = 0.0;
+            *reward_time = 0.0;
+            *terminated = true;
+            *phase_ended = false;
+        }
+    }
+}
+
+fn check_len(what: &'static str, actual: usize, expected: usize) -> Result<(), SimError> {
+    if actual == expected {
+        Ok(())
+    } else {
+        Err(SimError::BufferLength {
+            what,
+            expected,
+            actual,
+        })
+    }
+}
+
+/// Why a batch reset failed: a bad CoM (configuration) or a bad call.
+#[derive(Debug, Clone, PartialEq)]
+pub enum BatchError {
+    /// The CoM or scenario was rejected.
+    Config(ConfigError),
+    /// The call was refused.
+    Sim(SimError),
+}
+
+impl From<ConfigError> for BatchError {
+    fn from(e: ConfigError) -> Self {
+        BatchError::Config(e)
+    }
+}
+
+impl From<SimError> for BatchError {
+    fn from(e: SimError) -> Self {
+        BatchError::Sim(e)
+    }
+}
+
+impl std::fmt::Display for BatchError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            BatchError::Config(e) => e.fmt(f),
+            BatchError::Sim(e) => e.fmt(f),
+        }
+    }
+}
+
+impl std::error::Error for BatchError {}

@@ -1,0 +1,161 @@
+//! Typed errors of the core: invalid scenarios (naming the field) and refused simulation inputs.
+
+use std::fmt;
+
+/// A scenario that cannot be simulated, with the offending field named.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ConfigError {
+    /// The JSON text did not parse into a scenario (syntax, unknown field, wrong type).
+    Parse {
+        /// serde_json's message, which names the field and the position.
+        message: String,
+    },
+    /// A field parsed but holds a value the simulator cannot accept.
+    Invalid {
+        /// Dotted path of the field, e.g. `payload.mass` or `attachments_deg[1]`.
+        field: String,
+        /// The offending value as written.
+        value: String,
+        /// What is allowed instead.
+        reason: String,
+    },
+    /// A preset name that is not shipped.
+    UnknownPreset {
+        /// The name asked for.
+        name: String,
+        /// The names that exist.
+        known: Vec<String>,
+    },
+}
+
+impl ConfigError {
+    /// Shorthand for [`ConfigError::Invalid`].
+    pub fn invalid(
+        field: impl Into<String>,
+        value: impl fmt::Display,
+        reason: impl Into<String>,
+    ) -> Self {
+        ConfigError::Invalid {
+            field: field.into(),
+            value: value.to_string(),
+            reason: reason.into(),
+        }
+    }
+
+    /// The field this error is about, when it is about one.
+    pub fn field(&self) -> Option<&str> {
+        match self {
+            ConfigError::Invalid { field, .. } => Some(field),
+            _ => None,
+        }
+    }
+}
+
+impl fmt::Display for ConfigError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ConfigError::Parse { message } => write!(f, "scenario JSON: {message}"),
+            ConfigError::Invalid {
+                field,
+                value,
+                reason,
+            } if value.is_empty() => {
+                write!(f, "scenario field `{field}`: {reason}")
+            }
+            ConfigError::Invalid {
+                field,
+                value,
+                reason,
+            } => {
+                write!(f, "scenario field `{field}` = {value}: {reason}")
+            }
+            ConfigError::UnknownPreset { name, known } => {
+                write!(
+                    f,
+                    "unknown scenario preset {name:?}; known presets: {}",
+                    known.join(", ")
+                )
+            }
+        }
+    }
+}
+
+impl std::error::Error for ConfigError {}
+
+/// A simulation call that was refused; the simulation state is left unchanged.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SimError {
+    /// An input that must be a finite number was NaN or infinite.
+    NonFinite {
+        /// Which input.
+        what: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// An input outside the range the call accepts.
+    OutOfRange {
+        /// Which input.
+        what: &'static str,
+        /// Its value.
+        value: f64,
+        /// The accepted range, in words.
+        range: String,
+    },
+    /// A step was asked of an episode that has already ended.
+    EpisodeOver,
+    /// Buffer lengths of a batch call disagree with the batch size.
+    BufferLength {
+        /// Which buffer.
+        what: &'static str,
+        /// The length it must have.
+        expected: usize,
+        /// The length it has.
+        actual: usize,
+    },
+    /// A snapshot that does not decode into a state of this version.
+    Snapshot {
+        /// serde_json's message.
+        message: String,
+    },
+    /// An index outside the batch.
+    Index {
+        /// The index asked for.
+        index: usize,
+        /// The batch size.
+        len: usize,
+    },
+}
+
+impl fmt::Display for SimError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SimError::NonFinite { what, value } => write!(f, "{what} must be finite, got {value}"),
+            SimError::OutOfRange { what, value, range } => {
+                write!(f, "{what} = {value} is outside {range}")
+            }
+            SimError::EpisodeOver => write!(f, "the episode has ended: call reset() before step()"),
+            SimError::BufferLength {
+                what,
+                expected,
+                actual,
+            } => {
+                write!(f, "{what} has length {actual}, expected {expected}")
+            }
+            SimError::Snapshot { message } => write!(f, "snapshot does not decode: {message}"),
+            SimError::Index { index, len } => {
+                write!(f, "index {index} is outside the batch of {len}")
+            }
+        }
+    }
+}
+
+impl std::error::Error for SimError {}
+
+/// Refuses a non-finite input by name.
+pub(crate) fn finite(what: &'static str, value: f64) -> Result<f64, SimError> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(SimError::NonFinite { what, value })
+    }
+}

@@ -1,0 +1,127 @@
+//! A validated scenario with everything derived from it that does not depend on the episode.
+
+use crate::body::{Body, Grids};
+use crate::error::ConfigError;
+use crate::geometry::{Shape, Vec2};
+use crate::perturbation::traction_limit;
+use crate::scenario::Scenario;
+
+/// An attachment point on the payload's edge.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Attachment {
+    /// Polar angle of the point from the centroid, payload frame [rad].
+    pub angle: f64,
+    /// The point, from the centroid, payload frame [m].
+    pub point: Vec2,
+    /// Unit inward normal of the edge there; headings are measured from it, counter-clockwise.
+    pub inward_normal: Vec2,
+}
+
+impl Attachment {
+    /// Unit push direction for `heading` [rad] from the inward normal, counter-clockwise.
+    pub fn direction(&self, heading: f64) -> Vec2 {
+        rotate(self.inward_normal, heading)
+    }
+}
+
+/// Rotates `v` counter-clockwise by `angle` [rad].
+pub fn rotate(v: Vec2, angle: f64) -> Vec2 {
+    let (s, c) = angle.sin_cos();
+    Vec2::new(c * v.x - s * v.y, s * v.x + c * v.y)
+}
+
+/// A validated scenario and its derived, episode-independent quantities. Built once; shared
+/// (behind an `Arc`) by every episode that runs it.
+#[derive(Debug, Clone)]
+pub struct Model {
+    /// The scenario as given.
+    pub scenario: Scenario,
+    /// The contact face, centred on its centroid.
+    pub shape: Shape,
+    /// Integration and support grids with μ.
+    pub grids: Grids,
+    /// The attachment points, in `attachments_deg` order.
+    pub attachments: Vec<Attachment>,
+    /// Physics substeps per control step.
+    pub substeps: usize,
+    /// Force the robot can deliver at most: `min(max_force, traction limit)` [N].
+    pub force_limit: f64,
+    /// The payload's diameter [m] (the study reports errors as a percentage of it).
+    pub diameter: f64,
+    /// The body's physics for `payload.com`, checked at construction.
+    pub nominal_body: Body,
+}
+
+impl Model {
+    /// Validates `scenario` and derives its model; the error names the first bad field.
+    pub fn new(scenario: Scenario) -> Result<Model, ConfigError> {
+        scenario.validate_values()?;
+        let shape = scenario.build_shape()?;
+        let grids = Grids::new(&scenario, &shape)?;
+        let mut attachments = Vec::with_capacity(scenario.attachments_deg.len());
+        for (i, deg) in scenario.attachments_deg.iter().enumerate() {
+            let angle = deg.to_radians();
+            let (point, inward_normal) = shape.boundary_point(angle).ok_or_else(|| {
+                ConfigError::invalid(
+                    format!("attachments_deg[{i}]"),
+                    deg,
+                    "no boundary point of the shape lies in that direction",
+                )
+            })?;
+            attachments.push(Attachment {
+                angle,
+                point,
+                inward_normal,
+            });
+        }
+        let com = Vec2::new(scenario.payload.com[0], scenario.payload.com[1]);
+        let nominal_body = Body::new(&scenario, &shape, &grids, com, "payload.com")?;
+        if let Some(s) = &scenario.task.com_sampling {
+            // Every draw must be a valid CoM: the whole sampling disk inside the shape.
+            if shape.distance_to_boundary(Vec2::zeros()) <= s.radius
+                || !shape.contains(Vec2::zeros())
+            {
+                return Err(ConfigError::invalid(
+                    "task.com_sampling.radius",
+                    s.radius,
+                    "the sampling disk around the centroid must lie strictly inside the shape",
+                ));
+            }
+        }
+        let substeps = (scenario.timing.dt_control / scenario.timing.dt_physics).round() as usize;
+        let force_limit = scenario.pusher.max_force.min(traction_limit(
+            scenario.pusher.robot_mass,
+            scenario.pusher.wheel_mu,
+            scenario.floor.gravity,
+        ));
+        let diameter = shape.diameter();
+        Ok(Model {
+            scenario,
+            shape,
+            grids,
+            attachments,
+            substeps,
+            force_limit,
+            diameter,
+            nominal_body,
+        })
+    }
+
+    /// Validates and builds from JSON text.
+    pub fn from_json(text: &str) -> Result<Model, ConfigError> {
+        Model::new(Scenario::from_json(text)?)
+    }
+
+    /// The body's physics for a body CoM `com` (payload frame, from the centroid).
+    pub fn body(&self, com: Vec2, field: &str) -> Result<Body, ConfigError> {
+        if com == Vec2::new(self.scenario.payload.com[0], self.scenario.payload.com[1]) {
+            return Ok(self.nominal_body.clone());
+        }
+        Body::new(&self.scenario, &self.shape, &self.grids, com, field)
+    }
+
+    /// Physics step [s].
+    pub fn dt_physics(&self) -> f64 {
+        self.scenario.timing.dt_control / self.substeps as f64
+    }
+}

@@ -1,0 +1,586 @@
+//! The scenario: every parameter of a ComPush run as one serde type, loaded from JSON and validated once.
+//!
+//! Units: every field is SI (metres, kilograms, seconds, newtons) unless its name ends in
+//! `_deg`, which marks an angle in degrees (the study's unit, kept at this edge because
+//! people write these by hand). Inside the simulator everything is SI and radians.
+//!
+//! Defaults: every field has one, and the defaults are the `paper-sim` preset. Parameters the
+//! study does not give carry their reasoning in their doc comment.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::ConfigError;
+use crate::geometry::{GeometryError, Shape, Vec2};
+use crate::perturbation::{AttitudeConfig, SlipConfig};
+use crate::sensing::SensingConfig;
+
+/// One complete, self-contained description of a ComPush run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Scenario {
+    /// Free-text name, e.g. the preset it came from. Default `"paper-sim"`.
+    pub name: String,
+    /// The pushed body.
+    pub payload: PayloadSpec,
+    /// Floor contact and friction.
+    pub floor: FloorSpec,
+    /// The pushing robot.
+    pub pusher: PusherSpec,
+    /// Attachment points, one search phase each, as polar angles of the boundary point seen
+    /// from the payload's centroid, counter-clockwise from the payload's +x axis [deg].
+    /// Default `[0, 90]` (the study's simulation; its experiment used `[180, 90]`). Two points
+    /// 180° apart give parallel lines when the CoM is near the centroid; three or more make the
+    /// estimate a least-squares intersection.
+    pub attachments_deg: Vec<f64>,
+    /// Time steps.
+    pub timing: TimingSpec,
+    /// The CoM-search task: stop rule and episode structure.
+    pub task: TaskSpec,
+    /// Motion-capture model. Default: ideal (no noise, no latency, no occlusion).
+    pub sensing: SensingConfig,
+    /// Wheel-slip model. Default: no slip.
+    pub slip: SlipConfig,
+    /// Attitude-correction model of the real robot. Default: disabled.
+    pub attitude: AttitudeConfig,
+    /// Reward weights.
+    pub reward: RewardSpec,
+}
+
+impl Default for Scenario {
+    fn default() -> Self {
+        Scenario {
+            name: "paper-sim".to_string(),
+            payload: PayloadSpec::default(),
+            floor: FloorSpec::default(),
+            pusher: PusherSpec::default(),
+            attachments_deg: vec![0.0, 90.0],
+            timing: TimingSpec::default(),
+            task: TaskSpec::default(),
+            sensing: SensingConfig::default(),
+            slip: SlipConfig::default(),
+            attitude: AttitudeConfig::default(),
+            reward: RewardSpec::default(),
+        }
+    }
+}
+
+/// The contact face's shape, in metres.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ShapeSpec {
+    /// A disk of the given radius [m].
+    Disk {
+        /// Radius [m]. The study's payload: 0.086 (172 mm diameter, 1/4 in acrylic).
+        radius: f64,
+    },
+    /// An axis-aligned rectangle centred on the payload frame's origin.
+    Rectangle {
+        /// Extent along the payload's x axis [m].
+        width: f64,
+        /// Extent along the payload's y axis [m].
+        height: f64,
+    },
+    /// Any simple polygon (convex or not), vertices in either winding [m]. The vertices are
+    /// recentred on their area centroid, which becomes the payload frame's origin.
+    Polygon {
+        /// Vertices `[x, y]` [m], at least three, no self-intersection.
+        vertices: Vec<[f64; 2]>,
+    },
+}
+
+impl Default for ShapeSpec {
+    fn default() -> Self {
+        ShapeSpec::Disk { radius: 0.086 }
+    }
+}
+
+/// A point mass placed on the payload (the study's experiment: a 100 g weight on the disk).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PointMassSpec {
+    /// Mass [kg], > 0.
+    pub mass: f64,
+    /// Position from the centroid, payload frame [m]; must lie inside the shape.
+    pub position: [f64; 2],
+    /// Radius of the weight's round footprint [m], for its own inertia (½·m·r², a solid
+    /// cylinder). Default 0 (a point).
+    #[serde(default)]
+    pub radius: f64,
+}
+
+/// The pushed body: shape and mass distribution.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PayloadSpec {
+    /// Contact-face shape. Default: disk of radius 0.086 m.
+    pub shape: ShapeSpec,
+    /// Mass of the body itself, without `point_masses` [kg], > 0. Default 0.180 (the study's
+    /// simulation); its experiment's disk was 0.165.
+    pub mass: f64,
+    /// Centre of mass of the body itself (without `point_masses`), from the centroid, payload
+    /// frame [m]; must be strictly inside the shape. Default `[0, 0]` (uniform plate). An
+    /// offset CoM is realised by the maximum-entropy areal density with that mean (see
+    /// `mass.rs`), from which the inertia is computed.
+    pub com: [f64; 2],
+    /// Extra point masses; the total CoM then follows Eq. 1 of the study,
+    /// `(m1·p1 + m2·p2) / (m1 + m2)`. Default none.
+    pub point_masses: Vec<PointMassSpec>,
+}
+
+impl Default for PayloadSpec {
+    fn default() -> Self {
+        PayloadSpec {
+            shape: ShapeSpec::default(),
+            mass: 0.180,
+            com: [0.0, 0.0],
+            point_masses: Vec::new(),
+        }
+    }
+}
+
+/// How floor friction is integrated over the contact patch.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FrictionTier {
+    /// The patch as `floor.grid_cells` support elements across, Coulomb friction summed
+    /// exactly over them: the fidelity tier.
+    Grid,
+    /// Ellipsoidal limit surface (Howe & Cutkosky 1996) about the centre of friction, with
+    /// `f_max = Σ μ·p·dA` and `m_max = Σ μ·p·|r − r_cof|·dA` from the same pressure field:
+    /// the fast tier for reinforcement learning.
+    Ellipsoid,
+}
+
+/// Variation of the friction coefficient over the payload's underside (body frame).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum MuField {
+    /// `μ(r) = floor.mu` everywhere: the centre of friction is the CoM (the study's assumption).
+    Uniform,
+    /// `μ(r) = floor.mu · (1 + gradient · r)`, r from the centroid [m]; must stay positive over
+    /// the whole shape.
+    Linear {
+        /// Relative change of μ per metre along x and y [1/m].
+        gradient: [f64; 2],
+    },
+    /// Two materials: `μ = floor.mu · ratio` where `r · (cos a, sin a) > 0`, `floor.mu` elsewhere.
+    Halves {
+        /// Direction a of the high-side normal, from the payload's +x axis [deg].
+        angle_deg: f64,
+        /// Friction ratio of that half, > 0.
+        ratio: f64,
+    },
+}
+
+/// Floor contact parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FloorSpec {
+    /// Coulomb friction coefficient payload–floor, > 0. Default 0.12. The study does not give
+    /// it; reasoning: the robot moves the payload at all only if `max_force > μ·m·g`, i.e.
+    /// μ < 0.4 / (0.18 · 9.81) ≈ 0.23 for the simulated 180 g disk and μ < 0.4 / (0.265 · 9.81)
+    /// ≈ 0.154 for the experiment's 265 g composite, which the real robot did push. 0.12
+    /// (laser-cut acrylic on a smooth coated floor) leaves both margins positive.
+    pub mu: f64,
+    /// Friction integration tier. Default `ellipsoid`.
+    pub tier: FrictionTier,
+    /// Support elements across the larger side of the shape for the `grid` tier, 2..=128.
+    /// Default 16 (about 200 elements on the disk; the spin-down rate is within 0.5 % of the
+    /// continuum's there).
+    pub grid_cells: usize,
+    /// Grid resolution across the larger side used to integrate the mass and pressure fields
+    /// (inertia, `m_max`, centre of friction), 8..=512. Default 64.
+    pub integration_cells: usize,
+    /// Variation of μ over the payload's underside. Default uniform.
+    pub mu_field: MuField,
+    /// Gravitational acceleration [m/s²], > 0. Default 9.81.
+    pub gravity: f64,
+    /// Per-episode spread of μ: each episode scales every friction bound by a log-normal factor
+    /// of unit mean and this standard deviation of its logarithm, ≥ 0, drawn from the physics
+    /// stream (domain randomisation). Default 0 (μ exactly as given).
+    pub mu_jitter: f64,
+}
+
+impl Default for FloorSpec {
+    fn default() -> Self {
+        FloorSpec {
+            mu: 0.12,
+            tier: FrictionTier::Ellipsoid,
+            grid_cells: 16,
+            integration_cells: 64,
+            mu_field: MuField::Uniform,
+            gravity: 9.81,
+            mu_jitter: 0.0,
+        }
+    }
+}
+
+/// The pushing robot and its speed regulator.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PusherSpec {
+    /// Saturation of the push force [N], > 0. Default 0.4 (the study's nominal maximum).
+    pub max_force: f64,
+    /// Target speed of the attachment point along the heading [m/s], > 0. Default 0.03. Not
+    /// given by the study; reasoning: quasi-static pushing of a 172 mm payload (one diameter
+    /// in under 6 s), slow enough that residual momentum after a bound update stays small.
+    pub speed: f64,
+    /// Proportional gain of the speed regulator [N/(m/s)], > 0: force = gain · (speed − v),
+    /// saturated at ±`max_force`. Default 50 (the regulator holds the speed within 0.2/50 =
+    /// 4 mm/s against the friction load). Integrated implicitly, so any gain is stable.
+    pub gain: f64,
+    /// The robot's mass [kg] (the study's: 0.250); with `wheel_mu` it caps the force the
+    /// wheels can deliver.
+    pub robot_mass: f64,
+    /// Wheel–floor friction coefficient of the robot's omni wheels, > 0. Default 0.5 (rubber
+    /// rollers): traction limit 0.25 · 9.81 · 0.5 ≈ 1.2 N, above `max_force`, so nominal pushes
+    /// are not traction-limited.
+    pub wheel_mu: f64,
+}
+
+impl Default for PusherSpec {
+    fn default() -> Self {
+        PusherSpec {
+            max_force: 0.4,
+            speed: 0.03,
+            gain: 50.0,
+            robot_mass: 0.25,
+            wheel_mu: 0.5,
+        }
+    }
+}
+
+/// Time steps.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TimingSpec {
+    /// Control (and measurement) period [s], > 0. Default 0.02 (50 Hz; motion capture runs at
+    /// 100–240 Hz, so the measurement is never the bottleneck).
+    pub dt_control: f64,
+    /// Physics step [s], > 0, dividing `dt_control` into a whole number of substeps. Default
+    /// 0.005 (4 substeps; see docs/physics.md for the error this step makes).
+    pub dt_physics: f64,
+}
+
+impl Default for TimingSpec {
+    fn default() -> Self {
+        TimingSpec {
+            dt_control: 0.02,
+            dt_physics: 0.005,
+        }
+    }
+}
+
+/// Per-episode random CoM: uniform over a disk around the centroid.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ComSampling {
+    /// Radius of the disk the body's CoM is drawn from [m], > 0, inside the shape.
+    pub radius: f64,
+}
+
+/// The CoM-search task and its stop rule.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TaskSpec {
+    /// Length of the trailing window the stop rule looks at [s], > 0. Default 3 (the study).
+    pub t_check: f64,
+    /// Rotation below which the payload counts as not turning [deg], > 0. Default 3 (the study).
+    pub theta_min_deg: f64,
+    /// Rotation that triggers a bound update in the study's search [deg], > `theta_min_deg`.
+    /// Default 10 (the study). Not used by the stop rule: scripted agents read it.
+    pub theta_max_deg: f64,
+    /// How far the heading may wander over the window and still count as held [deg], ≥ 0.
+    /// Default 0.5.
+    pub heading_tol_deg: f64,
+    /// Smallest fraction of valid (not occluded) measurements in the window for the stop rule
+    /// to accept it, in [0, 1]. Default 0.5: a dropout holds the last yaw, which would
+    /// otherwise look like a payload at rest.
+    pub min_valid_fraction: f64,
+    /// A phase that has not converged after this long ends unconverged [s], > `t_check`.
+    /// Default 120.
+    pub phase_time_limit: f64,
+    /// Longest wait for the payload to come to rest before re-attaching [s], > 0. Default 5.
+    pub settle_time_limit: f64,
+    /// Draw the body's CoM per episode; `null` keeps `payload.com`. Default `null`.
+    pub com_sampling: Option<ComSampling>,
+    /// An episode succeeds when its error is below this [% of the payload diameter], > 0.
+    /// Default 5.
+    pub success_threshold_pct: f64,
+}
+
+impl Default for TaskSpec {
+    fn default() -> Self {
+        TaskSpec {
+            t_check: 3.0,
+            theta_min_deg: 3.0,
+            theta_max_deg: 10.0,
+            heading_tol_deg: 0.5,
+            min_valid_fraction: 0.5,
+            phase_time_limit: 120.0,
+            settle_time_limit: 5.0,
+            com_sampling: None,
+            success_threshold_pct: 5.0,
+        }
+    }
+}
+
+/// Reward weights: reward = −`error_weight` · min(error / diameter, 1) at the end of the
+/// episode − `time_weight` · (simulated seconds) every step.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RewardSpec {
+    /// Weight of the final error term [1 per diameter], ≥ 0. Default 1.
+    pub error_weight: f64,
+    /// Weight of the time cost [1/s], ≥ 0. Default 0.002 (a 60 s episode costs 0.12, about
+    /// the price of 12 % of the diameter).
+    pub time_weight: f64,
+}
+
+impl Default for RewardSpec {
+    fn default() -> Self {
+        RewardSpec {
+            error_weight: 1.0,
+            time_weight: 0.002,
+        }
+    }
+}
+
+/// The presets shipped with the crate, as `(name, JSON text)`.
+pub const PRESETS: &[(&str, &str)] = &[
+    ("paper-sim", include_str!("../presets/paper-sim.json")),
+    ("paper-lab", include_str!("../presets/paper-lab.json")),
+    (
+        "paper-sim-3pt",
+        include_str!("../presets/paper-sim-3pt.json"),
+    ),
+];
+
+impl Scenario {
+    /// Parses a scenario from JSON (unknown fields are errors) without validating values.
+    pub fn from_json(text: &str) -> Result<Scenario, ConfigError> {
+        serde_json::from_str(text).map_err(|e| ConfigError::Parse {
+            message: e.to_string(),
+        })
+    }
+
+    /// The scenario as pretty JSON.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("a scenario always serialises")
+    }
+
+    /// A shipped preset by name.
+    pub fn preset(name: &str) -> Result<Scenario, ConfigError> {
+        PRESETS
+            .iter()
+            .find(|(n, _)| *n == name)
+            .ok_or_else(|| ConfigError::UnknownPreset {
+                name: name.to_string(),
+                known: PRESETS.iter().map(|(n, _)| n.to_string()).collect(),
+            })
+            .and_then(|(_, text)| Scenario::from_json(text))
+    }
+
+    /// The shape as geometry, or the error naming `payload.shape`.
+    pub fn build_shape(&self) -> Result<Shape, ConfigError> {
+        let shape_err = |e: GeometryError| {
+            ConfigError::invalid(
+                "payload.shape",
+                shape_label(&self.payload.shape),
+                e.to_string(),
+            )
+        };
+        match &self.payload.shape {
+            ShapeSpec::Disk { radius } => {
+                positive("payload.shape.radius", *radius)?;
+                Shape::disk(*radius).map_err(shape_err)
+            }
+            ShapeSpec::Rectangle { width, height } => {
+                positive("payload.shape.width", *width)?;
+                positive("payload.shape.height", *height)?;
+                Shape::rectangle(*width, *height).map_err(shape_err)
+            }
+            ShapeSpec::Polygon { vertices } => {
+                Shape::polygon(vertices.iter().map(|v| Vec2::new(v[0], v[1])).collect())
+                    .map_err(shape_err)
+            }
+        }
+    }
+
+    /// Checks every value that does not depend on derived geometry; `Model::new` checks the
+    /// rest (CoM inside the shape, μ field positive over it).
+    pub fn validate_values(&self) -> Result<(), ConfigError> {
+        let p = &self.payload;
+        positive("payload.mass", p.mass)?;
+        finite_pair("payload.com", p.com)?;
+        for (i, pm) in p.point_masses.iter().enumerate() {
+            positive(&format!("payload.point_masses[{i}].mass"), pm.mass)?;
+            finite_pair(&format!("payload.point_masses[{i}].position"), pm.position)?;
+            non_negative(&format!("payload.point_masses[{i}].radius"), pm.radius)?;
+        }
+        let f = &self.floor;
+        positive("floor.mu", f.mu)?;
+        positive("floor.gravity", f.gravity)?;
+        non_negative("floor.mu_jitter", f.mu_jitter)?;
+        in_range_usize("floor.grid_cells", f.grid_cells, 2, 128)?;
+        in_range_usize("floor.integration_cells", f.integration_cells, 8, 512)?;
+        match &f.mu_field {
+            MuField::Uniform => {}
+            MuField::Linear { gradient } => finite_pair("floor.mu_field.gradient", *gradient)?,
+            MuField::Halves { angle_deg, ratio } => {
+                finite("floor.mu_field.angle_deg", *angle_deg)?;
+                positive("floor.mu_field.ratio", *ratio)?;
+            }
+        }
+        let q = &self.pusher;
+        positive("pusher.max_force", q.max_force)?;
+        positive("pusher.speed", q.speed)?;
+        positive("pusher.gain", q.gain)?;
+        positive("pusher.robot_mass", q.robot_mass)?;
+        positive("pusher.wheel_mu", q.wheel_mu)?;
+        if self.attachments_deg.is_empty() {
+            return Err(ConfigError::invalid(
+                "attachments_deg",
+                "[]",
+                "at least one attachment angle is needed",
+            ));
+        }
+        for (i, a) in self.attachments_deg.iter().enumerate() {
+            finite(&format!("attachments_deg[{i}]"), *a)?;
+        }
+        let t = &self.timing;
+        positive("timing.dt_control", t.dt_control)?;
+        positive("timing.dt_physics", t.dt_physics)?;
+        if t.dt_physics > t.dt_control {
+            return Err(ConfigError::invalid(
+                "timing.dt_physics",
+                t.dt_physics,
+                format!("must not exceed timing.dt_control = {}", t.dt_control),
+            ));
+        }
+        let ratio = t.dt_control / t.dt_physics;
+        if (ratio - ratio.round()).abs() > 1e-6 * ratio || ratio.round() > 10_000.0 {
+            return Err(ConfigError::invalid(
+                "timing.dt_physics",
+                t.dt_physics,
+                format!("must divide timing.dt_control = {} into a whole number of substeps (at most 10000)", t.dt_control),
+            ));
+        }
+        let k = &self.task;
+        positive("task.t_check", k.t_check)?;
+        positive("task.theta_min_deg", k.theta_min_deg)?;
+        positive("task.theta_max_deg", k.theta_max_deg)?;
+        if k.theta_max_deg <= k.theta_min_deg {
+            return Err(ConfigError::invalid(
+                "task.theta_max_deg",
+                k.theta_max_deg,
+                format!("must exceed task.theta_min_deg = {}", k.theta_min_deg),
+            ));
+        }
+        non_negative("task.heading_tol_deg", k.heading_tol_deg)?;
+        if !(0.0..=1.0).contains(&k.min_valid_fraction) {
+            return Err(ConfigError::invalid(
+                "task.min_valid_fraction",
+                k.min_valid_fraction,
+                "must be in [0, 1]",
+            ));
+        }
+        positive("task.phase_time_limit", k.phase_time_limit)?;
+        if k.phase_time_limit <= k.t_check {
+            return Err(ConfigError::invalid(
+                "task.phase_time_limit",
+                k.phase_time_limit,
+                format!("must exceed task.t_check = {}", k.t_check),
+            ));
+        }
+        if k.t_check < t.dt_control {
+            return Err(ConfigError::invalid(
+                "task.t_check",
+                k.t_check,
+                format!("must be at least timing.dt_control = {}", t.dt_control),
+            ));
+        }
+        positive("task.settle_time_limit", k.settle_time_limit)?;
+        if let Some(s) = &k.com_sampling {
+            positive("task.com_sampling.radius", s.radius)?;
+        }
+        positive("task.success_threshold_pct", k.success_threshold_pct)?;
+        non_negative("reward.error_weight", self.reward.error_weight)?;
+        non_negative("reward.time_weight", self.reward.time_weight)?;
+        let sub = |prefix: &str, r: Result<(), (String, String)>| {
+            r.map_err(|(field, message)| ConfigError::Invalid {
+                field: format!("{prefix}.{field}"),
+                value: String::new(),
+                reason: message,
+            })
+        };
+        sub("sensing", self.sensing.validate())?;
+        sub("slip", self.slip.validate())?;
+        sub("attitude", self.attitude.validate())?;
+        Ok(())
+    }
+}
+
+fn shape_label(s: &ShapeSpec) -> String {
+    match s {
+        ShapeSpec::Disk { radius } => format!("disk(radius={radius})"),
+        ShapeSpec::Rectangle { width, height } => format!("rectangle({width} x {height})"),
+        ShapeSpec::Polygon { vertices } => format!("polygon({} vertices)", vertices.len()),
+    }
+}
+
+pub(crate) fn finite(field: &str, v: f64) -> Result<(), ConfigError> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(ConfigError::invalid(field, v, "must be a finite number"))
+    }
+}
+
+pub(crate) fn positive(field: &str, v: f64) -> Result<(), ConfigError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(ConfigError::invalid(
+            field,
+            v,
+            "must be a finite number > 0",
+        ))
+    }
+}
+
+fn non_negative(field: &str, v: f64) -> Result<(), ConfigError> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        Err(ConfigError::invalid(
+            field,
+            v,
+            "must be a finite number >= 0",
+        ))
+    }
+}
+
+fn finite_pair(field: &str, v: [f64; 2]) -> Result<(), ConfigError> {
+    if v.iter().all(|x| x.is_finite()) {
+        Ok(())
+    } else {
+        Err(ConfigError::invalid(
+            field,
+            format!("[{}, {}]", v[0], v[1]),
+            "must be two finite numbers",
+        ))
+    }
+}
+
+fn in_range_usize(field: &str, v: usize, lo: usize, hi: usize) -> Result<(), ConfigError> {
+    if (lo..=hi).contains(&v) {
+        Ok(())
+    } else {
+        Err(ConfigError::invalid(
+            field,
+            v,
+            format!("must be in {lo}..={hi}"),
+        ))
+    }
+}

@@ -1,0 +1,672 @@
+//! The CoM-search task: one episode of search phases, the agent-independent stop rule, the LoA intersection.
+//!
+//! For each attachment point in turn the agent sets a push heading every control step. A phase
+//! converges when, over the trailing `t_check` seconds, the *measured* rotation of the payload
+//! stayed below `theta_min` while the heading stayed within `heading_tol` of the one in force:
+//! that heading is the line of action (LoA) through the attachment point, on which the centre
+//! of friction lies (the study's stop rule made independent of the agent; see method.md). After
+//! the last phase the CoM estimate is the least-squares intersection of the LoAs.
+
+use std::sync::Arc;
+
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+use serde::{Deserialize, Serialize};
+
+use crate::body::Body;
+use crate::dynamics::{self, PayloadState, Push};
+use crate::error::{finite, ConfigError, SimError};
+use crate::geometry::Vec2;
+use crate::model::{rotate, Model};
+use crate::perturbation::{AttitudeCorrection, ForcePerturbation, WheelSlip};
+use crate::scenario::Scenario;
+use crate::sensing::{Measurement, Mocap, Pose};
+use crate::window::StopWindow;
+
+/// RNG stream ids: one independent ChaCha8 stream per noise source, all from the episode seed,
+/// so that switching one model off leaves the others' draws unchanged.
+pub mod streams {
+    /// The per-episode CoM draw.
+    pub const COM: u64 = 1;
+    /// Physics-side noise (per-episode friction variation).
+    pub const PHYSICS: u64 = 2;
+    /// Motion-capture measurement noise.
+    pub const MOCAP_NOISE: u64 = 3;
+    /// Motion-capture occlusion chain.
+    pub const OCCLUSION: u64 = 4;
+    /// Wheel slip events.
+    pub const SLIP: u64 = 5;
+}
+
+/// The stream `id` of `seed`.
+pub fn stream(seed: u64, id: u64) -> ChaCha8Rng {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(id);
+    rng
+}
+
+/// Number of entries of [`Observation::to_array`].
+pub const OBS_SIZE: usize = 8;
+/// Lower bounds of the observation entries (the values are clipped to them).
+pub const OBS_LOW: [f32; OBS_SIZE] = [
+    -OBS_ROT,
+    -OBS_ROT,
+    -OBS_RATE,
+    -HALF_PI_F32,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+];
+/// Upper bounds of the observation entries.
+pub const OBS_HIGH: [f32; OBS_SIZE] = [OBS_ROT, OBS_ROT, OBS_RATE, HALF_PI_F32, 1.0, 1.0, 1.0, 1.0];
+const OBS_ROT: f32 = 2.0 * std::f32::consts::PI;
+const OBS_RATE: f32 = 2.0 * std::f32::consts::PI;
+const HALF_PI_F32: f32 = std::f32::consts::FRAC_PI_2;
+/// Names of the observation entries, in order.
+pub const OBS_NAMES: [&str; OBS_SIZE] = [
+    "rotation_since_phase_start",
+    "rotation_over_window",
+    "rotation_rate",
+    "heading",
+    "heading_hold_fraction",
+    "phase_fraction",
+    "valid",
+    "phase_time_fraction",
+];
+
+/// What the agent observes after each control step; everything is measured, nothing is true state.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Observation {
+    /// Measured payload rotation since the phase began [rad].
+    pub rotation_since_phase_start: f64,
+    /// Measured rotation over the trailing `t_check` window (since the phase began while the
+    /// window is not yet full) [rad]: what the stop rule looks at.
+    pub rotation_over_window: f64,
+    /// Measured rotation rate over the last control step [rad/s] (0 while occluded).
+    pub rotation_rate: f64,
+    /// The heading in force, from the inward normal, counter-clockwise [rad].
+    pub heading: f64,
+    /// How long the heading has been held (within `heading_tol`), as a fraction of `t_check`,
+    /// capped at 1.
+    pub heading_hold_fraction: f64,
+    /// Index of the current phase over the number of phases, in [0, 1).
+    pub phase_fraction: f64,
+    /// 1 while the payload is tracked, 0 while occluded (the values above are then held).
+    pub valid: bool,
+    /// Time in the current phase over `phase_time_limit`, in [0, 1].
+    pub phase_time_fraction: f64,
+}
+
+impl Observation {
+    /// The observation as float32 values clipped to [`OBS_LOW`], [`OBS_HIGH`], in [`OBS_NAMES`] order.
+    pub fn to_array(&self) -> [f32; OBS_SIZE] {
+        let raw = [
+            self.rotation_since_phase_start,
+            self.rotation_over_window,
+            self.rotation_rate,
+            self.heading,
+            self.heading_hold_fraction,
+            self.phase_fraction,
+            if self.valid { 1.0 } else { 0.0 },
+            self.phase_time_fraction,
+        ];
+        let mut out = [0.0f32; OBS_SIZE];
+        for i in 0..OBS_SIZE {
+            out[i] = (raw[i] as f32).clamp(OBS_LOW[i], OBS_HIGH[i]);
+        }
+        out
+    }
+}
+
+/// A line of action found in one phase, payload frame, from the centroid.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct LineOfAction {
+    /// The attachment point [m].
+    pub point: Vec2,
+    /// Unit direction of the heading in force when the phase ended.
+    pub direction: Vec2,
+    /// The heading, from the inward normal [rad].
+    pub heading: f64,
+    /// Whether the stop rule accepted it (false: the phase hit its time limit).
+    pub converged: bool,
+    /// Simulated time the phase took [s].
+    pub duration: f64,
+}
+
+/// The result of a finished episode.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeResult {
+    /// True CoM, payload frame, from the centroid [m].
+    pub com_true: Vec2,
+    /// Least-squares intersection of the lines; `None` when they are (nearly) parallel.
+    pub com_estimate: Option<Vec2>,
+    /// |estimate − true| [m]; `None` when degenerate.
+    pub error: Option<f64>,
+    /// Error as a percentage of the payload's diameter; `None` when degenerate.
+    pub error_pct: Option<f64>,
+    /// Simulated time of the whole episode, settling included [s].
+    pub elapsed: f64,
+    /// Number of phases the stop rule accepted.
+    pub phases_converged: usize,
+    /// One line per phase.
+    pub lines: Vec<LineOfAction>,
+    /// Whether the error is below `task.success_threshold_pct`.
+    pub success: bool,
+}
+
+/// The reward of one step as named terms; `total = error + time`.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct RewardTerms {
+    /// −error_weight · min(error/diameter, 1), on the final step only (−error_weight when degenerate).
+    pub error: f64,
+    /// −time_weight · simulated seconds of this step (settling included).
+    pub time: f64,
+}
+
+impl RewardTerms {
+    /// Sum of the terms.
+    pub fn total(&self) -> f64 {
+        self.error + self.time
+    }
+}
+
+/// What one control step returns.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepOutcome {
+    /// Observation after the step.
+    pub observation: Observation,
+    /// Reward terms of the step.
+    pub reward: RewardTerms,
+    /// Whether the last phase ended with this step.
+    pub terminated: bool,
+    /// Whether a phase ended with this step (the next step pushes at the next attachment).
+    pub phase_ended: bool,
+}
+
+/// Least-squares intersection of lines (points `p_i`, unit directions `d_i`): minimises
+/// `Σ |(I − d_i d_iᵀ)(x − p_i)|²`. `None` when the normal matrix is (nearly) singular, i.e. the
+/// lines are (nearly) parallel (smallest eigenvalue below 1e-6 of the trace: about 0.1° apart).
+pub fn intersect_lines(lines: &[(Vec2, Vec2)]) -> Option<Vec2> {
+    let (mut a, mut b) = (nalgebra::Matrix2::<f64>::zeros(), Vec2::zeros());
+    for (p, d) in lines {
+        let d = d.normalize();
+        let proj = nalgebra::Matrix2::identity() - d * d.transpose();
+        a += proj;
+        b += proj * p;
+    }
+    let trace = a.trace();
+    let det = a.determinant();
+    let disc = (0.25 * trace * trace - det).max(0.0).sqrt();
+    let smallest = 0.5 * trace - disc;
+    if trace.is_nan() || trace <= 0.0 || smallest < 1e-6 * trace {
+        return None;
+    }
+    a.try_inverse().map(|inv| inv * b)
+}
+
+/// The mutable state of an episode: everything a snapshot must hold.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct State {
+    /// The body's own CoM for this episode, from the centroid [m].
+    body_com: Vec2,
+    /// Per-episode friction factor (physics stream).
+    friction_factor: f64,
+    payload: PayloadState,
+    time: f64,
+    phase: usize,
+    phase_start_time: f64,
+    phase_start_yaw: f64,
+    heading: f64,
+    hold_anchor: f64,
+    hold_start: f64,
+    window: StopWindow,
+    measurement: Measurement,
+    rate: f64,
+    mocap: Mocap,
+    slip: WheelSlip,
+    attitude: AttitudeCorrection,
+    attitude_perturbation: ForcePerturbation,
+    rng_com: ChaCha8Rng,
+    rng_physics: ChaCha8Rng,
+    lines: Vec<LineOfAction>,
+    result: Option<EpisodeResult>,
+}
+
+/// A snapshot: the scenario and the full episode state, RNG streams included.
+#[derive(Serialize, Deserialize)]
+struct Snapshot {
+    version: u32,
+    scenario: Scenario,
+    state: State,
+}
+
+const SNAPSHOT_VERSION: u32 = 1;
+
+/// One CoM-search episode on a model. Deterministic: the same seed, model and actions give the
+/// same trajectory bit for bit.
+#[derive(Debug, Clone)]
+pub struct Episode {
+    model: Arc<Model>,
+    body: Body,
+    state: State,
+}
+
+impl Episode {
+    /// A new episode on `model`, seeded with `seed`, reset and ready to step.
+    pub fn new(model: Arc<Model>, seed: u64) -> Result<Episode, ConfigError> {
+        let state = Self::fresh_state(&model, seed);
+        let body = model.nominal_body.clone();
+        let mut episode = Episode { model, body, state };
+        episode.reset(Some(seed), None)?;
+        Ok(episode)
+    }
+
+    fn fresh_state(model: &Model, seed: u64) -> State {
+        let s = &model.scenario;
+        State {
+            body_com: Vec2::zeros(),
+            friction_factor: 1.0,
+            payload: PayloadState::at_rest(Vec2::zeros(), 0.0),
+            time: 0.0,
+            phase: 0,
+            phase_start_time: 0.0,
+            phase_start_yaw: 0.0,
+            heading: 0.0,
+            hold_anchor: 0.0,
+            hold_start: 0.0,
+            window: StopWindow::new(window_capacity(s)),
+            measurement: Measurement {
+                pose: Pose {
+                    x: 0.0,
+                    y: 0.0,
+                    yaw: 0.0,
+                },
+                valid: true,
+            },
+            rate: 0.0,
+            mocap: Mocap::new(
+                &s.sensing,
+                stream(seed, streams::MOCAP_NOISE),
+                stream(seed, streams::OCCLUSION),
+            ),
+            slip: WheelSlip::new(&s.slip, stream(seed, streams::SLIP)),
+            attitude: AttitudeCorrection::new(&s.attitude),
+            attitude_perturbation: ForcePerturbation::NONE,
+            rng_com: stream(seed, streams::COM),
+            rng_physics: stream(seed, streams::PHYSICS),
+            lines: Vec::new(),
+            result: None,
+        }
+    }
+
+    /// Starts a new episode. `seed` re-seeds every stream (`None` continues them); `com` fixes
+    /// the body's CoM (payload frame, from the centroid [m]) for this episode, overriding
+    /// `task.com_sampling` and `payload.com`.
+    pub fn reset(
+        &mut self,
+        seed: Option<u64>,
+        com: Option<Vec2>,
+    ) -> Result<Observation, ConfigError> {
+        let model = Arc::clone(&self.model);
+        let s = &model.scenario;
+        let mut state = match seed {
+            Some(seed) => Self::fresh_state(&model, seed),
+            None => {
+                let mut st = Self::fresh_state(&model, 0);
+                st.mocap = self.state.mocap.clone();
+                st.slip = self.state.slip.clone();
+                st.rng_com = self.state.rng_com.clone();
+                st.rng_physics = self.state.rng_physics.clone();
+                st
+            }
+        };
+        let (body_com, field) = match com {
+            Some(c) => (c, "com"),
+            None => match &s.task.com_sampling {
+                Some(sampling) => {
+                    // Uniform over the disk: r = R·sqrt(U), angle = 2π·U.
+                    let u: f64 = state.rng_com.random();
+                    let a: f64 = state.rng_com.random();
+                    let r = sampling.radius * u.sqrt();
+                    let (sa, ca) = (std::f64::consts::TAU * a).sin_cos();
+                    (Vec2::new(r * ca, r * sa), "task.com_sampling")
+                }
+                None => (Vec2::new(s.payload.com[0], s.payload.com[1]), "payload.com"),
+            },
+        };
+        if !(body_com.x.is_finite() && body_com.y.is_finite()) {
+            return Err(ConfigError::invalid(
+                field,
+                format!("[{}, {}]", body_com.x, body_com.y),
+                "must be two finite numbers",
+            ));
+        }
+        let mut body = model.body(body_com, field)?;
+        if s.floor.mu_jitter > 0.0 {
+            // Log-normal with unit mean: exp(σ·N − σ²/2).
+            let n: f64 = StandardNormal.sample(&mut state.rng_physics);
+            let sigma = s.floor.mu_jitter;
+            state.friction_factor = (sigma * n - 0.5 * sigma * sigma).exp();
+            body = body.with_friction_scaled(state.friction_factor);
+        }
+        state.body_com = body_com;
+        // The payload starts at rest with its centroid at the world origin.
+        state.payload = PayloadState::at_rest(rotate(body.mass.com, 0.0), 0.0);
+        self.body = body;
+        self.state = state;
+        self.begin_phase(true);
+        Ok(self.observation())
+    }
+
+    fn begin_phase(&mut self, first: bool) {
+        let pose = self.centroid_pose();
+        let st = &mut self.state;
+        if first {
+            st.measurement = st.mocap.reset(pose);
+        }
+        st.phase_start_time = st.time;
+        st.phase_start_yaw = st.measurement.pose.yaw;
+        st.heading = 0.0;
+        st.hold_anchor = 0.0;
+        st.hold_start = st.time;
+        st.window.clear();
+        st.rate = 0.0;
+        st.attitude.reset();
+        st.attitude_perturbation = ForcePerturbation::NONE;
+    }
+
+    /// True pose of the payload frame (centroid), world frame.
+    fn centroid_pose(&self) -> Pose {
+        let p = &self.state.payload;
+        let c = p.position - rotate(self.body.mass.com, p.yaw);
+        Pose {
+            x: c.x,
+            y: c.y,
+            yaw: p.yaw,
+        }
+    }
+
+    /// One control step with the agent's `heading` [rad] from the inward normal at the current
+    /// attachment point, counter-clockwise; clipped to ±π/2. Non-finite headings are refused.
+    pub fn step(&mut self, heading: f64) -> Result<StepOutcome, SimError> {
+        finite("heading", heading)?;
+        if self.state.result.is_some() {
+            return Err(SimError::EpisodeOver);
+        }
+        let model = Arc::clone(&self.model);
+        let s = &model.scenario;
+        let dt = s.timing.dt_control;
+        let heading = heading.clamp(-std::f64::consts::FRAC_PI_2, std::f64::consts::FRAC_PI_2);
+        let tol = s.task.heading_tol_deg.to_radians();
+        {
+            let st = &mut self.state;
+            st.heading = heading;
+            if (heading - st.hold_anchor).abs() > tol {
+                st.hold_anchor = heading;
+                st.hold_start = st.time;
+            }
+        }
+        let slip = self.state.slip.step(dt);
+        let perturbation = slip.then(self.state.attitude_perturbation);
+        let attachment = model.attachments[self.state.phase];
+        let push = Push::Regulated {
+            point: attachment.point - self.body.mass.com,
+            direction: attachment.direction(heading + perturbation.heading_offset),
+            speed: s.pusher.speed,
+            gain: s.pusher.gain * perturbation.force_scale,
+            max_force: model.force_limit * perturbation.force_scale,
+        };
+        let yaw_before = self.state.payload.yaw;
+        let h = model.dt_physics();
+        for _ in 0..model.substeps {
+            dynamics::step(&mut self.state.payload, &self.body, push, h);
+        }
+        let pose = self.centroid_pose();
+        let st = &mut self.state;
+        st.time += dt;
+        let previous_yaw = st.measurement.pose.yaw;
+        st.measurement = st.mocap.measure(pose, dt);
+        st.rate = if st.measurement.valid {
+            (st.measurement.pose.yaw - previous_yaw) / dt
+        } else {
+            0.0
+        };
+        st.attitude_perturbation = st.attitude.step(st.payload.yaw - yaw_before, dt);
+        st.window
+            .push(st.measurement.pose.yaw, heading, st.measurement.valid);
+
+        let mut reward = RewardTerms {
+            error: 0.0,
+            time: -s.reward.time_weight * dt,
+        };
+        let converged = self.converged();
+        let timed_out =
+            self.state.time - self.state.phase_start_time >= s.task.phase_time_limit - 1e-9;
+        let mut phase_ended = false;
+        if converged || timed_out {
+            phase_ended = true;
+            let settle = self.end_phase(converged);
+            reward.time -= s.reward.time_weight * settle;
+            if let Some(result) = &self.state.result {
+                reward.error = -s.reward.error_weight
+                    * result.error.map_or(1.0, |e| (e / model.diameter).min(1.0));
+            }
+        }
+        Ok(StepOutcome {
+            observation: self.observation(),
+            reward,
+            terminated: self.state.result.is_some(),
+            phase_ended,
+        })
+    }
+
+    /// The agent-independent stop rule over the trailing window.
+    fn converged(&self) -> bool {
+        let task = &self.model.scenario.task;
+        let w = &self.state.window;
+        if !w.is_full() || w.valid_fraction() < task.min_valid_fraction {
+            return false;
+        }
+        let (hi, lo) = w.heading_extrema();
+        let tol = task.heading_tol_deg.to_radians();
+        w.yaw_range() < task.theta_min_deg.to_radians()
+            && hi - self.state.heading <= tol
+            && self.state.heading - lo <= tol
+    }
+
+    /// Records the phase's line; settles the payload and re-attaches, or finishes the episode.
+    /// Returns the settling time [s].
+    fn end_phase(&mut self, converged: bool) -> f64 {
+        let model = Arc::clone(&self.model);
+        let attachment = model.attachments[self.state.phase];
+        let st = &mut self.state;
+        st.lines.push(LineOfAction {
+            point: attachment.point,
+            direction: attachment.direction(st.heading),
+            heading: st.heading,
+            converged,
+            duration: st.time - st.phase_start_time,
+        });
+        if st.phase + 1 < model.attachments.len() {
+            let settle = self.settle();
+            self.state.phase += 1;
+            self.begin_phase(false);
+            settle
+        } else {
+            self.finish();
+            0.0
+        }
+    }
+
+    /// Lets the payload slide freely until it is at rest (exact stick makes that finite) or the
+    /// settle limit passes, measuring every control step. Returns the time taken [s].
+    fn settle(&mut self) -> f64 {
+        let model = Arc::clone(&self.model);
+        let dt = model.scenario.timing.dt_control;
+        let h = model.dt_physics();
+        let start = self.state.time;
+        while !self.state.payload.is_at_rest()
+            && self.state.time - start < model.scenario.task.settle_time_limit
+        {
+            for _ in 0..model.substeps {
+                dynamics::step(&mut self.state.payload, &self.body, Push::None, h);
+            }
+            let pose = self.centroid_pose();
+            self.state.time += dt;
+            self.state.measurement = self.state.mocap.measure(pose, dt);
+        }
+        if !self.state.payload.is_at_rest() {
+            // Re-attachment happens with the payload at rest: the robot holds it still.
+            self.state.payload.velocity = Vec2::zeros();
+            self.state.payload.omega = 0.0;
+        }
+        self.state.time - start
+    }
+
+    fn finish(&mut self) {
+        let model = &self.model;
+        let st = &self.state;
+        let com_true = self.body.mass.com;
+        let lines: Vec<(Vec2, Vec2)> = st.lines.iter().map(|l| (l.point, l.direction)).collect();
+        let com_estimate = intersect_lines(&lines);
+        let error = com_estimate.map(|e| (e - com_true).norm());
+        let error_pct = error.map(|e| 100.0 * e / model.diameter);
+        let success = error_pct.is_some_and(|p| p < model.scenario.task.success_threshold_pct);
+        self.state.result = Some(EpisodeResult {
+            com_true,
+            com_estimate,
+            error,
+            error_pct,
+            elapsed: st.time,
+            phases_converged: st.lines.iter().filter(|l| l.converged).count(),
+            lines: st.lines.clone(),
+            success,
+        });
+    }
+
+    /// The current observation.
+    pub fn observation(&self) -> Observation {
+        let st = &self.state;
+        let task = &self.model.scenario.task;
+        let yaw = st.measurement.pose.yaw;
+        let window_start = if st.window.is_full() {
+            st.window.oldest_yaw().unwrap_or(st.phase_start_yaw)
+        } else {
+            st.phase_start_yaw
+        };
+        let phases = self.model.attachments.len() as f64;
+        Observation {
+            rotation_since_phase_start: yaw - st.phase_start_yaw,
+            rotation_over_window: yaw - window_start,
+            rotation_rate: st.rate,
+            heading: st.heading,
+            heading_hold_fraction: ((st.time - st.hold_start) / task.t_check).clamp(0.0, 1.0),
+            phase_fraction: st.phase as f64 / phases,
+            valid: st.measurement.valid,
+            phase_time_fraction: ((st.time - st.phase_start_time) / task.phase_time_limit)
+                .clamp(0.0, 1.0),
+        }
+    }
+
+    /// The result, once the episode has ended.
+    pub fn result(&self) -> Option<&EpisodeResult> {
+        self.state.result.as_ref()
+    }
+
+    /// Whether the episode has ended.
+    pub fn is_done(&self) -> bool {
+        self.state.result.is_some()
+    }
+
+    /// True kinematic state of the payload (world frame, CoM).
+    pub fn payload(&self) -> &PayloadState {
+        &self.state.payload
+    }
+
+    /// The latest measurement.
+    pub fn measurement(&self) -> &Measurement {
+        &self.state.measurement
+    }
+
+    /// The body's physics this episode (mass properties, contact).
+    pub fn body(&self) -> &Body {
+        &self.body
+    }
+
+    /// The model this episode runs.
+    pub fn model(&self) -> &Arc<Model> {
+        &self.model
+    }
+
+    /// Index of the current phase.
+    pub fn phase(&self) -> usize {
+        self.state.phase
+    }
+
+    /// Simulated time since the episode began [s].
+    pub fn time(&self) -> f64 {
+        self.state.time
+    }
+
+    /// The lines found so far.
+    pub fn lines(&self) -> &[LineOfAction] {
+        &self.state.lines
+    }
+
+    /// The full state (scenario included) as JSON; [`Episode::restore`] continues it bit for bit.
+    pub fn snapshot(&self) -> String {
+        let snap = Snapshot {
+            version: SNAPSHOT_VERSION,
+            scenario: self.model.scenario.clone(),
+            state: self.state.clone(),
+        };
+        serde_json::to_string(&snap).expect("episode state always serialises")
+    }
+
+    /// Restores a snapshot made by [`Episode::snapshot`].
+    pub fn restore(text: &str) -> Result<Episode, SimError> {
+        let snap: Snapshot = serde_json::from_str(text).map_err(|e| SimError::Snapshot {
+            message: e.to_string(),
+        })?;
+        if snap.version != SNAPSHOT_VERSION {
+            return Err(SimError::Snapshot {
+                message: format!("version {} (expected {SNAPSHOT_VERSION})", snap.version),
+            });
+        }
+        let model = Model::new(snap.scenario).map_err(|e| SimError::Snapshot {
+            message: e.to_string(),
+        })?;
+        Self::restore_on(Arc::new(model), snap.state)
+    }
+
+    /// Restores a snapshot onto an already-built model of the same scenario (cheaper).
+    pub fn restore_with_model(model: Arc<Model>, text: &str) -> Result<Episode, SimError> {
+        let snap: Snapshot = serde_json::from_str(text).map_err(|e| SimError::Snapshot {
+            message: e.to_string(),
+        })?;
+        if snap.scenario != model.scenario {
+            return Err(SimError::Snapshot {
+                message: "the snapshot's scenario differs from the model's".into(),
+            });
+        }
+        Self::restore_on(model, snap.state)
+    }
+
+    fn restore_on(model: Arc<Model>, state: State) -> Result<Episode, SimError> {
+        let mut body = model
+            .body(state.body_com, "com")
+            .map_err(|e| SimError::Snapshot {
+                message: e.to_string(),
+            })?;
+        if state.friction_factor != 1.0 {
+            body = body.with_friction_scaled(state.friction_factor);
+        }
+        Ok(Episode { model, body, state })
+    }
+}
+
+fn window_capacity(s: &Scenario) -> usize {
+    (s.task.t_check / s.timing.dt_control).round() as usize + 1
+}
