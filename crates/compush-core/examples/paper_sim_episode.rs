@@ -9,10 +9,7 @@ use std::sync::Arc;
 use compush_core::{Episode, Model, Scenario, Vec2};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let args: Vec<f64> = std::env::args()
-        .skip(1)
-        .map(|a| a.parse())
-        .collect::<Result<_, _>>()?;
+    let args: Vec<f64> = std::env::args().skip(1).map(|a| a.parse()).collect::<Result<_, _>>()?;
     let com = match args.as_slice() {
         [x, y] => Vec2::new(x / 1000.0, y / 1000.0),
         [] => Vec2::new(0.02268, -0.01512),
@@ -63,11 +60,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             line.duration
         );
     }
-    println!(
-        "true CoM     ({:7.2}, {:7.2}) mm",
-        result.com_true.x * 1e3,
-        result.com_true.y * 1e3
-    );
+    println!("true CoM     ({:7.2}, {:7.2}) mm", result.com_true.x * 1e3, result.com_true.y * 1e3);
     match (result.com_estimate, result.error, result.error_pct) {
         (Some(e), Some(err), Some(pct)) => {
             println!("estimate     ({:7.2}, {:7.2}) mm", e.x * 1e3, e.y * 1e3);

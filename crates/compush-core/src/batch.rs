@@ -49,15 +49,8 @@ impl Batch {
                 format!("need one seed per episode ({})", models.len()),
             ));
         }
-        let episodes = models
-            .into_iter()
-            .zip(seeds)
-            .map(|(m, s)| Episode::new(m, *s))
-            .collect::<Result<_, _>>()?;
-        Ok(Batch {
-            episodes,
-            parallel_threshold: PARALLEL_THRESHOLD,
-        })
+        let episodes = models.into_iter().zip(seeds).map(|(m, s)| Episode::new(m, *s)).collect::<Result<_, _>>()?;
+        Ok(Batch { episodes, parallel_threshold: PARALLEL_THRESHOLD })
     }
 
     /// `n` episodes of one model, seeds `seed, seed + 1, …`.
@@ -85,9 +78,7 @@ impl Batch {
     /// Episode `i`.
     pub fn episode(&self, i: usize) -> Result<&Episode, SimError> {
         let len = self.episodes.len();
-        self.episodes
-            .get(i)
-            .ok_or(SimError::Index { index: i, len })
+        self.episodes.get(i).ok_or(SimError::Index { index: i, len })
     }
 
     /// All episodes.
@@ -105,10 +96,7 @@ impl Batch {
     ) -> Result<(), BatchError> {
         let len = self.episodes.len();
         check_len("observations", observations.len(), len * OBS_SIZE)?;
-        let episode = self
-            .episodes
-            .get_mut(i)
-            .ok_or(SimError::Index { index: i, len })?;
+        let episode = self.episodes.get_mut(i).ok_or(SimError::Index { index: i, len })?;
         let obs = episode.reset(seed, com)?;
         observations[i * OBS_SIZE..(i + 1) * OBS_SIZE].copy_from_slice(&obs.to_array());
         Ok(())
@@ -140,9 +128,7 @@ impl Batch {
                 .zip(out.reward_time.par_iter_mut())
                 .zip(out.terminated.par_iter_mut())
                 .zip(out.phase_ended.par_iter_mut())
-                .for_each(|(((((((e, h), o), r), re), rt), term), phase)| {
-                    step_one(e, *h, o, r, re, rt, term, phase)
-                });
+                .for_each(|(((((((e, h), o), r), re), rt), term), phase)| step_one(e, *h, o, r, re, rt, term, phase));
         } else {
             self.episodes
                 .iter_mut()
@@ -153,9 +139,7 @@ impl Batch {
                 .zip(out.reward_time.iter_mut())
                 .zip(out.terminated.iter_mut())
                 .zip(out.phase_ended.iter_mut())
-                .for_each(|(((((((e, h), o), r), re), rt), term), phase)| {
-                    step_one(e, *h, o, r, re, rt, term, phase)
-                });
+                .for_each(|(((((((e, h), o), r), re), rt), term), phase)| step_one(e, *h, o, r, re, rt, term, phase));
         }
         Ok(())
     }
@@ -173,12 +157,7 @@ fn step_one(
     phase_ended: &mut bool,
 ) {
     match episode.step(heading) {
-        Ok(StepOutcome {
-            observation,
-            reward: terms,
-            terminated: t,
-            phase_ended: p,
-        }) => {
+        Ok(StepOutcome { observation, reward: terms, terminated: t, phase_ended: p }) => {
             obs.copy_from_slice(&observation.to_array());
             *reward = terms.total();
             *reward_error = terms.error;
@@ -202,11 +181,7 @@ fn check_len(what: &'static str, actual: usize, expected: usize) -> Result<(), S
     if actual == expected {
         Ok(())
     } else {
-        Err(SimError::BufferLength {
-            what,
-            expected,
-            actual,
-        })
+        Err(SimError::BufferLength { what, expected, actual })
     }
 }
 

@@ -6,6 +6,7 @@
 //! that mass, inertia and pressure come from one distribution. The field is positive everywhere
 //! (a linear field goes negative on a disk once the CoM is more than R/4 off the centroid).
 
+use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::error::ConfigError;
@@ -34,6 +35,10 @@ pub enum Contact {
         m_max: f64,
         /// Centre of friction relative to the CoM [m].
         cof: Vec2,
+        /// `Q` of the dissipation `D(ξ) = sqrt(ξᵀ Q ξ)` for the CoM twist ξ (see dynamics.rs).
+        q: Matrix3<f64>,
+        /// `Q⁻¹`: the limit surface is `{w : wᵀ Q⁻¹ w ≤ 1}`.
+        q_inv: Matrix3<f64>,
     },
     /// Support elements with their Coulomb bounds.
     Grid {
@@ -45,7 +50,21 @@ pub enum Contact {
         f_max: f64,
         /// `Σ bounds_i · |points_i|`, the largest friction moment about the CoM [N·m].
         m_max_about_com: f64,
+        /// Centre of friction of the elements relative to the CoM [m].
+        cof: Vec2,
     },
+}
+
+impl Contact {
+    /// The ellipsoid tier's contact: `D(ξ)² = ξᵀ Q ξ = f²·|v_cof|² + m²·ω²` with
+    /// `v_cof = u + ω ẑ × cof` the velocity of the centre of friction (Howe & Cutkosky 1996).
+    pub fn ellipsoid(f_max: f64, m_max: f64, cof: Vec2) -> Contact {
+        let t = Matrix3::new(1.0, 0.0, -cof.y, 0.0, 1.0, cof.x, 0.0, 0.0, 1.0);
+        let a = Matrix3::from_diagonal(&Vector3::new(f_max * f_max, f_max * f_max, m_max * m_max));
+        let q = t.transpose() * a * t;
+        let q_inv = q.try_inverse().unwrap_or_else(Matrix3::zeros);
+        Contact::Ellipsoid { f_max, m_max, cof, q, q_inv }
+    }
 }
 
 /// The payload's physics for one CoM: mass properties, friction contact, centre of friction.
@@ -84,23 +103,14 @@ impl Grids {
         let mu_at = |c: &Cell| mu_at(floor.mu, &floor.mu_field, c.center);
         let integration_mu: Vec<f64> = integration.iter().map(mu_at).collect();
         let support_mu: Vec<f64> = support.iter().map(mu_at).collect();
-        if let Some(bad) = integration_mu
-            .iter()
-            .chain(&support_mu)
-            .find(|m| !(m.is_finite() && **m > 0.0))
-        {
+        if let Some(bad) = integration_mu.iter().chain(&support_mu).find(|m| !(m.is_finite() && **m > 0.0)) {
             return Err(ConfigError::invalid(
                 "floor.mu_field",
                 format!("{:?}", floor.mu_field),
                 format!("gives mu = {bad} somewhere on the shape; mu must stay > 0 over the whole patch"),
             ));
         }
-        Ok(Grids {
-            integration,
-            integration_mu,
-            support,
-            support_mu,
-        })
+        Ok(Grids { integration, integration_mu, support, support_mu })
     }
 }
 
@@ -132,16 +142,11 @@ impl Body {
     /// The same body with every friction bound multiplied by `factor` (> 0).
     pub fn with_friction_scaled(mut self, factor: f64) -> Body {
         match &mut self.contact {
-            Contact::Ellipsoid { f_max, m_max, .. } => {
-                *f_max *= factor;
-                *m_max *= factor;
+            Contact::Ellipsoid { f_max, m_max, cof, .. } => {
+                let scaled = Contact::ellipsoid(*f_max * factor, *m_max * factor, *cof);
+                self.contact = scaled;
             }
-            Contact::Grid {
-                bounds,
-                f_max,
-                m_max_about_com,
-                ..
-            } => {
+            Contact::Grid { bounds, f_max, m_max_about_com, .. } => {
                 bounds.iter_mut().for_each(|b| *b *= factor);
                 *f_max *= factor;
                 *m_max_about_com *= factor;
@@ -169,8 +174,8 @@ impl Body {
             ));
         }
         // Body: maximum-entropy areal density with mean `body_com`.
-        let (density, _) = max_entropy_weights(&grids.integration, body_com)
-            .map_err(|e| field_error(field, body_com, e))?;
+        let (density, _) =
+            max_entropy_weights(&grids.integration, body_com).map_err(|e| field_error(field, body_com, e))?;
         let mut mass = p.mass;
         let mut first = body_com * p.mass;
         for (i, pm) in p.point_masses.iter().enumerate() {
@@ -203,18 +208,11 @@ impl Body {
         // Pressure: the rigid plate carries the whole weight with its centre of pressure at the
         // total CoM; the maximum-entropy field is the least-assuming positive field with that mean.
         let pressure_field = |cells: &[Cell]| {
-            max_entropy_weights(cells, com)
-                .map(|(w, _)| w)
-                .map_err(|e| field_error("payload", com, e))
+            max_entropy_weights(cells, com).map(|(w, _)| w).map_err(|e| field_error("payload", com, e))
         };
         let pressure = pressure_field(&grids.integration)?;
         let (mut sum_bound, mut first_bound) = (0.0, Vec2::zeros());
-        for ((c, w), mu) in grids
-            .integration
-            .iter()
-            .zip(&pressure)
-            .zip(&grids.integration_mu)
-        {
+        for ((c, w), mu) in grids.integration.iter().zip(&pressure).zip(&grids.integration_mu) {
             let b = mu * w * weight;
             sum_bound += b;
             first_bound += c.center * b;
@@ -230,36 +228,20 @@ impl Body {
                     .zip(&grids.integration_mu)
                     .map(|((c, w), mu)| mu * w * weight * (c.center - cof).norm())
                     .sum();
-                Contact::Ellipsoid {
-                    f_max: sum_bound,
-                    m_max,
-                    cof: cof - com,
-                }
+                Contact::ellipsoid(sum_bound, m_max, cof - com)
             }
             FrictionTier::Grid => {
                 // The support grid gets its own field so that its discrete centre of pressure is
                 // the CoM exactly.
                 let pressure = pressure_field(&grids.support)?;
                 let points: Vec<Vec2> = grids.support.iter().map(|c| c.center - com).collect();
-                let bounds: Vec<f64> = pressure
-                    .iter()
-                    .zip(&grids.support_mu)
-                    .map(|(w, mu)| mu * w * weight)
-                    .collect();
-                let f_max = bounds.iter().sum();
+                let bounds: Vec<f64> = pressure.iter().zip(&grids.support_mu).map(|(w, mu)| mu * w * weight).collect();
+                let f_max: f64 = bounds.iter().sum();
                 let m_max_about_com = points.iter().zip(&bounds).map(|(r, b)| b * r.norm()).sum();
-                Contact::Grid {
-                    points,
-                    bounds,
-                    f_max,
-                    m_max_about_com,
-                }
+                let cof = points.iter().zip(&bounds).map(|(r, b)| r * *b).sum::<Vec2>() / f_max;
+                Contact::Grid { points, bounds, f_max, m_max_about_com, cof }
             }
         };
-        Ok(Body {
-            mass: mass_props,
-            cof,
-            contact,
-        })
+        Ok(Body { mass: mass_props, cof, contact })
     }
 }

@@ -30,16 +30,8 @@ pub enum ConfigError {
 
 impl ConfigError {
     /// Shorthand for [`ConfigError::Invalid`].
-    pub fn invalid(
-        field: impl Into<String>,
-        value: impl fmt::Display,
-        reason: impl Into<String>,
-    ) -> Self {
-        ConfigError::Invalid {
-            field: field.into(),
-            value: value.to_string(),
-            reason: reason.into(),
-        }
+    pub fn invalid(field: impl Into<String>, value: impl fmt::Display, reason: impl Into<String>) -> Self {
+        ConfigError::Invalid { field: field.into(), value: value.to_string(), reason: reason.into() }
     }
 
     /// The field this error is about, when it is about one.
@@ -55,26 +47,14 @@ impl fmt::Display for ConfigError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             ConfigError::Parse { message } => write!(f, "scenario JSON: {message}"),
-            ConfigError::Invalid {
-                field,
-                value,
-                reason,
-            } if value.is_empty() => {
+            ConfigError::Invalid { field, value, reason } if value.is_empty() => {
                 write!(f, "scenario field `{field}`: {reason}")
             }
-            ConfigError::Invalid {
-                field,
-                value,
-                reason,
-            } => {
+            ConfigError::Invalid { field, value, reason } => {
                 write!(f, "scenario field `{field}` = {value}: {reason}")
             }
             ConfigError::UnknownPreset { name, known } => {
-                write!(
-                    f,
-                    "unknown scenario preset {name:?}; known presets: {}",
-                    known.join(", ")
-                )
+                write!(f, "unknown scenario preset {name:?}; known presets: {}", known.join(", "))
             }
         }
     }
@@ -134,11 +114,7 @@ impl fmt::Display for SimError {
                 write!(f, "{what} = {value} is outside {range}")
             }
             SimError::EpisodeOver => write!(f, "the episode has ended: call reset() before step()"),
-            SimError::BufferLength {
-                what,
-                expected,
-                actual,
-            } => {
+            SimError::BufferLength { what, expected, actual } => {
                 write!(f, "{what} has length {actual}, expected {expected}")
             }
             SimError::Snapshot { message } => write!(f, "snapshot does not decode: {message}"),

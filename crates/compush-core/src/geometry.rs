@@ -80,18 +80,14 @@ impl fmt::Display for GeometryError {
                 write!(f, "polygon area is below {MIN_AREA:e} m^2")
             }
             GeometryError::SelfIntersecting { edge_a, edge_b } => {
-                write!(
-                    f,
-                    "polygon is not simple: edges {edge_a} and {edge_b} intersect or overlap"
-                )
+                write!(f, "polygon is not simple: edges {edge_a} and {edge_b} intersect or overlap")
             }
             GeometryError::NonPositiveRadius { radius } => {
                 write!(f, "size must be finite and positive, got {radius} m")
             }
-            GeometryError::TargetOutsideHull => write!(
-                f,
-                "maximum-entropy target is not strictly inside the convex hull of the cell centres"
-            ),
+            GeometryError::TargetOutsideHull => {
+                write!(f, "maximum-entropy target is not strictly inside the convex hull of the cell centres")
+            }
         }
     }
 }
@@ -134,11 +130,7 @@ fn loop_moments(vertices: &[Vec2], origin: Vec2) -> (f64, Vec2, f64) {
 fn point_segment_distance(p: Vec2, a: Vec2, b: Vec2) -> f64 {
     let e = b - a;
     let len2 = e.norm_squared();
-    let t = if len2 > 0.0 {
-        ((p - a).dot(&e) / len2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
+    let t = if len2 > 0.0 { ((p - a).dot(&e) / len2).clamp(0.0, 1.0) } else { 0.0 };
     (p - (a + e * t)).norm()
 }
 
@@ -155,9 +147,7 @@ fn segments_touch(p1: Vec2, p2: Vec2, q1: Vec2, q2: Vec2) -> bool {
     let d2 = orient(q1, q2, p2);
     let d3 = orient(p1, p2, q1);
     let d4 = orient(p1, p2, q2);
-    if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0))
-        && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0))
-    {
+    if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0)) && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0)) {
         return true;
     }
     (d1 == 0.0 && on_segment(q1, q2, p1))
@@ -208,10 +198,7 @@ impl Polygon {
         if n < 3 {
             return Err(GeometryError::TooFewVertices { count: n });
         }
-        if let Some(index) = vertices
-            .iter()
-            .position(|v| !(v.x.is_finite() && v.y.is_finite()))
-        {
+        if let Some(index) = vertices.iter().position(|v| !(v.x.is_finite() && v.y.is_finite())) {
             return Err(GeometryError::NonFiniteVertex { index });
         }
         if let Some(index) = (0..n).find(|&i| vertices[i] == vertices[(i + n - 1) % n]) {
@@ -244,10 +231,7 @@ impl Polygon {
             let w = c - b;
             if cross(u, w).abs() <= 1e-12 * u.norm() * w.norm() && u.dot(&w) < 0.0 {
                 let (lo, hi) = (k, (k + 1) % n);
-                return Err(GeometryError::SelfIntersecting {
-                    edge_a: lo.min(hi),
-                    edge_b: lo.max(hi),
-                });
+                return Err(GeometryError::SelfIntersecting { edge_a: lo.min(hi), edge_b: lo.max(hi) });
             }
         }
         for i in 0..n {
@@ -259,10 +243,7 @@ impl Polygon {
                 let (p1, p2) = edge(i);
                 let (q1, q2) = edge(j);
                 if segments_touch(p1, p2, q1, q2) {
-                    return Err(GeometryError::SelfIntersecting {
-                        edge_a: i,
-                        edge_b: j,
-                    });
+                    return Err(GeometryError::SelfIntersecting { edge_a: i, edge_b: j });
                 }
             }
         }
@@ -338,9 +319,7 @@ impl Polygon {
 
     /// A copy moved by `d` \[m\].
     pub fn translated(&self, d: Vec2) -> Polygon {
-        Polygon {
-            vertices: self.vertices.iter().map(|v| v + d).collect(),
-        }
+        Polygon { vertices: self.vertices.iter().map(|v| v + d).collect() }
     }
 
     /// Axis-aligned bounding box as (min corner, max corner) \[m\].
@@ -384,7 +363,7 @@ impl Polygon {
             let t = cross(a, e) / denom;
             let s = cross(a, dir) / denom;
             let on_edge = (-VERTEX_TOL..=1.0 + VERTEX_TOL).contains(&s);
-            if t >= 0.0 && on_edge && best.map_or(true, |(bt, _, _)| t > bt) {
+            if t >= 0.0 && on_edge && best.is_none_or(|(bt, _, _)| t > bt) {
                 best = Some((t, k, s));
             }
         }
@@ -438,13 +417,8 @@ impl Shape {
             }
         }
         let (hw, hh) = (width / 2.0, height / 2.0);
-        Polygon::new(vec![
-            Vec2::new(-hw, -hh),
-            Vec2::new(hw, -hh),
-            Vec2::new(hw, hh),
-            Vec2::new(-hw, hh),
-        ])
-        .map(Shape::Polygon)
+        Polygon::new(vec![Vec2::new(-hw, -hh), Vec2::new(hw, -hh), Vec2::new(hw, hh), Vec2::new(-hw, hh)])
+            .map(Shape::Polygon)
     }
 
     /// A polygon face from `vertices` \[m\], validated as in [`Polygon::new`]
@@ -641,11 +615,7 @@ pub fn support_grid(shape: &Shape, cells_across: usize) -> Vec<Cell> {
             let offset = first / area;
             // Parallel-axis theorem: J_c = J_sq − A |c − sq|².
             let second_moment = (second - area * offset.norm_squared()).max(0.0);
-            cells.push(Cell {
-                center: sq + offset,
-                area,
-                second_moment,
-            });
+            cells.push(Cell { center: sq + offset, area, second_moment });
         }
     }
     cells
@@ -663,11 +633,8 @@ fn convex_hull(points: &[Vec2]) -> Vec<Vec2> {
     let mut hull: Vec<Vec2> = Vec::with_capacity(2 * pts.len());
     for pass in 0..2 {
         let start = hull.len();
-        let iter: Box<dyn Iterator<Item = &Vec2>> = if pass == 0 {
-            Box::new(pts.iter())
-        } else {
-            Box::new(pts.iter().rev())
-        };
+        let iter: Box<dyn Iterator<Item = &Vec2>> =
+            if pass == 0 { Box::new(pts.iter()) } else { Box::new(pts.iter().rev()) };
         for &p in iter {
             while hull.len() >= start + 2 {
                 let a = hull[hull.len() - 2];
@@ -689,18 +656,10 @@ fn convex_hull(points: &[Vec2]) -> Vec<Vec2> {
 /// Log-partition value f(λ) = log Σ A_i exp(λ·d_i), the weights w_i, the
 /// gradient Σ w_i d_i \[m\] and the covariance Hessian \[m²\], with the
 /// log-sum-exp shift for overflow safety.
-fn dual_eval(
-    areas: &[f64],
-    d: &[Vec2],
-    lambda: Vec2,
-) -> (f64, Vec<f64>, Vec2, nalgebra::Matrix2<f64>) {
+fn dual_eval(areas: &[f64], d: &[Vec2], lambda: Vec2) -> (f64, Vec<f64>, Vec2, nalgebra::Matrix2<f64>) {
     let e: Vec<f64> = d.iter().map(|di| lambda.dot(di)).collect();
     let m = e.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let mut w: Vec<f64> = areas
-        .iter()
-        .zip(&e)
-        .map(|(a, ei)| a * (ei - m).exp())
-        .collect();
+    let mut w: Vec<f64> = areas.iter().zip(&e).map(|(a, ei)| a * (ei - m).exp()).collect();
     let z: f64 = w.iter().sum();
     for wi in &mut w {
         *wi /= z;
@@ -737,10 +696,7 @@ fn dual_eval(
 /// inside the convex hull of the (positive-area) centres, or so close to the
 /// hull's edge that Newton does not converge within 200 iterations or
 /// |λ|·extent exceeds 1e6.
-pub fn max_entropy_weights(
-    cells: &[Cell],
-    target: Vec2,
-) -> Result<(Vec<f64>, Vec2), GeometryError> {
+pub fn max_entropy_weights(cells: &[Cell], target: Vec2) -> Result<(Vec<f64>, Vec2), GeometryError> {
     const MAX_ITER: usize = 200;
     const MAX_LAMBDA_SCALED: f64 = 1e6;
 
@@ -851,26 +807,12 @@ mod tests {
 
     /// 2 × 2 L: the unit square at the top right is missing.
     fn l_shape() -> Vec<Vec2> {
-        vec![
-            v(0.0, 0.0),
-            v(2.0, 0.0),
-            v(2.0, 1.0),
-            v(1.0, 1.0),
-            v(1.0, 2.0),
-            v(0.0, 2.0),
-        ]
+        vec![v(0.0, 0.0), v(2.0, 0.0), v(2.0, 1.0), v(1.0, 1.0), v(1.0, 2.0), v(0.0, 2.0)]
     }
 
     /// Thin-armed L whose centroid (9.5/7, 9.5/7) lies outside it, in the notch.
     fn long_l() -> Vec<Vec2> {
-        vec![
-            v(0.0, 0.0),
-            v(4.0, 0.0),
-            v(4.0, 1.0),
-            v(1.0, 1.0),
-            v(1.0, 4.0),
-            v(0.0, 4.0),
-        ]
+        vec![v(0.0, 0.0), v(4.0, 0.0), v(4.0, 1.0), v(1.0, 1.0), v(1.0, 4.0), v(0.0, 4.0)]
     }
 
     #[test]
@@ -879,16 +821,8 @@ mod tests {
         assert!(close(p.area(), 1.0, 1e-15));
         assert!((p.centroid() - v(0.5, 0.5)).norm() < 1e-15);
         // About the centroid: m (w² + h²)/12 = 1/6; about a corner add |c|² A = 1/2.
-        assert!(close(
-            p.polar_second_moment_about(v(0.5, 0.5)),
-            1.0 / 6.0,
-            1e-15
-        ));
-        assert!(close(
-            p.polar_second_moment_about(v(0.0, 0.0)),
-            2.0 / 3.0,
-            1e-15
-        ));
+        assert!(close(p.polar_second_moment_about(v(0.5, 0.5)), 1.0 / 6.0, 1e-15));
+        assert!(close(p.polar_second_moment_about(v(0.0, 0.0)), 2.0 / 3.0, 1e-15));
         assert!(close(p.diameter(), 2f64.sqrt(), 1e-15));
         assert_eq!(p.bounding_box(), (v(0.0, 0.0), v(1.0, 1.0)));
         assert!(close(p.distance_to_boundary(v(0.5, 0.5)), 0.5, 1e-15));
@@ -899,9 +833,7 @@ mod tests {
     fn rectangle_moments() {
         let (w, h) = (3.0, 2.0);
         let s = Shape::rectangle(w, h).unwrap();
-        let Shape::Polygon(p) = &s else {
-            panic!("rectangle should be a polygon")
-        };
+        let Shape::Polygon(p) = &s else { panic!("rectangle should be a polygon") };
         assert!(close(s.area(), w * h, 1e-14));
         assert!(p.centroid().norm() < 1e-15);
         let j = p.polar_second_moment_about(Vec2::zeros());
@@ -910,10 +842,7 @@ mod tests {
         let q = p.translated(v(10.0, -7.0));
         assert!(close(q.polar_second_moment_about(q.centroid()), 6.5, 1e-10));
         assert!(close(s.diameter(), 13f64.sqrt(), 1e-15));
-        assert_eq!(
-            Shape::rectangle(0.0, 1.0),
-            Err(GeometryError::NonPositiveRadius { radius: 0.0 })
-        );
+        assert_eq!(Shape::rectangle(0.0, 1.0), Err(GeometryError::NonPositiveRadius { radius: 0.0 }));
     }
 
     #[test]
@@ -922,11 +851,7 @@ mod tests {
         assert!(close(p.area(), 6.0, 1e-14));
         assert!((p.centroid() - v(4.0 / 3.0, 1.0)).norm() < 1e-15);
         // Polar moment about the centroid: A (a² + b² + c²) / 36 = 6·50/36.
-        assert!(close(
-            p.polar_second_moment_about(p.centroid()),
-            25.0 / 3.0,
-            1e-13
-        ));
+        assert!(close(p.polar_second_moment_about(p.centroid()), 25.0 / 3.0, 1e-13));
     }
 
     #[test]
@@ -938,49 +863,25 @@ mod tests {
         let (signed, _, _) = loop_moments(p.vertices(), Vec2::zeros());
         assert!(signed > 0.0);
         assert_eq!(p.vertices()[0], cw[0]);
-        assert_eq!(
-            p.vertices(),
-            &[v(0.0, 1.0), v(0.0, 0.0), v(1.0, 0.0), v(1.0, 1.0)]
-        );
+        assert_eq!(p.vertices(), &[v(0.0, 1.0), v(0.0, 0.0), v(1.0, 0.0), v(1.0, 1.0)]);
     }
 
     #[test]
     fn invalid_polygons_are_rejected() {
         let bowtie = vec![v(0.0, 0.0), v(1.0, 1.0), v(1.0, 0.0), v(0.0, 1.0)];
-        assert_eq!(
-            Polygon::new(bowtie),
-            Err(GeometryError::SelfIntersecting {
-                edge_a: 0,
-                edge_b: 2
-            })
-        );
+        assert_eq!(Polygon::new(bowtie), Err(GeometryError::SelfIntersecting { edge_a: 0, edge_b: 2 }));
         let dup = vec![v(0.0, 0.0), v(1.0, 0.0), v(1.0, 0.0), v(0.0, 1.0)];
-        assert_eq!(
-            Polygon::new(dup),
-            Err(GeometryError::DuplicateVertex { index: 2 })
-        );
+        assert_eq!(Polygon::new(dup), Err(GeometryError::DuplicateVertex { index: 2 }));
         let wrap_dup = vec![v(0.0, 0.0), v(1.0, 0.0), v(0.0, 1.0), v(0.0, 0.0)];
-        assert_eq!(
-            Polygon::new(wrap_dup),
-            Err(GeometryError::DuplicateVertex { index: 0 })
-        );
-        assert_eq!(
-            Polygon::new(vec![v(0.0, 0.0), v(1.0, 0.0)]),
-            Err(GeometryError::TooFewVertices { count: 2 })
-        );
+        assert_eq!(Polygon::new(wrap_dup), Err(GeometryError::DuplicateVertex { index: 0 }));
+        assert_eq!(Polygon::new(vec![v(0.0, 0.0), v(1.0, 0.0)]), Err(GeometryError::TooFewVertices { count: 2 }));
         let nan = vec![v(0.0, 0.0), v(f64::NAN, 0.0), v(0.0, 1.0)];
-        assert_eq!(
-            Polygon::new(nan),
-            Err(GeometryError::NonFiniteVertex { index: 1 })
-        );
+        assert_eq!(Polygon::new(nan), Err(GeometryError::NonFiniteVertex { index: 1 }));
         let tiny = vec![v(0.0, 0.0), v(1e-7, 0.0), v(0.0, 1e-7)];
         assert_eq!(Polygon::new(tiny), Err(GeometryError::ZeroArea));
         // All collinear: folds back on itself.
         let flat = vec![v(0.0, 0.0), v(1.0, 0.0), v(2.0, 0.0)];
-        assert!(matches!(
-            Polygon::new(flat),
-            Err(GeometryError::SelfIntersecting { .. })
-        ));
+        assert!(matches!(Polygon::new(flat), Err(GeometryError::SelfIntersecting { .. })));
         // Two squares joined by a 1e-3 m wedge at (1, 1): simple, accepted.
         let near_pinch = vec![
             v(0.0, 0.0),
@@ -1004,14 +905,8 @@ mod tests {
             v(1.0, 1.0),
             v(0.0, 1.0),
         ];
-        assert!(matches!(
-            Polygon::new(pinch),
-            Err(GeometryError::SelfIntersecting { .. })
-        ));
-        assert_eq!(
-            Shape::disk(-1.0),
-            Err(GeometryError::NonPositiveRadius { radius: -1.0 })
-        );
+        assert!(matches!(Polygon::new(pinch), Err(GeometryError::SelfIntersecting { .. })));
+        assert_eq!(Shape::disk(-1.0), Err(GeometryError::NonPositiveRadius { radius: -1.0 }));
         assert!(Shape::disk(f64::NAN).is_err());
         let msg = GeometryError::NonPositiveRadius { radius: -2.5 }.to_string();
         assert!(msg.contains("-2.5"), "{msg}");
@@ -1025,11 +920,7 @@ mod tests {
         assert!(close(p.area(), 3.0, 1e-15));
         assert!((p.centroid() - v(5.0 / 6.0, 5.0 / 6.0)).norm() < 1e-15);
         // Three unit squares: 3·(1/6) + (0.5 + 2.5 + 2.5) about the origin.
-        assert!(close(
-            p.polar_second_moment_about(Vec2::zeros()),
-            6.0,
-            1e-14
-        ));
+        assert!(close(p.polar_second_moment_about(Vec2::zeros()), 6.0, 1e-14));
         assert!(!p.contains(v(1.5, 1.5)), "point in the notch");
         assert!(p.contains(v(0.5, 0.5)));
         assert!(p.contains(v(1.5, 0.5)));
@@ -1043,9 +934,7 @@ mod tests {
     #[test]
     fn shape_polygon_is_recentred() {
         let s = Shape::polygon(l_shape()).unwrap();
-        let Shape::Polygon(p) = &s else {
-            panic!("expected polygon")
-        };
+        let Shape::Polygon(p) = &s else { panic!("expected polygon") };
         assert!(p.centroid().norm() < 1e-15);
         assert!(close(s.area(), 3.0, 1e-15));
         assert!((p.vertices()[0] - v(-5.0 / 6.0, -5.0 / 6.0)).norm() < 1e-15);
@@ -1081,18 +970,12 @@ mod tests {
         assert!(((total - exact) / exact).abs() < 1e-9, "area {total}");
         let mean: Vec2 = cells.iter().map(|c| c.center * c.area).sum::<Vec2>() / total;
         assert!(mean.norm() < 1e-12, "centroid {mean:?}");
-        let j: f64 = cells
-            .iter()
-            .map(|c| c.area * c.center.norm_squared() + c.second_moment)
-            .sum();
+        let j: f64 = cells.iter().map(|c| c.area * c.center.norm_squared() + c.second_moment).sum();
         let j_disk = PI * r.powi(4) / 2.0;
         assert!(((j - j_disk) / j_disk).abs() < 1e-4, "J {j} vs {j_disk}");
         // Interior cells are full squares with J = s⁴/6.
         let side = s.outline().bounding_box().1.x * 2.0 / 16.0;
-        let full = cells
-            .iter()
-            .filter(|c| close(c.area, side * side, 1e-15))
-            .count();
+        let full = cells.iter().filter(|c| close(c.area, side * side, 1e-15)).count();
         assert!(full > 100);
         for c in &cells {
             assert!(c.area > 0.0 && c.second_moment >= 0.0);
@@ -1113,19 +996,14 @@ mod tests {
     #[test]
     fn l_shape_support_grid_is_exact() {
         let s = Shape::polygon(l_shape()).unwrap();
-        let Shape::Polygon(p) = &s else {
-            panic!("expected polygon")
-        };
+        let Shape::Polygon(p) = &s else { panic!("expected polygon") };
         for n in [1, 2, 3, 7, 16] {
             let cells = support_grid(&s, n);
             let total: f64 = cells.iter().map(|c| c.area).sum();
             assert!(close(total, 3.0, 1e-12), "n={n}: area {total}");
             let mean: Vec2 = cells.iter().map(|c| c.center * c.area).sum::<Vec2>() / total;
             assert!(mean.norm() < 1e-12, "n={n}: centroid {mean:?}");
-            let j: f64 = cells
-                .iter()
-                .map(|c| c.area * c.center.norm_squared() + c.second_moment)
-                .sum();
+            let j: f64 = cells.iter().map(|c| c.area * c.center.norm_squared() + c.second_moment).sum();
             let j_exact = p.polar_second_moment_about(Vec2::zeros());
             assert!(close(j, j_exact, 1e-12), "n={n}: J {j} vs {j_exact}");
         }
@@ -1228,23 +1106,11 @@ mod tests {
     #[test]
     fn max_entropy_rejects_outside_targets() {
         let cells = disk_cells();
-        assert_eq!(
-            max_entropy_weights(&cells, v(0.1, 0.0)),
-            Err(GeometryError::TargetOutsideHull)
-        );
+        assert_eq!(max_entropy_weights(&cells, v(0.1, 0.0)), Err(GeometryError::TargetOutsideHull));
         // Inside the disk but outside the hull of the cell centres.
-        assert_eq!(
-            max_entropy_weights(&cells, v(0.0859, 0.0)),
-            Err(GeometryError::TargetOutsideHull)
-        );
-        assert_eq!(
-            max_entropy_weights(&cells, v(f64::NAN, 0.0)),
-            Err(GeometryError::TargetOutsideHull)
-        );
-        assert_eq!(
-            max_entropy_weights(&[], Vec2::zeros()),
-            Err(GeometryError::TargetOutsideHull)
-        );
+        assert_eq!(max_entropy_weights(&cells, v(0.0859, 0.0)), Err(GeometryError::TargetOutsideHull));
+        assert_eq!(max_entropy_weights(&cells, v(f64::NAN, 0.0)), Err(GeometryError::TargetOutsideHull));
+        assert_eq!(max_entropy_weights(&[], Vec2::zeros()), Err(GeometryError::TargetOutsideHull));
         // Near the hull edge but inside still converges.
         let (w, _) = max_entropy_weights(&cells, v(0.07, 0.0)).unwrap();
         let mean: Vec2 = w.iter().zip(&cells).map(|(wi, c)| c.center * *wi).sum();

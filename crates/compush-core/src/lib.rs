@@ -35,6 +35,5 @@ pub use model::Model;
 pub use scenario::Scenario;
 pub use sim::{SimState, Simulator};
 pub use task::{
-    Episode, EpisodeResult, LineOfAction, Observation, RewardTerms, StepOutcome, OBS_HIGH, OBS_LOW,
-    OBS_NAMES, OBS_SIZE,
+    Episode, EpisodeResult, LineOfAction, Observation, RewardTerms, StepOutcome, OBS_HIGH, OBS_LOW, OBS_NAMES, OBS_SIZE,
 };

@@ -68,19 +68,13 @@ impl Model {
                     "no boundary point of the shape lies in that direction",
                 )
             })?;
-            attachments.push(Attachment {
-                angle,
-                point,
-                inward_normal,
-            });
+            attachments.push(Attachment { angle, point, inward_normal });
         }
         let com = Vec2::new(scenario.payload.com[0], scenario.payload.com[1]);
         let nominal_body = Body::new(&scenario, &shape, &grids, com, "payload.com")?;
         if let Some(s) = &scenario.task.com_sampling {
             // Every draw must be a valid CoM: the whole sampling disk inside the shape.
-            if shape.distance_to_boundary(Vec2::zeros()) <= s.radius
-                || !shape.contains(Vec2::zeros())
-            {
+            if shape.distance_to_boundary(Vec2::zeros()) <= s.radius || !shape.contains(Vec2::zeros()) {
                 return Err(ConfigError::invalid(
                     "task.com_sampling.radius",
                     s.radius,
@@ -95,16 +89,7 @@ impl Model {
             scenario.floor.gravity,
         ));
         let diameter = shape.diameter();
-        Ok(Model {
-            scenario,
-            shape,
-            grids,
-            attachments,
-            substeps,
-            force_limit,
-            diameter,
-            nominal_body,
-        })
+        Ok(Model { scenario, shape, grids, attachments, substeps, force_limit, diameter, nominal_body })
     }
 
     /// Validates and builds from JSON text.

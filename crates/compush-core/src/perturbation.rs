@@ -17,10 +17,7 @@ pub struct ForcePerturbation {
 
 impl ForcePerturbation {
     /// No perturbation: scale 1, offset 0.
-    pub const NONE: Self = Self {
-        force_scale: 1.0,
-        heading_offset: 0.0,
-    };
+    pub const NONE: Self = Self { force_scale: 1.0, heading_offset: 0.0 };
 
     /// Composition of two perturbations acting together: scales multiply, offsets add.
     #[must_use]
@@ -35,10 +32,7 @@ impl ForcePerturbation {
     /// by `heading_offset` counter-clockwise. Returns the delivered force [N].
     pub fn apply(self, fx: f64, fy: f64) -> (f64, f64) {
         let (s, c) = self.heading_offset.sin_cos();
-        (
-            self.force_scale * (c * fx - s * fy),
-            self.force_scale * (s * fx + c * fy),
-        )
+        (self.force_scale * (c * fx - s * fy), self.force_scale * (s * fx + c * fy))
     }
 }
 
@@ -72,12 +66,7 @@ pub struct SlipConfig {
 
 impl Default for SlipConfig {
     fn default() -> Self {
-        Self {
-            rate: 0.0,
-            mean_duration: 0.2,
-            force_loss: 0.5,
-            heading_error_deg: 5.0,
-        }
+        Self { rate: 0.0, mean_duration: 0.2, force_loss: 0.5, heading_error_deg: 5.0 }
     }
 }
 
@@ -87,10 +76,7 @@ impl SlipConfig {
         non_negative("rate", self.rate, "1/s")?;
         positive("mean_duration", self.mean_duration, "s")?;
         if !(0.0..=1.0).contains(&self.force_loss) {
-            return Err((
-                "force_loss".into(),
-                format!("got {}, allowed range is [0, 1]", self.force_loss),
-            ));
+            return Err(("force_loss".into(), format!("got {}, allowed range is [0, 1]", self.force_loss)));
         }
         non_negative("heading_error_deg", self.heading_error_deg, "deg")
     }
@@ -176,10 +162,7 @@ impl WheelSlip {
             } else {
                 0.0
             };
-            self.current = ForcePerturbation {
-                force_scale: 1.0 - self.force_loss,
-                heading_offset: heading,
-            };
+            self.current = ForcePerturbation { force_scale: 1.0 - self.force_loss, heading_offset: heading };
             // The starting step is perturbed whatever the drawn length (rounding up to whole steps).
             self.remaining -= dt;
             return self.current;
@@ -213,14 +196,7 @@ pub struct AttitudeConfig {
 
 impl Default for AttitudeConfig {
     fn default() -> Self {
-        Self {
-            enabled: false,
-            linear_threshold_deg: 5.0,
-            gain_a: 1.5,
-            gain_b: 1.1,
-            gain_c: 26.0,
-            max_rate_deg: 180.0,
-        }
+        Self { enabled: false, linear_threshold_deg: 5.0, gain_a: 1.5, gain_b: 1.1, gain_c: 26.0, max_rate_deg: 180.0 }
     }
 }
 
@@ -231,16 +207,10 @@ impl AttitudeConfig {
         non_negative("linear_threshold_deg", self.linear_threshold_deg, "deg")?;
         positive("gain_a", self.gain_a, "deg/s")?;
         if !(self.gain_b.is_finite() && self.gain_b >= 1.0) {
-            return Err((
-                "gain_b".into(),
-                format!("got {}, allowed range is finite and >= 1", self.gain_b),
-            ));
+            return Err(("gain_b".into(), format!("got {}, allowed range is finite and >= 1", self.gain_b)));
         }
         if !self.gain_c.is_finite() {
-            return Err((
-                "gain_c".into(),
-                format!("got {} deg, allowed range is finite", self.gain_c),
-            ));
+            return Err(("gain_c".into(), format!("got {} deg, allowed range is finite", self.gain_c)));
         }
         positive("max_rate_deg", self.max_rate_deg, "deg/s")
     }
@@ -248,11 +218,7 @@ impl AttitudeConfig {
     /// Corrective yaw rate [deg/s] for an error `e_deg` [deg] (Eq. 3/5), signed like the error.
     fn rate_deg(&self, e_deg: f64) -> f64 {
         let mag = e_deg.abs();
-        let u = if mag <= self.linear_threshold_deg {
-            mag
-        } else {
-            self.gain_a * self.gain_b.powf(mag + self.gain_c)
-        };
+        let u = if mag <= self.linear_threshold_deg { mag } else { self.gain_a * self.gain_b.powf(mag + self.gain_c) };
         u.min(self.max_rate_deg).copysign(e_deg)
     }
 }
@@ -271,10 +237,7 @@ pub struct AttitudeCorrection {
 impl AttitudeCorrection {
     /// Builds the model, aligned (error 0). Never panics on an unvalidated config.
     pub fn new(config: &AttitudeConfig) -> Self {
-        Self {
-            error: 0.0,
-            config: config.clone(),
-        }
+        Self { error: 0.0, config: config.clone() }
     }
 
     /// Aligned (error 0), as at attachment.
@@ -309,10 +272,7 @@ impl AttitudeCorrection {
         } else {
             self.error = 0.0;
         }
-        ForcePerturbation {
-            force_scale: 1.0,
-            heading_offset: -self.error,
-        }
+        ForcePerturbation { force_scale: 1.0, heading_offset: -self.error }
     }
 }
 
@@ -331,10 +291,7 @@ fn non_negative(field: &str, value: f64, unit: &str) -> Result<(), (String, Stri
     if value.is_finite() && value >= 0.0 {
         Ok(())
     } else {
-        Err((
-            field.into(),
-            format!("got {value} {unit}, allowed range is finite and >= 0 {unit}"),
-        ))
+        Err((field.into(), format!("got {value} {unit}, allowed range is finite and >= 0 {unit}")))
     }
 }
 
@@ -342,10 +299,7 @@ fn positive(field: &str, value: f64, unit: &str) -> Result<(), (String, String)>
     if value.is_finite() && value > 0.0 {
         Ok(())
     } else {
-        Err((
-            field.into(),
-            format!("got {value} {unit}, allowed range is finite and > 0 {unit}"),
-        ))
+        Err((field.into(), format!("got {value} {unit}, allowed range is finite and > 0 {unit}")))
     }
 }
 
@@ -355,10 +309,7 @@ mod tests {
     use rand::SeedableRng;
 
     fn slip(rate: f64, seed: u64) -> WheelSlip {
-        let cfg = SlipConfig {
-            rate,
-            ..SlipConfig::default()
-        };
+        let cfg = SlipConfig { rate, ..SlipConfig::default() };
         WheelSlip::new(&cfg, ChaCha8Rng::seed_from_u64(seed))
     }
 
@@ -399,16 +350,10 @@ mod tests {
             }
         }
         let freq = events as f64 / (free_steps as f64 * dt);
-        assert!(
-            (freq / rate - 1.0).abs() < 0.05,
-            "{freq} events/s vs {rate}"
-        );
+        assert!((freq / rate - 1.0).abs() < 0.05, "{freq} events/s vs {rate}");
         let mean_len = event_steps as f64 * dt / events as f64;
         let expected_len = cfg.mean_duration + dt / 2.0;
-        assert!(
-            (mean_len / expected_len - 1.0).abs() < 0.05,
-            "mean event {mean_len} s vs {expected_len} s"
-        );
+        assert!((mean_len / expected_len - 1.0).abs() < 0.05, "mean event {mean_len} s vs {expected_len} s");
         let n = headings.len() as f64;
         let std = (headings.iter().map(|h| h * h).sum::<f64>() / n).sqrt();
         let sigma = cfg.heading_error_deg.to_radians();
@@ -430,24 +375,15 @@ mod tests {
 
     #[test]
     fn perturbations_compose_and_apply() {
-        let a = ForcePerturbation {
-            force_scale: 0.5,
-            heading_offset: 0.1,
-        };
-        let b = ForcePerturbation {
-            force_scale: 0.8,
-            heading_offset: -0.3,
-        };
+        let a = ForcePerturbation { force_scale: 0.5, heading_offset: 0.1 };
+        let b = ForcePerturbation { force_scale: 0.8, heading_offset: -0.3 };
         let ab = a.then(b);
         assert_eq!(ab.force_scale, 0.5 * 0.8);
         assert_eq!(ab.heading_offset, 0.1 + -0.3);
         assert_eq!(a.then(ForcePerturbation::NONE), a);
         assert_eq!(ForcePerturbation::default(), ForcePerturbation::NONE);
-        let (fx, fy) = ForcePerturbation {
-            force_scale: 2.0,
-            heading_offset: std::f64::consts::FRAC_PI_2,
-        }
-        .apply(1.0, 0.0);
+        let (fx, fy) =
+            ForcePerturbation { force_scale: 2.0, heading_offset: std::f64::consts::FRAC_PI_2 }.apply(1.0, 0.0);
         assert!(fx.abs() < 1e-15 && (fy - 2.0).abs() < 1e-15, "({fx}, {fy})");
     }
 
@@ -459,10 +395,7 @@ mod tests {
     }
 
     fn enabled() -> AttitudeConfig {
-        AttitudeConfig {
-            enabled: true,
-            ..AttitudeConfig::default()
-        }
+        AttitudeConfig { enabled: true, ..AttitudeConfig::default() }
     }
 
     /// Steps of 0.01 s for an initial 20 deg turn to decay below 0.5 deg; checks monotone, no overshoot.
@@ -488,10 +421,7 @@ mod tests {
     #[test]
     fn attitude_decays_without_overshoot_faster_in_exponential_branch() {
         let exponential = decay_steps(&enabled());
-        let linear = decay_steps(&AttitudeConfig {
-            linear_threshold_deg: 90.0,
-            ..enabled()
-        });
+        let linear = decay_steps(&AttitudeConfig { linear_threshold_deg: 90.0, ..enabled() });
         // Linear only: 20 -> 0.5 deg at 1/s takes ln(40) ≈ 3.7 s.
         assert!((360..=380).contains(&linear), "{linear}");
         assert!(exponential < linear - 100, "{exponential} vs {linear}");
@@ -506,20 +436,12 @@ mod tests {
         let mut a = AttitudeCorrection::new(&enabled());
         // 40 deg: 1.5 * 1.1^66 ≈ 814 deg/s, capped at 180 deg/s -> 1.8 deg in 0.01 s.
         a.step(40f64.to_radians(), 0.01);
-        assert!(
-            (a.error().to_degrees() - 38.2).abs() < 1e-9,
-            "{}",
-            a.error()
-        );
+        assert!((a.error().to_degrees() - 38.2).abs() < 1e-9, "{}", a.error());
         a.reset();
         assert_eq!(a.error(), 0.0);
         // +350 deg of payload turn is a -10 deg attitude error.
         a.step(350f64.to_radians(), 0.0);
-        assert!(
-            (a.error().to_degrees() + 10.0).abs() < 1e-9,
-            "{}",
-            a.error()
-        );
+        assert!((a.error().to_degrees() + 10.0).abs() < 1e-9, "{}", a.error());
     }
 
     #[test]
@@ -535,31 +457,15 @@ mod tests {
     fn validate_names_bad_fields() {
         assert_eq!(SlipConfig::default().validate(), Ok(()));
         assert_eq!(AttitudeConfig::default().validate(), Ok(()));
-        let (field, msg) = SlipConfig {
-            force_loss: 1.5,
-            ..SlipConfig::default()
-        }
-        .validate()
-        .unwrap_err();
+        let (field, msg) = SlipConfig { force_loss: 1.5, ..SlipConfig::default() }.validate().unwrap_err();
         assert_eq!(field, "force_loss");
         assert!(msg.contains("1.5") && msg.contains("[0, 1]"), "{msg}");
-        let (field, msg) = SlipConfig {
-            mean_duration: 0.0,
-            ..SlipConfig::default()
-        }
-        .validate()
-        .unwrap_err();
+        let (field, msg) = SlipConfig { mean_duration: 0.0, ..SlipConfig::default() }.validate().unwrap_err();
         assert_eq!(field, "mean_duration");
         assert!(msg.contains("> 0"), "{msg}");
-        let bad_rate = SlipConfig {
-            rate: -1.0,
-            ..SlipConfig::default()
-        };
+        let bad_rate = SlipConfig { rate: -1.0, ..SlipConfig::default() };
         assert_eq!(bad_rate.validate().unwrap_err().0, "rate");
-        let bad_b = AttitudeConfig {
-            gain_b: 0.5,
-            ..AttitudeConfig::default()
-        };
+        let bad_b = AttitudeConfig { gain_b: 0.5, ..AttitudeConfig::default() };
         assert_eq!(bad_b.validate().unwrap_err().0, "gain_b");
         assert!(serde_json::from_str::<SlipConfig>(r#"{"rate": 1, "loss": 0.2}"#).is_err());
         let parsed: SlipConfig = serde_json::from_str(r#"{"rate": 1}"#).unwrap();
@@ -568,12 +474,7 @@ mod tests {
 
     #[test]
     fn unvalidated_configs_and_odd_dt_do_not_panic() {
-        let cfg = SlipConfig {
-            rate: 1e300,
-            mean_duration: -1.0,
-            force_loss: f64::NAN,
-            heading_error_deg: -3.0,
-        };
+        let cfg = SlipConfig { rate: 1e300, mean_duration: -1.0, force_loss: f64::NAN, heading_error_deg: -3.0 };
         let mut s = WheelSlip::new(&cfg, ChaCha8Rng::seed_from_u64(14));
         let mut a = AttitudeCorrection::new(&AttitudeConfig {
             enabled: true,

@@ -29,13 +29,7 @@ pub struct SensingConfig {
 
 impl Default for SensingConfig {
     fn default() -> Self {
-        Self {
-            yaw_noise_deg: 0.0,
-            position_noise: 0.0,
-            latency_steps: 0,
-            yaw_quantum_deg: 0.0,
-            occlusion: None,
-        }
+        Self { yaw_noise_deg: 0.0, position_noise: 0.0, latency_steps: 0, yaw_quantum_deg: 0.0, occlusion: None }
     }
 }
 
@@ -48,17 +42,12 @@ impl SensingConfig {
         if self.latency_steps > MAX_LATENCY_STEPS {
             return Err((
                 "latency_steps".into(),
-                format!(
-                    "got {} steps, allowed range is 0..={MAX_LATENCY_STEPS} steps",
-                    self.latency_steps
-                ),
+                format!("got {} steps, allowed range is 0..={MAX_LATENCY_STEPS} steps", self.latency_steps),
             ));
         }
         non_negative("yaw_quantum_deg", self.yaw_quantum_deg, "deg")?;
         if let Some(occlusion) = &self.occlusion {
-            occlusion
-                .validate()
-                .map_err(|(field, msg)| (format!("occlusion.{field}"), msg))?;
+            occlusion.validate().map_err(|(field, msg)| (format!("occlusion.{field}"), msg))?;
         }
         Ok(())
     }
@@ -92,10 +81,7 @@ fn non_negative(field: &str, value: f64, unit: &str) -> Result<(), (String, Stri
     if value.is_finite() && value >= 0.0 {
         Ok(())
     } else {
-        Err((
-            field.into(),
-            format!("got {value} {unit}, allowed range is finite and >= 0 {unit}"),
-        ))
+        Err((field.into(), format!("got {value} {unit}, allowed range is finite and >= 0 {unit}")))
     }
 }
 
@@ -103,10 +89,7 @@ fn positive(field: &str, value: f64, unit: &str) -> Result<(), (String, String)>
     if value.is_finite() && value > 0.0 {
         Ok(())
     } else {
-        Err((
-            field.into(),
-            format!("got {value} {unit}, allowed range is finite and > 0 {unit}"),
-        ))
+        Err((field.into(), format!("got {value} {unit}, allowed range is finite and > 0 {unit}")))
     }
 }
 
@@ -194,10 +177,7 @@ impl Mocap {
         self.occluded = false;
         let measured = self.corrupt(pose);
         self.last_valid = measured;
-        Measurement {
-            pose: measured,
-            valid: true,
-        }
+        Measurement { pose: measured, valid: true }
     }
 
     /// One control step of duration `dt` [s]: pushes the true `pose` into the latency line, steps
@@ -216,11 +196,7 @@ impl Mocap {
         }
         if let Some(occ) = &self.occlusion {
             let u: f64 = self.occlusion_rng.random();
-            let mean = if self.occluded {
-                occ.mean_duration
-            } else {
-                occ.mean_time_between
-            };
+            let mean = if self.occluded { occ.mean_duration } else { occ.mean_time_between };
             // -expm1(-x) = 1 - exp(-x), accurate when dt << mean.
             let p_switch = -(-dt / mean).exp_m1();
             if u < p_switch {
@@ -230,16 +206,10 @@ impl Mocap {
         // Drawn even while occluded: keeps the noise stream aligned with the occlusion-free run.
         let measured = self.corrupt(delayed);
         if self.occluded {
-            Measurement {
-                pose: self.last_valid,
-                valid: false,
-            }
+            Measurement { pose: self.last_valid, valid: false }
         } else {
             self.last_valid = measured;
-            Measurement {
-                pose: measured,
-                valid: true,
-            }
+            Measurement { pose: measured, valid: true }
         }
     }
 
@@ -278,27 +248,17 @@ mod tests {
     use rand::SeedableRng;
 
     fn rngs(seed: u64) -> (ChaCha8Rng, ChaCha8Rng) {
-        (
-            ChaCha8Rng::seed_from_u64(seed),
-            ChaCha8Rng::seed_from_u64(seed.wrapping_add(1_000_003)),
-        )
+        (ChaCha8Rng::seed_from_u64(seed), ChaCha8Rng::seed_from_u64(seed.wrapping_add(1_000_003)))
     }
 
     fn pose_at(i: usize) -> Pose {
         let t = i as f64;
-        Pose {
-            x: 0.01 * t,
-            y: -0.003 * t + 0.5,
-            yaw: 0.002 * t,
-        }
+        Pose { x: 0.01 * t, y: -0.003 * t + 0.5, yaw: 0.002 * t }
     }
 
     fn occluding(b: f64, d: f64) -> SensingConfig {
         SensingConfig {
-            occlusion: Some(OcclusionConfig {
-                mean_time_between: b,
-                mean_duration: d,
-            }),
+            occlusion: Some(OcclusionConfig { mean_time_between: b, mean_duration: d }),
             ..SensingConfig::default()
         }
     }
@@ -308,13 +268,7 @@ mod tests {
         let (n, o) = rngs(1);
         let mut m = Mocap::new(&SensingConfig::default(), n.clone(), o.clone());
         let first = m.reset(pose_at(7));
-        assert_eq!(
-            first,
-            Measurement {
-                pose: pose_at(7),
-                valid: true
-            }
-        );
+        assert_eq!(first, Measurement { pose: pose_at(7), valid: true });
         for i in 0..1000 {
             let meas = m.measure(pose_at(i), 0.01);
             assert_eq!(meas.pose, pose_at(i));
@@ -327,44 +281,26 @@ mod tests {
     #[test]
     fn latency_returns_pose_from_k_steps_earlier() {
         let k = 3;
-        let cfg = SensingConfig {
-            latency_steps: k,
-            ..SensingConfig::default()
-        };
+        let cfg = SensingConfig { latency_steps: k, ..SensingConfig::default() };
         let (n, o) = rngs(2);
         let mut m = Mocap::new(&cfg, n, o);
-        let start = Pose {
-            x: -1.0,
-            y: 2.0,
-            yaw: 0.3,
-        };
+        let start = Pose { x: -1.0, y: 2.0, yaw: 0.3 };
         assert_eq!(m.reset(start).pose, start);
         for i in 0..50 {
             let meas = m.measure(pose_at(i), 0.01);
-            let expected = if i < k as usize {
-                start
-            } else {
-                pose_at(i - k as usize)
-            };
+            let expected = if i < k as usize { start } else { pose_at(i - k as usize) };
             assert_eq!(meas.pose, expected, "step {i}");
         }
     }
 
     #[test]
     fn quantisation_snaps_yaw_to_nearest_multiple() {
-        let cfg = SensingConfig {
-            yaw_quantum_deg: 1.0,
-            ..SensingConfig::default()
-        };
+        let cfg = SensingConfig { yaw_quantum_deg: 1.0, ..SensingConfig::default() };
         let (n, o) = rngs(3);
         let mut m = Mocap::new(&cfg, n, o);
         m.reset(Pose::default());
         for (yaw_deg, expected_deg) in [(0.3, 0.0), (0.6, 1.0), (-1.6, -2.0), (359.4, 359.0)] {
-            let p = Pose {
-                x: 0.25,
-                y: 0.5,
-                yaw: f64::to_radians(yaw_deg),
-            };
+            let p = Pose { x: 0.25, y: 0.5, yaw: f64::to_radians(yaw_deg) };
             let meas = m.measure(p, 0.01);
             assert!(
                 (meas.pose.yaw - f64::to_radians(expected_deg)).abs() < 1e-12,
@@ -377,18 +313,10 @@ mod tests {
 
     #[test]
     fn noise_std_matches_config() {
-        let cfg = SensingConfig {
-            yaw_noise_deg: 2.0,
-            position_noise: 0.005,
-            ..SensingConfig::default()
-        };
+        let cfg = SensingConfig { yaw_noise_deg: 2.0, position_noise: 0.005, ..SensingConfig::default() };
         let (n, o) = rngs(4);
         let mut m = Mocap::new(&cfg, n, o);
-        let truth = Pose {
-            x: 1.0,
-            y: -2.0,
-            yaw: 10.0,
-        };
+        let truth = Pose { x: 1.0, y: -2.0, yaw: 10.0 };
         m.reset(truth);
         let count = 20_000;
         let mut sums = [0.0; 3];
@@ -405,26 +333,15 @@ mod tests {
         for j in 0..3 {
             let mean = sums[j] / count as f64;
             let std = (sq[j] / count as f64 - mean * mean).sqrt();
-            assert!(
-                (std / sigmas[j] - 1.0).abs() < 0.03,
-                "axis {j}: std {std} vs {}",
-                sigmas[j]
-            );
+            assert!((std / sigmas[j] - 1.0).abs() < 0.03, "axis {j}: std {std} vs {}", sigmas[j]);
             assert!(mean.abs() < 4.0 * sigmas[j] / (count as f64).sqrt());
         }
     }
 
     #[test]
     fn occlusion_does_not_touch_noise_stream() {
-        let noisy = SensingConfig {
-            yaw_noise_deg: 1.0,
-            position_noise: 0.002,
-            ..SensingConfig::default()
-        };
-        let with_occ = SensingConfig {
-            occlusion: occluding(0.5, 0.2).occlusion,
-            ..noisy.clone()
-        };
+        let noisy = SensingConfig { yaw_noise_deg: 1.0, position_noise: 0.002, ..SensingConfig::default() };
+        let with_occ = SensingConfig { occlusion: occluding(0.5, 0.2).occlusion, ..noisy.clone() };
         let (n, o) = rngs(5);
         let mut a = Mocap::new(&noisy, n.clone(), o.clone());
         let mut b = Mocap::new(&with_occ, n, o);
@@ -467,25 +384,14 @@ mod tests {
         }
         let fraction = occluded_steps as f64 / steps as f64;
         let expected = d / (d + b);
-        assert!(
-            (fraction / expected - 1.0).abs() < 0.10,
-            "fraction {fraction} vs {expected}"
-        );
+        assert!((fraction / expected - 1.0).abs() < 0.10, "fraction {fraction} vs {expected}");
         let mean_len = occluded_steps as f64 * dt / dropouts as f64;
-        assert!(
-            (mean_len / d - 1.0).abs() < 0.15,
-            "mean dropout {mean_len} vs {d}"
-        );
+        assert!((mean_len / d - 1.0).abs() < 0.15, "mean dropout {mean_len} vs {d}");
     }
 
     #[test]
     fn occluded_measurement_holds_last_valid() {
-        let cfg = SensingConfig {
-            yaw_noise_deg: 0.5,
-            position_noise: 0.001,
-            latency_steps: 2,
-            ..occluding(0.3, 0.1)
-        };
+        let cfg = SensingConfig { yaw_noise_deg: 0.5, position_noise: 0.001, latency_steps: 2, ..occluding(0.3, 0.1) };
         let (n, o) = rngs(7);
         let mut m = Mocap::new(&cfg, n, o);
         let mut last = m.reset(pose_at(0));
@@ -522,10 +428,7 @@ mod tests {
         let mut restored: Mocap = serde_json::from_str(&json).unwrap();
         assert_eq!(restored, m);
         for i in 777..2000 {
-            assert_eq!(
-                restored.measure(pose_at(i), 0.01),
-                m.measure(pose_at(i), 0.01)
-            );
+            assert_eq!(restored.measure(pose_at(i), 0.01), m.measure(pose_at(i), 0.01));
         }
         assert_eq!(restored, m);
     }
@@ -534,30 +437,18 @@ mod tests {
     fn validate_names_bad_fields() {
         assert_eq!(SensingConfig::default().validate(), Ok(()));
         assert_eq!(occluding(2.0, 0.5).validate(), Ok(()));
-        let bad = SensingConfig {
-            yaw_noise_deg: -1.0,
-            ..SensingConfig::default()
-        };
+        let bad = SensingConfig { yaw_noise_deg: -1.0, ..SensingConfig::default() };
         let (field, msg) = bad.validate().unwrap_err();
         assert_eq!(field, "yaw_noise_deg");
         assert!(msg.contains("-1") && msg.contains(">= 0"), "{msg}");
-        let bad = SensingConfig {
-            position_noise: f64::NAN,
-            ..SensingConfig::default()
-        };
+        let bad = SensingConfig { position_noise: f64::NAN, ..SensingConfig::default() };
         assert_eq!(bad.validate().unwrap_err().0, "position_noise");
-        let bad = SensingConfig {
-            latency_steps: 1001,
-            ..SensingConfig::default()
-        };
+        let bad = SensingConfig { latency_steps: 1001, ..SensingConfig::default() };
         assert_eq!(bad.validate().unwrap_err().0, "latency_steps");
         let (field, msg) = occluding(2.0, 0.0).validate().unwrap_err();
         assert_eq!(field, "occlusion.mean_duration");
         assert!(msg.contains("> 0"), "{msg}");
-        assert_eq!(
-            occluding(-3.0, 1.0).validate().unwrap_err().0,
-            "occlusion.mean_time_between"
-        );
+        assert_eq!(occluding(-3.0, 1.0).validate().unwrap_err().0, "occlusion.mean_time_between");
     }
 
     #[test]
@@ -574,10 +465,7 @@ mod tests {
             c
         });
         assert!(serde_json::from_str::<SensingConfig>(r#"{"yaw_noise": 1}"#).is_err());
-        assert!(
-            serde_json::from_str::<SensingConfig>(r#"{"occlusion": {"mean_duration": 1}}"#)
-                .is_err()
-        );
+        assert!(serde_json::from_str::<SensingConfig>(r#"{"occlusion": {"mean_duration": 1}}"#).is_err());
     }
 
     #[test]
@@ -587,18 +475,12 @@ mod tests {
             position_noise: f64::NAN,
             latency_steps: u32::MAX,
             yaw_quantum_deg: 1e-320,
-            occlusion: Some(OcclusionConfig {
-                mean_time_between: 0.0,
-                mean_duration: -1.0,
-            }),
+            occlusion: Some(OcclusionConfig { mean_time_between: 0.0, mean_duration: -1.0 }),
         };
         let (n, o) = rngs(9);
         let mut m = Mocap::new(&cfg, n, o);
         m.reset(pose_at(0));
-        for (i, dt) in [0.01, 0.0, -1.0, 1e300, f64::NAN, f64::INFINITY]
-            .into_iter()
-            .enumerate()
-        {
+        for (i, dt) in [0.01, 0.0, -1.0, 1e300, f64::NAN, f64::INFINITY].into_iter().enumerate() {
             let meas = m.measure(pose_at(i), dt);
             assert!(meas.pose.yaw.is_finite());
         }

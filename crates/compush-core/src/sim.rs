@@ -47,28 +47,15 @@ impl Simulator {
         let body = model.nominal_body.clone();
         let attachment = model.attachments[0];
         let state = PayloadState::at_rest(body.mass.com, 0.0);
-        Simulator {
-            model,
-            body,
-            state,
-            time: 0.0,
-            attachment,
-        }
+        Simulator { model, body, state, time: 0.0, attachment }
     }
 
     /// Puts the payload at rest at the origin with the body CoM `com` (payload frame, from the
     /// centroid [m]), or `payload.com` when `None`.
     pub fn reset(&mut self, com: Option<Vec2>) -> Result<(), ConfigError> {
-        let c = com.unwrap_or(Vec2::new(
-            self.model.scenario.payload.com[0],
-            self.model.scenario.payload.com[1],
-        ));
+        let c = com.unwrap_or(Vec2::new(self.model.scenario.payload.com[0], self.model.scenario.payload.com[1]));
         if !(c.x.is_finite() && c.y.is_finite()) {
-            return Err(ConfigError::invalid(
-                "com",
-                format!("[{}, {}]", c.x, c.y),
-                "must be two finite numbers",
-            ));
+            return Err(ConfigError::invalid("com", format!("[{}, {}]", c.x, c.y), "must be two finite numbers"));
         }
         self.body = self.model.body(c, "com")?;
         self.state = PayloadState::at_rest(self.body.mass.com, 0.0);
@@ -86,20 +73,12 @@ impl Simulator {
     /// Moves the robot to the boundary point at polar angle `angle_deg` [deg] from the centroid.
     pub fn attach(&mut self, angle_deg: f64) -> Result<(), SimError> {
         let angle = finite("angle_deg", angle_deg)?.to_radians();
-        let (point, inward_normal) =
-            self.model
-                .shape
-                .boundary_point(angle)
-                .ok_or(SimError::OutOfRange {
-                    what: "angle_deg",
-                    value: angle_deg,
-                    range: "directions in which the shape has a boundary point".into(),
-                })?;
-        self.attachment = Attachment {
-            angle,
-            point,
-            inward_normal,
-        };
+        let (point, inward_normal) = self.model.shape.boundary_point(angle).ok_or(SimError::OutOfRange {
+            what: "angle_deg",
+            value: angle_deg,
+            range: "directions in which the shape has a boundary point".into(),
+        })?;
+        self.attachment = Attachment { angle, point, inward_normal };
         Ok(())
     }
 
@@ -113,6 +92,23 @@ impl Simulator {
             point: self.attachment.point - self.body.mass.com,
             direction: self.attachment.direction(heading),
             force,
+        };
+        self.advance(push, steps);
+        Ok(())
+    }
+
+    /// Pushes along `heading` [rad] from the inward normal with the scenario's speed regulator
+    /// (`pusher.speed`, `pusher.gain`, saturated at the robot's force limit) for `duration` [s].
+    pub fn push_regulated(&mut self, heading: f64, duration: f64) -> Result<(), SimError> {
+        finite("heading", heading)?;
+        let steps = self.steps_for(duration)?;
+        let p = &self.model.scenario.pusher;
+        let push = Push::Regulated {
+            point: self.attachment.point - self.body.mass.com,
+            direction: self.attachment.direction(heading),
+            speed: p.speed,
+            gain: p.gain,
+            max_force: self.model.force_limit,
         };
         self.advance(push, steps);
         Ok(())
@@ -176,7 +172,6 @@ impl Simulator {
 
     /// Kinetic energy [J].
     pub fn kinetic_energy(&self) -> f64 {
-        self.state
-            .kinetic_energy(self.body.mass.mass, self.body.mass.inertia)
+        self.state.kinetic_energy(self.body.mass.mass, self.body.mass.inertia)
     }
 }

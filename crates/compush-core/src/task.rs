@@ -49,16 +49,7 @@ pub fn stream(seed: u64, id: u64) -> ChaCha8Rng {
 /// Number of entries of [`Observation::to_array`].
 pub const OBS_SIZE: usize = 8;
 /// Lower bounds of the observation entries (the values are clipped to them).
-pub const OBS_LOW: [f32; OBS_SIZE] = [
-    -OBS_ROT,
-    -OBS_ROT,
-    -OBS_RATE,
-    -HALF_PI_F32,
-    0.0,
-    0.0,
-    0.0,
-    0.0,
-];
+pub const OBS_LOW: [f32; OBS_SIZE] = [-OBS_ROT, -OBS_ROT, -OBS_RATE, -HALF_PI_F32, 0.0, 0.0, 0.0, 0.0];
 /// Upper bounds of the observation entries.
 pub const OBS_HIGH: [f32; OBS_SIZE] = [OBS_ROT, OBS_ROT, OBS_RATE, HALF_PI_F32, 1.0, 1.0, 1.0, 1.0];
 const OBS_ROT: f32 = 2.0 * std::f32::consts::PI;
@@ -277,20 +268,9 @@ impl Episode {
             hold_anchor: 0.0,
             hold_start: 0.0,
             window: StopWindow::new(window_capacity(s)),
-            measurement: Measurement {
-                pose: Pose {
-                    x: 0.0,
-                    y: 0.0,
-                    yaw: 0.0,
-                },
-                valid: true,
-            },
+            measurement: Measurement { pose: Pose { x: 0.0, y: 0.0, yaw: 0.0 }, valid: true },
             rate: 0.0,
-            mocap: Mocap::new(
-                &s.sensing,
-                stream(seed, streams::MOCAP_NOISE),
-                stream(seed, streams::OCCLUSION),
-            ),
+            mocap: Mocap::new(&s.sensing, stream(seed, streams::MOCAP_NOISE), stream(seed, streams::OCCLUSION)),
             slip: WheelSlip::new(&s.slip, stream(seed, streams::SLIP)),
             attitude: AttitudeCorrection::new(&s.attitude),
             attitude_perturbation: ForcePerturbation::NONE,
@@ -304,11 +284,7 @@ impl Episode {
     /// Starts a new episode. `seed` re-seeds every stream (`None` continues them); `com` fixes
     /// the body's CoM (payload frame, from the centroid [m]) for this episode, overriding
     /// `task.com_sampling` and `payload.com`.
-    pub fn reset(
-        &mut self,
-        seed: Option<u64>,
-        com: Option<Vec2>,
-    ) -> Result<Observation, ConfigError> {
+    pub fn reset(&mut self, seed: Option<u64>, com: Option<Vec2>) -> Result<Observation, ConfigError> {
         let model = Arc::clone(&self.model);
         let s = &model.scenario;
         let mut state = match seed {
@@ -381,11 +357,7 @@ impl Episode {
     fn centroid_pose(&self) -> Pose {
         let p = &self.state.payload;
         let c = p.position - rotate(self.body.mass.com, p.yaw);
-        Pose {
-            x: c.x,
-            y: c.y,
-            yaw: p.yaw,
-        }
+        Pose { x: c.x, y: c.y, yaw: p.yaw }
     }
 
     /// One control step with the agent's `heading` [rad] from the inward normal at the current
@@ -428,30 +400,20 @@ impl Episode {
         st.time += dt;
         let previous_yaw = st.measurement.pose.yaw;
         st.measurement = st.mocap.measure(pose, dt);
-        st.rate = if st.measurement.valid {
-            (st.measurement.pose.yaw - previous_yaw) / dt
-        } else {
-            0.0
-        };
+        st.rate = if st.measurement.valid { (st.measurement.pose.yaw - previous_yaw) / dt } else { 0.0 };
         st.attitude_perturbation = st.attitude.step(st.payload.yaw - yaw_before, dt);
-        st.window
-            .push(st.measurement.pose.yaw, heading, st.measurement.valid);
+        st.window.push(st.measurement.pose.yaw, heading, st.measurement.valid);
 
-        let mut reward = RewardTerms {
-            error: 0.0,
-            time: -s.reward.time_weight * dt,
-        };
+        let mut reward = RewardTerms { error: 0.0, time: -s.reward.time_weight * dt };
         let converged = self.converged();
-        let timed_out =
-            self.state.time - self.state.phase_start_time >= s.task.phase_time_limit - 1e-9;
+        let timed_out = self.state.time - self.state.phase_start_time >= s.task.phase_time_limit - 1e-9;
         let mut phase_ended = false;
         if converged || timed_out {
             phase_ended = true;
             let settle = self.end_phase(converged);
             reward.time -= s.reward.time_weight * settle;
             if let Some(result) = &self.state.result {
-                reward.error = -s.reward.error_weight
-                    * result.error.map_or(1.0, |e| (e / model.diameter).min(1.0));
+                reward.error = -s.reward.error_weight * result.error.map_or(1.0, |e| (e / model.diameter).min(1.0));
             }
         }
         Ok(StepOutcome {
@@ -507,9 +469,7 @@ impl Episode {
         let dt = model.scenario.timing.dt_control;
         let h = model.dt_physics();
         let start = self.state.time;
-        while !self.state.payload.is_at_rest()
-            && self.state.time - start < model.scenario.task.settle_time_limit
-        {
+        while !self.state.payload.is_at_rest() && self.state.time - start < model.scenario.task.settle_time_limit {
             for _ in 0..model.substeps {
                 dynamics::step(&mut self.state.payload, &self.body, Push::None, h);
             }
@@ -551,11 +511,8 @@ impl Episode {
         let st = &self.state;
         let task = &self.model.scenario.task;
         let yaw = st.measurement.pose.yaw;
-        let window_start = if st.window.is_full() {
-            st.window.oldest_yaw().unwrap_or(st.phase_start_yaw)
-        } else {
-            st.phase_start_yaw
-        };
+        let window_start =
+            if st.window.is_full() { st.window.oldest_yaw().unwrap_or(st.phase_start_yaw) } else { st.phase_start_yaw };
         let phases = self.model.attachments.len() as f64;
         Observation {
             rotation_since_phase_start: yaw - st.phase_start_yaw,
@@ -565,8 +522,7 @@ impl Episode {
             heading_hold_fraction: ((st.time - st.hold_start) / task.t_check).clamp(0.0, 1.0),
             phase_fraction: st.phase as f64 / phases,
             valid: st.measurement.valid,
-            phase_time_fraction: ((st.time - st.phase_start_time) / task.phase_time_limit)
-                .clamp(0.0, 1.0),
+            phase_time_fraction: ((st.time - st.phase_start_time) / task.phase_time_limit).clamp(0.0, 1.0),
         }
     }
 
@@ -617,49 +573,34 @@ impl Episode {
 
     /// The full state (scenario included) as JSON; [`Episode::restore`] continues it bit for bit.
     pub fn snapshot(&self) -> String {
-        let snap = Snapshot {
-            version: SNAPSHOT_VERSION,
-            scenario: self.model.scenario.clone(),
-            state: self.state.clone(),
-        };
+        let snap =
+            Snapshot { version: SNAPSHOT_VERSION, scenario: self.model.scenario.clone(), state: self.state.clone() };
         serde_json::to_string(&snap).expect("episode state always serialises")
     }
 
     /// Restores a snapshot made by [`Episode::snapshot`].
     pub fn restore(text: &str) -> Result<Episode, SimError> {
-        let snap: Snapshot = serde_json::from_str(text).map_err(|e| SimError::Snapshot {
-            message: e.to_string(),
-        })?;
+        let snap: Snapshot = serde_json::from_str(text).map_err(|e| SimError::Snapshot { message: e.to_string() })?;
         if snap.version != SNAPSHOT_VERSION {
             return Err(SimError::Snapshot {
                 message: format!("version {} (expected {SNAPSHOT_VERSION})", snap.version),
             });
         }
-        let model = Model::new(snap.scenario).map_err(|e| SimError::Snapshot {
-            message: e.to_string(),
-        })?;
+        let model = Model::new(snap.scenario).map_err(|e| SimError::Snapshot { message: e.to_string() })?;
         Self::restore_on(Arc::new(model), snap.state)
     }
 
     /// Restores a snapshot onto an already-built model of the same scenario (cheaper).
     pub fn restore_with_model(model: Arc<Model>, text: &str) -> Result<Episode, SimError> {
-        let snap: Snapshot = serde_json::from_str(text).map_err(|e| SimError::Snapshot {
-            message: e.to_string(),
-        })?;
+        let snap: Snapshot = serde_json::from_str(text).map_err(|e| SimError::Snapshot { message: e.to_string() })?;
         if snap.scenario != model.scenario {
-            return Err(SimError::Snapshot {
-                message: "the snapshot's scenario differs from the model's".into(),
-            });
+            return Err(SimError::Snapshot { message: "the snapshot's scenario differs from the model's".into() });
         }
         Self::restore_on(model, snap.state)
     }
 
     fn restore_on(model: Arc<Model>, state: State) -> Result<Episode, SimError> {
-        let mut body = model
-            .body(state.body_com, "com")
-            .map_err(|e| SimError::Snapshot {
-                message: e.to_string(),
-            })?;
+        let mut body = model.body(state.body_com, "com").map_err(|e| SimError::Snapshot { message: e.to_string() })?;
         if state.friction_factor != 1.0 {
             body = body.with_friction_scaled(state.friction_factor);
         }

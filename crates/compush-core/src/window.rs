@@ -16,10 +16,7 @@ struct Extrema {
 
 impl Extrema {
     fn new() -> Self {
-        Extrema {
-            max: VecDeque::new(),
-            min: VecDeque::new(),
-        }
+        Extrema { max: VecDeque::new(), min: VecDeque::new() }
     }
 
     fn push(&mut self, index: u64, value: f64, oldest_kept: u64) {

@@ -1,0 +1,105 @@
+//! A batch of N episodes equals N episodes stepped one by one, bit for bit, whatever the
+//! parallel threshold and the thread count, with per-episode scenarios and seeds. The native
+//! vector env rests on this.
+
+mod common;
+
+use std::sync::Arc;
+
+use compush_core::batch::BatchOutput;
+use compush_core::{Batch, Episode, Model, Scenario, OBS_SIZE};
+
+fn models(n: usize) -> Vec<Arc<Model>> {
+    let sim = Arc::new(Model::new(Scenario::preset("paper-sim").unwrap()).unwrap());
+    let lab = Arc::new(Model::new(Scenario::preset("paper-lab").unwrap()).unwrap());
+    let grid = common::model(serde_json::json!({"floor": {"tier": "grid"}}));
+    (0..n).map(|i| [&sim, &lab, &grid][i % 3].clone()).collect()
+}
+
+/// Headings that vary per episode and step, so that episodes differ.
+fn heading(i: usize, step: usize) -> f64 {
+    0.8 * ((i as f64) * 0.37 + (step as f64) * 0.01).sin()
+}
+
+fn run_batch(n: usize, steps: usize, threshold: usize) -> Vec<f32> {
+    let seeds: Vec<u64> = (0..n as u64).map(|i| 100 + i).collect();
+    let mut batch = Batch::new(models(n), &seeds).unwrap();
+    batch.set_parallel_threshold(threshold);
+    let mut obs = vec![0f32; n * OBS_SIZE];
+    let (mut r, mut re, mut rt) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let (mut term, mut phase) = (vec![false; n], vec![false; n]);
+    let mut trace = Vec::new();
+    for step in 0..steps {
+        let headings: Vec<f64> = (0..n).map(|i| heading(i, step)).collect();
+        batch
+            .step(
+                &headings,
+                BatchOutput {
+                    observations: &mut obs,
+                    rewards: &mut r,
+                    reward_error: &mut re,
+                    reward_time: &mut rt,
+                    terminated: &mut term,
+                    phase_ended: &mut phase,
+                },
+            )
+            .unwrap();
+        trace.extend_from_slice(&obs);
+        trace.extend(r.iter().map(|&x| x as f32));
+    }
+    trace
+}
+
+fn run_singles(n: usize, steps: usize) -> Vec<f32> {
+    let mut episodes: Vec<Episode> =
+        models(n).into_iter().enumerate().map(|(i, m)| Episode::new(m, 100 + i as u64).unwrap()).collect();
+    let mut trace = Vec::new();
+    for step in 0..steps {
+        let mut rewards = Vec::new();
+        for (i, e) in episodes.iter_mut().enumerate() {
+            let out = e.step(heading(i, step)).unwrap();
+            trace.extend_from_slice(&out.observation.to_array());
+            rewards.push(out.reward.total() as f32);
+        }
+        trace.extend(rewards);
+    }
+    trace
+}
+
+#[test]
+fn batch_step_equals_single_episodes_bit_for_bit() {
+    let (n, steps) = (70, 150);
+    let singles = run_singles(n, steps);
+    let sequential = run_batch(n, steps, usize::MAX);
+    let parallel = run_batch(n, steps, 1);
+    let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&sequential), bits(&singles), "sequential batch differs from single episodes");
+    assert_eq!(bits(&parallel), bits(&singles), "parallel batch differs from single episodes");
+    let one_thread = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap().install(|| run_batch(n, steps, 1));
+    assert_eq!(bits(&one_thread), bits(&singles), "one-thread pool differs");
+}
+
+#[test]
+fn batch_rejects_wrong_buffer_lengths_and_non_finite_headings() {
+    let mut batch = Batch::new(models(3), &[1, 2, 3]).unwrap();
+    let mut obs = vec![0f32; 3 * OBS_SIZE];
+    let (mut r, mut re, mut rt) = (vec![0.0; 3], vec![0.0; 3], vec![0.0; 3]);
+    let (mut term, mut phase) = (vec![false; 3], vec![false; 3]);
+    let mut out = |headings: &[f64]| {
+        batch.step(
+            headings,
+            BatchOutput {
+                observations: &mut obs,
+                rewards: &mut r,
+                reward_error: &mut re,
+                reward_time: &mut rt,
+                terminated: &mut term,
+                phase_ended: &mut phase,
+            },
+        )
+    };
+    assert!(out(&[0.0, 0.0]).is_err(), "two headings for three episodes accepted");
+    let err = out(&[0.0, f64::NAN, 0.0]).unwrap_err();
+    assert!(err.to_string().contains("heading"), "message does not name the heading: {err}");
+    assert!(out(&[0.0, 0.0, 0.0]).is_ok());
+}

@@ -1,0 +1,60 @@
+//! Snapshot round trip: save an episode mid-phase (RNG streams, latency line, occlusion chain,
+//! slip event, stop window), restore it, continue both: identical bit for bit, to the end. The
+//! Python env's pickling rests on this.
+
+mod common;
+
+use std::sync::Arc;
+
+use compush_core::{Episode, Model, Scenario, Vec2};
+
+#[test]
+fn restored_snapshot_continues_bit_identically() {
+    let model = Arc::new(Model::new(Scenario::preset("paper-lab").unwrap()).unwrap());
+    let mut original = Episode::new(Arc::clone(&model), 11).unwrap();
+    original.reset(Some(11), Some(Vec2::new(0.01, -0.005))).unwrap();
+    let mut agent = common::BinarySearch::new(10f64.to_radians());
+    let mut obs = original.observation();
+    for _ in 0..700 {
+        obs = original.step(agent.act(&obs)).unwrap().observation;
+    }
+    let snapshot = original.snapshot();
+    let mut restored = Episode::restore(&snapshot).unwrap();
+    let mut restored_on_model = Episode::restore_with_model(model, &snapshot).unwrap();
+    assert_eq!(restored.snapshot(), snapshot, "restore then snapshot is not the identity");
+
+    let (mut agent_b, mut agent_c) =
+        (common::BinarySearch::new(10f64.to_radians()), common::BinarySearch::new(10f64.to_radians()));
+    // The agents must share the original's memory: replay it by cloning the original agent's state.
+    agent_b.clone_from_agent(&agent);
+    agent_c.clone_from_agent(&agent);
+    let (mut ha, mut hb, mut hc) = (common::Fnv::new(), common::Fnv::new(), common::Fnv::new());
+    let (mut oa, mut ob, mut oc) = (obs, obs, obs);
+    for step in 0..20_000 {
+        let a = original.step(agent.act(&oa)).unwrap();
+        let b = restored.step(agent_b.act(&ob)).unwrap();
+        let c = restored_on_model.step(agent_c.act(&oc)).unwrap();
+        (oa, ob, oc) = (a.observation, b.observation, c.observation);
+        common::hash_step(&mut ha, &original, &oa);
+        common::hash_step(&mut hb, &restored, &ob);
+        common::hash_step(&mut hc, &restored_on_model, &oc);
+        assert_eq!(ha.0, hb.0, "restored episode diverged at step {step} after the snapshot");
+        assert_eq!(ha.0, hc.0, "episode restored on the shared model diverged at step {step}");
+        if a.terminated {
+            assert!(b.terminated && c.terminated);
+            break;
+        }
+    }
+    assert!(original.is_done());
+    assert_eq!(original.result(), restored.result());
+}
+
+#[test]
+fn corrupt_snapshot_is_an_error_not_a_panic() {
+    assert!(Episode::restore("{}").is_err());
+    assert!(Episode::restore("not json").is_err());
+    let model = Arc::new(Model::new(Scenario::preset("paper-sim").unwrap()).unwrap());
+    let other = Arc::new(Model::new(Scenario::preset("paper-lab").unwrap()).unwrap());
+    let snapshot = Episode::new(model, 1).unwrap().snapshot();
+    assert!(Episode::restore_with_model(other, &snapshot).is_err(), "a snapshot restored onto another scenario");
+}
