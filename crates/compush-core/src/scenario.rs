@@ -255,7 +255,7 @@ pub struct TimingSpec {
 
 impl Default for TimingSpec {
     fn default() -> Self {
-        TimingSpec { dt_control: 0.02, dt_physics: 0.005 }
+        TimingSpec { dt_control: 0.02, dt_physics: 0.01 }
     }
 }
 

@@ -1,0 +1,104 @@
+//! Every invalid scenario field is rejected once, at construction, with an error that names the
+//! field and shows the bad value; nothing invalid reaches the simulator.
+
+mod common;
+
+use compush_core::{ConfigError, Model, Scenario};
+use serde_json::{json, Value};
+
+fn rejected(patch: Value) -> ConfigError {
+    let mut base = serde_json::to_value(Scenario::preset("paper-sim").unwrap()).unwrap();
+    common::merge(&mut base, patch.clone());
+    match serde_json::from_value::<Scenario>(base.clone()) {
+        Err(e) => ConfigError::Parse { message: e.to_string() },
+        Ok(s) => Model::new(s).err().unwrap_or_else(|| panic!("accepted invalid patch {patch}")),
+    }
+}
+
+#[test]
+fn each_invalid_field_is_named_in_the_error() {
+    let cases: Vec<(Value, &str)> = vec![
+        (json!({"payload": {"mass": -0.1}}), "payload.mass"),
+        (json!({"payload": {"mass": 0.0}}), "payload.mass"),
+        (json!({"payload": {"com": [0.2, 0.0]}}), "payload.com"),
+        (json!({"payload": {"com": [0.0859, 0.0]}}), "payload.com"),
+        (
+            json!({"payload": {"point_masses": [{"mass": 0.1, "position": [0.1, 0.0]}]}}),
+            "payload.point_masses[0].position",
+        ),
+        (
+            json!({"payload": {"point_masses": [{"mass": -1.0, "position": [0.0, 0.0]}]}}),
+            "payload.point_masses[0].mass",
+        ),
+        (json!({"payload": {"shape": {"kind": "disk", "radius": -1.0}}}), "payload.shape.radius"),
+        (json!({"payload": {"shape": {"kind": "rectangle", "width": 0.1, "height": 0.0}}}), "payload.shape.height"),
+        (
+            json!({"payload": {"shape": {"kind": "polygon", "vertices": [[0.0, 0.0], [0.1, 0.1], [0.1, 0.0], [0.0, 0.1]]}}}),
+            "payload.shape",
+        ),
+        (json!({"payload": {"shape": {"kind": "polygon", "vertices": [[0.0, 0.0], [0.1, 0.1]]}}}), "payload.shape"),
+        (json!({"floor": {"mu": 0.0}}), "floor.mu"),
+        (json!({"floor": {"mu": -0.3}}), "floor.mu"),
+        (json!({"floor": {"mu_field": {"kind": "linear", "gradient": [-20.0, 0.0]}}}), "floor.mu_field"),
+        (json!({"floor": {"mu_field": {"kind": "halves", "angle_deg": 0.0, "ratio": 0.0}}}), "floor.mu_field.ratio"),
+        (json!({"floor": {"grid_cells": 1}}), "floor.grid_cells"),
+        (json!({"floor": {"gravity": 0.0}}), "floor.gravity"),
+        (json!({"pusher": {"max_force": 0.0}}), "pusher.max_force"),
+        (json!({"pusher": {"speed": -0.01}}), "pusher.speed"),
+        (json!({"attachments_deg": []}), "attachments_deg"),
+        (json!({"timing": {"dt_control": 0.0}}), "timing.dt_control"),
+        (json!({"timing": {"dt_physics": -0.001}}), "timing.dt_physics"),
+        (json!({"timing": {"dt_physics": 0.003}}), "timing.dt_physics"),
+        (json!({"timing": {"dt_physics": 0.05}}), "timing.dt_physics"),
+        (json!({"task": {"theta_min_deg": 12.0}}), "task.theta_max_deg"),
+        (json!({"task": {"t_check": 0.0}}), "task.t_check"),
+        (json!({"task": {"phase_time_limit": 2.0}}), "task.phase_time_limit"),
+        (json!({"task": {"min_valid_fraction": 1.5}}), "task.min_valid_fraction"),
+        (json!({"task": {"com_sampling": {"radius": 0.09}}}), "task.com_sampling.radius"),
+        (json!({"sensing": {"yaw_noise_deg": -1.0}}), "sensing.yaw_noise_deg"),
+        (json!({"sensing": {"occlusion": {"mean_time_between": 0.0, "mean_duration": 0.2}}}), "sensing.occlusion"),
+        (json!({"slip": {"force_loss": 1.5}}), "slip.force_loss"),
+        (json!({"reward": {"time_weight": -1.0}}), "reward.time_weight"),
+    ];
+    for (patch, field) in cases {
+        let err = rejected(patch.clone());
+        let message = err.to_string();
+        assert!(message.contains(field), "patch {patch}: error does not name `{field}`: {message}");
+    }
+}
+
+#[test]
+fn unknown_fields_and_wrong_types_are_parse_errors_naming_the_key() {
+    for (text, key) in [
+        (r#"{"payload": {"masss": 0.2}}"#, "masss"),
+        (r#"{"flor": {}}"#, "flor"),
+        (r#"{"floor": {"mu": "high"}}"#, "invalid type"),
+        (r#"{"floor": {"tier": "exact"}}"#, "exact"),
+        (r#"{"payload": {"shape": {"kind": "hexagon"}}}"#, "hexagon"),
+    ] {
+        let err = Scenario::from_json(text).unwrap_err();
+        assert!(matches!(err, ConfigError::Parse { .. }), "{text}: {err:?}");
+        assert!(err.to_string().contains(key), "{text}: message does not mention {key}: {err}");
+    }
+}
+
+#[test]
+fn unknown_preset_lists_the_known_ones() {
+    let err = Scenario::preset("paper-sum").unwrap_err();
+    let message = err.to_string();
+    assert!(
+        message.contains("paper-sum") && message.contains("paper-sim") && message.contains("paper-lab"),
+        "{message}"
+    );
+}
+
+#[test]
+fn every_shipped_preset_is_valid_and_round_trips_through_json() {
+    for (name, _) in compush_core::scenario::PRESETS {
+        let scenario = Scenario::preset(name).unwrap();
+        Model::new(scenario.clone()).unwrap_or_else(|e| panic!("preset {name} invalid: {e}"));
+        assert_eq!(Scenario::from_json(&scenario.to_json()).unwrap(), scenario, "preset {name} does not round-trip");
+    }
+    // The defaults are the paper-sim preset.
+    assert_eq!(Scenario::default(), Scenario::preset("paper-sim").unwrap());
+}
