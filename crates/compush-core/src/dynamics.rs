@@ -265,6 +265,237 @@ impl Problem<'_> {
     }
 }
 
+/// Symmetric 3×3 matrix by its upper triangle: the ellipsoid solve's matrices, without the
+/// generic matrix code's overhead in this innermost kernel.
+#[derive(Clone, Copy)]
+struct Sym3 {
+    xx: f64,
+    xy: f64,
+    xz: f64,
+    yy: f64,
+    yz: f64,
+    zz: f64,
+}
+
+impl Sym3 {
+    fn from_matrix(m: &Matrix3<f64>) -> Sym3 {
+        Sym3 { xx: m[(0, 0)], xy: m[(0, 1)], xz: m[(0, 2)], yy: m[(1, 1)], yz: m[(1, 2)], zz: m[(2, 2)] }
+    }
+
+    fn diagonal(d: &Vector3<f64>) -> Sym3 {
+        Sym3 { xx: d.x, xy: 0.0, xz: 0.0, yy: d.y, yz: 0.0, zz: d.z }
+    }
+
+    /// `self + t·a·aᵀ`.
+    fn plus_outer(&self, a: &Vector3<f64>, t: f64) -> Sym3 {
+        Sym3 {
+            xx: self.xx + t * a.x * a.x,
+            xy: self.xy + t * a.x * a.y,
+            xz: self.xz + t * a.x * a.z,
+            yy: self.yy + t * a.y * a.y,
+            yz: self.yz + t * a.y * a.z,
+            zz: self.zz + t * a.z * a.z,
+        }
+    }
+
+    /// `self + t·o`.
+    fn plus_scaled(&self, o: &Sym3, t: f64) -> Sym3 {
+        Sym3 {
+            xx: self.xx + t * o.xx,
+            xy: self.xy + t * o.xy,
+            xz: self.xz + t * o.xz,
+            yy: self.yy + t * o.yy,
+            yz: self.yz + t * o.yz,
+            zz: self.zz + t * o.zz,
+        }
+    }
+
+    fn mul(&self, v: &Vector3<f64>) -> Vector3<f64> {
+        Vector3::new(
+            self.xx * v.x + self.xy * v.y + self.xz * v.z,
+            self.xy * v.x + self.yy * v.y + self.yz * v.z,
+            self.xz * v.x + self.yz * v.y + self.zz * v.z,
+        )
+    }
+
+    /// The inverse by cofactors; `None` unless the determinant is positive (the matrices here
+    /// are positive definite, so anything else is a degenerate body).
+    fn inverse(&self) -> Option<Sym3> {
+        let c_xx = self.yy * self.zz - self.yz * self.yz;
+        let c_xy = self.xz * self.yz - self.xy * self.zz;
+        let c_xz = self.xy * self.yz - self.xz * self.yy;
+        let det = self.xx * c_xx + self.xy * c_xy + self.xz * c_xz;
+        if !(det > 0.0 && det.is_finite()) {
+            return None;
+        }
+        let r = 1.0 / det;
+        Some(Sym3 {
+            xx: c_xx * r,
+            xy: c_xy * r,
+            xz: c_xz * r,
+            yy: (self.xx * self.zz - self.xz * self.xz) * r,
+            yz: (self.xy * self.xz - self.xx * self.yz) * r,
+            zz: (self.xx * self.yy - self.xy * self.xy) * r,
+        })
+    }
+}
+
+/// Most iterations of the ellipsoid tier's scalar solve before it hands over to the general solver.
+const MAX_SECULAR: usize = 60;
+
+/// The scalar Newton stops once its step is below this fraction of `λ`: convergence is
+/// quadratic, so the error left after that step is of order its square, below rounding.
+const SECULAR_TOLERANCE: f64 = 1e-9;
+
+/// The scalar solve also stops once its bracket is this narrow relative to `λ` (where Newton
+/// cannot be used, near a kink of the regulator): the midpoint is then within rounding of the root.
+const BRACKET_TOLERANCE: f64 = 1e-14;
+
+/// The ellipsoid tier's step at a fixed friction weight `λ`: the minimiser of
+/// `½(ξ − ξ₀)ᵀM(ξ − ξ₀) + (λ/2)·ξᵀQξ + h·P(ξ)`, which is the step's minimiser when
+/// `λ = h / sqrt(ξᵀQξ)` (see [`solve_ellipsoid`]).
+struct Ellipsoid {
+    q: Sym3,
+    /// `M`, plus `h·k·a·aᵀ` for the regulator (its unsaturated curvature).
+    base: Sym3,
+    /// The right-hand side `Mξ₀ + h·(−∇P(0))` of the unsaturated (or only) piece.
+    rhs: Vector3<f64>,
+    momentum: Vector3<f64>,
+    h: f64,
+    push: PushTerm,
+}
+
+/// `ξ(λ)` with what the scalar Newton needs.
+struct AtLambda {
+    xi: Vector3<f64>,
+    /// `−dξ/dλ = (A + λQ)⁻¹ Q ξ` on the piece `ξ` lies on.
+    w: Vector3<f64>,
+    /// `Qξ`.
+    u: Vector3<f64>,
+    /// `ξᵀQξ`.
+    s2: f64,
+    /// Whether `ξ` is clear of the regulator's kink, so that a tiny change of `λ` keeps it on
+    /// its piece and the first-order update along `w` is exact to second order.
+    clear_of_kink: bool,
+}
+
+impl Ellipsoid {
+    fn new(m: &Vector3<f64>, xi0: &Vector3<f64>, h: f64, q: &Matrix3<f64>, push: PushTerm) -> Ellipsoid {
+        let mass = Sym3::diagonal(m);
+        let momentum = xi0.component_mul(m);
+        let (base, rhs) = match push {
+            PushTerm::None => (mass, momentum),
+            PushTerm::Linear { a, force } => (mass, momentum + a * (h * force)),
+            PushTerm::Huber { a, speed, gain, .. } => {
+                (mass.plus_outer(&a, h * gain), momentum + a * (h * gain * speed))
+            }
+        };
+        Ellipsoid { q: Sym3::from_matrix(q), base, rhs, momentum, h, push }
+    }
+
+    /// Solves at `λ`, resolving the regulator's piece exactly: with `K = (A + λQ)⁻¹` of the
+    /// unsaturated piece, the saturated one's inverse is the Sherman–Morrison update of `K`
+    /// that removes the regulator's curvature `c·a·aᵀ`, and the scalar prox of the Huber term
+    /// says the minimiser saturates exactly when the unsaturated solution would, on its side.
+    fn at(&self, lambda: f64) -> Option<AtLambda> {
+        let k = self.base.plus_scaled(&self.q, lambda).inverse()?;
+        let xi = k.mul(&self.rhs);
+        let PushTerm::Huber { a, speed, gain, max_force } = self.push else {
+            let u = self.q.mul(&xi);
+            return Some(AtLambda { xi, w: k.mul(&u), u, s2: xi.dot(&u), clear_of_kink: true });
+        };
+        let e = a.dot(&xi) - speed;
+        if gain * e.abs() <= max_force {
+            let u = self.q.mul(&xi);
+            let clear_of_kink = gain * e.abs() < max_force * (1.0 - 1e-6);
+            return Some(AtLambda { xi, w: k.mul(&u), u, s2: xi.dot(&u), clear_of_kink });
+        }
+        // K₀ = (M + λQ)⁻¹ = K + c·(Ka)(Ka)ᵀ / (1 − c·aᵀKa), c = h·k.
+        let c = self.h * gain;
+        let ka = k.mul(&a);
+        let denom = 1.0 - c * a.dot(&ka);
+        if denom.is_nan() || denom <= 0.0 {
+            return None;
+        }
+        let k0 = |v: &Vector3<f64>| k.mul(v) + ka * (c * ka.dot(v) / denom);
+        let xi = k0(&(self.momentum - a * (self.h * max_force * e.signum())));
+        let u = self.q.mul(&xi);
+        let e_sat = a.dot(&xi) - speed;
+        let clear_of_kink = gain * e_sat.abs() > max_force * (1.0 + 1e-6);
+        Some(AtLambda { xi, w: k0(&u), u, s2: xi.dot(&u), clear_of_kink })
+    }
+}
+
+/// The ellipsoid tier's step, given that it does not stick. With `s = sqrt(ξᵀQξ)` the
+/// dissipation is `h·s = min over ν > 0 of h·(ξᵀQξ/(2ν) + ν/2)`, jointly convex in `(ξ, ν)`;
+/// minimising over `ξ` first leaves a convex function of `ν` whose minimum is at `ν = s(ν)`.
+/// In `λ = h/ν` that is the root of `φ(λ) = 1/s(λ) − λ/h`, which changes sign once (from +
+/// to −) and, on each piece of the pusher's potential, is concave (Moré & Sorensen's secular
+/// function, in the metric of `A`): Newton from the warm start, kept inside the bracket the
+/// signs of `φ` give, converges in a few steps. `None` hands over to the general Newton
+/// solver (kept for robustness; not expected).
+fn solve_ellipsoid(
+    m: &Vector3<f64>,
+    xi0: &Vector3<f64>,
+    h: f64,
+    q: &Matrix3<f64>,
+    push: &PushTerm,
+) -> Option<Vector3<f64>> {
+    let problem = Ellipsoid::new(m, xi0, h, q, *push);
+    let guess = if *xi0 == Vector3::zeros() { push.wrench_at_rest().component_div(m) * h } else { *xi0 };
+    let mut lambda = h / guess.dot(&problem.q.mul(&guess)).sqrt();
+    if !(lambda > 0.0 && lambda.is_finite()) {
+        return None;
+    }
+    let inv_h = 1.0 / h;
+    // Bracket of the root with φ at its ends.
+    let (mut lo, mut phi_lo, mut hi, mut phi_hi) = (0.0, f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    let mut bisect_next = false;
+    for _ in 0..MAX_SECULAR {
+        let at = problem.at(lambda)?;
+        if at.s2.is_nan() || at.s2 <= 0.0 {
+            return None;
+        }
+        let s = at.s2.sqrt();
+        let phi = 1.0 / s - lambda * inv_h;
+        if phi > 0.0 {
+            (lo, phi_lo) = (lambda, phi);
+        } else {
+            (hi, phi_hi) = (lambda, phi);
+        }
+        // d(1/s)/dλ = uᵀw / s³ on the current piece.
+        let slope = at.u.dot(&at.w) / (at.s2 * s) - inv_h;
+        let delta = -phi / slope;
+        let next = lambda + delta;
+        if slope < 0.0 && next > lo && next < hi {
+            if delta.abs() <= SECULAR_TOLERANCE * lambda {
+                if at.clear_of_kink {
+                    // The last step's effect on ξ to first order; what is left is O(δ²).
+                    return Some(at.xi - at.w * delta);
+                }
+                return problem.at(next).map(|a| a.xi);
+            }
+            lambda = next;
+        } else if hi.is_finite() && lo > 0.0 {
+            // Newton left the bracket (a kink of the regulator lies in it, where φ is not
+            // concave): secant and bisection steps by turns (the secant alone can stall at
+            // one end), then Newton again once it stays inside.
+            let width = hi - lo;
+            if width <= BRACKET_TOLERANCE * hi {
+                return problem.at(0.5 * (lo + hi)).map(|a| a.xi);
+            }
+            let t = if bisect_next { 0.5 } else { (phi_lo / (phi_lo - phi_hi)).clamp(0.01, 0.99) };
+            bisect_next = !bisect_next;
+            lambda = lo + t * width;
+        } else if hi.is_finite() {
+            lambda = 0.25 * hi;
+        } else {
+            lambda = 4.0 * lo;
+        }
+    }
+    None
+}
+
 /// Solves one implicit step for the body-frame twist, starting Newton from `xi0` (the current
 /// twist, which is close to the answer whenever the motion is steady). Returns the new twist.
 pub fn solve_twist(body: &Body, xi0: Vector3<f64>, push: Push, h: f64) -> Vector3<f64> {
@@ -279,6 +510,12 @@ pub fn solve_twist(body: &Body, xi0: Vector3<f64>, push: Push, h: f64) -> Vector
     let problem = Problem { m, xi0, h, contact: &body.contact, push: push_term };
     if problem.sticks() == Some(true) {
         return Vector3::zeros();
+    }
+    if let Contact::Ellipsoid { q, .. } = &body.contact {
+        // The ellipsoid's sticks() is exact, so the minimiser is not zero here.
+        if let Some(xi) = solve_ellipsoid(&m, &xi0, h, q, &problem.push) {
+            return xi;
+        }
     }
     // From rest, start at the explicit prediction without friction (never zero once sliding is
     // possible, since sticks() said it is).
