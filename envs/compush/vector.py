@@ -1,0 +1,481 @@
+"""The native vector env: N ComPush episodes stepped in one Rust call (``gymnasium.make_vec``).
+
+:class:`ComPushVectorEnv` holds one ``compush._core.Batch`` and preallocated, contiguous
+buffers; each :meth:`~ComPushVectorEnv.step` is one call into the core, which steps every
+episode with the GIL released (on a thread pool above 64 episodes). Python touches single
+episodes only where one ended or a phase ended (to read its exact clock and its result).
+
+The contract: with the same seeds and actions, sub-env ``i`` follows the trajectory of a
+:class:`compush.ComPushEnv` reset with seed ``seed + i``, bit for bit: observations, rewards,
+terminations, truncations and infos, across autoresets. Each sub-env owns a NumPy generator,
+seeded as the single env's ``np_random`` is, from which every reset draws the core's seed.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Sequence
+from typing import Any, cast
+
+import numpy as np
+import numpy.typing as npt
+from gymnasium import spaces
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from compush import _core
+from compush.env import HEADING_SCALE, RESET_OPTIONS, _com_option, _lines
+from compush.scenario import ScenarioLike, scenario_json
+
+__all__ = ["ComPushVectorEnv"]
+
+ObsArray = npt.NDArray[np.float32]
+ActArray = npt.NDArray[np.float32]
+Frame = npt.NDArray[np.uint8]
+
+#: The reset options of the vector env: the single env's, plus Gymnasium's ``reset_mask``.
+VECTOR_RESET_OPTIONS = RESET_OPTIONS | {"reset_mask"}
+
+
+def _autoreset_mode(mode: AutoresetMode | str) -> AutoresetMode:
+    if isinstance(mode, AutoresetMode):
+        return mode
+    for m in AutoresetMode:
+        if mode in (m.value, m.name, m.name.lower()):
+            return m
+    known = [m.value for m in AutoresetMode]
+    raise ValueError(f"autoreset_mode must be an AutoresetMode or one of {known}, got {mode!r}")
+
+
+class _Kind:
+    """What the vector env needs of one scenario, read once from a probe episode."""
+
+    def __init__(self, text: str) -> None:
+        probe = _core.Episode(text, 0)
+        self.scenario: dict[str, Any] = json.loads(text)
+        self.n_phases = probe.n_phases
+        self.dt_control = probe.dt_control
+        self.default_time_limit = self.n_phases * float(self.scenario["task"]["phase_time_limit"])
+
+
+class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
+    """N ComPush episodes in one batch; see :class:`compush.ComPushEnv` for the task.
+
+    Spaces: ``single_action_space`` is ``Box(-1, 1, (1,), float32)`` and ``action_space``
+    ``Box(-1, 1, (N, 1), float32)`` (actions of shape ``(N,)`` are accepted too);
+    ``observation_space`` is float32 ``(N, 8)``.
+
+    Args:
+        num_envs: number of sub-environments N.
+        scenario: as for :class:`compush.ComPushEnv`, or a sequence of N of them (one per
+            sub-env: scenario parameters may differ; the spaces do not).
+        render_mode: ``None`` or ``"rgb_array"``: :meth:`render` returns one frame per sub-env.
+        time_limit_s: simulated time [s] after which an episode is truncated; a number, or a
+            sequence of N. Default per sub-env ``n_phases · task.phase_time_limit``.
+        autoreset_mode: ``AutoresetMode.NEXT_STEP`` (default: the step after an episode ended
+            returns the reset observation, zero reward, and ignores its action),
+            ``AutoresetMode.SAME_STEP`` (the ending step returns the reset observation and puts
+            the last one in ``info["final_obs"]``, its info in ``info["final_info"]``) or
+            ``AutoresetMode.DISABLED`` (reset ended sub-envs with
+            ``reset(options={"reset_mask": mask})``); the enum or its string value.
+        max_episode_steps: also truncate after this many steps, as ``gymnasium.make``'s
+            ``TimeLimit`` would (``make_vec`` passes it when the spec has one); None: no limit.
+        **overrides: top-level scenario sections deep-merged over every scenario, as for the
+            single env.
+
+    Infos are Gymnasium's vector form: every key of the single env's info as an array over the
+    sub-envs with a boolean mask ``_key``. Every step has ``phase``, ``phase_ended``,
+    ``time_s`` and ``reward_terms`` (``error``, ``time``); the sub-envs whose episode ended add
+    ``com_true``, ``com_estimate``, ``error_mm``, ``error_pct``, ``elapsed_s``, ``lines``,
+    ``is_success`` (in ``final_info`` with SAME_STEP).
+
+    Seeding: ``reset(seed=s)`` seeds sub-env i with ``s + i``; ``reset(seed=[s0, s1, ...])``
+    seeds each (None leaves one's generator as it is). ``reset(options={"com": c})`` fixes the
+    CoM [m, payload frame]: one ``(x, y)`` for all sub-envs, or N of them (None for a sub-env
+    leaves its CoM drawn as usual).
+    """
+
+    metadata: dict[str, Any] = {  # noqa: RUF012  (VectorEnv declares it a plain attribute)
+        "render_modes": ["rgb_array"],
+        "render_fps": 50,
+        "autoreset_mode": AutoresetMode.NEXT_STEP,
+    }
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        scenario: ScenarioLike | Sequence[ScenarioLike] = None,
+        render_mode: str | None = None,
+        time_limit_s: float | Sequence[float] | None = None,
+        autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+        max_episode_steps: int | None = None,
+        **overrides: Any,
+    ) -> None:
+        if not (isinstance(num_envs, int | np.integer) and num_envs >= 1):
+            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+        n = int(num_envs)
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
+        if max_episode_steps is not None and not (isinstance(max_episode_steps, int) and max_episode_steps >= 1):
+            raise ValueError(f"max_episode_steps must be an integer >= 1 or None, got {max_episode_steps!r}")
+        self.num_envs = n
+        self.render_mode = render_mode
+        self.autoreset_mode = _autoreset_mode(autoreset_mode)
+        self.max_episode_steps = max_episode_steps
+
+        # One scenario per sub-env; a list is per-env only when it is not itself a scenario.
+        if isinstance(scenario, list | tuple):
+            if len(scenario) != n:
+                raise ValueError(f"scenario: a sequence of scenarios needs one per sub-env ({n}), got {len(scenario)}")
+            per_env: list[ScenarioLike] = list(scenario)
+        else:
+            per_env = [cast("ScenarioLike", scenario)] * n
+        cache: dict[int, str] = {}
+        texts: list[str] = []
+        for s in per_env:
+            # Identical objects (the common case: one scenario for all) are resolved once.
+            key = id(s)
+            if key not in cache:
+                cache[key] = scenario_json(s, **overrides)
+            texts.append(cache[key])
+        kinds: dict[str, _Kind] = {}
+        for t in texts:
+            if t not in kinds:
+                kinds[t] = _Kind(t)
+        env_kinds = [kinds[t] for t in texts]
+        #: The validated scenario of each sub-env, every default filled in.
+        self.scenarios: list[dict[str, Any]] = [k.scenario for k in env_kinds]
+        self._n_phases = np.array([k.n_phases for k in env_kinds], dtype=np.int64)
+        self._dt = np.array([k.dt_control for k in env_kinds], dtype=np.float64)
+
+        limits: list[float]
+        if time_limit_s is None:
+            limits = [k.default_time_limit for k in env_kinds]
+        elif isinstance(time_limit_s, int | float | np.number):
+            limits = [float(time_limit_s)] * n
+        else:
+            limits = [float(limit) for limit in time_limit_s]
+            if len(limits) != n:
+                raise ValueError(f"time_limit_s: a sequence needs one limit per sub-env ({n}), got {len(limits)}")
+        for limit in limits:
+            if not (math.isfinite(limit) and limit > 0):
+                raise ValueError(f"time_limit_s must be a finite number of seconds > 0, got {limit!r}")
+        #: Simulated time [s] after which each sub-env's episode is truncated.
+        self.time_limit_s = np.array(limits, dtype=np.float64)
+
+        self._batch = _core.Batch(texts, list(range(n)))
+        self.single_action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
+        self.single_observation_space = spaces.Box(_core.OBS_LOW.copy(), _core.OBS_HIGH.copy(), dtype=np.float32)
+        self.action_space = batch_space(self.single_action_space, n)
+        self.observation_space = batch_space(self.single_observation_space, n)
+        fps = 1.0 / float(self._dt[0])
+        self.metadata = {
+            **self.metadata,
+            "render_fps": round(fps) if abs(fps - round(fps)) < 1e-9 else fps,
+            "autoreset_mode": self.autoreset_mode,
+        }
+        #: Per sub-env, the agent's heading bounds [rad from the inward normal] that
+        #: :meth:`render` draws, or None.
+        self.agent_bounds: list[tuple[float, float] | None] = [None] * n
+
+        # The buffers the core writes into, reused every step.
+        self._obs = np.zeros((n, _core.OBS_LOW.shape[0]), dtype=np.float32)
+        self._scratch = np.zeros_like(self._obs)
+        self._headings = np.zeros(n, dtype=np.float64)
+        self._rewards = np.zeros(n, dtype=np.float64)
+        self._reward_error = np.zeros(n, dtype=np.float64)
+        self._reward_time = np.zeros(n, dtype=np.float64)
+        self._terminated = np.zeros(n, dtype=np.bool_)
+        self._phase_ended = np.zeros(n, dtype=np.bool_)
+        # Mirrors of each episode's clock, phase and step count (see `step`).
+        self._times = np.zeros(n, dtype=np.float64)
+        self._phases = np.zeros(n, dtype=np.int64)
+        self._steps = np.zeros(n, dtype=np.int64)
+        # Whether the core episode has ended (it must be reset before the batch steps it), and
+        # which sub-envs ended on the last step (NEXT_STEP resets them on this one).
+        self._core_done = np.zeros(n, dtype=np.bool_)
+        self._ended = np.zeros(n, dtype=np.bool_)
+        self._all = np.ones(n, dtype=np.bool_)
+        self._env_rngs: list[np.random.Generator | None] = [None] * n
+        self._has_reset = False
+
+    # -- seeding and resets ------------------------------------------------------------------
+
+    def _rng(self, i: int) -> np.random.Generator:
+        rng = self._env_rngs[i]
+        if rng is None:
+            rng, _ = seeding.np_random()
+            self._env_rngs[i] = rng
+        return rng
+
+    def _core_seed(self, i: int) -> int:
+        # As ComPushEnv.reset: one draw from the sub-env's generator seeds every core stream.
+        return int(self._rng(i).integers(2**63))
+
+    def _reset_one(self, i: int, com: tuple[float, float] | None, out: ObsArray) -> None:
+        self._batch.reset(i, self._core_seed(i), com, out)
+        self._times[i] = 0.0
+        self._phases[i] = 0
+        self._steps[i] = 0
+        self._core_done[i] = False
+
+    def reset(
+        self,
+        *,
+        seed: int | Sequence[int | None] | None = None,
+        options: dict[str, Any] | None = None,
+    ) -> tuple[ObsArray, dict[str, Any]]:
+        """Resets the sub-envs (all, or those of ``options["reset_mask"]``).
+
+        Returns the observations, float32 ``(N, 8)``, and the reset infos (``phase``,
+        ``phase_ended``, ``time_s`` with their masks).
+        """
+        n = self.num_envs
+        seeds: list[int | None]
+        if seed is None:
+            seeds = [None] * n
+        elif isinstance(seed, int | np.integer):
+            super().reset(seed=int(seed))
+            seeds = [int(seed) + i for i in range(n)]
+        else:
+            seeds = list(seed)
+            if len(seeds) != n:
+                raise ValueError(f"seed: a sequence needs one seed per sub-env ({n}), got {len(seeds)}")
+        options = dict(options or {})
+        unknown = set(options) - VECTOR_RESET_OPTIONS
+        if unknown:
+            raise ValueError(f"unknown reset option(s) {sorted(unknown)}; known: {sorted(VECTOR_RESET_OPTIONS)}")
+        mask = self._all
+        if options.get("reset_mask") is not None:
+            mask = np.asarray(options["reset_mask"], dtype=np.bool_)
+            if mask.shape != (n,):
+                raise ValueError(f"reset_mask must be a bool array of shape ({n},), got shape {mask.shape}")
+        coms = self._com_per_env(options.get("com"))
+
+        for i in np.flatnonzero(mask):
+            if seeds[i] is not None:
+                self._env_rngs[i], _ = seeding.np_random(seeds[i])
+            self._reset_one(int(i), coms[i], self._obs)
+        self._ended[mask] = False
+        self._has_reset = True
+        info = {
+            "phase": np.where(mask, self._phases, 0),
+            "_phase": mask.copy(),
+            "phase_ended": np.zeros(n, dtype=np.bool_),
+            "_phase_ended": mask.copy(),
+            "time_s": np.where(mask, self._times, 0.0),
+            "_time_s": mask.copy(),
+        }
+        return self._obs.copy(), info
+
+    def _com_per_env(self, com: Any) -> list[tuple[float, float] | None]:
+        n = self.num_envs
+        if com is None:
+            return [None] * n
+        try:
+            arr = np.asarray(com, dtype=np.float64)
+        except (TypeError, ValueError):
+            arr = None  # ragged: per-env entries, some None
+        if arr is not None and arr.shape == (2,):
+            one = _com_option(arr)
+            return [one] * n
+        if arr is not None and arr.shape == (n, 2):
+            return [_com_option(row) for row in arr]
+        if isinstance(com, Sequence) and len(com) == n:
+            return [_com_option(c) for c in com]
+        raise ValueError(
+            f"reset option `com` must be one (x, y) or one per sub-env (shape ({n}, 2), entries may be None), "
+            f"got {com!r}"
+        )
+
+    # -- stepping ----------------------------------------------------------------------------
+
+    def step(
+        self, actions: ActArray
+    ) -> tuple[ObsArray, npt.NDArray[np.float64], npt.NDArray[np.bool_], npt.NDArray[np.bool_], dict[str, Any]]:
+        """Steps every sub-env with its action in one call into the core."""
+        if not self._has_reset:
+            raise RuntimeError("call reset() before step()")
+        n = self.num_envs
+        a = np.asarray(actions, dtype=np.float64)
+        if a.shape not in ((n, 1), (n,)):
+            raise ValueError(f"actions must have shape ({n}, 1) or ({n},), got shape {a.shape}")
+        a = a.reshape(n)
+        finite = np.isfinite(a)
+        if not finite.all():
+            bad = int(np.flatnonzero(~finite)[0])
+            raise ValueError(f"actions must be finite numbers in [-1, 1], got {a[bad]} for sub-env {bad}")
+        # As ComPushEnv.step: clip, then scale to a heading [rad].
+        np.clip(a, -1.0, 1.0, out=self._headings)
+        self._headings *= HEADING_SCALE
+
+        mode = self.autoreset_mode
+        resetting = np.zeros(0, dtype=np.intp)
+        if self._ended.any():
+            if mode == AutoresetMode.NEXT_STEP:
+                resetting = np.flatnonzero(self._ended)
+            elif mode == AutoresetMode.DISABLED:
+                raise RuntimeError(
+                    f"sub-env(s) {np.flatnonzero(self._ended).tolist()} ended and autoreset_mode is DISABLED: "
+                    "reset them with reset(options={'reset_mask': mask}) before stepping"
+                )
+        seeds = [self._core_seed(int(i)) for i in resetting]
+        for i, s in zip(resetting, seeds, strict=True):
+            if self._core_done[i]:
+                # The batch steps every episode; an ended one must be live. The reset after
+                # the step, with the same seed, discards what this step did to it.
+                self._batch.reset(int(i), s, None, self._scratch)
+
+        self._batch.step(
+            self._headings,
+            self._obs,
+            self._rewards,
+            self._reward_error,
+            self._reward_time,
+            self._terminated,
+            self._phase_ended,
+        )
+        self._times += self._dt
+        self._steps += 1
+        term, pe = self._terminated, self._phase_ended
+        for i, s in zip(resetting, seeds, strict=True):
+            # NEXT_STEP: this step is the reset; the episode starts afresh from seed `s`.
+            self._batch.reset(int(i), s, None, self._obs)
+            self._times[i] = 0.0
+            self._phases[i] = 0
+            self._steps[i] = 0
+            self._rewards[i] = self._reward_error[i] = self._reward_time[i] = 0.0
+            term[i] = pe[i] = False
+
+        if pe.any():
+            for i in np.flatnonzero(pe):
+                # Settling between phases takes a number of control periods only the core
+                # knows: read the exact clock rather than mirror it.
+                self._times[i] = self._batch.scene(int(i))["time"]
+            self._phases += pe & ~term
+            self._core_done |= term
+        truncated = ~term & (self._times > self.time_limit_s)
+        if self.max_episode_steps is not None:
+            truncated |= self._steps >= self.max_episode_steps
+        ended = term | truncated
+
+        terms_mask = np.ones(n, dtype=np.bool_)
+        terms_mask[resetting] = False
+        infos: dict[str, Any] = self._step_info(terms_mask)
+        observations = self._obs.copy()
+        any_ended = bool(ended.any())
+        if mode == AutoresetMode.SAME_STEP and any_ended:
+            final_info = self._step_info(ended, zero_masked=True)
+            final_obs = np.full(n, None, dtype=object)
+            for i in np.flatnonzero(ended):
+                final_obs[i] = observations[i].copy()
+                final_info = self._add_info(final_info, self._final_info(int(i)), int(i))
+                self._reset_one(int(i), None, self._obs)
+                observations[i] = self._obs[i]
+            # The top-level entries of the reset sub-envs are their reset infos.
+            infos = self._step_info(~ended, reset_mask=ended)
+            infos["final_obs"], infos["_final_obs"] = final_obs, ended.copy()
+            infos["final_info"], infos["_final_info"] = final_info, ended.copy()
+            self._ended[:] = False
+        else:
+            for i in np.flatnonzero(ended):
+                infos = self._add_info(infos, self._final_info(int(i)), int(i))
+            self._ended = ended
+        return observations, self._rewards.copy(), term.copy(), truncated, infos
+
+    def _step_info(
+        self, mask: npt.NDArray[np.bool_], *, zero_masked: bool = False, reset_mask: npt.NDArray[np.bool_] | None = None
+    ) -> dict[str, Any]:
+        """The per-step entries in vector form; ``reward_terms`` only where ``mask`` holds.
+
+        ``zero_masked`` zeroes every entry outside ``mask`` (for ``final_info``);
+        ``reset_mask`` marks sub-envs just reset, whose entries are the reset info's.
+        """
+        if zero_masked:
+            keep = mask
+            phase = np.where(keep, self._phases, 0)
+            pe = self._phase_ended & keep
+            time_s = np.where(keep, self._times, 0.0)
+            shown = mask
+        else:
+            phase, pe, time_s = self._phases.copy(), self._phase_ended.copy(), self._times.copy()
+            shown = self._all
+            if reset_mask is not None:
+                phase[reset_mask] = 0
+                pe[reset_mask] = False
+                time_s[reset_mask] = 0.0
+        info: dict[str, Any] = {
+            "phase": phase,
+            "_phase": shown.copy(),
+            "phase_ended": pe,
+            "_phase_ended": shown.copy(),
+            "time_s": time_s,
+            "_time_s": shown.copy(),
+        }
+        if mask.any():
+            info["reward_terms"] = {
+                "error": np.where(mask, self._reward_error, 0.0),
+                "_error": mask.copy(),
+                "time": np.where(mask, self._reward_time, 0.0),
+                "_time": mask.copy(),
+            }
+            info["_reward_terms"] = mask.copy()
+        return info
+
+    def _final_info(self, i: int) -> dict[str, Any]:
+        """Sub-env i's end-of-episode info entries, as ``ComPushEnv`` gives them."""
+        result = self._batch.result(i)
+        nan2 = np.full(2, np.nan)
+        if result is None:  # truncated: no estimate
+            scene = self._batch.scene(i)
+            return {
+                "com_true": np.array(scene["com_true"], dtype=np.float64),
+                "com_estimate": nan2,
+                "error_mm": math.nan,
+                "error_pct": math.nan,
+                "elapsed_s": float(self._times[i]),
+                "lines": _lines(scene["lines"]),
+                "is_success": False,
+            }
+        estimate, error_m, error_pct = result["com_estimate"], result["error_m"], result["error_pct"]
+        return {
+            "com_true": np.array(result["com_true"], dtype=np.float64),
+            "com_estimate": nan2 if estimate is None else np.array(estimate, dtype=np.float64),
+            "error_mm": math.nan if error_m is None else 1000.0 * error_m,
+            "error_pct": math.nan if error_pct is None else error_pct,
+            "elapsed_s": result["elapsed_s"],
+            "lines": _lines(result["lines"]),
+            "is_success": bool(result["success"]),
+        }
+
+    # -- rendering and introspection ---------------------------------------------------------
+
+    def render(self) -> tuple[Frame, ...] | None:
+        """One frame per sub-env (``render_mode="rgb_array"``), as Gymnasium's vector
+        wrappers expect; :meth:`render_env` draws a single one, which is cheaper."""
+        if self.render_mode is None:
+            from gymnasium import logger
+
+            logger.warn("render() was called without a render_mode; make the env with render_mode='rgb_array'")
+            return None
+        return tuple(self.render_env(i) for i in range(self.num_envs))
+
+    def render_env(self, index: int = 0) -> Frame:
+        """The frame of sub-env ``index``: a ``(400, 400, 3)`` uint8 array."""
+        from compush.render import render_scene
+
+        return render_scene(self._batch.scene(index), bounds=self.agent_bounds[index])
+
+    def scene(self, index: int) -> dict[str, Any]:
+        """Sub-env ``index``'s scene (see ``compush._core.Episode.scene``)."""
+        return self._batch.scene(index)
+
+    def snapshot(self, index: int) -> str:
+        """Sub-env ``index``'s core snapshot; ``compush._core.Episode.restore`` continues it."""
+        return self._batch.snapshot(index)
+
+    def __repr__(self) -> str:
+        name = self.spec.id if self.spec is not None else "ComPush"
+        return f"ComPushVectorEnv({name}, num_envs={self.num_envs}, autoreset_mode={self.autoreset_mode.name})"

@@ -1,0 +1,248 @@
+"""The native vector env: Gymnasium's vector contract, and equality with N single envs.
+
+The reference for "N single envs" is Gymnasium's own ``SyncVectorEnv`` over ``ComPushEnv``:
+it defines what each autoreset mode means (which observation, reward and info a reset step
+returns). The native env must give the same arrays bit for bit, infos included, across
+terminations, truncations and autoresets.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.vector import AutoresetMode, SyncVectorEnv
+
+import compush
+from compush import ComPushEnv
+from compush.vector import ComPushVectorEnv
+
+#: Short phases, so that an episode ends within a few hundred steps; CoM drawn per episode.
+SHORT: dict[str, Any] = {"task": {"phase_time_limit": 4.0, "t_check": 1.0, "com_sampling": {"radius": 0.0286}}}
+#: The same with another friction coefficient: per-env scenarios.
+SHORT_MU: dict[str, Any] = {**SHORT, "floor": {"mu": 0.2}}
+#: Per-env time limits: sub-env 1 is truncated before its second phase can end.
+LIMITS = [60.0, 5.0, 60.0]
+
+
+def assert_same(a: Any, b: Any, path: str = "") -> None:
+    """Recursive bit-for-bit equality of step outputs and vector infos (NaN equals NaN)."""
+    if isinstance(a, dict):
+        assert isinstance(b, dict), path
+        assert sorted(a) == sorted(b), f"{path}: keys {sorted(a)} != {sorted(b)}"
+        for k in a:
+            assert_same(a[k], b[k], f"{path}/{k}")
+    elif isinstance(a, np.ndarray) and a.dtype == object:
+        assert isinstance(b, np.ndarray) and b.dtype == object and a.shape == b.shape, path
+        for i, (x, y) in enumerate(zip(a, b, strict=True)):
+            assert_same(x, y, f"{path}[{i}]")
+    elif isinstance(a, list | tuple):
+        assert isinstance(b, list | tuple) and len(a) == len(b), path
+        for i, (x, y) in enumerate(zip(a, b, strict=True)):
+            assert_same(x, y, f"{path}[{i}]")
+    elif isinstance(a, np.ndarray):
+        assert isinstance(b, np.ndarray), f"{path}: {type(b)}"
+        assert (a.dtype, a.shape) == (b.dtype, b.shape), f"{path}: {a.dtype}{a.shape} != {b.dtype}{b.shape}"
+        assert np.array_equal(a, b, equal_nan=a.dtype.kind in "fc"), f"{path}: {a} != {b}"
+    elif isinstance(a, float) and math.isnan(a):
+        assert isinstance(b, float) and math.isnan(b), path
+    else:
+        assert a == b, f"{path}: {a!r} != {b!r}"
+
+
+def reference(mode: AutoresetMode) -> SyncVectorEnv:
+    scenarios = [SHORT, SHORT_MU, SHORT]
+    return SyncVectorEnv(
+        [lambda s=s, t=t: ComPushEnv(scenario=s, time_limit_s=t) for s, t in zip(scenarios, LIMITS, strict=True)],
+        autoreset_mode=mode,
+    )
+
+
+@pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
+def test_equals_single_envs_bit_for_bit_across_autoresets(mode: AutoresetMode) -> None:
+    ref = reference(mode)
+    vec = ComPushVectorEnv(3, scenario=[SHORT, SHORT_MU, SHORT], time_limit_s=LIMITS, autoreset_mode=mode)
+    assert_same(ref.reset(seed=11), vec.reset(seed=11))
+    rng = np.random.default_rng(0)
+    terminated = truncated = phase_ends = 0
+    for t in range(700):
+        # Small headings near the CoM line, redrawn now and then, so that phases can converge.
+        if t % 60 == 0:
+            actions = rng.uniform(-0.1, 0.1, (3, 1)).astype(np.float32)
+        expected, got = ref.step(actions), vec.step(actions)
+        for name, x, y in zip(("obs", "reward", "terminated", "truncated", "info"), expected, got, strict=True):
+            assert_same(x, y, f"step {t} {name}")
+        terminated += int(expected[2].sum())
+        truncated += int(expected[3].sum())
+        info = expected[4].get("final_info", expected[4])
+        phase_ends += int(np.sum(info.get("phase_ended", 0)))
+    # The run covered what it claims to: both kinds of episode end, and autoresets after them.
+    assert terminated >= 2
+    assert truncated >= 1
+    assert phase_ends >= 2
+
+
+def test_sub_env_i_follows_a_single_env_seeded_seed_plus_i() -> None:
+    n, seed = 4, 123
+    vec = ComPushVectorEnv(n, scenario=SHORT)
+    singles = [ComPushEnv(scenario=SHORT) for _ in range(n)]
+    obs, _ = vec.reset(seed=seed)
+    for i, env in enumerate(singles):
+        o, _ = env.reset(seed=seed + i)
+        np.testing.assert_array_equal(obs[i], o)
+    actions = np.linspace(-0.2, 0.2, n, dtype=np.float32).reshape(n, 1)
+    for _ in range(150):
+        obs, rewards, _, _, _ = vec.step(actions)
+        for i, env in enumerate(singles):
+            o, r, *_ = env.step(actions[i])
+            np.testing.assert_array_equal(obs[i], o)
+            assert rewards[i] == r
+
+
+def test_make_vec_returns_the_native_class_with_batched_spaces() -> None:
+    venv = gym.make_vec("ComPush-v0", num_envs=4)
+    env = venv.unwrapped
+    assert isinstance(env, ComPushVectorEnv)
+    assert env.num_envs == 4
+    assert env.metadata["autoreset_mode"] is AutoresetMode.NEXT_STEP
+    assert env.single_action_space == gym.spaces.Box(-1.0, 1.0, (1,), np.float32)
+    assert env.action_space.shape == (4, 1)
+    assert env.action_space.dtype == np.float32
+    single = gym.make("ComPush-v0")
+    assert env.single_observation_space == single.observation_space
+    assert env.observation_space.shape == (4, 8)
+    assert env.observation_space.dtype == np.float32
+    obs, info = venv.reset(seed=0)
+    assert obs.dtype == np.float32 and obs.shape == (4, 8) and obs.flags.c_contiguous
+    assert env.observation_space.contains(obs)
+    assert info["_phase"].all()
+    obs, rewards, terminated, truncated, info = venv.step(env.action_space.sample())
+    assert env.observation_space.contains(obs)
+    assert rewards.dtype == np.float64 and rewards.shape == (4,)
+    assert terminated.dtype == np.bool_ and truncated.dtype == np.bool_
+    np.testing.assert_array_equal(rewards, info["reward_terms"]["error"] + info["reward_terms"]["time"])
+    assert info["_reward_terms"].all()
+    # The single env's registration kwargs (the id's scenario) reach the vector env.
+    assert env.scenarios[0]["task"]["com_sampling"] == single.unwrapped.scenario["task"]["com_sampling"]
+
+
+def test_same_step_mode_by_keyword_and_by_string() -> None:
+    for mode in (AutoresetMode.SAME_STEP, "SameStep", "same_step"):
+        env = gym.make_vec("ComPush-v0", num_envs=2, autoreset_mode=mode)
+        assert env.metadata["autoreset_mode"] is AutoresetMode.SAME_STEP
+    with pytest.raises(ValueError, match="autoreset_mode"):
+        ComPushVectorEnv(2, autoreset_mode="sometimes")
+
+
+def test_same_step_gives_final_obs_and_final_info() -> None:
+    vec = ComPushVectorEnv(2, scenario=SHORT, autoreset_mode=AutoresetMode.SAME_STEP)
+    vec.reset(seed=1)
+    for _ in range(2000):
+        obs, _, terminated, truncated, info = vec.step(np.zeros((2, 1), np.float32))
+        ended = terminated | truncated
+        if ended.any():
+            break
+    else:
+        pytest.fail("no episode ended")
+    i = int(np.flatnonzero(ended)[0])
+    assert info["_final_obs"][i] and info["_final_info"][i]
+    assert info["final_obs"][i].shape == (8,)
+    final = info["final_info"]
+    assert final["_is_success"][i]
+    assert final["com_estimate"].shape == (2, 2)
+    assert np.isfinite(final["error_mm"][i])
+    # The returned observation is the next episode's first one.
+    assert info["time_s"][i] == 0.0 and info["phase"][i] == 0
+    assert obs[i, 5] == 0.0  # phase_fraction
+
+
+def test_nan_action_raises_naming_it() -> None:
+    vec = ComPushVectorEnv(3)
+    vec.reset(seed=0)
+    actions = np.zeros((3, 1), np.float32)
+    actions[1] = np.nan
+    with pytest.raises(ValueError, match="nan"):
+        vec.step(actions)
+    actions[1] = np.inf
+    with pytest.raises(ValueError, match="inf"):
+        vec.step(actions)
+    with pytest.raises(ValueError, match="shape"):
+        vec.step(np.zeros((2, 1), np.float32))
+
+
+def test_step_before_reset_raises() -> None:
+    with pytest.raises(RuntimeError, match="reset"):
+        ComPushVectorEnv(2).step(np.zeros((2, 1), np.float32))
+
+
+def test_out_of_range_actions_are_clipped() -> None:
+    vec = ComPushVectorEnv(2)
+    vec.reset(seed=0)
+    obs, *_ = vec.step(np.array([[5.0], [-5.0]], np.float32))
+    np.testing.assert_allclose(obs[:, 3], [math.pi / 2, -math.pi / 2], rtol=1e-6)
+
+
+def test_reset_com_option_single_and_per_env() -> None:
+    vec = ComPushVectorEnv(3)
+    vec.reset(seed=0, options={"com": (0.01, -0.02)})
+    for i in range(3):
+        assert vec.scene(i)["com_true"] == pytest.approx((0.01, -0.02))
+    coms = [(0.0, 0.01), None, (-0.015, 0.0)]
+    vec.reset(seed=0, options={"com": coms})
+    assert vec.scene(0)["com_true"] == pytest.approx(coms[0])
+    assert vec.scene(2)["com_true"] == pytest.approx(coms[2])
+    vec.reset(seed=0, options={"com": np.array([[0.0, 0.0], [0.01, 0.0], [0.0, 0.01]])})
+    assert vec.scene(1)["com_true"] == pytest.approx((0.01, 0.0))
+    with pytest.raises(ValueError, match="com"):
+        vec.reset(options={"com": [(0.0, 0.0)] * 2})
+    with pytest.raises(compush.ConfigError):
+        vec.reset(options={"com": (1.0, 1.0)})  # outside the disk
+    with pytest.raises(ValueError, match="unknown reset option"):
+        vec.reset(options={"colour": "red"})
+
+
+def test_seed_list_and_seed_int_agree() -> None:
+    a, b = ComPushVectorEnv(3), ComPushVectorEnv(3)
+    obs_a, _ = a.reset(seed=7)
+    obs_b, _ = b.reset(seed=[7, 8, 9])
+    np.testing.assert_array_equal(obs_a, obs_b)
+    for i in range(3):
+        assert a.scene(i)["com_true"] == b.scene(i)["com_true"]
+    with pytest.raises(ValueError, match="one seed per sub-env"):
+        a.reset(seed=[1, 2])
+
+
+def test_per_env_scenarios() -> None:
+    vec = ComPushVectorEnv(2, scenario=["paper-sim", "paper-sim-3pt"])
+    assert [len(s["attachments_deg"]) for s in vec.scenarios] == [2, 3]
+    np.testing.assert_array_equal(vec.time_limit_s, [240.0, 360.0])
+    with pytest.raises(ValueError, match="one per sub-env"):
+        ComPushVectorEnv(3, scenario=["paper-sim", "paper-sim"])
+
+
+def test_disabled_mode_needs_reset_mask() -> None:
+    vec = ComPushVectorEnv(2, scenario=SHORT, time_limit_s=[0.1, 60.0], autoreset_mode=AutoresetMode.DISABLED)
+    vec.reset(seed=0)
+    actions = np.zeros((2, 1), np.float32)
+    for _ in range(20):
+        _, _, _, truncated, _ = vec.step(actions)
+        if truncated[0]:
+            break
+    assert truncated[0] and not truncated[1]
+    with pytest.raises(RuntimeError, match="reset_mask"):
+        vec.step(actions)
+    _, info = vec.reset(options={"reset_mask": np.array([True, False])})
+    assert info["_phase"].tolist() == [True, False]
+    vec.step(actions)
+
+
+def test_render_gives_one_frame_per_sub_env() -> None:
+    vec = ComPushVectorEnv(2, render_mode="rgb_array")
+    vec.reset(seed=0)
+    frames = vec.render()
+    assert frames is not None and len(frames) == 2
+    assert all(f.shape == (400, 400, 3) and f.dtype == np.uint8 for f in frames)
+    np.testing.assert_array_equal(frames[1], vec.render_env(1))
