@@ -1,0 +1,90 @@
+//! The core's typed errors as named Python exceptions, variant by variant.
+//!
+//! The orphan rule forbids `impl From<compush_core::ConfigError> for PyErr` here, so every core
+//! error passes through the [`CoreError`] newtype; `?` on a core result inside a `PyResult`
+//! function then converts it in one step. Messages are the core's `Display` text, which names
+//! the field or input and its value.
+
+use compush_core::{BatchError, ConfigError as CoreConfigError, SimError};
+use pyo3::create_exception;
+use pyo3::exceptions::{PyIndexError, PyRuntimeError, PyValueError};
+use pyo3::PyErr;
+
+create_exception!(
+    compush._core,
+    ConfigError,
+    PyValueError,
+    "A scenario (or a CoM, or a preset name) the simulator cannot accept; the message names the field and its value."
+);
+
+create_exception!(
+    compush._core,
+    SimulationError,
+    PyRuntimeError,
+    "A simulation call refused in its context: stepping an ended episode, or a snapshot that does not decode."
+);
+
+/// Any error of the core, on its way to becoming a Python exception.
+pub enum CoreError {
+    /// An invalid scenario or CoM.
+    Config(CoreConfigError),
+    /// A refused simulation call.
+    Sim(SimError),
+}
+
+impl From<CoreConfigError> for CoreError {
+    fn from(e: CoreConfigError) -> Self {
+        CoreError::Config(e)
+    }
+}
+
+impl From<SimError> for CoreError {
+    fn from(e: SimError) -> Self {
+        CoreError::Sim(e)
+    }
+}
+
+impl From<BatchError> for CoreError {
+    fn from(e: BatchError) -> Self {
+        match e {
+            BatchError::Config(c) => CoreError::Config(c),
+            BatchError::Sim(s) => CoreError::Sim(s),
+        }
+    }
+}
+
+impl From<CoreError> for PyErr {
+    fn from(e: CoreError) -> PyErr {
+        match e {
+            CoreError::Config(c) => config_error(&c),
+            CoreError::Sim(s) => sim_error(&s),
+        }
+    }
+}
+
+fn config_error(e: &CoreConfigError) -> PyErr {
+    match e {
+        CoreConfigError::Parse { .. }
+        | CoreConfigError::Invalid { .. }
+        | CoreConfigError::UnknownPreset { .. } => ConfigError::new_err(e.to_string()),
+    }
+}
+
+fn sim_error(e: &SimError) -> PyErr {
+    match e {
+        // A bad argument is the caller's value, not the simulation's state: the exception users
+        // already catch for bad values.
+        SimError::NonFinite { .. }
+        | SimError::OutOfRange { .. }
+        | SimError::BufferLength { .. } => PyValueError::new_err(e.to_string()),
+        SimError::Index { .. } => PyIndexError::new_err(e.to_string()),
+        SimError::EpisodeOver | SimError::Snapshot { .. } => {
+            SimulationError::new_err(e.to_string())
+        }
+    }
+}
+
+/// Shorthand for `Result<T, CoreError>` converted at the boundary.
+pub fn py<T, E: Into<CoreError>>(r: Result<T, E>) -> pyo3::PyResult<T> {
+    r.map_err(|e| PyErr::from(e.into()))
+}

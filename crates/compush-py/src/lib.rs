@@ -1,0 +1,353 @@
+//! `compush._core`: the Python extension module over `compush-core`.
+//!
+//! Every method converts its arguments, calls the core once and converts the answer back; the
+//! physics, the task and all validation live in the core. The typed facade users import is the
+//! `compush` package (`envs/compush`); its `_core.pyi` documents this module and is checked
+//! against it by `mypy.stubtest`.
+
+mod convert;
+mod errors;
+
+use std::collections::HashMap;
+use std::sync::Arc;
+
+use compush_core::scenario::PRESETS as CORE_PRESETS;
+use compush_core::{
+    Batch as CoreBatch, BatchOutput, Episode as CoreEpisode, Model, Scenario, SimError,
+    Simulator as CoreSimulator, OBS_HIGH, OBS_LOW, OBS_NAMES,
+};
+use numpy::PyArray1;
+use pyo3::exceptions::PyIndexError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use convert::vec2;
+use errors::py as core;
+
+/// One CoM-search episode (`compush_core::Episode`).
+#[pyclass(module = "compush._core")]
+struct Episode {
+    inner: CoreEpisode,
+}
+
+/// A restored episode must point at an attachment of its own scenario; the core indexes
+/// attachments by the phase without checking, so a hand-edited snapshot is refused here.
+fn checked(e: CoreEpisode) -> PyResult<CoreEpisode> {
+    let n = e.model().attachments.len();
+    if e.phase() >= n {
+        return core(Err(SimError::Snapshot {
+            message: format!("phase {} but the scenario has {n} attachments", e.phase()),
+        }));
+    }
+    Ok(e)
+}
+
+#[pymethods]
+impl Episode {
+    #[new]
+    fn new(scenario_json: &str, seed: u64) -> PyResult<Self> {
+        let model = core(Model::from_json(scenario_json))?;
+        let inner = core(CoreEpisode::new(Arc::new(model), seed))?;
+        Ok(Episode { inner })
+    }
+
+    #[pyo3(signature = (seed=None, com=None))]
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        seed: Option<u64>,
+        com: Option<(f64, f64)>,
+    ) -> PyResult<Bound<'py, PyArray1<f32>>> {
+        let obs = core(self.inner.reset(seed, vec2(com)))?;
+        Ok(convert::observation(py, obs.to_array()))
+    }
+
+    #[allow(clippy::type_complexity)]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        heading: f64,
+    ) -> PyResult<(Bound<'py, PyArray1<f32>>, f64, f64, bool, bool)> {
+        let out = core(self.inner.step(heading))?;
+        Ok((
+            convert::observation(py, out.observation.to_array()),
+            out.reward.error,
+            out.reward.time,
+            out.terminated,
+            out.phase_ended,
+        ))
+    }
+
+    fn result<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        self.inner
+            .result()
+            .map(|r| convert::result_dict(py, r))
+            .transpose()
+    }
+
+    fn snapshot(&self) -> String {
+        self.inner.snapshot()
+    }
+
+    #[staticmethod]
+    fn restore(snapshot: &str) -> PyResult<Episode> {
+        let inner = checked(core(CoreEpisode::restore(snapshot))?)?;
+        Ok(Episode { inner })
+    }
+
+    fn scene<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        convert::scene_dict(py, &self.inner)
+    }
+
+    #[getter]
+    fn phase(&self) -> usize {
+        self.inner.phase()
+    }
+
+    #[getter]
+    fn n_phases(&self) -> usize {
+        self.inner.model().attachments.len()
+    }
+
+    #[getter]
+    fn time(&self) -> f64 {
+        self.inner.time()
+    }
+
+    #[getter]
+    fn done(&self) -> bool {
+        self.inner.is_done()
+    }
+
+    #[getter]
+    fn diameter(&self) -> f64 {
+        self.inner.model().diameter
+    }
+
+    #[getter]
+    fn dt_control(&self) -> f64 {
+        self.inner.model().scenario.timing.dt_control
+    }
+
+    #[getter]
+    fn scenario_json(&self) -> String {
+        self.inner.model().scenario.to_json()
+    }
+}
+
+/// N episodes stepped in one call (`compush_core::Batch`).
+#[pyclass(module = "compush._core")]
+struct Batch {
+    inner: CoreBatch,
+}
+
+impl Batch {
+    fn index(&self, index: isize) -> PyResult<usize> {
+        let len = self.inner.len();
+        usize::try_from(index)
+            .ok()
+            .filter(|&i| i < len)
+            .ok_or_else(|| {
+                PyIndexError::new_err(format!("index {index} is outside the batch of {len}"))
+            })
+    }
+
+    fn episode(&self, index: isize) -> PyResult<&CoreEpisode> {
+        let i = self.index(index)?;
+        core(self.inner.episode(i))
+    }
+}
+
+#[pymethods]
+impl Batch {
+    #[new]
+    fn new(scenario_jsons: Vec<String>, seeds: Vec<u64>) -> PyResult<Self> {
+        // Identical scenarios share one model: a 16384-env batch of one scenario builds it once.
+        let mut cache: HashMap<String, Arc<Model>> = HashMap::new();
+        let mut models = Vec::with_capacity(scenario_jsons.len());
+        for text in scenario_jsons {
+            let model = match cache.get(&text) {
+                Some(m) => Arc::clone(m),
+                None => {
+                    let m = Arc::new(core(Model::from_json(&text))?);
+                    cache.insert(text, Arc::clone(&m));
+                    m
+                }
+            };
+            models.push(model);
+        }
+        let inner = core(CoreBatch::new(models, &seeds))?;
+        Ok(Batch { inner })
+    }
+
+    fn __len__(&self) -> usize {
+        self.inner.len()
+    }
+
+    fn reset(
+        &mut self,
+        index: isize,
+        seed: Option<u64>,
+        com: Option<(f64, f64)>,
+        observations: &Bound<'_, PyAny>,
+    ) -> PyResult<()> {
+        let i = self.index(index)?;
+        let mut obs = convert::observations_2d(observations, "observations", self.inner.len())?;
+        let slice = obs
+            .as_slice_mut()
+            .map_err(|e| pyo3::exceptions::PyValueError::new_err(format!("observations: {e}")))?;
+        core(self.inner.reset(i, seed, vec2(com), slice))
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn step(
+        &mut self,
+        py: Python<'_>,
+        headings: &Bound<'_, PyAny>,
+        observations: &Bound<'_, PyAny>,
+        rewards: &Bound<'_, PyAny>,
+        reward_error: &Bound<'_, PyAny>,
+        reward_time: &Bound<'_, PyAny>,
+        terminated: &Bound<'_, PyAny>,
+        phase_ended: &Bound<'_, PyAny>,
+    ) -> PyResult<()> {
+        let n = self.inner.len();
+        let headings = convert::readonly_1d_f64(headings, "headings", n)?;
+        let mut obs = convert::observations_2d(observations, "observations", n)?;
+        let mut rew = convert::writeable_1d::<f64>(rewards, "rewards", "float64", n)?;
+        let mut r_err = convert::writeable_1d::<f64>(reward_error, "reward_error", "float64", n)?;
+        let mut r_time = convert::writeable_1d::<f64>(reward_time, "reward_time", "float64", n)?;
+        let mut term = convert::writeable_1d::<bool>(terminated, "terminated", "bool", n)?;
+        let mut phase = convert::writeable_1d::<bool>(phase_ended, "phase_ended", "bool", n)?;
+        let contiguous = |what: &str, e: numpy::AsSliceError| {
+            pyo3::exceptions::PyValueError::new_err(format!("{what}: {e}"))
+        };
+        let headings = headings.as_slice().map_err(|e| contiguous("headings", e))?;
+        let out = BatchOutput {
+            observations: obs
+                .as_slice_mut()
+                .map_err(|e| contiguous("observations", e))?,
+            rewards: rew.as_slice_mut().map_err(|e| contiguous("rewards", e))?,
+            reward_error: r_err
+                .as_slice_mut()
+                .map_err(|e| contiguous("reward_error", e))?,
+            reward_time: r_time
+                .as_slice_mut()
+                .map_err(|e| contiguous("reward_time", e))?,
+            terminated: term
+                .as_slice_mut()
+                .map_err(|e| contiguous("terminated", e))?,
+            phase_ended: phase
+                .as_slice_mut()
+                .map_err(|e| contiguous("phase_ended", e))?,
+        };
+        let batch = &mut self.inner;
+        core(py.detach(move || batch.step(headings, out)))
+    }
+
+    fn result<'py>(&self, py: Python<'py>, index: isize) -> PyResult<Option<Bound<'py, PyDict>>> {
+        self.episode(index)?
+            .result()
+            .map(|r| convert::result_dict(py, r))
+            .transpose()
+    }
+
+    fn scene<'py>(&self, py: Python<'py>, index: isize) -> PyResult<Bound<'py, PyDict>> {
+        convert::scene_dict(py, self.episode(index)?)
+    }
+
+    fn snapshot(&self, index: isize) -> PyResult<String> {
+        Ok(self.episode(index)?.snapshot())
+    }
+
+    fn set_parallel_threshold(&mut self, n: usize) {
+        self.inner.set_parallel_threshold(n);
+    }
+}
+
+/// The push physics without the task (`compush_core::Simulator`).
+#[pyclass(module = "compush._core")]
+struct Simulator {
+    inner: CoreSimulator,
+}
+
+#[pymethods]
+impl Simulator {
+    #[new]
+    fn new(scenario_json: &str) -> PyResult<Self> {
+        let model = core(Model::from_json(scenario_json))?;
+        Ok(Simulator {
+            inner: CoreSimulator::new(Arc::new(model)),
+        })
+    }
+
+    #[pyo3(signature = (com=None))]
+    fn reset(&mut self, com: Option<(f64, f64)>) -> PyResult<()> {
+        core(self.inner.reset(vec2(com)))
+    }
+
+    fn set_velocity(&mut self, vx: f64, vy: f64, omega: f64) -> PyResult<()> {
+        core(self.inner.set_velocity(vx, vy, omega))
+    }
+
+    fn push(&mut self, heading: f64, force: f64, duration: f64) -> PyResult<()> {
+        core(self.inner.push(heading, force, duration))
+    }
+
+    fn free(&mut self, duration: f64) -> PyResult<()> {
+        core(self.inner.free(duration))
+    }
+
+    fn attach(&mut self, angle_deg: f64) -> PyResult<()> {
+        core(self.inner.attach(angle_deg))
+    }
+
+    fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let s = self.inner.state();
+        let d = PyDict::new(py);
+        d.set_item("x", s.x)?;
+        d.set_item("y", s.y)?;
+        d.set_item("theta", s.theta)?;
+        d.set_item("vx", s.vx)?;
+        d.set_item("vy", s.vy)?;
+        d.set_item("omega", s.omega)?;
+        d.set_item("t", s.t)?;
+        Ok(d)
+    }
+
+    #[getter]
+    fn scenario_json(&self) -> String {
+        self.inner.model().scenario.to_json()
+    }
+}
+
+/// The JSON text of a shipped preset, every default filled in.
+#[pyfunction]
+fn preset_json(name: &str) -> PyResult<String> {
+    Ok(core(Scenario::preset(name))?.to_json())
+}
+
+/// Validates a scenario (as `Model::new` does) and returns it re-serialised with every default.
+#[pyfunction]
+fn validate_scenario(scenario_json: &str) -> PyResult<String> {
+    let model = core(Model::from_json(scenario_json))?;
+    Ok(model.scenario.to_json())
+}
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add("ConfigError", py.get_type::<errors::ConfigError>())?;
+    m.add("SimulationError", py.get_type::<errors::SimulationError>())?;
+    let presets: Vec<&str> = CORE_PRESETS.iter().map(|(name, _)| *name).collect();
+    m.add("PRESETS", presets)?;
+    m.add("OBS_NAMES", OBS_NAMES.to_vec())?;
+    m.add("OBS_LOW", PyArray1::from_slice(py, &OBS_LOW))?;
+    m.add("OBS_HIGH", PyArray1::from_slice(py, &OBS_HIGH))?;
+    m.add_function(wrap_pyfunction!(preset_json, m)?)?;
+    m.add_function(wrap_pyfunction!(validate_scenario, m)?)?;
+    m.add_class::<Episode>()?;
+    m.add_class::<Batch>()?;
+    m.add_class::<Simulator>()?;
+    Ok(())
+}
