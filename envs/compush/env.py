@@ -1,0 +1,331 @@
+"""The Gymnasium environment ``ComPush-v0`` (and ``ComPushLab-v0``): find a payload's CoM by pushing."""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Mapping
+from typing import Any, SupportsFloat
+
+import gymnasium as gym
+import numpy as np
+import numpy.typing as npt
+from gymnasium import spaces
+
+from compush import _core
+from compush._core import ConfigError
+from compush.scenario import ScenarioLike, scenario_json
+
+__all__ = ["ComPushEnv"]
+
+ObsArray = npt.NDArray[np.float32]
+ActArray = npt.NDArray[np.float32]
+
+#: Heading [rad] of the action +1: a quarter turn from the inward normal.
+HEADING_SCALE = math.pi / 2
+
+#: The keys `reset(options=...)` understands.
+RESET_OPTIONS = frozenset({"com"})
+
+
+class ComPushEnv(gym.Env[ObsArray, ActArray]):
+    """
+    ## Description
+
+    A flat payload rests on a floor with Coulomb friction. A small holonomic robot is attached to
+    one point of its edge by a rotary joint (force, no torque) and pushes it at a regulated speed
+    along a heading the agent chooses. A push whose line of action passes through the centre of
+    mass (CoM; with uniform friction it is also the centre of friction) translates the payload
+    without turning it; any other heading turns it. The agent watches the *measured* rotation and
+    searches, at each attachment point in turn, for the heading that does not turn the payload.
+
+    The environment, not the agent, decides when a phase is over (so every agent is judged by
+    the same rule): when, over the trailing ``task.t_check`` seconds (3 s), the measured rotation
+    stayed below ``task.theta_min_deg`` (3°) while the heading stayed within
+    ``task.heading_tol_deg`` (0.5°) of the one in force, that heading is recorded as the line of
+    action (LoA) through the attachment point. The payload is then left to come to rest, the
+    robot moves to the next attachment point, and a new phase begins. After the last phase the
+    CoM estimate is the least-squares intersection of the LoAs, and the score is its distance to
+    the true CoM as a fraction of the payload's diameter. The method follows a published study
+    of CoM estimation by iterative pushing (its Algorithms 1 and 2 are a scripted baseline).
+
+    ``ComPush-v0`` is the study's simulation (``paper-sim``: a 180 g acrylic disk of radius
+    86 mm, attachment points at 0° and 90°, ideal sensing) with the CoM drawn per episode
+    uniformly from the disk of radius R/3 around the centroid. ``ComPushLab-v0`` is the study's
+    experiment (``paper-lab``: a 165 g disk carrying a 100 g weight, attachment points at 180°
+    and 90°, motion-capture noise, latency and occlusion, wheel slip, attitude correction); there
+    the disk's own CoM is drawn from the same R/3 disk and the true CoM is the composite's.
+
+    ## Action Space
+
+    ``Box(-1, 1, (1,), float32)``: the push heading, ``heading = action · π/2`` [rad], measured
+    counter-clockwise from the inward normal at the current attachment point, in the payload's
+    frame (0 pushes towards the centroid of a disk; ±1 pushes along the tangent). Values outside
+    [-1, 1] are clipped; NaN or infinite values raise ``ValueError`` naming the value.
+
+    ## Observation Space
+
+    ``Box(OBS_LOW, OBS_HIGH, (8,), float32)``, every entry measured (nothing is true state) and
+    clipped to its bounds. While the payload is occluded, the rotations hold their last values.
+
+    | Num | Observation                  | Min   | Max  | Unit  | Meaning                                              |
+    |-----|------------------------------|-------|------|-------|------------------------------------------------------|
+    | 0   | `rotation_since_phase_start` | -2π   | 2π   | rad   | measured rotation since the current phase began      |
+    | 1   | `rotation_over_window`       | -2π   | 2π   | rad   | measured rotation over the trailing `t_check` window |
+    | 2   | `rotation_rate`              | -2π   | 2π   | rad/s | measured rotation rate over the last control step    |
+    | 3   | `heading`                    | -π/2  | π/2  | rad   | the heading in force (after clipping)                |
+    | 4   | `heading_hold_fraction`      | 0     | 1    | 1     | time the heading has been held, over `t_check`       |
+    | 5   | `phase_fraction`             | 0     | 1    | 1     | index of the current phase over the number of phases |
+    | 6   | `valid`                      | 0     | 1    | 1     | 1 while the payload is tracked, 0 while occluded     |
+    | 7   | `phase_time_fraction`        | 0     | 1    | 1     | time in the phase over `task.phase_time_limit`       |
+
+    Entry 1 is what the stop rule looks at (until the window is full, the rotation since the phase
+    began). Entry 2 is 0 while occluded. Entry 4 counts the heading as held while it stays within
+    `task.heading_tol_deg` of where the hold began, and is capped at 1.
+    The names are ``compush._core.OBS_NAMES``; an agent can measure the rotation from any moment
+    it remembers as the difference of entry 0.
+
+    ## Rewards
+
+    ``reward = error + time``, both terms in ``info["reward_terms"]``, their weights from the
+    scenario's ``reward`` section:
+
+    - ``error``: on the terminating step only, ``-reward.error_weight · min(error / diameter, 1)``
+      (``-reward.error_weight`` when the LoAs are parallel and give no estimate); 0 otherwise.
+    - ``time``: every step, ``-reward.time_weight`` per simulated second, the settling time
+      between phases included (default 0.002 /s: a 60 s episode costs 0.12).
+
+    ## Starting State
+
+    The payload at rest, its centroid at the origin, yaw 0; the robot at the first attachment
+    point, heading 0. The body's CoM is drawn per episode from the core's CoM stream (uniform on
+    the disk of radius R/3 for the registered ids; ``payload.com`` when the scenario has no
+    ``task.com_sampling``). ``reset(options={"com": (x, y)})`` fixes the body's CoM for that
+    episode instead [m, payload frame, from the centroid]; it must lie strictly inside the
+    shape (else ``ConfigError``). ``com`` is the only option; another key raises ``ValueError``.
+    ``reset`` seeds the core with a number drawn from ``self.np_random``, so ``reset(seed=s)``
+    fixes the whole episode (CoM, sensing noise, occlusion, slip).
+
+    ## Episode End
+
+    - ``terminated``: the last phase ended (its LoA accepted by the stop rule, or its
+      ``task.phase_time_limit`` of simulated time, 120 s, spent). The final ``info`` then holds
+      ``com_true`` and ``com_estimate`` (float64 arrays [m], payload frame, from the centroid;
+      ``com_estimate`` is NaN when the LoAs are parallel), ``error_mm``, ``error_pct`` (of the
+      diameter; NaN when degenerate), ``elapsed_s``, ``lines`` (per phase: ``point``,
+      ``direction``, ``heading`` [rad], ``converged``, ``duration`` [s]) and ``is_success``
+      (error below ``task.success_threshold_pct``, 5 % of the diameter by default).
+    - ``truncated``: the simulated time exceeds ``time_limit_s`` on a step that did not
+      terminate. The final ``info`` then holds the same keys, with NaN estimate and errors and
+      ``is_success = False``.
+
+    Every step's ``info`` holds ``phase`` (index of the phase the next step pushes in),
+    ``phase_ended`` (a phase ended with this step), ``time_s`` (simulated time [s]) and
+    ``reward_terms``.
+
+    ## Arguments
+
+    ```python
+    import gymnasium as gym
+    import compush  # registers the ids; or use the id "compush:ComPush-v0"
+
+    env = gym.make("ComPush-v0", render_mode="rgb_array")
+    env = gym.make("ComPush-v0", task={"phase_time_limit": 30.0})   # merged over the id's scenario
+    env = gym.make("ComPush-v0", scenario="paper-sim-3pt")           # another preset
+    env = gym.make("ComPush-v0", scenario={"floor": {"mu": 0.2}})    # merged over paper-sim
+    env = gym.make("ComPush-v0", scenario="my_scenario.json")
+    ```
+
+    - ``scenario``: a preset name (``paper-sim``, ``paper-lab``, ``paper-sim-3pt``), a mapping
+      deep-merged over the preset named by its ``"preset"`` key (``paper-sim`` by default), or a
+      path to a JSON file holding such a mapping; see :mod:`compush.scenario`. It *replaces* the
+      id's scenario, per-episode CoM sampling included.
+    - ``render_mode``: ``None``, ``"rgb_array"`` (a deterministic ``(400, 400, 3)`` uint8 frame:
+      payload, true CoM, attachment point, pusher and heading, ``agent_bounds``, the LoAs found,
+      the estimate) or ``"human"`` (the same frame in a pygame window; needs a display and
+      ``pip install compush[render]``).
+    - ``time_limit_s``: simulated time [s] after which an episode is truncated. Default
+      ``n_phases · task.phase_time_limit`` (240 s for two phases).
+    - ``**overrides``: top-level scenario sections (``floor``, ``task``, ``sensing``, ...)
+      deep-merged over ``scenario``: ``gym.make("ComPush-v0", floor={"mu": 0.2})`` keeps the
+      id's scenario and changes μ only.
+
+    Invalid scenarios raise ``compush.ConfigError`` (a ``ValueError``) naming the field.
+
+    The attribute ``agent_bounds`` (``(low, high)`` headings [rad] or ``None``) may be set by an
+    agent that searches between bounds; ``render`` draws them.
+
+    The environment pickles and deep-copies mid-episode; the copy continues identically.
+
+    ## Version History
+
+    - v0: Initial version.
+    """
+
+    # An instance attribute in gym.Env (not a ClassVar); __init__ sets render_fps per instance.
+    metadata: dict[str, Any] = {"render_modes": ["rgb_array", "human"], "render_fps": 50}  # noqa: RUF012
+
+    def __init__(
+        self,
+        scenario: ScenarioLike = None,
+        render_mode: str | None = None,
+        time_limit_s: float | None = None,
+        **overrides: Any,
+    ) -> None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
+        text = scenario_json(scenario, **overrides)
+        #: The validated scenario, every default filled in.
+        self.scenario: dict[str, Any] = json.loads(text)
+        self._episode = _core.Episode(text, 0)
+        n_phases = self._episode.n_phases
+        if time_limit_s is None:
+            time_limit_s = n_phases * float(self.scenario["task"]["phase_time_limit"])
+        limit = float(time_limit_s)
+        if not (math.isfinite(limit) and limit > 0):
+            raise ValueError(f"time_limit_s must be a finite number of seconds > 0, got {time_limit_s!r}")
+        #: Simulated time [s] after which an episode is truncated.
+        self.time_limit_s = limit
+        self.render_mode = render_mode
+        #: The agent's current heading bounds [rad from the inward normal], drawn by `render`.
+        self.agent_bounds: tuple[float, float] | None = None
+        self.action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
+        self.observation_space = spaces.Box(_core.OBS_LOW.copy(), _core.OBS_HIGH.copy(), dtype=np.float32)
+        # One frame per control step.
+        fps = 1.0 / self._episode.dt_control
+        self.metadata = {**self.metadata, "render_fps": round(fps) if abs(fps - round(fps)) < 1e-9 else fps}
+        self._window: Any = None
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[ObsArray, dict[str, Any]]:
+        super().reset(seed=seed)
+        com = None
+        if options:
+            unknown = set(options) - RESET_OPTIONS
+            if unknown:
+                raise ValueError(f"unknown reset option(s) {sorted(unknown)}; known: {sorted(RESET_OPTIONS)}")
+            com = _com_option(options.get("com"))
+        core_seed = int(self.np_random.integers(2**63))
+        obs = self._episode.reset(seed=core_seed, com=com)
+        if self.render_mode == "human":
+            self.render()
+        return obs, {"phase": 0, "phase_ended": False, "time_s": 0.0}
+
+    def step(self, action: ActArray) -> tuple[ObsArray, SupportsFloat, bool, bool, dict[str, Any]]:
+        try:
+            (value,) = action
+        except TypeError:  # a scalar
+            value = action
+        except ValueError:
+            raise ValueError(f"action must hold one value, shape (1,), got shape {np.shape(action)}") from None
+        a = float(value)
+        if not math.isfinite(a):
+            raise ValueError(f"action must be a finite number in [-1, 1], got {a}")
+        # Out-of-range actions are clipped (documented in the Action Space section).
+        a = -1.0 if a < -1.0 else 1.0 if a > 1.0 else a
+        episode = self._episode
+        obs, r_error, r_time, terminated, phase_ended = episode.step(a * HEADING_SCALE)
+        time_s = episode.time
+        truncated = not terminated and time_s > self.time_limit_s
+        info: dict[str, Any] = {
+            "phase": episode.phase,
+            "phase_ended": phase_ended,
+            "time_s": time_s,
+            "reward_terms": {"error": r_error, "time": r_time},
+        }
+        if terminated or truncated:
+            info.update(self._final_info())
+        if self.render_mode == "human":
+            self.render()
+        return obs, r_error + r_time, terminated, truncated, info
+
+    def _final_info(self) -> dict[str, Any]:
+        """The end-of-episode entries of `info` (see Episode End)."""
+        result = self._episode.result()
+        nan2 = np.full(2, np.nan)
+        if result is None:  # truncated: no estimate
+            scene = self._episode.scene()
+            return {
+                "com_true": np.array(scene["com_true"], dtype=np.float64),
+                "com_estimate": nan2,
+                "error_mm": math.nan,
+                "error_pct": math.nan,
+                "elapsed_s": self._episode.time,
+                "lines": _lines(scene["lines"]),
+                "is_success": False,
+            }
+        estimate = result["com_estimate"]
+        error_m = result["error_m"]
+        error_pct = result["error_pct"]
+        return {
+            "com_true": np.array(result["com_true"], dtype=np.float64),
+            "com_estimate": nan2 if estimate is None else np.array(estimate, dtype=np.float64),
+            "error_mm": math.nan if error_m is None else 1000.0 * error_m,
+            "error_pct": math.nan if error_pct is None else error_pct,
+            "elapsed_s": result["elapsed_s"],
+            "lines": _lines(result["lines"]),
+            "is_success": bool(result["success"]),
+        }
+
+    def render(self) -> npt.NDArray[np.uint8] | None:
+        if self.render_mode is None:
+            gym.logger.warn(
+                "You are calling render method without specifying any render mode. "
+                "You can specify the render_mode at initialization, "
+                'e.g. gym.make("ComPush-v0", render_mode="rgb_array")'
+            )
+            return None
+        # Imported here: rendering is optional and the step loop should not pay for it.
+        from compush.render import render_scene
+
+        frame = render_scene(self._episode.scene(), bounds=self.agent_bounds)
+        if self.render_mode == "rgb_array":
+            return frame
+        if self._window is None:
+            from compush.render import HumanWindow
+
+            self._window = HumanWindow(fps=float(self.metadata["render_fps"]))
+        self._window.show(frame)
+        return None
+
+    def close(self) -> None:
+        if self._window is not None:
+            self._window.close()
+            self._window = None
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        # The core episode travels as its snapshot (scenario, state and RNG streams); the
+        # np_random generator pickles itself. A window does not travel.
+        state["_episode"] = self._episode.snapshot()
+        state["_window"] = None
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        state = dict(state)
+        state["_episode"] = _core.Episode.restore(state["_episode"])
+        self.__dict__.update(state)
+
+
+def _com_option(com: Any) -> tuple[float, float] | None:
+    if com is None:
+        return None
+    try:
+        x, y = (float(v) for v in com)
+    except (TypeError, ValueError) as e:
+        raise ConfigError(f"reset option `com` must be two numbers (x, y) [m, payload frame], got {com!r}") from e
+    return x, y
+
+
+def _lines(lines: list[Mapping[str, Any]]) -> list[dict[str, Any]]:
+    return [
+        {
+            "point": np.array(line["point"], dtype=np.float64),
+            "direction": np.array(line["direction"], dtype=np.float64),
+            "heading": line["heading"],
+            "converged": line["converged"],
+            "duration": line["duration"],
+        }
+        for line in lines
+    ]

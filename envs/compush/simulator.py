@@ -1,0 +1,97 @@
+"""The push physics without the task, for research and system identification.
+
+:class:`Simulator` is a payload on the floor with a robot attached at one edge point by a rotary
+joint: set velocities, push with a force along a heading, let it slide, read the state. It runs
+the same physics step as the environments (``compush-core``'s implicit friction step with exact
+stick), so what is identified here holds there.
+"""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+from compush import _core
+from compush.scenario import ScenarioLike, scenario_json
+
+__all__ = ["Simulator"]
+
+
+class Simulator:
+    """A payload on the floor, pushed at one edge point. World frame; the state is the CoM's.
+
+    Args:
+        scenario: a preset name, a mapping deep-merged over a preset, or a path to a JSON file
+            (see :mod:`compush.scenario`); ``None`` is ``"paper-sim"``.
+        seed: kept with the simulator for the caller's bookkeeping. The low-level physics draws
+            no random numbers (no sensing noise, no slip, no per-episode friction jitter: those
+            belong to the task), so the seed changes nothing here.
+        **overrides: top-level scenario sections deep-merged last, e.g. ``floor={"mu": 0.2}``.
+
+    The payload starts at rest with its centroid at the world origin, attached at the scenario's
+    first attachment point (``attachments_deg[0]``), with the body CoM ``payload.com``.
+
+    Raises:
+        ConfigError: the scenario is invalid; the message names the field.
+    """
+
+    def __init__(self, scenario: ScenarioLike = None, seed: int = 0, **overrides: Any) -> None:
+        self.seed = int(seed)
+        self._sim = _core.Simulator(scenario_json(scenario, **overrides))
+
+    @property
+    def scenario(self) -> dict[str, Any]:
+        """The validated scenario, every default filled in (a fresh dict each time)."""
+        return json.loads(self._sim.scenario_json)  # type: ignore[no-any-return]
+
+    def reset(self, com: tuple[float, float] | None = None) -> None:
+        """Puts the payload at rest at the origin with the body CoM ``com`` [m, payload frame,
+        from the centroid] (``payload.com`` when ``None``); the time restarts at 0.
+
+        Raises:
+            ConfigError: ``com`` is not strictly inside the shape, or not finite.
+        """
+        self._sim.reset(com)
+
+    def set_velocity(self, vx: float, vy: float, omega: float) -> None:
+        """Sets the CoM velocity [m/s, m/s] and the angular velocity [rad/s], world frame.
+
+        Raises:
+            ValueError: a value is NaN or infinite.
+        """
+        self._sim.set_velocity(vx, vy, omega)
+
+    def push(self, heading: float, force: float, duration: float) -> None:
+        """Pushes with a constant ``force`` [N] (negative pulls) at the attachment point along
+        ``heading`` [rad] from its inward normal (counter-clockwise), advancing the physics by
+        ``duration`` [s], 0 to 3600, rounded to whole physics steps.
+
+        Raises:
+            ValueError: a value is NaN or infinite, or ``duration`` is out of range.
+        """
+        self._sim.push(heading, force, duration)
+
+    def free(self, duration: float) -> None:
+        """Lets the payload slide freely for ``duration`` [s] (friction alone brings it to rest).
+
+        Raises:
+            ValueError: ``duration`` is NaN, infinite or out of range.
+        """
+        self._sim.free(duration)
+
+    def attach(self, angle_deg: float) -> None:
+        """Moves the robot to the boundary point at polar angle ``angle_deg`` [deg] seen from the
+        centroid, counter-clockwise from the payload's +x axis.
+
+        Raises:
+            ValueError: ``angle_deg`` is not finite, or the shape has no boundary point there.
+        """
+        self._sim.attach(angle_deg)
+
+    def state(self) -> dict[str, float]:
+        """``x``, ``y`` [m], ``theta`` [rad], ``vx``, ``vy`` [m/s], ``omega`` [rad/s] of the CoM,
+        world frame, and ``t``, the simulated time since reset [s]."""
+        return self._sim.state()
+
+    def __repr__(self) -> str:
+        return f"Simulator(scenario={self.scenario['name']!r}, seed={self.seed})"
