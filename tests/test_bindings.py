@@ -1,0 +1,321 @@
+"""The `compush._core` extension: constants, typed errors, episodes, batches, the stub.
+
+Everything here talks to the extension directly, so a failure points at the binding crate
+(or the core), not at the Gymnasium layer.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from compush import _core
+from compush._core import ConfigError, SimulationError
+from compush.scenario import scenario_json
+
+# A CoM off the centroid makes a constant heading turn the payload, so episodes run long
+# enough to compare; a short phase limit keeps every test well under a second.
+SHORT = scenario_json({"task": {"phase_time_limit": 4.0, "com_sampling": {"radius": 0.02}}})
+
+
+def rollout(episode: _core.Episode, headings: list[float]) -> list[tuple[object, ...]]:
+    out = []
+    for h in headings:
+        if episode.done:
+            break
+        obs, r_err, r_time, term, phase = episode.step(h)
+        out.append((obs.tobytes(), r_err, r_time, term, phase))
+    return out
+
+
+def headings(n: int, seed: int = 0) -> list[float]:
+    return list(np.random.default_rng(seed).uniform(-1.6, 1.6, n))
+
+
+def test_constants() -> None:
+    assert _core.PRESETS == ["paper-sim", "paper-lab", "paper-sim-3pt"]
+    assert len(_core.OBS_NAMES) == 8
+    assert _core.OBS_NAMES[0] == "rotation_since_phase_start"
+    for bound in (_core.OBS_LOW, _core.OBS_HIGH):
+        assert bound.dtype == np.float32
+        assert bound.shape == (8,)
+    assert np.all(_core.OBS_LOW < _core.OBS_HIGH)
+    assert np.all(np.isfinite(_core.OBS_LOW)) and np.all(np.isfinite(_core.OBS_HIGH))
+
+
+def test_exception_hierarchy() -> None:
+    assert issubclass(ConfigError, ValueError)
+    assert issubclass(SimulationError, RuntimeError)
+    assert ConfigError.__module__ == "compush._core"
+
+
+def test_preset_json_and_validation() -> None:
+    text = _core.preset_json("paper-lab")
+    assert json.loads(text)["name"] == "paper-lab"
+    assert json.loads(_core.validate_scenario("{}"))["name"] == "paper-sim"
+    with pytest.raises(ConfigError, match="known presets: paper-sim, paper-lab, paper-sim-3pt"):
+        _core.preset_json("nope")
+    with pytest.raises(ConfigError, match=r"`floor\.mu` = 0"):
+        _core.validate_scenario('{"floor": {"mu": 0}}')
+    with pytest.raises(ConfigError, match="unknown field `bogus`"):
+        _core.validate_scenario('{"bogus": 1}')
+    with pytest.raises(ConfigError, match="scenario JSON"):
+        _core.validate_scenario("not json")
+
+
+def test_episode_step_types() -> None:
+    ep = _core.Episode(SHORT, 3)
+    obs = ep.reset()
+    assert obs.dtype == np.float32 and obs.shape == (8,)
+    obs, r_err, r_time, term, phase = ep.step(0.1)
+    assert obs.dtype == np.float32 and obs.shape == (8,)
+    assert isinstance(r_err, float) and isinstance(r_time, float)
+    assert isinstance(term, bool) and isinstance(phase, bool)
+    assert r_time < 0.0 and r_err == 0.0
+    assert ep.phase == 0 and ep.n_phases == 2 and not ep.done
+    assert ep.time == pytest.approx(ep.dt_control)
+    assert ep.diameter == pytest.approx(0.172)
+    assert json.loads(ep.scenario_json)["task"]["phase_time_limit"] == 4.0
+    assert ep.result() is None
+
+
+def test_episode_runs_to_a_result() -> None:
+    ep = _core.Episode(SHORT, 1)
+    steps = rollout(ep, [0.2] * 2000)
+    assert ep.done and steps[-1][3]
+    result = ep.result()
+    assert result is not None
+    assert set(result) == {
+        "com_true",
+        "com_estimate",
+        "error_m",
+        "error_pct",
+        "elapsed_s",
+        "phases_converged",
+        "success",
+        "lines",
+    }
+    assert len(result["lines"]) == 2
+    assert set(result["lines"][0]) == {"point", "direction", "heading", "converged", "duration"}
+    assert result["lines"][0]["point"] == pytest.approx((0.086, 0.0))
+    with pytest.raises(SimulationError, match="episode has ended"):
+        ep.step(0.0)
+
+
+@pytest.mark.parametrize("bad", [float("nan"), float("inf"), -float("inf")])
+def test_non_finite_heading_is_a_value_error_naming_it(bad: float) -> None:
+    ep = _core.Episode(SHORT, 0)
+    with pytest.raises(ValueError, match=rf"heading must be finite, got {bad}".replace("nan", "NaN")) as e:
+        ep.step(bad)
+    assert not isinstance(e.value, ConfigError)
+    assert ep.time == 0.0  # refused before stepping
+
+
+def test_reset_com_outside_the_shape() -> None:
+    ep = _core.Episode(SHORT, 0)
+    with pytest.raises(ConfigError, match=r"`com` = \[0.2, 0\]: the CoM must lie strictly inside"):
+        ep.reset(com=(0.2, 0.0))
+    with pytest.raises(ConfigError, match="com"):
+        ep.reset(com=(float("nan"), 0.0))
+
+
+def test_same_seed_same_trajectory_and_reset_seed() -> None:
+    hs = headings(400)
+    a, b = _core.Episode(SHORT, 7), _core.Episode(SHORT, 7)
+    assert rollout(a, hs) == rollout(b, hs)
+    c = _core.Episode(SHORT, 8)
+    assert rollout(c, hs) != rollout(_core.Episode(SHORT, 7), hs)
+    a.reset(seed=7)
+    assert rollout(a, hs) == rollout(_core.Episode(SHORT, 7), hs)
+
+
+def test_snapshot_restore_continues_bit_for_bit() -> None:
+    hs = headings(600)
+    ep = _core.Episode(SHORT, 11)
+    rollout(ep, hs[:250])
+    copy = _core.Episode.restore(ep.snapshot())
+    assert copy.time == ep.time and copy.phase == ep.phase
+    assert rollout(copy, hs[250:]) == rollout(ep, hs[250:])
+    assert copy.result() == ep.result()
+
+
+def test_restore_refuses_bad_snapshots() -> None:
+    with pytest.raises(SimulationError, match="snapshot does not decode"):
+        _core.Episode.restore("{}")
+    snap = json.loads(_core.Episode(SHORT, 0).snapshot())
+    snap["state"]["phase"] = 5
+    with pytest.raises(SimulationError, match="phase 5 but the scenario has 2 attachments"):
+        _core.Episode.restore(json.dumps(snap))
+
+
+def test_scene() -> None:
+    ep = _core.Episode(SHORT, 2)
+    rollout(ep, [0.3] * 50)
+    scene = ep.scene()
+    assert scene["radius"] == pytest.approx(0.086)
+    assert len(scene["outline"]) == 256
+    assert scene["attachment_point"] == pytest.approx((0.086, 0.0))
+    assert scene["attachment_normal"] == pytest.approx((-1.0, 0.0))
+    assert scene["heading"] == pytest.approx(0.3)
+    assert scene["phase"] == 0 and scene["n_phases"] == 2
+    assert scene["measured_valid"] is True
+    assert scene["time"] == pytest.approx(ep.time)
+    assert scene["diameter"] == pytest.approx(0.172)
+    # The payload moved away from the origin, the CoM is the sampled one.
+    assert scene["centroid"] != (0.0, 0.0)
+    assert scene["yaw"] != 0.0
+    assert np.hypot(*scene["com_true"]) <= 0.02
+
+
+def test_scene_of_a_polygon_has_no_radius() -> None:
+    text = scenario_json({"payload": {"shape": {"kind": "rectangle", "width": 0.2, "height": 0.1}}})
+    scene = _core.Episode(text, 0).scene()
+    assert "radius" not in scene
+    assert len(scene["outline"]) == 4
+
+
+class Buffers:
+    def __init__(self, n: int) -> None:
+        self.obs = np.zeros((n, 8), np.float32)
+        self.rew = np.zeros(n)
+        self.r_err = np.zeros(n)
+        self.r_time = np.zeros(n)
+        self.term = np.zeros(n, bool)
+        self.phase = np.zeros(n, bool)
+
+    def args(self) -> tuple[np.ndarray, ...]:
+        return (self.obs, self.rew, self.r_err, self.r_time, self.term, self.phase)
+
+
+def test_batch_equals_single_episodes() -> None:
+    n = 5
+    other = scenario_json({"task": {"phase_time_limit": 4.0}, "floor": {"mu": 0.1}})
+    texts = [SHORT, SHORT, other, SHORT, other]
+    seeds = [1, 2, 3, 4, 5]
+    batch = _core.Batch(texts, seeds)
+    singles = [_core.Episode(t, s) for t, s in zip(texts, seeds, strict=True)]
+    assert len(batch) == n
+    buf = Buffers(n)
+    rng = np.random.default_rng(0)
+    for _ in range(150):
+        h = rng.uniform(-1.5, 1.5, n)
+        batch.step(h, *buf.args())
+        for i, ep in enumerate(singles):
+            obs, r_err, r_time, term, phase = ep.step(h[i])
+            assert buf.obs[i].tobytes() == obs.tobytes()
+            assert (buf.r_err[i], buf.r_time[i], buf.term[i], buf.phase[i]) == (r_err, r_time, term, phase)
+            assert buf.rew[i] == r_err + r_time
+    for i, ep in enumerate(singles):
+        assert batch.snapshot(i) == ep.snapshot()
+        assert batch.scene(i) == ep.scene()
+        assert batch.result(i) == ep.result()
+
+
+def test_batch_reset_writes_its_row() -> None:
+    batch = _core.Batch([SHORT] * 3, [0, 1, 2])
+    buf = Buffers(3)
+    buf.obs[:] = 9.0
+    batch.reset(1, 5, (0.01, 0.0), buf.obs)
+    assert np.all(buf.obs[0] == 9.0) and np.all(buf.obs[2] == 9.0)
+    assert buf.obs[1].tobytes() == _core.Episode(SHORT, 5).reset(seed=5, com=(0.01, 0.0)).tobytes()
+    with pytest.raises(ConfigError, match="com"):
+        batch.reset(0, None, (1.0, 1.0), buf.obs)
+    with pytest.raises(IndexError, match="index 3 is outside the batch of 3"):
+        batch.reset(3, None, None, buf.obs)
+    with pytest.raises(IndexError, match="index -1"):
+        batch.result(-1)
+
+
+def test_batch_result_independent_of_parallel_threshold() -> None:
+    n = 70
+    outs = []
+    for threshold in (1, 10_000):
+        batch = _core.Batch([SHORT] * n, list(range(n)))
+        batch.set_parallel_threshold(threshold)
+        buf = Buffers(n)
+        rng = np.random.default_rng(1)
+        for _ in range(60):
+            batch.step(rng.uniform(-1.5, 1.5, n), *buf.args())
+        outs.append((buf.obs.tobytes(), [batch.snapshot(i) for i in range(n)]))
+    assert outs[0] == outs[1]
+
+
+@pytest.mark.parametrize(
+    ("position", "bad", "message"),
+    [
+        (0, np.zeros(4, np.float32), "headings must be a C-contiguous numpy array of dtype float64 and shape \\(4,\\)"),
+        (0, np.zeros(5), r"headings .* got an array of dtype float64 and shape \(5,\)"),
+        (0, [0.0] * 4, "headings .* got a list"),
+        (1, np.zeros((4, 8), np.float64), "observations must be .* dtype float32 and shape \\(4, 8\\)"),
+        (1, np.zeros((8, 4), np.float32).T, r"observations .* shape \(4, 8\), not C-contiguous"),
+        (1, np.zeros((4, 7), np.float32), "observations"),
+        (2, np.zeros(4, np.float32), "rewards .* dtype float64"),
+        (3, np.zeros(8)[::2], "reward_error"),
+        (4, np.zeros(3), "reward_time"),
+        (5, np.zeros(4, np.int8), "terminated .* dtype bool"),
+        (6, np.zeros(4), "phase_ended .* dtype bool"),
+    ],
+)
+def test_batch_step_names_the_bad_buffer(position: int, bad: object, message: str) -> None:
+    batch = _core.Batch([SHORT] * 4, [0, 1, 2, 3])
+    buf = Buffers(4)
+    args: list[object] = [np.zeros(4), *buf.args()]
+    args[position] = bad
+    with pytest.raises(ValueError, match=message):
+        batch.step(*args)  # type: ignore[arg-type]
+
+
+def test_batch_step_refuses_read_only_and_shared_buffers() -> None:
+    batch = _core.Batch([SHORT] * 2, [0, 1])
+    buf = Buffers(2)
+    buf.rew.flags.writeable = False
+    with pytest.raises(ValueError, match="rewards cannot be written"):
+        batch.step(np.zeros(2), *buf.args())
+    buf = Buffers(2)
+    with pytest.raises(ValueError, match="reward_error cannot be written"):
+        batch.step(np.zeros(2), buf.obs, buf.rew, buf.rew, buf.r_time, buf.term, buf.phase)
+
+
+def test_batch_step_refuses_non_finite_headings_before_stepping() -> None:
+    batch = _core.Batch([SHORT] * 3, [0, 1, 2])
+    buf = Buffers(3)
+    before = [batch.snapshot(i) for i in range(3)]
+    with pytest.raises(ValueError, match="heading must be finite, got NaN"):
+        batch.step(np.array([0.0, np.nan, 0.0]), *buf.args())
+    assert [batch.snapshot(i) for i in range(3)] == before
+
+
+def test_batch_construction_errors() -> None:
+    with pytest.raises(ConfigError, match="seeds"):
+        _core.Batch([SHORT, SHORT], [0])
+    with pytest.raises(ConfigError, match=r"floor\.mu"):
+        _core.Batch([SHORT, '{"floor": {"mu": -1}}'], [0, 1])
+    with pytest.raises(OverflowError):
+        _core.Batch([SHORT], [-1])
+
+
+def test_large_batch_of_one_scenario_is_cheap() -> None:
+    # One model for all: 4096 episodes of one scenario text build in well under a second.
+    batch = _core.Batch([SHORT] * 4096, list(range(4096)))
+    buf = Buffers(4096)
+    batch.step(np.zeros(4096), *buf.args())
+    assert np.all(buf.r_time < 0)
+
+
+def test_stub_matches_the_extension() -> None:
+    """`_core.pyi` is hand-written; stubtest fails when it drifts from the compiled module."""
+    stub_dir = Path(_core.__file__).parent
+    assert (stub_dir / "_core.pyi").is_file(), "the installed package must ship _core.pyi"
+    assert (stub_dir / "py.typed").is_file()
+    proc = subprocess.run(
+        [sys.executable, "-m", "mypy.stubtest", "compush._core"],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert proc.returncode == 0, proc.stdout + proc.stderr

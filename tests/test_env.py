@@ -1,0 +1,363 @@
+"""`ComPushEnv` obeys the Gymnasium contract literally (both checkers, zero warnings), is
+deterministic per seed (in one process and across two), pickles mid-episode, and answers every
+bad input with an error that names it."""
+
+from __future__ import annotations
+
+import copy
+import json
+import pickle
+import subprocess
+import sys
+import textwrap
+import warnings
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import compush
+from compush import ComPushEnv, ConfigError
+
+IDS = ["ComPush-v0", "ComPushLab-v0"]
+# Short phases keep whole episodes under a second.
+SHORT = {"task": {"phase_time_limit": 4.0}}
+
+
+def actions(n: int, seed: int = 0) -> np.ndarray:
+    return np.random.default_rng(seed).uniform(-1.0, 1.0, (n, 1)).astype(np.float32)
+
+
+def rollout(env: gym.Env[Any, Any], seed: int | None, acts: np.ndarray, reset: bool = True) -> list[Any]:
+    out: list[Any] = []
+    if reset:
+        obs, _ = env.reset(seed=seed)
+        out.append(obs.tobytes())
+    for a in acts:
+        obs, r, term, trunc, info = env.step(a)
+        out.append((obs.tobytes(), r, term, trunc, info["phase"], info["time_s"]))
+        if term or trunc:
+            obs, _ = env.reset()
+            out.append(obs.tobytes())
+    return out
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_gymnasium_check_env_without_warnings(env_id: str) -> None:
+    env = gym.make(env_id)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        # The render check would also make a `human` env, which needs a display; rendering is
+        # covered by the render tests (rgb_array pixels, RecordVideo), so it is skipped here.
+        check_env(env.unwrapped, skip_render_check=True)
+    assert [str(w.message) for w in caught] == []
+    env.close()
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_sb3_check_env_without_warnings(env_id: str) -> None:
+    sb3_checker = pytest.importorskip("stable_baselines3.common.env_checker")
+    env = gym.make(env_id)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        sb3_checker.check_env(env, warn=True)
+    assert [str(w.message) for w in caught] == []
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_registered_ids(env_id: str) -> None:
+    spec = gym.spec(env_id)
+    assert spec.entry_point == "compush.env:ComPushEnv"
+    assert spec.vector_entry_point == "compush.vector:ComPushVectorEnv"
+    env = gym.make(env_id).unwrapped
+    assert isinstance(env, ComPushEnv)
+    assert env.scenario["task"]["com_sampling"] == {"radius": pytest.approx(0.086 / 3)}
+    assert env.time_limit_s == 2 * 120.0
+    assert env.metadata["render_fps"] == 50
+
+
+def test_registration_is_guarded() -> None:
+    import importlib
+
+    importlib.reload(compush)  # must not raise or re-register
+    assert "ComPush-v0" in gym.registry
+
+
+def test_spaces() -> None:
+    env = ComPushEnv()
+    assert env.action_space == gym.spaces.Box(-1.0, 1.0, (1,), np.float32)
+    assert env.observation_space.dtype == np.float32
+    assert env.observation_space.shape == (8,)
+    assert np.all(np.isfinite(env.observation_space.low)) and np.all(np.isfinite(env.observation_space.high))
+
+
+def test_same_seed_same_rollout_different_seed_differs() -> None:
+    acts = actions(600)
+    a = rollout(gym.make("ComPush-v0", **SHORT), 5, acts)
+    b = rollout(gym.make("ComPush-v0", **SHORT), 5, acts)
+    c = rollout(gym.make("ComPush-v0", **SHORT), 6, acts)
+    assert a == b
+    assert a != c
+
+
+def test_lab_env_is_deterministic_per_seed_despite_noise() -> None:
+    acts = actions(300)
+    assert rollout(gym.make("ComPushLab-v0"), 1, acts) == rollout(gym.make("ComPushLab-v0"), 1, acts)
+
+
+def test_seeded_reset_draws_the_com_from_np_random() -> None:
+    env = gym.make("ComPush-v0")
+    coms = set()
+    for seed in range(5):
+        env.reset(seed=seed)
+        coms.add(env.unwrapped._episode.scene()["com_true"])  # type: ignore[attr-defined]
+    assert len(coms) == 5
+    for com in coms:
+        assert np.hypot(*com) <= 0.086 / 3
+
+
+ROLLOUT_SCRIPT = textwrap.dedent(
+    """
+    import hashlib, gymnasium as gym, numpy as np
+    env = gym.make("compush:ComPushLab-v0", task={"phase_time_limit": 4.0})
+    rng = np.random.default_rng(0)
+    h = hashlib.sha256()
+    obs, _ = env.reset(seed=123)
+    h.update(obs.tobytes())
+    for _ in range(500):
+        obs, r, term, trunc, info = env.step(rng.uniform(-1, 1, 1).astype(np.float32))
+        h.update(obs.tobytes()); h.update(np.float64(r).tobytes())
+        if term or trunc:
+            obs, _ = env.reset()
+            h.update(obs.tobytes())
+    print(h.hexdigest())
+    """
+)
+
+
+def test_same_seed_same_rollout_across_processes() -> None:
+    digests = {
+        subprocess.run(
+            [sys.executable, "-c", ROLLOUT_SCRIPT], capture_output=True, text=True, check=True
+        ).stdout.strip()
+        for _ in range(2)
+    }
+    assert len(digests) == 1 and len(next(iter(digests))) == 64
+
+
+def test_make_with_module_prefix_in_a_fresh_process() -> None:
+    script = 'import gymnasium as gym; env = gym.make("compush:ComPush-v0"); print(env.reset(seed=0)[0].shape)'
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=False)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == "(8,)"
+
+
+def test_import_finds_the_installed_package_not_a_source_copy() -> None:
+    """From the repository root, `import compush` must find the installed package (with its
+    extension), never a bare `envs/compush` that happens to be importable."""
+    root = Path(__file__).resolve().parents[1]
+    script = (
+        "import json, compush, compush._core as c, importlib.metadata as md; "
+        "d = md.distribution('compush'); u = d.read_text('direct_url.json'); "
+        "print(json.dumps([compush.__file__, c.__file__, json.loads(u) if u else None]))"
+    )
+    proc = subprocess.run([sys.executable, "-c", script], cwd=root, capture_output=True, text=True, check=True)
+    package_file, core_file, direct_url = json.loads(proc.stdout)
+    assert Path(core_file).parent == Path(package_file).parent
+    if Path(package_file).is_relative_to(root):
+        # Only an editable install (maturin develop) may resolve into the source tree.
+        assert direct_url is not None and direct_url.get("dir_info", {}).get("editable"), package_file
+
+
+@pytest.mark.parametrize("deep", [False, True])
+def test_pickle_and_deepcopy_mid_episode_continue_identically(deep: bool) -> None:
+    env = gym.make("ComPushLab-v0", **SHORT).unwrapped
+    acts = actions(700, seed=3)
+    rollout(env, 9, acts[:200])
+    clone = copy.deepcopy(env) if deep else pickle.loads(pickle.dumps(env))
+    assert rollout(clone, None, acts[200:], reset=False) == rollout(env, None, acts[200:], reset=False)
+    # And the np_random stream travelled too: the next unseeded resets agree.
+    assert clone.reset()[0].tobytes() == env.reset()[0].tobytes()
+    assert clone._episode.snapshot() == env._episode.snapshot()  # type: ignore[attr-defined]
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+def test_non_finite_action_is_a_value_error_naming_it(bad: float) -> None:
+    env = gym.make("ComPush-v0").unwrapped
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=f"action must be a finite number in \\[-1, 1\\], got {bad}"):
+        env.step(np.array([bad], np.float32))
+
+
+def test_wrong_action_shape() -> None:
+    env = ComPushEnv()
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=r"shape \(1,\), got shape \(2,\)"):
+        env.step(np.zeros(2, np.float32))
+
+
+def test_out_of_range_actions_are_clipped() -> None:
+    a, b = ComPushEnv(), ComPushEnv()
+    a.reset(seed=1)
+    b.reset(seed=1)
+    for _ in range(20):
+        oa = a.step(np.array([7.0], np.float32))[0]
+        ob = b.step(np.array([1.0], np.float32))[0]
+        assert oa.tobytes() == ob.tobytes()
+    assert oa[3] == pytest.approx(np.pi / 2)
+
+
+def test_reset_com_option() -> None:
+    env = ComPushEnv()
+    env.reset(seed=0, options={"com": (0.01, -0.02)})
+    assert env._episode.scene()["com_true"] == pytest.approx((0.01, -0.02))
+    env.reset(seed=0, options={"com": np.array([0.0, 0.0])})
+    assert env._episode.scene()["com_true"] == (0.0, 0.0)
+
+
+@pytest.mark.parametrize(
+    ("options", "error", "message"),
+    [
+        ({"com": (0.2, 0.0)}, ConfigError, r"`com` = \[0.2, 0\]: the CoM must lie strictly inside the shape"),
+        ({"com": (np.nan, 0.0)}, ConfigError, "com"),
+        ({"com": "middle"}, ConfigError, "reset option `com` must be two numbers"),
+        ({"com": (0.0, 0.0, 0.0)}, ConfigError, "reset option `com` must be two numbers"),
+        ({"centre": (0.0, 0.0)}, ValueError, r"unknown reset option\(s\) \['centre'\]"),
+    ],
+)
+def test_bad_reset_options(options: dict[str, Any], error: type[Exception], message: str) -> None:
+    env = ComPushEnv()
+    with pytest.raises(error, match=message):
+        env.reset(seed=0, options=options)
+
+
+def test_lab_com_is_the_composites() -> None:
+    env = gym.make("ComPushLab-v0").unwrapped
+    env.reset(seed=0, options={"com": (0.0, 0.0)})
+    # Eq. 1: (m1 p1 + m2 p2) / (m1 + m2) with the 100 g weight at (60, -40) mm on the 165 g disk.
+    expected = (0.1 * np.array([0.06, -0.04])) / 0.265
+    assert env._episode.scene()["com_true"] == pytest.approx(tuple(expected))  # type: ignore[attr-defined]
+
+
+def run_to_end(env: gym.Env[Any, Any], action: float, limit: int = 100_000) -> tuple[float, bool, bool, dict[str, Any]]:
+    total = 0.0
+    for _ in range(limit):
+        _, r, term, trunc, info = env.step(np.array([action], np.float32))
+        total += float(r)
+        assert info["reward_terms"]["error"] + info["reward_terms"]["time"] == r
+        assert set(info) >= {"phase", "phase_ended", "time_s", "reward_terms"}
+        if term or trunc:
+            return total, term, trunc, info
+    raise AssertionError("the episode did not end")
+
+
+def test_termination_and_final_info() -> None:
+    # CoM at the centroid: heading 0 passes through it at both attachment points, so both phases
+    # converge after t_check and the estimate is exact.
+    env = gym.make("ComPush-v0")
+    env.reset(seed=0, options={"com": (0.0, 0.0)})
+    total, term, trunc, info = run_to_end(env, 0.0)
+    assert term and not trunc
+    assert info["is_success"] is True
+    assert info["com_true"].dtype == np.float64 and info["com_true"].shape == (2,)
+    assert info["error_mm"] < 1.0 and info["error_pct"] < 1.0
+    assert np.linalg.norm(info["com_estimate"] - info["com_true"]) * 1000 == pytest.approx(info["error_mm"])
+    assert len(info["lines"]) == 2 and all(line["converged"] for line in info["lines"])
+    assert info["lines"][1]["point"] == pytest.approx([0.0, 0.086])
+    assert info["elapsed_s"] == pytest.approx(info["time_s"])
+    assert info["elapsed_s"] < 10.0
+    assert -0.1 < total < 0.0
+
+
+def test_degenerate_estimate_is_nan() -> None:
+    # Two attachment points 180 deg apart with the CoM at the centroid give the same line twice.
+    env = ComPushEnv(attachments_deg=[0.0, 180.0])
+    env.reset(seed=0, options={"com": (0.0, 0.0)})
+    _, term, _, info = run_to_end(env, 0.0)
+    assert term
+    assert np.all(np.isnan(info["com_estimate"]))
+    assert np.isnan(info["error_mm"]) and np.isnan(info["error_pct"])
+    assert info["is_success"] is False
+    assert info["reward_terms"]["error"] == -1.0
+
+
+def test_truncation_by_the_env_time_limit() -> None:
+    env = gym.make("ComPush-v0", time_limit_s=1.0)
+    env.reset(seed=0)
+    _, term, trunc, info = run_to_end(env, 0.7)
+    assert trunc and not term
+    assert info["time_s"] > 1.0 and info["time_s"] < 1.1
+    assert info["is_success"] is False and np.all(np.isnan(info["com_estimate"]))
+    assert info["com_true"].shape == (2,)
+
+
+def test_bad_time_limit() -> None:
+    with pytest.raises(ValueError, match="time_limit_s must be a finite number of seconds > 0, got -1"):
+        ComPushEnv(time_limit_s=-1)
+
+
+def test_scenario_argument_forms(tmp_path: Path) -> None:
+    assert gym.make("ComPush-v0", scenario="paper-sim-3pt").unwrapped.scenario["name"] == "paper-sim-3pt"
+    env = gym.make("ComPush-v0", scenario={"floor": {"mu": 0.2}}).unwrapped
+    assert env.scenario["floor"]["mu"] == 0.2
+    assert env.scenario["task"]["com_sampling"] is None  # `scenario` replaces the id's scenario
+    path = tmp_path / "s.json"
+    path.write_text(json.dumps({"preset": "paper-lab", "task": {"phase_time_limit": 9.0}}))
+    env = gym.make("ComPush-v0", scenario=str(path)).unwrapped
+    assert env.scenario["name"] == "paper-lab" and env.time_limit_s == 18.0
+    # Overrides merge over the id's scenario and keep its CoM sampling.
+    env = gym.make("ComPush-v0", floor={"mu": 0.2}).unwrapped
+    assert env.scenario["floor"]["mu"] == 0.2 and env.scenario["task"]["com_sampling"] is not None
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"floor": {"mu": -0.1}}, r"floor\.mu"),
+        ({"floor": {"muu": 0.1}}, r"`floor\.muu`: unknown field"),
+        ({"scenario": "paper-moon"}, "unknown scenario preset"),
+        ({"scenario": "missing/file.json"}, "cannot be read"),
+    ],
+)
+def test_bad_scenarios_through_make(kwargs: dict[str, Any], message: str) -> None:
+    with pytest.raises(ConfigError, match=message):
+        gym.make("ComPush-v0", **kwargs)
+
+
+def test_bad_render_mode() -> None:
+    with pytest.raises(ValueError, match="render_mode must be one of"):
+        ComPushEnv(render_mode="ascii")
+
+
+def test_rgb_array_render() -> None:
+    pytest.importorskip("compush.render")
+    env = gym.make("ComPush-v0", render_mode="rgb_array")
+    env.reset(seed=0)
+    env.step(np.array([0.3], np.float32))
+    env.unwrapped.agent_bounds = (-0.5, 0.5)  # type: ignore[attr-defined]
+    frame = env.render()
+    assert isinstance(frame, np.ndarray) and frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[2] == 3
+
+
+def test_render_without_mode_warns_and_returns_none() -> None:
+    env = ComPushEnv()
+    env.reset(seed=0)
+    with pytest.warns(UserWarning, match="without specifying any render mode"):
+        assert env.render() is None
+
+
+def test_step_after_termination_is_a_simulation_error() -> None:
+    env = ComPushEnv()
+    env.reset(seed=0, options={"com": (0.0, 0.0)})
+    run_to_end(env, 0.0)
+    with pytest.raises(compush.SimulationError, match="call reset"):
+        env.step(np.zeros(1, np.float32))
+
+
+def test_public_api() -> None:
+    for name in ("ComPushEnv", "Simulator", "ConfigError", "SimulationError", "load_scenario", "PRESETS"):
+        assert hasattr(compush, name)
+    assert isinstance(compush.__version__, str) and compush.__version__[0].isdigit()

@@ -1,0 +1,159 @@
+"""Scenario loading: presets, deep merges, files, overrides, and an error naming the field for
+every kind of bad input."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+import compush
+from compush import ConfigError, load_scenario
+
+
+def test_none_is_paper_sim_with_every_default() -> None:
+    s = load_scenario()
+    assert s["name"] == "paper-sim"
+    # Sections the preset file leaves out come back filled by the core's defaults.
+    assert s["sensing"]["yaw_noise_deg"] == 0.0
+    assert s["slip"] is not None
+    assert s["attachments_deg"] == [0.0, 90.0]
+
+
+@pytest.mark.parametrize("name", compush.PRESETS)
+def test_every_preset_loads(name: str) -> None:
+    assert load_scenario(name)["name"] == name
+
+
+def test_presets_are_the_cores() -> None:
+    assert set(compush.PRESETS) == {"paper-sim", "paper-lab", "paper-sim-3pt"}
+
+
+def test_mapping_is_deep_merged_over_paper_sim() -> None:
+    s = load_scenario({"floor": {"mu": 0.2}})
+    assert s["floor"]["mu"] == 0.2
+    assert s["floor"]["gravity"] == 9.81  # siblings kept
+    assert s["name"] == "paper-sim"
+
+
+def test_mapping_names_its_preset() -> None:
+    s = load_scenario({"preset": "paper-lab", "slip": {"rate": 0.0}})
+    assert s["name"] == "paper-lab"
+    assert s["slip"]["rate"] == 0.0
+    assert s["attachments_deg"] == [180.0, 90.0]
+
+
+def test_overrides_merge_last() -> None:
+    s = load_scenario("paper-sim-3pt", task={"phase_time_limit": 10.0}, floor={"mu": 0.1})
+    assert s["task"]["phase_time_limit"] == 10.0
+    assert s["task"]["t_check"] == 3.0
+    assert s["floor"]["mu"] == 0.1
+    assert len(s["attachments_deg"]) == 3
+
+
+def test_lists_are_replaced_not_merged() -> None:
+    assert load_scenario({"attachments_deg": [45.0]})["attachments_deg"] == [45.0]
+
+
+def test_a_new_kind_replaces_the_tagged_mapping() -> None:
+    s = load_scenario({"payload": {"shape": {"kind": "rectangle", "width": 0.2, "height": 0.1}}})
+    assert s["payload"]["shape"] == {"kind": "rectangle", "width": 0.2, "height": 0.1}
+
+
+def test_null_optional_sections_accept_a_mapping() -> None:
+    s = load_scenario({"task": {"com_sampling": {"radius": 0.01}}})
+    assert s["task"]["com_sampling"] == {"radius": 0.01}
+
+
+def test_json_path(tmp_path: Path) -> None:
+    path = tmp_path / "s.json"
+    path.write_text(json.dumps({"preset": "paper-lab", "floor": {"mu": 0.11}}))
+    for form in (path, str(path)):
+        s = load_scenario(form)
+        assert s["name"] == "paper-lab"
+        assert s["floor"]["mu"] == 0.11
+
+
+def test_a_complete_scenario_round_trips(tmp_path: Path) -> None:
+    s = load_scenario("paper-lab")
+    path = tmp_path / "full.json"
+    path.write_text(json.dumps(s))
+    assert load_scenario(path) == s
+
+
+def test_bad_value_names_the_field() -> None:
+    with pytest.raises(ConfigError, match=r"floor\.mu") as e:
+        load_scenario({"floor": {"mu": -1.0}})
+    assert "-1" in str(e.value)
+    assert isinstance(e.value, ValueError)
+
+
+def test_derived_check_names_the_field() -> None:
+    with pytest.raises(ConfigError, match=r"payload\.com"):
+        load_scenario({"payload": {"com": [0.5, 0.0]}})
+
+
+def test_non_finite_value_names_the_field() -> None:
+    with pytest.raises(ConfigError, match=r"pusher\.speed` = nan"):
+        load_scenario({"pusher": {"speed": math.nan}})
+
+
+@pytest.mark.parametrize(
+    ("scenario", "path"),
+    [({"floor": {"mux": 0.1}}, "floor.mux"), ({"flor": {}}, "flor"), ({"task": {"t_chek": 1}}, "task.t_chek")],
+)
+def test_unknown_field_names_its_path(scenario: dict[str, object], path: str) -> None:
+    with pytest.raises(ConfigError, match=rf"`{path}`: unknown field"):
+        load_scenario(scenario)
+
+
+def test_unknown_field_inside_a_new_section_is_the_cores_error() -> None:
+    with pytest.raises(ConfigError, match="unknown field `radiuss`"):
+        load_scenario({"task": {"com_sampling": {"radiuss": 0.01}}})
+
+
+def test_unknown_override_names_its_path() -> None:
+    with pytest.raises(ConfigError, match=r"`sensor`: unknown field"):
+        load_scenario(sensor={"noise": 1})
+
+
+def test_unknown_preset_lists_the_known_ones() -> None:
+    with pytest.raises(ConfigError, match=r"paper-simm.*paper-sim, paper-lab, paper-sim-3pt"):
+        load_scenario("paper-simm")
+    with pytest.raises(ConfigError, match="paper-nope"):
+        load_scenario({"preset": "paper-nope"})
+
+
+def test_missing_file(tmp_path: Path) -> None:
+    with pytest.raises(ConfigError, match=r"cannot be read"):
+        load_scenario(tmp_path / "missing.json")
+    with pytest.raises(ConfigError, match=r"cannot be read"):
+        load_scenario(str(tmp_path / "missing.json"))
+
+
+def test_malformed_file(tmp_path: Path) -> None:
+    path = tmp_path / "bad.json"
+    path.write_text("{not json")
+    with pytest.raises(ConfigError, match=r"not valid JSON"):
+        load_scenario(path)
+    path.write_text("[1, 2]")
+    with pytest.raises(ConfigError, match=r"must hold a JSON object"):
+        load_scenario(path)
+
+
+def test_wrong_type() -> None:
+    with pytest.raises(ConfigError, match="preset name, a mapping or a path"):
+        load_scenario(42)  # type: ignore[arg-type]
+
+
+def test_wrongly_typed_value_is_the_cores_parse_error() -> None:
+    with pytest.raises(ConfigError, match="scenario JSON"):
+        load_scenario({"floor": {"mu": "high"}})
+
+
+def test_inputs_are_not_modified() -> None:
+    given = {"floor": {"mu": 0.2}, "preset": "paper-lab"}
+    load_scenario(given)
+    assert given == {"floor": {"mu": 0.2}, "preset": "paper-lab"}

@@ -1,0 +1,103 @@
+"""`compush.Simulator`: the physics without the task obeys what Coulomb friction predicts."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+import compush
+from compush import ConfigError, Simulator
+
+
+def test_public_simulator_takes_every_scenario_form() -> None:
+    sim = Simulator("paper-lab", seed=3)
+    assert sim.scenario["name"] == "paper-lab"
+    assert sim.seed == 3
+    sim = Simulator({"floor": {"mu": 0.2}}, floor={"gravity": 9.8})
+    assert sim.scenario["floor"]["mu"] == 0.2 and sim.scenario["floor"]["gravity"] == 9.8
+    assert Simulator().scenario == compush.load_scenario()
+    assert sim.state() == {"x": 0.0, "y": 0.0, "theta": 0.0, "vx": 0.0, "vy": 0.0, "omega": 0.0, "t": 0.0}
+
+
+def test_push_through_the_com_above_breakaway_translates_without_rotation() -> None:
+    sim = Simulator()  # uniform disk, CoM at the centroid, attached at 0 deg (the +x edge)
+    mu, m, g = 0.12, 0.18, 9.81
+    sim.push(0.0, 2.0 * mu * m * g, 1.0)  # twice the breakaway force, along the inward normal (-x)
+    s = sim.state()
+    assert s["x"] < -0.05  # moved towards -x
+    assert s["y"] == pytest.approx(0.0, abs=1e-12)
+    assert s["theta"] == pytest.approx(0.0, abs=1e-12)
+    assert s["omega"] == pytest.approx(0.0, abs=1e-12)
+    # a = F/m - mu g = mu g, so x = -mu g t^2 / 2 (within the discretisation).
+    assert s["x"] == pytest.approx(-0.5 * mu * g * 1.0**2, rel=0.02)
+    assert s["t"] == pytest.approx(1.0)
+
+
+def test_push_below_breakaway_does_not_move() -> None:
+    sim = Simulator()
+    sim.push(0.0, 0.5 * 0.12 * 0.18 * 9.81, 1.0)
+    s = sim.state()
+    assert (s["x"], s["y"], s["theta"]) == (0.0, 0.0, 0.0)
+
+
+def test_off_com_push_turns() -> None:
+    sim = Simulator()
+    sim.push(0.6, 0.4, 1.0)
+    assert abs(sim.state()["theta"]) > 1e-3
+
+
+def test_set_velocity_then_free_comes_to_rest_exactly() -> None:
+    sim = Simulator()
+    sim.set_velocity(0.1, -0.05, 0.0)
+    v = math.hypot(0.1, -0.05)
+    sim.free(1.0)  # v / (mu g) is about 0.1 s: long at rest by then
+    s = sim.state()
+    assert (s["vx"], s["vy"], s["omega"]) == (0.0, 0.0, 0.0)  # exact stick, not a slow decay
+    # Pure translation: sliding distance v^2 / (2 mu g), along the velocity, no rotation.
+    assert math.hypot(s["x"], s["y"]) == pytest.approx(v * v / (2 * 0.12 * 9.81), rel=0.02)
+    assert s["y"] / s["x"] == pytest.approx(-0.5)
+    assert s["theta"] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_spinning_and_sliding_also_stops_exactly() -> None:
+    sim = Simulator()
+    sim.set_velocity(0.1, -0.05, 0.5)
+    sim.free(2.0)
+    s = sim.state()
+    assert (s["vx"], s["vy"], s["omega"]) == (0.0, 0.0, 0.0)
+    assert s["theta"] > 0.0
+
+
+def test_reset_and_attach() -> None:
+    sim = Simulator()
+    sim.push(0.0, 0.4, 0.5)
+    sim.reset(com=(0.02, 0.0))
+    s = sim.state()
+    assert (s["x"], s["y"], s["t"]) == pytest.approx((0.02, 0.0, 0.0))
+    sim.attach(90.0)
+    sim.push(0.0, 0.4, 0.5)  # from +y towards the centroid: off the CoM line, turns
+    assert sim.state()["theta"] != 0.0
+    with pytest.raises(ConfigError, match=r"`com` = \[0.3, 0\]"):
+        sim.reset(com=(0.3, 0.0))
+
+
+@pytest.mark.parametrize(
+    ("call", "message"),
+    [
+        (lambda s: s.set_velocity(math.nan, 0.0, 0.0), "vx must be finite, got NaN"),
+        (lambda s: s.push(math.inf, 0.1, 1.0), "heading must be finite, got inf"),
+        (lambda s: s.push(0.0, 0.1, -1.0), r"duration = -1 is outside \[0, 3600\] s"),
+        (lambda s: s.free(1e9), "duration"),
+        (lambda s: s.attach(math.nan), "angle_deg must be finite"),
+    ],
+)
+def test_bad_arguments_are_value_errors(call: object, message: str) -> None:
+    sim = Simulator()
+    with pytest.raises(ValueError, match=message):
+        call(sim)  # type: ignore[operator]
+
+
+def test_bad_scenario_names_the_field() -> None:
+    with pytest.raises(ConfigError, match=r"pusher\.gain"):
+        Simulator({"pusher": {"gain": 0.0}})
