@@ -1,0 +1,275 @@
+"""Steps per second of ComPush against Gymnasium's CartPole, single env and vector env, in one run.
+
+    python benchmarks/bench_env.py            # the figures in docs/performance.md
+    python benchmarks/bench_env.py --quick    # a smoke run (a second or two)
+
+Measures, on this machine and in this process:
+
+1. ``gymnasium.make("ComPush-v0").step`` against ``gymnasium.make("CartPole-v1").step``
+   (random actions, resetting when an episode ends, as a training loop would);
+2. ``gymnasium.make_vec("ComPush-v0", num_envs=N)`` (the native vector env) against
+   Gymnasium's ``CartPoleVectorEnv(num_envs=N)``, in env-steps per second;
+3. where a ComPush step's time goes: the bare core call (``_core.Episode.step``,
+   ``_core.Batch.step``), the Python env around it, and Gymnasium's wrappers.
+
+ComPush's cost per step depends on the physics state (a sliding payload costs more than one
+at rest; the step that ends a phase also settles the payload), so every ComPush figure times
+the same workload: the same seeds and the same actions (a uniform random heading held for 50
+control steps, 1 s, as a searching agent would), resets included, so the layers differ only
+by their overhead. Each figure is the best of ``--repeats`` runs of its workload (the least
+disturbed by the rest of the machine). Targets from the project's issue: the single env at
+least 10x CartPole's steps per second, the vector env at least as many env-steps per second as
+``CartPoleVectorEnv``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium.envs.classic_control.cartpole import CartPoleVectorEnv
+
+import compush
+from compush.vector import ComPushVectorEnv
+
+
+@dataclass
+class Args:
+    """Command-line arguments."""
+
+    quick: bool
+    """Smoke run: small workloads."""
+    num_envs: int
+    """Sub-envs of the vector envs (N)."""
+    steps: int
+    """Steps of the single-env workloads."""
+    vector_steps: int
+    """Steps of the vector-env workloads (each steps N sub-envs)."""
+    repeats: int
+    """Runs per figure; the fastest is reported."""
+    seed: int
+    """Seed of the environments and the actions."""
+
+
+def parse() -> Args:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--quick", action="store_true", help="smoke run: small workloads, N = 64")
+    p.add_argument("--num-envs", type=int, default=1024, help="sub-envs of the vector envs (default 1024)")
+    p.add_argument("--steps", type=int, default=60_000, help="steps of the single-env workloads (default 60000)")
+    p.add_argument("--vector-steps", type=int, default=300, help="steps of the vector workloads (default 300)")
+    p.add_argument("--repeats", type=int, default=3, help="runs per figure (default 3)")
+    p.add_argument("--seed", type=int, default=0)
+    a = p.parse_args()
+    if a.quick:
+        return Args(True, min(a.num_envs, 64), 2_000, 50, 1, a.seed)
+    return Args(False, a.num_envs, a.steps, a.vector_steps, a.repeats, a.seed)
+
+
+def cpu_model() -> str:
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def load() -> str:
+    try:
+        return ", ".join(f"{x:.2f}" for x in os.getloadavg())
+    except OSError:
+        return "unknown"
+
+
+def machine() -> list[str]:
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    return [
+        f"CPU: {cpu_model()}, {cores} cores available ({os.cpu_count()} logical)",
+        f"OS: {platform.system()} {platform.release()}; load average {load()} (other work slows every figure)",
+        f"Python {platform.python_version()}, numpy {np.__version__}, gymnasium {gym.__version__}, "
+        f"compush {compush.__version__}",
+    ]
+
+
+def held_actions(rng: np.random.Generator, steps: int, shape: tuple[int, ...], hold: int = 50) -> np.ndarray:
+    """Uniform random actions in [-1, 1], each held for `hold` steps: float32 (steps, *shape)."""
+    draws = rng.uniform(-1.0, 1.0, (steps // hold + 1, *shape)).astype(np.float32)
+    return np.repeat(draws, hold, axis=0)[:steps]
+
+
+class Timed:
+    """Delegates to `inner`, summing the time spent in its `step` and `reset` calls."""
+
+    def __init__(self, inner: Any) -> None:
+        self._inner = inner
+        self.seconds = 0.0
+
+    def step(self, *args: Any) -> Any:
+        t = time.perf_counter()
+        try:
+            return self._inner.step(*args)
+        finally:
+            self.seconds += time.perf_counter() - t
+
+    def reset(self, *args: Any, **kwargs: Any) -> Any:
+        t = time.perf_counter()
+        try:
+            return self._inner.reset(*args, **kwargs)
+        finally:
+            self.seconds += time.perf_counter() - t
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._inner, name)
+
+
+def best(run: Callable[[], float], repeats: int) -> float:
+    """The shortest of `repeats` runs [s]."""
+    return min(run() for _ in range(repeats))
+
+
+def single_workload(
+    make: Callable[[], Any], actions: np.ndarray, seed: int, started: Callable[[], None] = lambda: None
+) -> Callable[[], float]:
+    """Runs `actions` through a fresh env from `make`, resetting when an episode ends; [s].
+
+    `started` is called after the first reset, when the clock starts."""
+
+    def run() -> float:
+        env = make()
+        env.reset(seed=seed)
+        started()
+        step, reset = env.step, env.reset
+        t = time.perf_counter()
+        for a in actions:
+            _, _, terminated, truncated, _ = step(a)
+            if terminated or truncated:
+                reset()
+        return time.perf_counter() - t
+
+    return run
+
+
+def vector_workload(
+    make: Callable[[], Any], actions: np.ndarray, seed: int, started: Callable[[], None] = lambda: None
+) -> Callable[[], float]:
+    def run() -> float:
+        env = make()
+        env.reset(seed=seed)
+        started()
+        step = env.step
+        t = time.perf_counter()
+        for a in actions:
+            step(a)
+        return time.perf_counter() - t
+
+    return run
+
+
+def main() -> None:
+    args = parse()
+    rng = np.random.default_rng(args.seed)
+    n, w, k = args.num_envs, args.steps, args.vector_steps
+    print("ComPush environment benchmark" + (" (--quick: smoke run, not for reporting)" if args.quick else ""))
+    for line in machine():
+        print("  " + line)
+    print(f"  single-env workloads {w} steps, vector workloads {k} steps x N = {n}; best of {args.repeats} runs")
+    print()
+
+    # 1. Single env through gymnasium.make.
+    actions_c = held_actions(rng, w, (1,))
+    actions_p = [int(a) for a in rng.integers(0, 2, w)]
+    t_make = best(single_workload(lambda: gym.make("ComPush-v0"), actions_c, args.seed), args.repeats)
+    t_cp = best(single_workload(lambda: gym.make("CartPole-v1"), actions_p, args.seed), args.repeats)
+    single, single_cp = w / t_make, w / t_cp
+
+    # 2. Vector envs at N, env-steps per second.
+    vactions_c = held_actions(rng, k, (n, 1))
+    vactions_p = rng.integers(0, 2, (k, n))
+    t_vec = best(vector_workload(lambda: gym.make_vec("ComPush-v0", num_envs=n), vactions_c, args.seed), args.repeats)
+    t_vcp = best(vector_workload(lambda: CartPoleVectorEnv(num_envs=n), vactions_p, args.seed), args.repeats)
+    vec, vec_cp = n * k / t_vec, n * k / t_vcp
+
+    # 3. Where the time goes: the same workloads, the core's calls timed from outside.
+    t_env = best(
+        single_workload(lambda: compush.ComPushEnv(scenario=compush.ENV_IDS["ComPush-v0"]), actions_c, args.seed),
+        args.repeats,
+    )
+    timed_episode: list[Timed] = []
+
+    def make_timed_single() -> Any:
+        env = gym.make("ComPush-v0")
+        timed_episode[:] = [Timed(env.unwrapped._episode)]
+        env.unwrapped._episode = timed_episode[0]
+        return env
+
+    def zero(timed: list[Timed]) -> Callable[[], None]:
+        def started() -> None:
+            timed[0].seconds = 0.0
+
+        return started
+
+    t_proxy = single_workload(make_timed_single, actions_c, args.seed, zero(timed_episode))()
+    t_rust = timed_episode[0].seconds
+    timed_batch: list[Timed] = []
+
+    def make_timed_vector(threshold: int | None = None) -> Any:
+        env = ComPushVectorEnv(n, scenario=compush.ENV_IDS["ComPush-v0"])
+        if threshold is not None:
+            env._batch.set_parallel_threshold(threshold)
+        timed_batch[:] = [Timed(env._batch)]
+        env._batch = timed_batch[0]
+        return env
+
+    t_vproxy = vector_workload(make_timed_vector, vactions_c, args.seed, zero(timed_batch))()
+    t_batch = timed_batch[0].seconds
+    # A reset rebuilds the episode's body (mass properties, friction field) from its CoM.
+    probe = compush._core.Episode(compush.scenario.scenario_json(compush.ENV_IDS["ComPush-v0"]), args.seed)
+    resets = 20 if args.quick else 200
+    t = time.perf_counter()
+    for _ in range(resets):
+        probe.reset()
+    t_reset = (time.perf_counter() - t) / resets
+    t_serial = best(vector_workload(lambda: make_timed_vector(n + 1), vactions_c, args.seed), args.repeats)
+
+    def us(seconds_per_item: float) -> str:
+        return f"{1e6 * seconds_per_item:8.2f} us"
+
+    print("Single env: gymnasium.make(id).step, resets included")
+    print(f"  ComPush-v0   {single:12,.0f} steps/s  {us(1 / single)}/step")
+    print(f"  CartPole-v1  {single_cp:12,.0f} steps/s  {us(1 / single_cp)}/step")
+    print(f"  ratio ComPush / CartPole: {single / single_cp:.3f}  (target >= 10)")
+    print()
+    print(f"Vector env, N = {n}")
+    print(f"  ComPush native vector env  {vec:14,.0f} env-steps/s  {us(1 / vec)}/env-step")
+    print(f"  CartPoleVectorEnv          {vec_cp:14,.0f} env-steps/s  {us(1 / vec_cp)}/env-step")
+    print(f"  ratio ComPush / CartPole: {vec / vec_cp:.4f}  (target >= 1)")
+    print()
+    print("Where a ComPush step's time goes (same workloads)")
+    print(f"  gymnasium.make(id).step            {us(t_make / w)}/step")
+    print(f"  ComPushEnv.step, no wrappers       {us(t_env / w)}/step")
+    share = 100 * t_rust / t_proxy
+    print(f"  in the core (Episode.step, reset)  {us(t_rust / w)}/step  ({share:.0f} % of a wrapped step)")
+    around, wrappers = us((t_env - t_rust) / w), us((t_make - t_env) / w)
+    print(f"    -> Python env around the core {around}/step, Gymnasium's wrappers {wrappers}/step")
+    print(f"  one core Episode.reset             {us(t_reset)}")
+    print(f"  vector env step, N = {n}            {us(t_vec / k)}/step  {us(t_vec / (k * n))}/env-step")
+    share = 100 * t_batch / t_vproxy
+    print(f"  in the core (Batch.step, reset)    {us(t_batch / k)}/step  ({share:.0f} % of the vector step)")
+    print(
+        f"  vector env step on one thread      {us(t_serial / k)}/step  (thread pool speed-up {t_serial / t_vec:.2f}x)"
+    )
+    print()
+    print(f"load average at the end: {load()}")
+
+
+if __name__ == "__main__":
+    main()
