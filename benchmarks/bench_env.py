@@ -37,6 +37,7 @@ import numpy as np
 from gymnasium.envs.classic_control.cartpole import CartPoleVectorEnv
 
 import compush
+from compush.env import HEADING_SCALE
 from compush.vector import ComPushVectorEnv
 
 
@@ -203,13 +204,21 @@ def main() -> None:
         single_workload(lambda: compush.ComPushEnv(scenario=compush.ENV_IDS["ComPush-v0"]), actions_c, args.seed),
         args.repeats,
     )
-    timed_episode: list[Timed] = []
 
-    def make_timed_single() -> Any:
-        env = gym.make("ComPush-v0")
-        timed_episode[:] = [Timed(env.unwrapped._episode)]
-        env.unwrapped._episode = timed_episode[0]
-        return env
+    # The core alone: the same episode driven by a bare loop (no env, no wrappers).
+    def bare_run() -> float:
+        env = compush.ComPushEnv(scenario=compush.ENV_IDS["ComPush-v0"])
+        env.reset(seed=args.seed)
+        episode, limit = env._episode, env.time_limit_s
+        headings = [float(a[0]) * HEADING_SCALE for a in actions_c]
+        t = time.perf_counter()
+        for h in headings:
+            if episode.step(h)[3] or episode.time > limit:
+                env.reset()
+                episode = env._episode
+        return time.perf_counter() - t
+
+    t_bare = best(bare_run, args.repeats)
 
     def zero(timed: list[Timed]) -> Callable[[], None]:
         def started() -> None:
@@ -217,8 +226,14 @@ def main() -> None:
 
         return started
 
-    t_proxy = single_workload(make_timed_single, actions_c, args.seed, zero(timed_episode))()
-    t_rust = timed_episode[0].seconds
+    def split(run: Callable[[], float], timed: list[Timed]) -> tuple[float, float]:
+        """(total, in the core) [s] of the fastest of `args.repeats` runs."""
+        runs = []
+        for _ in range(args.repeats):
+            total = run()
+            runs.append((total, timed[0].seconds))
+        return min(runs)
+
     timed_batch: list[Timed] = []
 
     def make_timed_vector(threshold: int | None = None) -> Any:
@@ -229,8 +244,7 @@ def main() -> None:
         env._batch = timed_batch[0]
         return env
 
-    t_vproxy = vector_workload(make_timed_vector, vactions_c, args.seed, zero(timed_batch))()
-    t_batch = timed_batch[0].seconds
+    t_vproxy, t_batch = split(vector_workload(make_timed_vector, vactions_c, args.seed, zero(timed_batch)), timed_batch)
     # A reset rebuilds the episode's body (mass properties, friction field) from its CoM.
     probe = compush._core.Episode(compush.scenario.scenario_json(compush.ENV_IDS["ComPush-v0"]), args.seed)
     resets = 20 if args.quick else 200
@@ -256,14 +270,19 @@ def main() -> None:
     print("Where a ComPush step's time goes (same workloads)")
     print(f"  gymnasium.make(id).step            {us(t_make / w)}/step")
     print(f"  ComPushEnv.step, no wrappers       {us(t_env / w)}/step")
-    share = 100 * t_rust / t_proxy
-    print(f"  in the core (Episode.step, reset)  {us(t_rust / w)}/step  ({share:.0f} % of a wrapped step)")
-    around, wrappers = us((t_env - t_rust) / w), us((t_make - t_env) / w)
-    print(f"    -> Python env around the core {around}/step, Gymnasium's wrappers {wrappers}/step")
+    print(f"  core Episode.step in a bare loop   {us(t_bare / w)}/step")
+    print(
+        f"    -> of a gymnasium.make step: core {100 * t_bare / t_make:.0f} %, "
+        f"ComPushEnv's Python {100 * (t_env - t_bare) / t_make:.0f} %, "
+        f"Gymnasium's wrappers {100 * (t_make - t_env) / t_make:.0f} %"
+    )
     print(f"  one core Episode.reset             {us(t_reset)}")
     print(f"  vector env step, N = {n}            {us(t_vec / k)}/step  {us(t_vec / (k * n))}/env-step")
     share = 100 * t_batch / t_vproxy
-    print(f"  in the core (Batch.step, reset)    {us(t_batch / k)}/step  ({share:.0f} % of the vector step)")
+    print(
+        f"  timed run: {us(t_vproxy / k)}/step, of which in the core (Batch.step, reset) "
+        f"{us(t_batch / k)}/step = {share:.1f} %"
+    )
     print(
         f"  vector env step on one thread      {us(t_serial / k)}/step  (thread pool speed-up {t_serial / t_vec:.2f}x)"
     )
