@@ -246,3 +246,20 @@ def test_render_gives_one_frame_per_sub_env() -> None:
     assert frames is not None and len(frames) == 2
     assert all(f.shape == (400, 400, 3) and f.dtype == np.uint8 for f in frames)
     np.testing.assert_array_equal(frames[1], vec.render_env(1))
+
+
+def test_works_under_gymnasium_vector_wrappers() -> None:
+    from gymnasium.wrappers.vector import NormalizeObservation, RecordEpisodeStatistics
+
+    venv = RecordEpisodeStatistics(NormalizeObservation(gym.make_vec("ComPush-v0", num_envs=2, task=SHORT["task"])))
+    venv.reset(seed=0)
+    returns = np.zeros(2)
+    for _ in range(2000):
+        _, rewards, terminated, truncated, info = venv.step(np.zeros((2, 1), np.float32))
+        returns += rewards
+        if "episode" in info:
+            ended = info["_episode"]
+            assert (terminated | truncated)[ended].all()
+            np.testing.assert_allclose(info["episode"]["r"][ended], returns[ended], rtol=1e-6)
+            return
+    pytest.fail("no episode ended")
