@@ -185,3 +185,15 @@ def test_human_window_without_pygame_says_what_to_install(monkeypatch: pytest.Mo
     monkeypatch.setitem(sys.modules, "pygame", None)  # import pygame raises ImportError
     with pytest.raises(gym.error.DependencyNotInstalled, match=r"compush\[render\]"):
         HumanWindow()
+
+
+def test_human_window_shows_the_frame(monkeypatch: pytest.MonkeyPatch) -> None:
+    pygame = pytest.importorskip("pygame")
+    monkeypatch.setenv("DISPLAY", ":99")
+    monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")  # a window without a display server
+    env = gym.make("ComPush-v0", render_mode="human")
+    env.reset(seed=0)
+    env.step(np.zeros(1, np.float32))
+    shown = pygame.surfarray.array3d(pygame.display.get_surface()).transpose(1, 0, 2)
+    np.testing.assert_array_equal(shown, render_scene(env.unwrapped._episode.scene()))
+    env.close()

@@ -366,8 +366,7 @@ class HumanWindow:
 
             raise DependencyNotInstalled("render_mode='human' needs pygame: pip install compush[render]") from e
         self._pygame: Any = pygame
-        pygame.init()
-        pygame.display.init()
+        pygame.display.init()  # the display only: pygame.init() would open audio too
         self._screen: Any = pygame.display.set_mode((size, size))
         pygame.display.set_caption(title)
         self._clock: Any = pygame.time.Clock()
