@@ -300,15 +300,20 @@ def test_batch_construction_errors() -> None:
 
 
 def test_large_batch_of_one_scenario_is_cheap() -> None:
-    # One model for all: 4096 episodes of one scenario text build in well under a second.
-    batch = _core.Batch([SHORT] * 4096, list(range(4096)))
-    buf = Buffers(4096)
-    batch.step(np.zeros(4096), *buf.args())
+    # One model for all: 16384 episodes of one scenario text (fixed CoM, so no per-episode
+    # body either) build and step in well under a second.
+    n = 16384
+    fixed = scenario_json({"task": {"phase_time_limit": 4.0}})
+    batch = _core.Batch([fixed] * n, list(range(n)))
+    buf = Buffers(n)
+    batch.step(np.zeros(n), *buf.args())
     assert np.all(buf.r_time < 0)
 
 
+@pytest.mark.slow
 def test_stub_matches_the_extension() -> None:
-    """`_core.pyi` is hand-written; stubtest fails when it drifts from the compiled module."""
+    """`_core.pyi` is hand-written; stubtest fails when it drifts from the compiled module.
+    (Slow: stubtest runs mypy non-incrementally, about 20 s.)"""
     stub_dir = Path(_core.__file__).parent
     assert (stub_dir / "_core.pyi").is_file(), "the installed package must ship _core.pyi"
     assert (stub_dir / "py.typed").is_file()

@@ -167,7 +167,7 @@ def test_import_finds_the_installed_package_not_a_source_copy() -> None:
     proc = subprocess.run([sys.executable, "-c", script], cwd=root, capture_output=True, text=True, check=True)
     package_file, core_file, direct_url = json.loads(proc.stdout)
     assert Path(core_file).parent == Path(package_file).parent
-    if Path(package_file).is_relative_to(root):
+    if Path(package_file).is_relative_to(root / "envs"):
         # Only an editable install (maturin develop) may resolve into the source tree.
         assert direct_url is not None and direct_url.get("dir_info", {}).get("editable"), package_file
 
