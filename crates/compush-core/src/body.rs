@@ -210,7 +210,8 @@ impl Body {
         let pressure_field = |cells: &[Cell]| {
             max_entropy_weights(cells, com).map(|(w, _)| w).map_err(|e| field_error("payload", com, e))
         };
-        let pressure = pressure_field(&grids.integration)?;
+        // Without point masses the total CoM is the body's: the pressure is the density.
+        let pressure = if p.point_masses.is_empty() { density.clone() } else { pressure_field(&grids.integration)? };
         let (mut sum_bound, mut first_bound) = (0.0, Vec2::zeros());
         for ((c, w), mu) in grids.integration.iter().zip(&pressure).zip(&grids.integration_mu) {
             let b = mu * w * weight;

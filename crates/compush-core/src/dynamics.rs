@@ -108,6 +108,9 @@ struct Problem<'a> {
     h: f64,
     contact: &'a Contact,
     push: PushTerm,
+    /// Speed ε of the smoothed dissipation `Σ b·sqrt(|v|² + ε²)` (0: the exact, kinked one);
+    /// only the fallback solver uses it.
+    smoothing: f64,
 }
 
 #[derive(Clone, Copy)]
@@ -158,7 +161,7 @@ impl PushTerm {
         match *self {
             PushTerm::None => Vector3::zeros(),
             PushTerm::Linear { a, force } => a * force,
-            PushTerm::Huber { a, speed, gain, max_force } => a * (gain * speed).clamp(-max_force, max_force),
+            PushTerm::Huber { a, speed, gain, max_force } => a * (gain * speed).max(-max_force).min(max_force),
         }
     }
 }
@@ -177,6 +180,17 @@ impl Problem<'_> {
     fn dissipation(&self, xi: &Vector3<f64>) -> f64 {
         match self.contact {
             Contact::Ellipsoid { q, .. } => xi.dot(&(q * xi)).max(0.0).sqrt(),
+            Contact::Grid { points, bounds, .. } if self.smoothing > 0.0 => {
+                let e2 = self.smoothing * self.smoothing;
+                points
+                    .iter()
+                    .zip(bounds)
+                    .map(|(r, b)| {
+                        let (vx, vy, _) = element_speed(xi, r);
+                        b * (vx * vx + vy * vy + e2).sqrt()
+                    })
+                    .sum()
+            }
             Contact::Grid { points, bounds, .. } => {
                 points.iter().zip(bounds).map(|(r, b)| b * element_speed(xi, r).2).sum()
             }
@@ -211,9 +225,27 @@ impl Problem<'_> {
                 // element dominate otherwise.
                 let (mut g0, mut g1, mut g2) = (0.0, 0.0, 0.0);
                 let (mut h00, mut h01, mut h02, mut h11, mut h12, mut h22) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+                let e2 = self.smoothing * self.smoothing;
                 for (r, b) in points.iter().zip(bounds) {
                     let (vx, vy, s) = element_speed(xi, r);
-                    if s > 0.0 {
+                    if e2 > 0.0 {
+                        // Smoothed: gradient b·v/σ, curvature b·(σ²I − v vᵀ)/σ³ with σ² = |v|² + ε².
+                        let sigma = (s * s + e2).sqrt();
+                        let (nx, ny) = (vx / sigma, vy / sigma);
+                        g0 += b * nx;
+                        g1 += b * ny;
+                        g2 += b * (-r.y * nx + r.x * ny);
+                        let k = b / sigma;
+                        // (I − n nᵀ) with |n| < 1 here; through J = [[1, 0, -r_y], [0, 1, r_x]].
+                        let (a00, a01, a11) = (1.0 - nx * nx, -nx * ny, 1.0 - ny * ny);
+                        let (j2x, j2y) = (-r.y, r.x);
+                        h00 += k * a00;
+                        h01 += k * a01;
+                        h11 += k * a11;
+                        h02 += k * (a00 * j2x + a01 * j2y);
+                        h12 += k * (a01 * j2x + a11 * j2y);
+                        h22 += k * (j2x * (a00 * j2x + a01 * j2y) + j2y * (a01 * j2x + a11 * j2y));
+                    } else if s > 0.0 {
                         // J = [[1, 0, -r_y], [0, 1, r_x]]; the element's force is -b·n.
                         let (nx, ny) = (vx / s, vy / s);
                         g0 += b * nx;
@@ -500,14 +532,7 @@ fn solve_ellipsoid(
 /// twist, which is close to the answer whenever the motion is steady). Returns the new twist.
 pub fn solve_twist(body: &Body, xi0: Vector3<f64>, push: Push, h: f64) -> Vector3<f64> {
     let m = Vector3::new(body.mass.mass, body.mass.mass, body.mass.inertia);
-    let push_term = match push {
-        Push::None => PushTerm::None,
-        Push::Regulated { point, direction, speed, gain, max_force } => {
-            PushTerm::Huber { a: push_row(point, direction), speed, gain, max_force }
-        }
-        Push::Constant { point, direction, force } => PushTerm::Linear { a: push_row(point, direction), force },
-    };
-    let problem = Problem { m, xi0, h, contact: &body.contact, push: push_term };
+    let problem = Problem { m, xi0, h, contact: &body.contact, push: push_term(push), smoothing: 0.0 };
     if problem.sticks() == Some(true) {
         return Vector3::zeros();
     }
@@ -519,10 +544,42 @@ pub fn solve_twist(body: &Body, xi0: Vector3<f64>, push: Push, h: f64) -> Vector
     }
     // From rest, start at the explicit prediction without friction (never zero once sliding is
     // possible, since sticks() said it is).
-    let mut xi = if xi0 == Vector3::zeros() { problem.push.wrench_at_rest().component_div(&m) * h } else { xi0 };
-    if xi == Vector3::zeros() {
-        return xi;
+    let start = if xi0 == Vector3::zeros() { problem.push.wrench_at_rest().component_div(&m) * h } else { xi0 };
+    if start == Vector3::zeros() {
+        return start;
     }
+    let sticks = problem.sticks();
+    let (mut best, mut best_f, converged) = newton(&problem, start);
+    let f_zero = problem.objective(&Vector3::zeros());
+    if !converged || (best_f >= f_zero && sticks == Some(false)) {
+        // Newton stalled at a kink of the grid's dissipation (an element's velocity near zero):
+        // follow the smoothed problem, which is smooth and strongly convex, down a continuation
+        // in ε, then polish on the exact one. Rare; correctness over speed.
+        let scale = (start.component_mul(&m).dot(&start) / m.x).sqrt().max(1e-9);
+        let mut smoothed = Problem { smoothing: 0.0, ..problem };
+        let mut x = best;
+        for k in 2..=12 {
+            smoothed.smoothing = scale * 10f64.powi(-k);
+            x = newton(&smoothed, x).0;
+        }
+        let (x, fx, _) = newton(&problem, x);
+        if fx < best_f {
+            (best, best_f) = (x, fx);
+        }
+    }
+    // The minimiser is zero when no twist beats standing still (exact where sticks() could not
+    // decide; Newton only approaches the kink).
+    if f_zero <= best_f && sticks != Some(false) {
+        return Vector3::zeros();
+    }
+    best
+}
+
+/// Damped Newton on `problem` from `start`: the last iterate, its objective, and whether the
+/// step fell below the tolerance (false: the line search or the iteration cap stopped it).
+fn newton(problem: &Problem<'_>, start: Vector3<f64>) -> (Vector3<f64>, f64, bool) {
+    let m = problem.m;
+    let mut xi = start;
     let mut f = problem.objective(&xi);
     for _ in 0..MAX_NEWTON {
         let (grad, hess) = problem.derivatives(&xi);
@@ -531,11 +588,14 @@ pub fn solve_twist(body: &Body, xi0: Vector3<f64>, push: Push, h: f64) -> Vector
             None => -grad.component_div(&m),
         };
         let step_norm = step.component_mul(&m).dot(&step);
-        let size = xi.component_mul(&m).dot(&xi);
+        let size = xi.component_mul(&m).dot(&xi).max(f64::MIN_POSITIVE);
         if step_norm <= STEP_TOLERANCE * STEP_TOLERANCE * size {
-            xi += step;
-            f = problem.objective(&xi);
-            break;
+            let trial = xi + step;
+            let ft = problem.objective(&trial);
+            if ft <= f {
+                (xi, f) = (trial, ft);
+            }
+            return (xi, f, true);
         }
         // Backtracking (Armijo) keeps every iterate a descent on the strongly convex objective.
         let slope = grad.dot(&step);
@@ -554,15 +614,30 @@ pub fn solve_twist(body: &Body, xi0: Vector3<f64>, push: Push, h: f64) -> Vector
             t *= 0.5;
         }
         if !accepted {
-            break;
+            return (xi, f, false);
         }
     }
-    // The minimiser is zero when no twist beats standing still (exact where sticks() could not
-    // decide; Newton only approaches the kink).
-    if problem.objective(&Vector3::zeros()) <= f {
-        return Vector3::zeros();
+    (xi, f, false)
+}
+
+/// The objective the step minimises, `½(ξ−ξ₀)ᵀM(ξ−ξ₀) + h·D(ξ) + h·P(ξ)`, at the twist `xi`:
+/// for tests and solver diagnostics (the returned twist of [`solve_twist`] minimises it).
+pub fn step_objective(body: &Body, xi0: Vector3<f64>, push: Push, h: f64, xi: Vector3<f64>) -> f64 {
+    let m = Vector3::new(body.mass.mass, body.mass.mass, body.mass.inertia);
+    let problem = Problem { m, xi0, h, contact: &body.contact, push: push_term(push), smoothing: 0.0 };
+    problem.objective(&xi)
+}
+
+fn push_term(push: Push) -> PushTerm {
+    match push {
+        Push::None => PushTerm::None,
+        Push::Regulated { point, direction, speed, gain, max_force } => {
+            // max/min instead of clamp: a negative limit (a corrupt snapshot) must not panic.
+            let max_force = max_force.max(0.0);
+            PushTerm::Huber { a: push_row(point, direction), speed, gain: gain.max(f64::MIN_POSITIVE), max_force }
+        }
+        Push::Constant { point, direction, force } => PushTerm::Linear { a: push_row(point, direction), force },
     }
-    xi
 }
 
 /// Advances `state` by one physics step of `h` seconds under `push` (body frame).

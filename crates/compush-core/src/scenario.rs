@@ -184,7 +184,9 @@ pub struct FloorSpec {
     /// continuum's there).
     pub grid_cells: usize,
     /// Grid resolution across the larger side used to integrate the mass and pressure fields
-    /// (inertia, `m_max`, centre of friction), 8..=512. Default 64.
+    /// (inertia, `m_max`, centre of friction), 8..=512. Default 32 (about 800 cells on the disk;
+    /// inertia is exact for a uniform body at any resolution since each cell's own second
+    /// moment is integrated, and `m_max` is within 0.1 % of its value at 128).
     pub integration_cells: usize,
     /// Variation of μ over the payload's underside. Default uniform.
     pub mu_field: MuField,
@@ -202,7 +204,7 @@ impl Default for FloorSpec {
             mu: 0.12,
             tier: FrictionTier::Ellipsoid,
             grid_cells: 16,
-            integration_cells: 64,
+            integration_cells: 32,
             mu_field: MuField::Uniform,
             gravity: 9.81,
             mu_jitter: 0.0,
@@ -331,6 +333,13 @@ impl Default for RewardSpec {
     }
 }
 
+/// Smallest accepted control step [s].
+pub const MIN_DT_CONTROL: f64 = 1e-4;
+/// Smallest accepted physics step [s].
+pub const MIN_DT_PHYSICS: f64 = 1e-5;
+/// Most control steps a phase, its window or its settling may span (keeps buffers and loops bounded).
+pub const MAX_STEPS_PER_PHASE: f64 = 1e7;
+
 /// The presets shipped with the crate, as `(name, JSON text)`.
 pub const PRESETS: &[(&str, &str)] = &[
     ("paper-sim", include_str!("../presets/paper-sim.json")),
@@ -421,6 +430,22 @@ impl Scenario {
         let t = &self.timing;
         positive("timing.dt_control", t.dt_control)?;
         positive("timing.dt_physics", t.dt_physics)?;
+        // Bounds that keep every loop and buffer finite: a 100 µs control step is far below any
+        // robot's, a 10 µs physics step below any need of this model.
+        if !(MIN_DT_CONTROL..=1.0).contains(&t.dt_control) {
+            return Err(ConfigError::invalid(
+                "timing.dt_control",
+                t.dt_control,
+                format!("must be in [{MIN_DT_CONTROL}, 1] s"),
+            ));
+        }
+        if t.dt_physics < MIN_DT_PHYSICS {
+            return Err(ConfigError::invalid(
+                "timing.dt_physics",
+                t.dt_physics,
+                format!("must be at least {MIN_DT_PHYSICS} s"),
+            ));
+        }
         if t.dt_physics > t.dt_control {
             return Err(ConfigError::invalid(
                 "timing.dt_physics",
@@ -470,6 +495,22 @@ impl Scenario {
             ));
         }
         positive("task.settle_time_limit", k.settle_time_limit)?;
+        for (field, value) in [
+            ("task.t_check", k.t_check),
+            ("task.phase_time_limit", k.phase_time_limit),
+            ("task.settle_time_limit", k.settle_time_limit),
+        ] {
+            if value / t.dt_control > MAX_STEPS_PER_PHASE {
+                return Err(ConfigError::invalid(
+                    field,
+                    value,
+                    format!(
+                        "is more than {MAX_STEPS_PER_PHASE:e} control steps of timing.dt_control = {} s",
+                        t.dt_control
+                    ),
+                ));
+            }
+        }
         if let Some(s) = &k.com_sampling {
             positive("task.com_sampling.radius", s.radius)?;
         }

@@ -39,6 +39,8 @@ pub struct SimState {
 
 /// Longest single call, to keep one call bounded [s].
 const MAX_DURATION: f64 = 3600.0;
+/// Most physics steps one call may take (about a second of CPU on the grid tier).
+const MAX_STEPS_PER_CALL: f64 = 1e7;
 
 impl Simulator {
     /// A simulator on `model`, payload at rest with its centroid at the origin, attached at the
@@ -130,7 +132,18 @@ impl Simulator {
                 range: format!("[0, {MAX_DURATION}] s"),
             });
         }
-        Ok((duration / self.model.dt_physics()).round() as usize)
+        let steps = (duration / self.model.dt_physics()).round();
+        if steps > MAX_STEPS_PER_CALL {
+            return Err(SimError::OutOfRange {
+                what: "duration",
+                value: duration,
+                range: format!(
+                    "at most {MAX_STEPS_PER_CALL:e} physics steps of {} s per call",
+                    self.model.dt_physics()
+                ),
+            });
+        }
+        Ok(steps as usize)
     }
 
     fn advance(&mut self, push: Push, steps: usize) {

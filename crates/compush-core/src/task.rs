@@ -600,6 +600,25 @@ impl Episode {
     }
 
     fn restore_on(model: Arc<Model>, state: State) -> Result<Episode, SimError> {
+        // A snapshot is data from outside: check what indexing and the solver rely on.
+        let bad = |what: &str| Err(SimError::Snapshot { message: format!("inconsistent state: {what}") });
+        if state.phase >= model.attachments.len() {
+            return bad("phase index beyond the attachment list");
+        }
+        let p = &state.payload;
+        if ![p.position.x, p.position.y, p.yaw, p.velocity.x, p.velocity.y, p.omega, state.time]
+            .iter()
+            .all(|x| x.is_finite())
+        {
+            return bad("non-finite payload state or time");
+        }
+        if !(state.friction_factor.is_finite() && state.friction_factor > 0.0) {
+            return bad("friction factor must be finite and > 0");
+        }
+        let f = state.attitude_perturbation;
+        if !(f.force_scale.is_finite() && (0.0..=1.0).contains(&f.force_scale) && f.heading_offset.is_finite()) {
+            return bad("attitude perturbation out of range");
+        }
         let mut body = model.body(state.body_com, "com").map_err(|e| SimError::Snapshot { message: e.to_string() })?;
         if state.friction_factor != 1.0 {
             body = body.with_friction_scaled(state.friction_factor);

@@ -11,7 +11,7 @@ use std::sync::Arc;
 
 use compush_core::{Episode, Model, Scenario, Vec2};
 
-const GOLDEN: u64 = 0x4a21_7c1f_ec48_a081;
+const GOLDEN: u64 = 0xd2de_5baa_0a37_4f41;
 
 #[test]
 fn seeded_paper_lab_episode_matches_the_golden_hash() {

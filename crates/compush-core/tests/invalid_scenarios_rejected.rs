@@ -59,6 +59,11 @@ fn each_invalid_field_is_named_in_the_error() {
         (json!({"sensing": {"occlusion": {"mean_time_between": 0.0, "mean_duration": 0.2}}}), "sensing.occlusion"),
         (json!({"slip": {"force_loss": 1.5}}), "slip.force_loss"),
         (json!({"reward": {"time_weight": -1.0}}), "reward.time_weight"),
+        // Regression: these used to be accepted and then abort the process (a window of 1e9
+        // samples allocated up front) or hang (1e300 physics steps in one call).
+        (json!({"task": {"t_check": 1e9, "phase_time_limit": 2e9}}), "task.t_check"),
+        (json!({"timing": {"dt_control": 1e-300, "dt_physics": 1e-300}}), "timing.dt_control"),
+        (json!({"timing": {"dt_control": 0.02, "dt_physics": 1e-7}}), "timing.dt_physics"),
     ];
     for (patch, field) in cases {
         let err = rejected(patch.clone());

@@ -110,6 +110,15 @@ fn wild_step_and_simulator_inputs_are_errors_or_clipped_never_panics() {
 }
 
 #[test]
+fn simulator_refuses_calls_that_would_take_unbounded_steps() {
+    let model = common::model(serde_json::json!({"timing": {"dt_control": 0.0001, "dt_physics": 0.00001}}));
+    let mut sim = Simulator::new(model);
+    let err = sim.free(3000.0).unwrap_err();
+    assert!(err.to_string().contains("duration"), "{err}");
+    sim.free(0.01).unwrap();
+}
+
+#[test]
 fn non_finite_heading_is_refused_with_its_name_and_leaves_the_episode_unchanged() {
     let model = Arc::new(Model::new(Scenario::preset("paper-sim").unwrap()).unwrap());
     let mut episode = Episode::new(model, 0).unwrap();

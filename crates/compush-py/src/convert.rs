@@ -7,8 +7,8 @@ use compush_core::geometry::Shape;
 use compush_core::model::rotate;
 use compush_core::{Episode, EpisodeResult, LineOfAction, Vec2, OBS_SIZE};
 use numpy::{
-    Element, PyArray1, PyArray2, PyArrayMethods, PyReadwriteArray1, PyReadwriteArray2,
-    PyUntypedArray, PyUntypedArrayMethods,
+    Element, PyArray1, PyArray2, PyArrayMethods, PyReadwriteArray1, PyReadwriteArray2, PyUntypedArray,
+    PyUntypedArrayMethods,
 };
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -37,10 +37,7 @@ pub fn line_dict<'py>(py: Python<'py>, l: &LineOfAction) -> PyResult<Bound<'py, 
 
 /// The lines as a list of dicts.
 pub fn lines_list<'py>(py: Python<'py>, lines: &[LineOfAction]) -> PyResult<Bound<'py, PyList>> {
-    let items = lines
-        .iter()
-        .map(|l| line_dict(py, l))
-        .collect::<PyResult<Vec<_>>>()?;
+    let items = lines.iter().map(|l| line_dict(py, l)).collect::<PyResult<Vec<_>>>()?;
     PyList::new(py, items)
 }
 
@@ -70,13 +67,7 @@ pub fn scene_dict<'py>(py: Python<'py>, e: &Episode) -> PyResult<Bound<'py, PyDi
     let d = PyDict::new(py);
     d.set_item("centroid", pair(centroid))?;
     d.set_item("yaw", payload.yaw)?;
-    let outline: Vec<(f64, f64)> = model
-        .shape
-        .outline()
-        .vertices()
-        .iter()
-        .map(|v| pair(*v))
-        .collect();
+    let outline: Vec<(f64, f64)> = model.shape.outline().vertices().iter().map(|v| pair(*v)).collect();
     d.set_item("outline", outline)?;
     if let Shape::Disk { radius } = model.shape {
         d.set_item("radius", radius)?;
@@ -102,33 +93,15 @@ pub fn observation<'py>(py: Python<'py>, obs: [f32; OBS_SIZE]) -> Bound<'py, PyA
 /// Describes what `obj` is, for error messages: dtype and shape of an array, else its type.
 fn describe(obj: &Bound<'_, PyAny>) -> String {
     if let Ok(a) = obj.cast::<PyUntypedArray>() {
-        let dtype = a
-            .dtype()
-            .str()
-            .map(|s| s.to_string())
-            .unwrap_or_else(|_| "?".into());
+        let dtype = a.dtype().str().map(|s| s.to_string()).unwrap_or_else(|_| "?".into());
         let shape = match a.shape() {
             [n] => format!("({n},)"),
-            dims => format!(
-                "({})",
-                dims.iter()
-                    .map(|d| d.to_string())
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ),
+            dims => format!("({})", dims.iter().map(|d| d.to_string()).collect::<Vec<_>>().join(", ")),
         };
-        let layout = if a.is_c_contiguous() {
-            ""
-        } else {
-            ", not C-contiguous"
-        };
+        let layout = if a.is_c_contiguous() { "" } else { ", not C-contiguous" };
         format!("an array of dtype {dtype} and shape {shape}{layout}")
     } else {
-        let name = obj
-            .get_type()
-            .name()
-            .map(|s| s.to_string())
-            .unwrap_or_else(|_| "?".into());
+        let name = obj.get_type().name().map(|s| s.to_string()).unwrap_or_else(|_| "?".into());
         format!("a {name}")
     }
 }
@@ -149,9 +122,7 @@ pub fn writeable_1d<'py, T: Element>(
     n: usize,
 ) -> PyResult<PyReadwriteArray1<'py, T>> {
     let want = format!("dtype {dtype} and shape ({n},)");
-    let array = obj
-        .cast::<PyArray1<T>>()
-        .map_err(|_| wrong(name, &want, obj))?;
+    let array = obj.cast::<PyArray1<T>>().map_err(|_| wrong(name, &want, obj))?;
     if array.len() != n || !array.is_c_contiguous() {
         return Err(wrong(name, &want, obj));
     }
@@ -169,31 +140,19 @@ pub fn readonly_1d_f64<'py>(
     n: usize,
 ) -> PyResult<numpy::PyReadonlyArray1<'py, f64>> {
     let want = format!("dtype float64 and shape ({n},)");
-    let err = || {
-        PyValueError::new_err(format!(
-            "{name} must be a C-contiguous numpy array of {want}, got {}",
-            describe(obj)
-        ))
-    };
+    let err =
+        || PyValueError::new_err(format!("{name} must be a C-contiguous numpy array of {want}, got {}", describe(obj)));
     let array = obj.cast::<PyArray1<f64>>().map_err(|_| err())?;
     if array.len() != n || !array.is_c_contiguous() {
         return Err(err());
     }
-    array
-        .try_readonly()
-        .map_err(|e| PyValueError::new_err(format!("{name} cannot be read ({e})")))
+    array.try_readonly().map_err(|e| PyValueError::new_err(format!("{name} cannot be read ({e})")))
 }
 
 /// Borrows `obj` as a writeable, C-contiguous float32 array of shape `(n, OBS_SIZE)`.
-pub fn observations_2d<'py>(
-    obj: &Bound<'py, PyAny>,
-    name: &str,
-    n: usize,
-) -> PyResult<PyReadwriteArray2<'py, f32>> {
+pub fn observations_2d<'py>(obj: &Bound<'py, PyAny>, name: &str, n: usize) -> PyResult<PyReadwriteArray2<'py, f32>> {
     let want = format!("dtype float32 and shape ({n}, {OBS_SIZE})");
-    let array = obj
-        .cast::<PyArray2<f32>>()
-        .map_err(|_| wrong(name, &want, obj))?;
+    let array = obj.cast::<PyArray2<f32>>().map_err(|_| wrong(name, &want, obj))?;
     if array.shape() != [n, OBS_SIZE] || !array.is_c_contiguous() {
         return Err(wrong(name, &want, obj));
     }

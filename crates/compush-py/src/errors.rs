@@ -64,9 +64,9 @@ impl From<CoreError> for PyErr {
 
 fn config_error(e: &CoreConfigError) -> PyErr {
     match e {
-        CoreConfigError::Parse { .. }
-        | CoreConfigError::Invalid { .. }
-        | CoreConfigError::UnknownPreset { .. } => ConfigError::new_err(e.to_string()),
+        CoreConfigError::Parse { .. } | CoreConfigError::Invalid { .. } | CoreConfigError::UnknownPreset { .. } => {
+            ConfigError::new_err(e.to_string())
+        }
     }
 }
 
@@ -74,13 +74,11 @@ fn sim_error(e: &SimError) -> PyErr {
     match e {
         // A bad argument is the caller's value, not the simulation's state: the exception users
         // already catch for bad values.
-        SimError::NonFinite { .. }
-        | SimError::OutOfRange { .. }
-        | SimError::BufferLength { .. } => PyValueError::new_err(e.to_string()),
-        SimError::Index { .. } => PyIndexError::new_err(e.to_string()),
-        SimError::EpisodeOver | SimError::Snapshot { .. } => {
-            SimulationError::new_err(e.to_string())
+        SimError::NonFinite { .. } | SimError::OutOfRange { .. } | SimError::BufferLength { .. } => {
+            PyValueError::new_err(e.to_string())
         }
+        SimError::Index { .. } => PyIndexError::new_err(e.to_string()),
+        SimError::EpisodeOver | SimError::Snapshot { .. } => SimulationError::new_err(e.to_string()),
     }
 }
 

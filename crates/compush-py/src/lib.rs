@@ -13,8 +13,8 @@ use std::sync::Arc;
 
 use compush_core::scenario::PRESETS as CORE_PRESETS;
 use compush_core::{
-    Batch as CoreBatch, BatchOutput, Episode as CoreEpisode, Model, Scenario, SimError,
-    Simulator as CoreSimulator, OBS_HIGH, OBS_LOW, OBS_NAMES,
+    Batch as CoreBatch, BatchOutput, Episode as CoreEpisode, Model, Scenario, SimError, Simulator as CoreSimulator,
+    OBS_HIGH, OBS_LOW, OBS_NAMES,
 };
 use numpy::PyArray1;
 use pyo3::exceptions::PyIndexError;
@@ -79,10 +79,7 @@ impl Episode {
     }
 
     fn result<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
-        self.inner
-            .result()
-            .map(|r| convert::result_dict(py, r))
-            .transpose()
+        self.inner.result().map(|r| convert::result_dict(py, r)).transpose()
     }
 
     fn snapshot(&self) -> String {
@@ -147,9 +144,7 @@ impl Batch {
         usize::try_from(index)
             .ok()
             .filter(|&i| i < len)
-            .ok_or_else(|| {
-                PyIndexError::new_err(format!("index {index} is outside the batch of {len}"))
-            })
+            .ok_or_else(|| PyIndexError::new_err(format!("index {index} is outside the batch of {len}")))
     }
 
     fn episode(&self, index: isize) -> PyResult<&CoreEpisode> {
@@ -193,9 +188,8 @@ impl Batch {
     ) -> PyResult<()> {
         let i = self.index(index)?;
         let mut obs = convert::observations_2d(observations, "observations", self.inner.len())?;
-        let slice = obs
-            .as_slice_mut()
-            .map_err(|e| pyo3::exceptions::PyValueError::new_err(format!("observations: {e}")))?;
+        let slice =
+            obs.as_slice_mut().map_err(|e| pyo3::exceptions::PyValueError::new_err(format!("observations: {e}")))?;
         core(self.inner.reset(i, seed, vec2(com), slice))
     }
 
@@ -219,37 +213,23 @@ impl Batch {
         let mut r_time = convert::writeable_1d::<f64>(reward_time, "reward_time", "float64", n)?;
         let mut term = convert::writeable_1d::<bool>(terminated, "terminated", "bool", n)?;
         let mut phase = convert::writeable_1d::<bool>(phase_ended, "phase_ended", "bool", n)?;
-        let contiguous = |what: &str, e: numpy::AsSliceError| {
-            pyo3::exceptions::PyValueError::new_err(format!("{what}: {e}"))
-        };
+        let contiguous =
+            |what: &str, e: numpy::AsSliceError| pyo3::exceptions::PyValueError::new_err(format!("{what}: {e}"));
         let headings = headings.as_slice().map_err(|e| contiguous("headings", e))?;
         let out = BatchOutput {
-            observations: obs
-                .as_slice_mut()
-                .map_err(|e| contiguous("observations", e))?,
+            observations: obs.as_slice_mut().map_err(|e| contiguous("observations", e))?,
             rewards: rew.as_slice_mut().map_err(|e| contiguous("rewards", e))?,
-            reward_error: r_err
-                .as_slice_mut()
-                .map_err(|e| contiguous("reward_error", e))?,
-            reward_time: r_time
-                .as_slice_mut()
-                .map_err(|e| contiguous("reward_time", e))?,
-            terminated: term
-                .as_slice_mut()
-                .map_err(|e| contiguous("terminated", e))?,
-            phase_ended: phase
-                .as_slice_mut()
-                .map_err(|e| contiguous("phase_ended", e))?,
+            reward_error: r_err.as_slice_mut().map_err(|e| contiguous("reward_error", e))?,
+            reward_time: r_time.as_slice_mut().map_err(|e| contiguous("reward_time", e))?,
+            terminated: term.as_slice_mut().map_err(|e| contiguous("terminated", e))?,
+            phase_ended: phase.as_slice_mut().map_err(|e| contiguous("phase_ended", e))?,
         };
         let batch = &mut self.inner;
         core(py.detach(move || batch.step(headings, out)))
     }
 
     fn result<'py>(&self, py: Python<'py>, index: isize) -> PyResult<Option<Bound<'py, PyDict>>> {
-        self.episode(index)?
-            .result()
-            .map(|r| convert::result_dict(py, r))
-            .transpose()
+        self.episode(index)?.result().map(|r| convert::result_dict(py, r)).transpose()
     }
 
     fn scene<'py>(&self, py: Python<'py>, index: isize) -> PyResult<Bound<'py, PyDict>> {
@@ -276,9 +256,7 @@ impl Simulator {
     #[new]
     fn new(scenario_json: &str) -> PyResult<Self> {
         let model = core(Model::from_json(scenario_json))?;
-        Ok(Simulator {
-            inner: CoreSimulator::new(Arc::new(model)),
-        })
+        Ok(Simulator { inner: CoreSimulator::new(Arc::new(model)) })
     }
 
     #[pyo3(signature = (com=None))]
