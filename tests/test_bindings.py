@@ -149,7 +149,7 @@ def test_restore_refuses_bad_snapshots() -> None:
         _core.Episode.restore("{}")
     snap = json.loads(_core.Episode(SHORT, 0).snapshot())
     snap["state"]["phase"] = 5
-    with pytest.raises(SimulationError, match="phase 5 but the scenario has 2 attachments"):
+    with pytest.raises(SimulationError, match="phase index beyond the attachment list"):
         _core.Episode.restore(json.dumps(snap))
 
 

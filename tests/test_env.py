@@ -75,7 +75,7 @@ def test_registered_ids(env_id: str) -> None:
     env = gym.make(env_id).unwrapped
     assert isinstance(env, ComPushEnv)
     assert env.scenario["task"]["com_sampling"] == {"radius": pytest.approx(0.086 / 3)}
-    assert env.time_limit_s == 2 * 120.0
+    assert env.time_limit_s == pytest.approx(2 * 120.0 + 5.0 + 0.02)
     assert env.metadata["render_fps"] == 50
 
 
@@ -294,6 +294,22 @@ def test_truncation_by_the_env_time_limit() -> None:
     assert info["com_true"].shape == (2,)
 
 
+def test_episode_whose_phases_all_time_out_terminates_and_pays_its_error() -> None:
+    """Regression: the default time limit was n_phases·phase_time_limit, which forgot the settling
+    between phases, so an agent that never converged was truncated just before its last phase
+    ended and never paid the error term (rewarding not converging)."""
+    env = gym.make("ComPush-v0", task={"phase_time_limit": 4.0, "t_check": 1.0})
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    while True:
+        _, _, term, trunc, info = env.step(rng.uniform(-1, 1, size=1).astype(np.float32))
+        if term or trunc:
+            break
+    assert term and not trunc
+    assert [line["converged"] for line in info["lines"]] == [False, False]
+    assert info["reward_terms"]["error"] < 0.0
+
+
 def test_bad_time_limit() -> None:
     with pytest.raises(ValueError, match="time_limit_s must be a finite number of seconds > 0, got -1"):
         ComPushEnv(time_limit_s=-1)
@@ -307,7 +323,7 @@ def test_scenario_argument_forms(tmp_path: Path) -> None:
     path = tmp_path / "s.json"
     path.write_text(json.dumps({"preset": "paper-lab", "task": {"phase_time_limit": 9.0}}))
     env = gym.make("ComPush-v0", scenario=str(path)).unwrapped
-    assert env.scenario["name"] == "paper-lab" and env.time_limit_s == 18.0
+    assert env.scenario["name"] == "paper-lab" and env.time_limit_s == pytest.approx(2 * 9.0 + 5.0 + 0.02)
     # Overrides merge over the id's scenario and keep its CoM sampling.
     env = gym.make("ComPush-v0", floor={"mu": 0.2}).unwrapped
     assert env.scenario["floor"]["mu"] == 0.2 and env.scenario["task"]["com_sampling"] is not None

@@ -72,7 +72,7 @@ def test_attributes_and_methods() -> None:
     venv = ComPushVecEnv("ComPush-v0", num_envs=2, render_mode="rgb_array")
     venv.reset()
     assert venv.get_attr("render_mode") == ["rgb_array", "rgb_array"]
-    assert venv.get_attr("time_limit_s", indices=1) == [240.0]
+    assert venv.get_attr("time_limit_s", indices=1) == [pytest.approx(245.02)]
     venv.set_attr("agent_bounds", (-0.5, 0.5), indices=0)
     assert venv.get_attr("agent_bounds") == [(-0.5, 0.5), None]
     scenes = venv.env_method("scene", indices=[1])

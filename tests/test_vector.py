@@ -218,7 +218,7 @@ def test_seed_list_and_seed_int_agree() -> None:
 def test_per_env_scenarios() -> None:
     vec = ComPushVectorEnv(2, scenario=["paper-sim", "paper-sim-3pt"])
     assert [len(s["attachments_deg"]) for s in vec.scenarios] == [2, 3]
-    np.testing.assert_array_equal(vec.time_limit_s, [240.0, 360.0])
+    np.testing.assert_allclose(vec.time_limit_s, [2 * 120 + 5 + 0.02, 3 * 120 + 2 * 5 + 0.02])
     with pytest.raises(ValueError, match="one per sub-env"):
         ComPushVectorEnv(3, scenario=["paper-sim", "paper-sim"])
 

@@ -16,7 +16,7 @@ from compush import _core
 from compush._core import ConfigError
 from compush.scenario import ScenarioLike, scenario_json
 
-__all__ = ["ComPushEnv"]
+__all__ = ["ComPushEnv", "default_time_limit"]
 
 ObsArray = npt.NDArray[np.float32]
 ActArray = npt.NDArray[np.float32]
@@ -26,6 +26,18 @@ HEADING_SCALE = math.pi / 2
 
 #: The keys `reset(options=...)` understands.
 RESET_OPTIONS = frozenset({"com"})
+
+
+def default_time_limit(scenario: Mapping[str, Any], n_phases: int) -> float:
+    """The default truncation time [s]: every phase's time limit, the settling between phases,
+    and one control step of margin, so that the core's own phase limits always end the episode
+    first (a phase ends at its limit; settling lasts at most ``settle_time_limit``)."""
+    task = scenario["task"]
+    return (
+        n_phases * float(task["phase_time_limit"])
+        + (n_phases - 1) * float(task["settle_time_limit"])
+        + float(scenario["timing"]["dt_control"])
+    )
 
 
 class ComPushEnv(gym.Env[ObsArray, ActArray]):
@@ -145,7 +157,10 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
       the estimate) or ``"human"`` (the same frame in a pygame window; needs a display and
       ``pip install compush[render]``).
     - ``time_limit_s``: simulated time [s] after which an episode is truncated. Default
-      ``n_phases · task.phase_time_limit`` (240 s for two phases).
+      ``n_phases · task.phase_time_limit + (n_phases − 1) · task.settle_time_limit`` plus one
+      control step (245.02 s for two phases): longer than any episode whose phases all end by
+      the stop rule or their own time limit, so such an episode always *terminates* and pays
+      its error term; the truncation only cuts an episode the core would not end.
     - ``**overrides``: top-level scenario sections (``floor``, ``task``, ``sensing``, ...)
       deep-merged over ``scenario``: ``gym.make("ComPush-v0", floor={"mu": 0.2})`` keeps the
       id's scenario and changes μ only.
@@ -180,7 +195,7 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
         self._episode = _core.Episode(text, 0)
         n_phases = self._episode.n_phases
         if time_limit_s is None:
-            time_limit_s = n_phases * float(self.scenario["task"]["phase_time_limit"])
+            time_limit_s = default_time_limit(self.scenario, n_phases)
         limit = float(time_limit_s)
         if not (math.isfinite(limit) and limit > 0):
             raise ValueError(f"time_limit_s must be a finite number of seconds > 0, got {time_limit_s!r}")

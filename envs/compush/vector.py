@@ -26,7 +26,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from compush import _core
-from compush.env import HEADING_SCALE, RESET_OPTIONS, _com_option, _lines
+from compush.env import HEADING_SCALE, RESET_OPTIONS, _com_option, _lines, default_time_limit
 from compush.scenario import ScenarioLike, scenario_json
 
 __all__ = ["ComPushVectorEnv"]
@@ -57,7 +57,7 @@ class _Kind:
         self.scenario: dict[str, Any] = json.loads(text)
         self.n_phases = probe.n_phases
         self.dt_control = probe.dt_control
-        self.default_time_limit = self.n_phases * float(self.scenario["task"]["phase_time_limit"])
+        self.default_time_limit = default_time_limit(self.scenario, self.n_phases)
 
 
 class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):

@@ -58,7 +58,10 @@ fn corrupt_snapshot_is_an_error_not_a_panic() {
     let snapshot = Episode::new(model, 1).unwrap().snapshot();
     assert!(Episode::restore_with_model(other, &snapshot).is_err(), "a snapshot restored onto another scenario");
     // Regression: a hand-edited snapshot used to panic (index out of range, clamp with min > max).
-    for (from, to) in [("\"phase\":0", "\"phase\":7"), ("\"attitude_perturbation\":{\"force_scale\":1.0", "\"attitude_perturbation\":{\"force_scale\":-3.0")] {
+    for (from, to) in [
+        ("\"phase\":0", "\"phase\":7"),
+        ("\"attitude_perturbation\":{\"force_scale\":1.0", "\"attitude_perturbation\":{\"force_scale\":-3.0"),
+    ] {
         assert!(snapshot.contains(from), "snapshot layout changed: {from} not found");
         let corrupt = snapshot.replacen(from, to, 1);
         assert!(Episode::restore(&corrupt).is_err(), "corrupt snapshot ({to}) accepted");

@@ -13,8 +13,8 @@ use std::sync::Arc;
 
 use compush_core::scenario::PRESETS as CORE_PRESETS;
 use compush_core::{
-    Batch as CoreBatch, BatchOutput, Episode as CoreEpisode, Model, Scenario, SimError, Simulator as CoreSimulator,
-    OBS_HIGH, OBS_LOW, OBS_NAMES,
+    Batch as CoreBatch, BatchOutput, Episode as CoreEpisode, Model, Scenario, Simulator as CoreSimulator, OBS_HIGH,
+    OBS_LOW, OBS_NAMES,
 };
 use numpy::PyArray1;
 use pyo3::exceptions::PyIndexError;
@@ -28,18 +28,6 @@ use errors::py as core;
 #[pyclass(module = "compush._core")]
 struct Episode {
     inner: CoreEpisode,
-}
-
-/// A restored episode must point at an attachment of its own scenario; the core indexes
-/// attachments by the phase without checking, so a hand-edited snapshot is refused here.
-fn checked(e: CoreEpisode) -> PyResult<CoreEpisode> {
-    let n = e.model().attachments.len();
-    if e.phase() >= n {
-        return core(Err(SimError::Snapshot {
-            message: format!("phase {} but the scenario has {n} attachments", e.phase()),
-        }));
-    }
-    Ok(e)
 }
 
 #[pymethods]
@@ -88,7 +76,7 @@ impl Episode {
 
     #[staticmethod]
     fn restore(snapshot: &str) -> PyResult<Episode> {
-        let inner = checked(core(CoreEpisode::restore(snapshot))?)?;
+        let inner = core(CoreEpisode::restore(snapshot))?;
         Ok(Episode { inner })
     }
 
