@@ -29,8 +29,8 @@ step "rust: tests of the core (no Python needed)"
 cargo test --release --locked -p compush-core
 
 step "python: format, lints and types"
-ruff format --check envs tests benchmarks
-ruff check envs tests benchmarks
+ruff format --check envs tests benchmarks baselines
+ruff check envs tests benchmarks baselines
 mypy envs/compush
 
 step "python: tests against the installed package"

@@ -1,0 +1,7 @@
+"""``python -m compush``: the same as the ``compush`` command."""
+
+import sys
+
+from compush.cli import main
+
+sys.exit(main())

@@ -1,0 +1,586 @@
+"""The ``compush`` command: run the benchmark, score agents, print the tables, draw the pictures.
+
+Units at this edge are the study's: CoM positions and errors in mm, errors also in % of the
+payload's diameter, times in s. Run ``compush <command> --help`` for each command's flags.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import struct
+import sys
+import zlib
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from compush.baselines import AGENTS, Agent, make_agent
+from compush.evaluate import (
+    PAPER_POSITIONS_MM,
+    EpisodeRecord,
+    Summary,
+    random_positions,
+    run_suite,
+    summarize,
+    text_progress,
+)
+from compush.scenario import load_scenario
+
+__all__ = ["main"]
+
+#: Scenario an agent runs on when --scenario is not given.
+_DEFAULT_SCENARIO = {"multipoint": "paper-sim-3pt"}
+
+
+def resolve_scenario(spec: str | None, agent: str, *, sampled: bool) -> dict[str, Any]:
+    """``--scenario``: a registered env id (its scenario), a preset name or a JSON path.
+
+    Without one, the agent's default preset; ``sampled`` adds the registered ids' per-episode
+    CoM draw (uniform in R/3), which ``eval`` wants and ``baseline`` (fixed positions) does not.
+    """
+    from compush import ENV_IDS
+
+    if spec in ENV_IDS:
+        return load_scenario(ENV_IDS[spec])
+    if spec is not None:
+        return load_scenario(spec)
+    preset = _DEFAULT_SCENARIO.get(agent, "paper-sim")
+    if sampled:
+        return load_scenario({"preset": preset, "task": ENV_IDS["ComPush-v0"]["task"]})
+    return load_scenario(preset)
+
+
+#: Keys of every `compush baseline --json` row (documented in README).
+BASELINE_KEYS = (
+    "position",
+    "seed",
+    "com_true_mm",
+    "com_estimate_mm",
+    "error_mm",
+    "error_pct",
+    "time_s",
+    "phases_converged",
+    "phases",
+    "success",
+    "phase_times_s",
+    "episode_return",
+)
+
+
+class CliError(Exception):
+    """A user error: printed without a traceback, exit status 2."""
+
+
+# -- agents ----------------------------------------------------------------------------------
+def load_agent(spec: str, scenario: dict[str, Any], seed: int = 0) -> Agent:
+    """A built-in agent by name, or a stable-baselines3 model from a ``.zip`` path."""
+    if spec in AGENTS:
+        return make_agent(
+            spec,
+            theta_max_deg=float(scenario["task"]["theta_max_deg"]),
+            dt_control=float(scenario["timing"]["dt_control"]),
+            seed=seed,
+        )
+    path = Path(spec)
+    if not path.exists():
+        raise CliError(f"agent {spec!r} is neither a built-in agent ({', '.join(AGENTS)}) nor an existing file")
+    try:
+        import stable_baselines3 as sb3
+    except ImportError as e:  # pragma: no cover - depends on the environment
+        raise CliError("loading a trained agent needs stable-baselines3: pip install 'compush[sb3]'") from e
+    classes: list[Any] = [sb3.PPO, sb3.SAC, sb3.TD3, sb3.A2C, sb3.DDPG]
+    try:
+        import sb3_contrib
+
+        classes.insert(1, sb3_contrib.RecurrentPPO)
+    except ImportError:
+        pass
+    errors = []
+    for cls in classes:
+        try:
+            return cls.load(str(path), device="cpu")  # type: ignore[no-any-return]
+        except Exception as e:
+            errors.append(f"{cls.__name__}: {e}")
+    raise CliError(f"{path} is not a model any SB3 algorithm can load:\n  " + "\n  ".join(errors))
+
+
+def _positions(spec: str, scenario: dict[str, Any], seed: int) -> list[tuple[float, float]]:
+    if spec == "paper":
+        return [(x / 1e3, y / 1e3) for x, y in PAPER_POSITIONS_MM]
+    if spec.startswith("random:"):
+        try:
+            n = int(spec.split(":", 1)[1])
+        except ValueError as e:
+            raise CliError(f"--positions random:N needs a whole number N, got {spec!r}") from e
+        if n <= 0:
+            raise CliError(f"--positions random:N needs N > 0, got {n}")
+        shape = scenario["payload"]["shape"]
+        radius = float(shape.get("radius", 0.086)) / 3 if shape["kind"] == "disk" else 0.01
+        return random_positions(n, radius, seed)
+    raise CliError(f"--positions must be 'paper' or 'random:N', got {spec!r}")
+
+
+# -- tables ----------------------------------------------------------------------------------
+def _fmt_pair(p: Sequence[float]) -> str:
+    return "(" + ", ".join("   nan" if math.isnan(v) else f"{v:6.2f}" for v in p) + ")"
+
+
+def baseline_table(records: Sequence[EpisodeRecord]) -> str:
+    """The study's table: one row per episode and the mean row."""
+    head = (
+        f"{'pos':>3} {'seed':>4}  {'true CoM (mm)':>17}  {'estimate (mm)':>17}  {'error (mm)':>10}  "
+        f"{'error (%D)':>10}  {'time (s)':>8}  {'LoAs':>4}"
+    )
+    lines = [head, "-" * len(head)]
+    for r in records:
+        lines.append(
+            f"{r.position:>3} {r.seed:>4}  {_fmt_pair(r.com_true_mm):>17}  {_fmt_pair(r.com_estimate_mm):>17}  "
+            f"{r.error_mm:>10.2f}  {r.error_pct:>10.2f}  {r.time_s:>8.1f}  {r.phases_converged:>2}/{r.phases}"
+        )
+    lines.append("-" * len(head))
+    err = [r.error_mm for r in records]
+    pct = [r.error_pct for r in records]
+    t = [r.time_s for r in records]
+    lines.append(
+        f"{'mean':>8}  {'':>17}  {'':>17}  {np.nanmean(err):>10.2f}  {np.nanmean(pct):>10.2f}  {np.mean(t):>8.1f}"
+    )
+    return "\n".join(lines)
+
+
+def summary_table(name: str, s: Summary) -> str:
+    """The evaluator's figures with their 95 % CIs."""
+
+    def ci(v: float, c: tuple[float, float], fmt: str = ".2f") -> str:
+        return f"{v:{fmt}} [{c[0]:{fmt}}, {c[1]:{fmt}}]"
+
+    return "\n".join(
+        [
+            f"agent: {name}   episodes: {s.episodes}   (95 % bootstrap CIs)",
+            f"  mean error   {ci(s.mean_error_pct, s.mean_error_pct_ci)} % of diameter",
+            f"  IQM error    {ci(s.iqm_error_pct, s.iqm_error_pct_ci)} % of diameter",
+            f"  success      {ci(s.success_rate, s.success_rate_ci)}",
+            f"  mean time    {ci(s.mean_time_s, s.mean_time_s_ci, '.1f')} s",
+            f"  mean return  {s.mean_return:.4f}   degenerate: {s.degenerate}   "
+            f"LoAs accepted: {s.phases_converged_rate:.0%}",
+        ]
+    )
+
+
+# -- pictures --------------------------------------------------------------------------------
+def write_png(path: Path, rgb: np.ndarray) -> None:
+    """Writes an (H, W, 3) uint8 image as PNG with the standard library only."""
+    h, w, _ = rgb.shape
+    raw = b"".join(b"\x00" + rgb[y].astype(np.uint8).tobytes() for y in range(h))
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
+
+    png = b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0))
+    png += chunk(b"IDAT", zlib.compress(raw, 9)) + chunk(b"IEND", b"")
+    path.write_bytes(png)
+
+
+def _pyplot() -> Any:
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError as e:
+        raise CliError("plots need matplotlib: pip install 'compush[plot]'") from e
+    return plt
+
+
+def plot_baseline(records: Sequence[EpisodeRecord], scenario: dict[str, Any], path: Path) -> None:
+    """True CoM and estimate per episode on the payload, with the LoA error."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(5, 5))
+    _draw_outline(ax, scenario)
+    for r in records:
+        ax.plot(*r.com_true_mm, "o", color="tab:green", ms=6)
+        ax.plot(*r.com_estimate_mm, "x", color="tab:red", ms=7)
+        ax.plot([r.com_true_mm[0], r.com_estimate_mm[0]], [r.com_true_mm[1], r.com_estimate_mm[1]], "-", color="0.5")
+    ax.plot([], [], "o", color="tab:green", label="true CoM")
+    ax.plot([], [], "x", color="tab:red", label="estimate")
+    ax.set(xlabel="x (mm)", ylabel="y (mm)", title=f"{scenario.get('name', '')}: CoM estimates", aspect="equal")
+    ax.legend(loc="upper right")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def _draw_outline(ax: Any, scenario: dict[str, Any]) -> None:
+    import matplotlib.patches as mpatches
+
+    shape = scenario["payload"]["shape"]
+    if shape["kind"] == "disk":
+        ax.add_patch(mpatches.Circle((0, 0), shape["radius"] * 1e3, fill=False, color="k"))
+        lim = shape["radius"] * 1e3 * 1.15
+    elif shape["kind"] == "rectangle":
+        w, h = shape["width"] * 1e3, shape["height"] * 1e3
+        ax.add_patch(mpatches.Rectangle((-w / 2, -h / 2), w, h, fill=False, color="k"))
+        lim = max(w, h) * 0.6
+    else:
+        v = np.asarray(shape["vertices"]) * 1e3
+        v = v - v.mean(axis=0)
+        ax.add_patch(mpatches.Polygon(v, closed=True, fill=False, color="k"))
+        lim = float(np.abs(v).max()) * 1.15
+    ax.set_xlim(-lim, lim)
+    ax.set_ylim(-lim, lim)
+
+
+# -- commands --------------------------------------------------------------------------------
+def cmd_baseline(args: argparse.Namespace) -> int:
+    scenario = resolve_scenario(args.scenario, args.agent, sampled=False)
+    positions = _positions(args.positions, scenario, args.seed)
+    agent = load_agent(args.agent, scenario, args.seed)
+    records = run_suite(
+        agent,
+        scenario,
+        positions=positions,
+        episodes=len(positions) * args.seeds,
+        seed=args.seed,
+        progress=text_progress(f"{args.agent} on {scenario['name']}"),
+    )
+    records.sort(key=lambda r: (r.position, r.seed))
+    print(f"{args.agent} on {scenario['name']} ({len(positions)} CoM positions x {args.seeds} seeds)")
+    print(baseline_table(records))
+    if args.json:
+        rows = [r.as_dict() for r in records]
+        Path(args.json).write_text(
+            json.dumps({"agent": args.agent, "scenario": scenario["name"], "rows": rows}, indent=2) + "\n"
+        )
+    if args.plot:
+        plot_baseline(records, scenario, Path(args.plot))
+    return 0
+
+
+def cmd_eval(args: argparse.Namespace) -> int:
+    scenario = resolve_scenario(args.scenario, args.agent, sampled=True)
+    agent = load_agent(args.agent, scenario, args.seed)
+    positions = _positions(args.positions, scenario, args.seed) if args.positions else None
+    records = run_suite(
+        agent,
+        scenario,
+        positions=positions,
+        episodes=args.episodes,
+        seed=args.seed,
+        progress=text_progress(f"eval {args.agent}"),
+    )
+    summary = summarize(records, seed=args.seed)
+    print(summary_table(args.agent, summary))
+    if args.json:
+        Path(args.json).write_text(
+            json.dumps(
+                {
+                    "agent": args.agent,
+                    "scenario": scenario["name"],
+                    "seed": args.seed,
+                    "episodes": args.episodes,
+                    "summary": summary.as_dict(),
+                    "records": [r.as_dict() for r in records],
+                },
+                indent=2,
+            )
+            + "\n"
+        )
+    return 0
+
+
+def leaderboard(runs: Sequence[dict[str, Any]]) -> str:
+    """A markdown table of evaluation runs (``compush eval --json`` outputs)."""
+    lines = [
+        "| agent | scenario | episodes | mean error (% D) | IQM error (% D) | success | mean time (s) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for run in sorted(runs, key=lambda r: r["summary"]["iqm_error_pct"]):
+        s = run["summary"]
+
+        def ci(key: str, fmt: str = ".2f", s: dict[str, Any] = s) -> str:
+            lo, hi = s[f"{key}_ci"]
+            return f"{s[key]:{fmt}} [{lo:{fmt}}, {hi:{fmt}}]"
+
+        lines.append(
+            f"| {run['agent']} | {run['scenario']} | {s['episodes']} | {ci('mean_error_pct')} | "
+            f"{ci('iqm_error_pct')} | {ci('success_rate')} | {ci('mean_time_s', '.1f')} |"
+        )
+    return "\n".join(lines)
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    runs = []
+    for p in args.runs:
+        try:
+            run = json.loads(Path(p).read_text())
+            run["summary"]["iqm_error_pct"]
+        except (OSError, ValueError, KeyError, TypeError) as e:
+            raise CliError(f"{p}: not a `compush eval --json` output ({e})") from e
+        runs.append(run)
+    table = leaderboard(runs)
+    print(table)
+    if args.markdown:
+        Path(args.markdown).write_text(table + "\n")
+    if args.plot:
+        plt = _pyplot()
+        fig, ax = plt.subplots(figsize=(6, 4))
+        for run in runs:
+            recs = run["records"]
+            times = np.array([r["time_s"] for r in recs])
+            errs = np.array([100.0 if r["error_pct"] is None else r["error_pct"] for r in recs])
+            budget = np.linspace(0, max(times.max(), 1.0), 100)
+            # Error against time budget: an episode not finished within the budget scores 100 %.
+            curve = [np.mean(np.where(times <= b, errs, 100.0)) for b in budget]
+            ax.plot(budget, curve, label=run["agent"])
+        ax.set(
+            xlabel="time budget (s)",
+            ylabel="mean error (% of diameter)",
+            yscale="log",
+            title="error against time budget",
+        )
+        ax.legend()
+        fig.tight_layout()
+        fig.savefig(args.plot, dpi=120)
+        plt.close(fig)
+    return 0
+
+
+def _run_episode(
+    agent: Agent, scenario: dict[str, Any], com: tuple[float, float] | None, seed: int, frame_step: int = 0
+) -> Any:
+    """One episode; keeps every ``frame_step``-th frame (none when 0) and always the last one."""
+    from compush.env import ComPushEnv
+    from compush.evaluate import _scenario_for_position
+
+    spec, reset_com = _scenario_for_position(scenario, com)
+    env = ComPushEnv(scenario=spec, render_mode="rgb_array")
+    obs, _ = env.reset(seed=seed, options={"com": reset_com} if reset_com is not None else None)
+    frames = []
+    steps = 0
+    bounds_history: list[list[tuple[float, float]]] = [[]]
+    phase = 0
+    while True:
+        action, _ = agent.predict(obs)
+        env.agent_bounds = getattr(agent, "bounds", None)
+        obs, _, terminated, truncated, info = env.step(action)
+        if env.agent_bounds is not None and (not bounds_history[-1] or bounds_history[-1][-1] != env.agent_bounds):
+            bounds_history[-1].append(env.agent_bounds)
+        if info["phase"] != phase and not terminated:
+            phase = info["phase"]
+            bounds_history.append([])
+        steps += 1
+        if frame_step and steps % frame_step == 0:
+            frames.append(env.render())
+        if terminated or truncated:
+            break
+    frames.append(env.render())
+    env.close()
+    return info, frames, bounds_history
+
+
+def cmd_render(args: argparse.Namespace) -> int:
+    scenario = resolve_scenario(args.scenario, args.agent, sampled=False)
+    com = (args.com[0] / 1e3, args.com[1] / 1e3)
+    out = Path(args.out)
+    if args.trials > 1:
+        return _render_trials(args, scenario, com, out)
+    agent = load_agent(args.agent, scenario, args.seed)
+    video = out.suffix.lower() in (".mp4", ".gif")
+    info, frames, bounds = _run_episode(agent, scenario, com, args.seed, frame_step=args.frame_step if video else 0)
+    if video:
+        try:
+            from moviepy import ImageSequenceClip
+        except ImportError:
+            try:
+                from moviepy.editor import ImageSequenceClip
+            except ImportError as e:
+                raise CliError("videos need moviepy: pip install 'compush[render]'") from e
+        clip = ImageSequenceClip(frames, fps=50 / args.frame_step)
+        if out.suffix.lower() == ".gif":
+            clip.write_gif(str(out), logger=None)
+        else:
+            clip.write_videofile(str(out), logger=None)
+    elif args.style == "frame":
+        write_png(out, frames[-1])
+    else:
+        _plot_search(info, bounds, scenario, out)
+    print(f"wrote {out}: error {info['error_mm']:.2f} mm ({info['error_pct']:.2f} % of the diameter)")
+    return 0
+
+
+def _plot_search(
+    info: dict[str, Any], bounds: list[list[tuple[float, float]]], scenario: dict[str, Any], out: Path
+) -> None:
+    """The study's figure: payload, the bounds after each update, the LoAs, true CoM, estimate."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(5, 5))
+    _draw_outline(ax, scenario)
+    length = 2.2 * float(scenario["payload"]["shape"].get("radius", 0.1)) * 1e3
+    colors = ["tab:blue", "tab:orange", "tab:purple", "tab:brown"]
+    for k, line in enumerate(info["lines"]):
+        p = np.asarray(line["point"]) * 1e3
+        d = np.asarray(line["direction"])
+        n = -p / max(float(np.linalg.norm(p)), 1e-12)  # inward normal on a disk
+        c = colors[k % len(colors)]
+        for j, (lo, hi) in enumerate(bounds[k] if k < len(bounds) else []):
+            alpha = 0.15 + 0.6 * (j + 1) / max(1, len(bounds[k]))
+            for h in (lo, hi):
+                rot = np.array([[math.cos(h), -math.sin(h)], [math.sin(h), math.cos(h)]]) @ n
+                ax.plot(
+                    [p[0], p[0] + 0.5 * length * rot[0]],
+                    [p[1], p[1] + 0.5 * length * rot[1]],
+                    "-",
+                    color=c,
+                    alpha=alpha,
+                    lw=0.8,
+                )
+        ax.plot(
+            [p[0], p[0] + length * d[0]],
+            [p[1], p[1] + length * d[1]],
+            "-",
+            color=c,
+            lw=2,
+            label=f"LoA {k + 1} ({'converged' if line['converged'] else 'time limit'})",
+        )
+        ax.plot(*p, "s", color=c)
+    ax.plot(*(np.asarray(info["com_true"]) * 1e3), "o", color="tab:green", ms=8, label="true CoM")
+    if not math.isnan(info["error_mm"]):
+        ax.plot(*(np.asarray(info["com_estimate"]) * 1e3), "x", color="tab:red", ms=9, mew=2, label="estimate")
+    ax.set(
+        xlabel="x (mm)",
+        ylabel="y (mm)",
+        aspect="equal",
+        title=f"error {info['error_mm']:.2f} mm ({info['error_pct']:.2f} % D), {info['elapsed_s']:.1f} s",
+    )
+    ax.legend(loc="lower left", fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
+
+
+def _render_trials(args: argparse.Namespace, scenario: dict[str, Any], com: tuple[float, float], out: Path) -> int:
+    """Several trials of one CoM position: the LoA pairs, like the study's experimental figure."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(5, 5))
+    _draw_outline(ax, scenario)
+    length = 2.2 * float(scenario["payload"]["shape"].get("radius", 0.1)) * 1e3
+    errors = []
+    for trial in range(args.trials):
+        agent = load_agent(args.agent, scenario, args.seed + trial)
+        info, _, _ = _run_episode(agent, scenario, com, args.seed + trial)
+        for k, line in enumerate(info["lines"]):
+            p = np.asarray(line["point"]) * 1e3
+            d = np.asarray(line["direction"])
+            ax.plot(
+                [p[0], p[0] + length * d[0]],
+                [p[1], p[1] + length * d[1]],
+                "-",
+                lw=0.8,
+                alpha=0.6,
+                color=["tab:blue", "tab:orange", "tab:purple"][k % 3],
+            )
+        if not math.isnan(info["error_mm"]):
+            ax.plot(*(np.asarray(info["com_estimate"]) * 1e3), "x", color="tab:red", ms=5)
+            errors.append(info["error_mm"])
+    ax.plot(com[0] * 1e3, com[1] * 1e3, "o", color="tab:green", ms=8, label="true CoM")
+    ax.set(
+        xlabel="x (mm)",
+        ylabel="y (mm)",
+        aspect="equal",
+        title=f"{scenario['name']}: {args.trials} trials, mean error {np.mean(errors):.2f} mm",
+    )
+    ax.legend(loc="lower left", fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
+    print(f"wrote {out}: {args.trials} trials, mean error {np.mean(errors):.2f} mm")
+    return 0
+
+
+# -- entry point -----------------------------------------------------------------------------
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser (exposed for the docs and the tests)."""
+    p = argparse.ArgumentParser(prog="compush", description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="command", required=True)
+    agents = ", ".join(f"{k} ({v})" for k, v in AGENTS.items())
+
+    b = sub.add_parser("baseline", help="run an agent over the study's CoM positions and print the study's table")
+    b.add_argument(
+        "--scenario", help="env id, preset name or JSON file (default paper-sim; paper-sim-3pt for multipoint)"
+    )
+    b.add_argument("--positions", default="paper", help="'paper' (the study's five) or 'random:N' (default: paper)")
+    b.add_argument("--agent", default="binary-search", choices=list(AGENTS), help=f"built-in agent: {agents}")
+    b.add_argument("--seeds", type=_positive_int, default=1, help="episodes per position, seeds seed..seed+K-1")
+    b.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
+    b.add_argument("--json", help="write the rows as JSON to this path")
+    b.add_argument("--plot", help="write a PNG of true CoMs and estimates (needs matplotlib)")
+    b.set_defaults(func=cmd_baseline)
+
+    e = sub.add_parser("eval", help="score an agent on a fixed seed suite, with bootstrap CIs")
+    e.add_argument("--agent", required=True, help=f"built-in name ({', '.join(AGENTS)}) or an SB3 .zip")
+    e.add_argument("--scenario", help="env id, preset name or JSON file (default: ComPush-v0's, the CoM drawn in R/3)")
+    e.add_argument("--episodes", type=_positive_int, default=50, help="episodes (default 50)")
+    e.add_argument("--seed", type=int, default=0, help="episode k is reset with seed + k (default 0)")
+    e.add_argument("--positions", help="'paper' or 'random:N' to fix the CoM positions (default: drawn per episode)")
+    e.add_argument("--json", help="write summary and records as JSON to this path")
+    e.set_defaults(func=cmd_eval)
+
+    c = sub.add_parser("compare", help="leaderboard of `compush eval --json` runs")
+    c.add_argument("runs", nargs="+", help="JSON files written by compush eval --json")
+    c.add_argument("--markdown", help="also write the table to this file")
+    c.add_argument("--plot", help="write error against time budget as PNG (needs matplotlib)")
+    c.set_defaults(func=cmd_compare)
+
+    r = sub.add_parser("render", help="a picture or video of one episode, or a multi-trial LoA plot")
+    r.add_argument("--agent", default="binary-search", help="built-in name or an SB3 .zip")
+    r.add_argument("--scenario", help="preset name or JSON file (default paper-sim)")
+    r.add_argument(
+        "--com",
+        nargs=2,
+        type=float,
+        metavar=("X_MM", "Y_MM"),
+        default=(22.68, -15.12),
+        help="true CoM [mm from the centroid] (default: the study's second position)",
+    )
+    r.add_argument("--seed", type=int, default=0)
+    r.add_argument("--out", required=True, help=".png (figure, or --style frame), .gif or .mp4 (needs moviepy)")
+    r.add_argument(
+        "--style",
+        choices=["figure", "frame"],
+        default="figure",
+        help="PNG style: the study-style figure (matplotlib) or the env's last rgb frame (no deps)",
+    )
+    r.add_argument("--trials", type=_positive_int, default=1, help="N > 1: overlay the LoAs of N seeded trials")
+    r.add_argument("--frame-step", type=_positive_int, default=5, help="video: keep every k-th frame (default 5)")
+    r.set_defaults(func=cmd_render)
+    return p
+
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from e
+    if v <= 0:
+        raise argparse.ArgumentTypeError(f"expected a number > 0, got {v}")
+    return v
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``compush`` console script."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    from compush._core import ConfigError
+
+    try:
+        return int(args.func(args))
+    except (CliError, ConfigError) as e:
+        print(f"compush {args.command}: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

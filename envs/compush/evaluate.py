@@ -1,0 +1,284 @@
+"""The evaluator: scores any agent on a fixed suite of seeds and CoM positions, in the study's units.
+
+Every agent (a built-in one from :mod:`compush.baselines` or a trained SB3 model) is run on the
+same episodes: episode k of a suite is reset with ``seed + k`` and, when the suite has fixed
+positions, the CoM of position ``k mod len(positions)``. Positions are the *true* CoM
+[m, payload frame, from the centroid]: on a scenario with a point mass (``paper-lab``) the
+weight is placed so that the composite's CoM is there (Eq. 1 solved for the weight's position),
+as the study's experiment did.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+
+from compush.baselines import Agent
+from compush.env import ComPushEnv
+from compush.scenario import ScenarioLike, load_scenario
+
+__all__ = [
+    "PAPER_POSITIONS_MM",
+    "EpisodeRecord",
+    "Summary",
+    "bootstrap_ci",
+    "interquartile_mean",
+    "random_positions",
+    "run_suite",
+    "summarize",
+]
+
+#: The study's five CoM test positions [mm, from the centroid].
+PAPER_POSITIONS_MM: tuple[tuple[float, float], ...] = (
+    (0.0, 0.0),
+    (22.68, -15.12),
+    (18.90, 18.90),
+    (-15.12, 7.56),
+    (-11.34, -17.01),
+)
+
+
+@dataclass
+class EpisodeRecord:
+    """One scored episode, in the study's units."""
+
+    #: Index of the CoM position in the suite (or of the episode when positions are drawn).
+    position: int
+    #: Seed the episode was reset with.
+    seed: int
+    #: True CoM [mm, payload frame, from the centroid].
+    com_true_mm: tuple[float, float]
+    #: Estimate [mm]; NaN when the lines were parallel.
+    com_estimate_mm: tuple[float, float]
+    #: |estimate − true| [mm]; NaN when degenerate.
+    error_mm: float
+    #: Error as % of the payload's diameter; NaN when degenerate.
+    error_pct: float
+    #: Simulated time to converge, all phases and settling [s].
+    time_s: float
+    #: Phases whose line the stop rule accepted.
+    phases_converged: int
+    #: Number of phases.
+    phases: int
+    #: Error below the success threshold.
+    success: bool
+    #: Sum of the rewards.
+    episode_return: float
+    #: Per-phase time [s].
+    phase_times_s: list[float] = field(default_factory=list)
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready (NaN becomes None)."""
+        return {k: _json_safe(v) for k, v in asdict(self).items()}
+
+
+def _json_safe(v: Any) -> Any:
+    if isinstance(v, float):
+        return None if math.isnan(v) else v
+    if isinstance(v, (list, tuple)):
+        return [_json_safe(x) for x in v]
+    return v
+
+
+def random_positions(n: int, radius: float, seed: int) -> list[tuple[float, float]]:
+    """``n`` CoM positions uniform on the disk of ``radius`` [m] around the centroid."""
+    rng = np.random.default_rng(seed)
+    r = radius * np.sqrt(rng.uniform(size=n))
+    a = rng.uniform(0.0, 2 * math.pi, size=n)
+    return [(float(x), float(y)) for x, y in zip(r * np.cos(a), r * np.sin(a), strict=True)]
+
+
+def _scenario_for_position(base: Mapping[str, Any], com: tuple[float, float] | None) -> tuple[dict[str, Any], Any]:
+    """The scenario and reset ``com`` option that realise the true CoM ``com``."""
+    scenario = dict(base)
+    if com is None:
+        return scenario, None
+    payload = dict(scenario["payload"])
+    points = [dict(p) for p in payload.get("point_masses", [])]
+    if not points:
+        return scenario, com
+    # Eq. 1 solved for the first weight: p = (M·c − m_body·c_body − Σ_other m_k p_k) / m_weight.
+    total = float(payload["mass"]) + sum(float(p["mass"]) for p in points)
+    body = np.asarray(payload.get("com", [0.0, 0.0]), dtype=float)
+    rest = sum((float(p["mass"]) * np.asarray(p["position"], dtype=float) for p in points[1:]), np.zeros(2))
+    position = (total * np.asarray(com) - float(payload["mass"]) * body - rest) / float(points[0]["mass"])
+    points[0]["position"] = [float(position[0]), float(position[1])]
+    payload["point_masses"] = points
+    task = dict(scenario.get("task", {}))
+    task["com_sampling"] = None
+    scenario.update(payload=payload, task=task)
+    return scenario, None
+
+
+def run_suite(
+    agent: Agent,
+    scenario: ScenarioLike = "paper-sim",
+    *,
+    positions: Sequence[tuple[float, float]] | None = None,
+    episodes: int | None = None,
+    seed: int = 0,
+    deterministic: bool = True,
+    progress: Callable[[int, int], None] | None = None,
+    env_kwargs: Mapping[str, Any] | None = None,
+) -> list[EpisodeRecord]:
+    """Runs ``agent`` on the suite and returns one record per episode.
+
+    Args:
+        agent: anything with SB3's ``predict``.
+        scenario: the scenario (preset name, mapping, path).
+        positions: true CoM positions [m]; ``None`` draws them from the scenario's sampling.
+        episodes: number of episodes; default ``len(positions)`` (or 10 without positions).
+        seed: episode k is reset with ``seed + k``.
+        deterministic: passed to ``predict``.
+        progress: called with (done, total) after each episode.
+        env_kwargs: extra keyword arguments of :class:`~compush.env.ComPushEnv`.
+    """
+    base = load_scenario(scenario)
+    total = episodes if episodes is not None else (len(positions) if positions else 10)
+    records: list[EpisodeRecord] = []
+    # One environment per position (the scenario differs when a weight realises the CoM).
+    envs: dict[int, tuple[ComPushEnv, tuple[float, float] | None]] = {}
+    for k in range(total):
+        index = k % len(positions) if positions else k
+        key = index if positions else -1
+        if key not in envs:
+            com = (float(positions[index][0]), float(positions[index][1])) if positions else None
+            spec, reset_com = _scenario_for_position(base, com)
+            envs[key] = (ComPushEnv(scenario=spec, **(env_kwargs or {})), reset_com)
+        env, reset_com = envs[key]
+        options = {"com": reset_com} if reset_com is not None else None
+        obs, info = env.reset(seed=seed + k, options=options)
+        state: Any = None
+        start = np.ones((1,), dtype=bool)
+        ret = 0.0
+        while True:
+            action, state = agent.predict(obs, state=state, episode_start=start, deterministic=deterministic)
+            start = np.zeros((1,), dtype=bool)
+            env.agent_bounds = getattr(agent, "bounds", None)
+            obs, reward, terminated, truncated, info = env.step(action)
+            ret += float(reward)
+            if terminated or truncated:
+                break
+        records.append(_record(index, seed + k, info, ret))
+        if progress is not None:
+            progress(k + 1, total)
+    for e, _ in envs.values():
+        e.close()
+    return records
+
+
+def _record(index: int, seed: int, info: Mapping[str, Any], ret: float) -> EpisodeRecord:
+    true = np.asarray(info["com_true"], dtype=float) * 1e3
+    est = np.asarray(info["com_estimate"], dtype=float) * 1e3
+    lines = list(info["lines"])
+    return EpisodeRecord(
+        position=index,
+        seed=seed,
+        com_true_mm=(float(true[0]), float(true[1])),
+        com_estimate_mm=(float(est[0]), float(est[1])),
+        error_mm=float(info["error_mm"]),
+        error_pct=float(info["error_pct"]),
+        time_s=float(info["elapsed_s"]),
+        phases_converged=sum(bool(line["converged"]) for line in lines),
+        phases=len(lines),
+        success=bool(info["is_success"]),
+        episode_return=ret,
+        phase_times_s=[float(line["duration"]) for line in lines],
+    )
+
+
+def interquartile_mean(values: Iterable[float]) -> float:
+    """Mean of the middle 50 % (the 25 % trimmed mean; Agarwal et al. 2021, "Deep RL at the edge
+    of the statistical precipice"), with fractional weights at the cut points."""
+    x = np.sort(np.asarray(list(values), dtype=float))
+    n = x.size
+    if n == 0:
+        return math.nan
+    lo, hi = 0.25 * n, 0.75 * n
+    # Weight of each sorted sample inside [lo, hi) on the unit-width grid of ranks.
+    ranks = np.arange(n)
+    w = np.clip(np.minimum(ranks + 1, hi) - np.maximum(ranks, lo), 0.0, 1.0)
+    return float(np.sum(w * x) / np.sum(w))
+
+
+def bootstrap_ci(
+    values: Sequence[float] | np.ndarray, statistic: Callable[[np.ndarray], float], *, n_boot: int = 2000, seed: int = 0
+) -> tuple[float, float]:
+    """Percentile bootstrap 95 % confidence interval of ``statistic`` (seeded, reproducible)."""
+    x = np.asarray(values, dtype=float)
+    if x.size == 0:
+        return math.nan, math.nan
+    rng = np.random.default_rng(seed)
+    idx = rng.integers(0, x.size, size=(n_boot, x.size))
+    stats = np.array([statistic(x[i]) for i in idx])
+    return float(np.percentile(stats, 2.5)), float(np.percentile(stats, 97.5))
+
+
+@dataclass
+class Summary:
+    """Aggregate scores of a suite, each with a bootstrap 95 % CI."""
+
+    episodes: int
+    mean_error_pct: float
+    mean_error_pct_ci: tuple[float, float]
+    iqm_error_pct: float
+    iqm_error_pct_ci: tuple[float, float]
+    success_rate: float
+    success_rate_ci: tuple[float, float]
+    mean_time_s: float
+    mean_time_s_ci: tuple[float, float]
+    mean_return: float
+    degenerate: int
+    phases_converged_rate: float
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready."""
+        return {k: _json_safe(v) for k, v in asdict(self).items()}
+
+
+def summarize(records: Sequence[EpisodeRecord], *, n_boot: int = 2000, seed: int = 0) -> Summary:
+    """Mean and IQM of the error (a degenerate episode counts as 100 % of the diameter), success
+    rate, mean time, each with a percentile-bootstrap 95 % CI."""
+    err = np.array([100.0 if math.isnan(r.error_pct) else r.error_pct for r in records])
+    ok = np.array([1.0 if r.success else 0.0 for r in records])
+    t = np.array([r.time_s for r in records])
+
+    def mean(a: np.ndarray) -> float:
+        return float(np.mean(a)) if a.size else math.nan
+
+    return Summary(
+        episodes=len(records),
+        mean_error_pct=mean(err),
+        mean_error_pct_ci=bootstrap_ci(err, mean, n_boot=n_boot, seed=seed),
+        iqm_error_pct=interquartile_mean(err),
+        iqm_error_pct_ci=bootstrap_ci(err, interquartile_mean, n_boot=n_boot, seed=seed),
+        success_rate=mean(ok),
+        success_rate_ci=bootstrap_ci(ok, mean, n_boot=n_boot, seed=seed),
+        mean_time_s=mean(t),
+        mean_time_s_ci=bootstrap_ci(t, mean, n_boot=n_boot, seed=seed),
+        mean_return=mean(np.array([r.episode_return for r in records])),
+        degenerate=sum(math.isnan(r.error_pct) for r in records),
+        phases_converged_rate=(sum(r.phases_converged for r in records) / max(1, sum(r.phases for r in records))),
+    )
+
+
+def text_progress(label: str) -> Callable[[int, int], None]:
+    """A dependency-free progress bar on stderr (shown only on a terminal)."""
+    interactive = sys.stderr.isatty()
+
+    def show(done: int, total: int) -> None:
+        if not interactive:
+            return
+        width = 30
+        filled = round(width * done / max(total, 1))
+        sys.stderr.write(f"\r{label} [{'#' * filled}{'.' * (width - filled)}] {done}/{total}")
+        if done == total:
+            sys.stderr.write("\n")
+        sys.stderr.flush()
+
+    return show
