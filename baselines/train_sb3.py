@@ -20,8 +20,6 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
-import gymnasium as gym
-
 import compush
 from compush.evaluate import run_suite, summarize
 
@@ -107,7 +105,7 @@ def main(argv: list[str] | None = None) -> Path:
     run.mkdir(parents=True, exist_ok=False)
     (run / "args.json").write_text(json.dumps(dataclasses.asdict(args), indent=2) + "\n")
 
-    venv = ComPushVecEnv(gym.make_vec(args.env_id, num_envs=args.num_envs, **args.env_kwargs))
+    venv = ComPushVecEnv(args.env_id, num_envs=args.num_envs, **args.env_kwargs)
     venv.seed(args.seed)
     model = make_model(args, venv)
     started = time.perf_counter()
