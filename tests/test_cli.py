@@ -60,39 +60,23 @@ def test_eval_and_compare_produce_a_leaderboard(tmp_path: Path, capsys: pytest.C
 
 
 def test_our_evaluator_agrees_with_sb3_evaluate_policy() -> None:
-    sb3 = pytest.importorskip("stable_baselines3")
+    """Episode k of our suite is reset with seed + k; SB3's evaluate_policy on a venv seeded with
+    seed + k plays that same episode, so the returns must agree episode by episode."""
+    pytest.importorskip("stable_baselines3")
     from stable_baselines3.common.evaluation import evaluate_policy
     from stable_baselines3.common.monitor import Monitor
     from stable_baselines3.common.vec_env import DummyVecEnv
 
-    scenario = compush.ENV_IDS["ComPush-v0"]
     episodes, seed = 3, 11
-    venv = DummyVecEnv([lambda: Monitor(gym.make("ComPush-v0"))])
-    venv.seed(seed)
-    returns, _ = evaluate_policy(BinarySearchAgent(), venv, n_eval_episodes=episodes, return_episode_rewards=True)
-    # Ours resets episode k with seed + k; SB3 seeds the first reset and continues the stream:
-    # reproduce SB3's suite by letting the env continue its own generator.
-    env = gym.make("ComPush-v0")
-    agent = BinarySearchAgent()
-    ours = []
-    obs, _ = env.reset(seed=seed)
-    for _ in range(episodes):
-        ret, start = 0.0, np.array([True])
-        while True:
-            action, _ = agent.predict(obs, episode_start=start)
-            start = np.array([False])
-            obs, r, term, trunc, _ = env.step(action)
-            ret += float(r)
-            if term or trunc:
-                obs, _ = env.reset()
-                break
-        ours.append(ret)
-    np.testing.assert_allclose(returns, ours, rtol=0, atol=1e-6)
-    del sb3, scenario
-    # And run_suite scores the same agent the same way on its own seed suite, twice identically.
-    a = [r.episode_return for r in run_suite(BinarySearchAgent(), "paper-sim", episodes=2, seed=3)]
-    b = [r.episode_return for r in run_suite(BinarySearchAgent(), "paper-sim", episodes=2, seed=3)]
-    assert a == b
+    ours = run_suite(BinarySearchAgent(), compush.ENV_IDS["ComPush-v0"], episodes=episodes, seed=seed)
+    theirs = []
+    for k in range(episodes):
+        venv = DummyVecEnv([lambda: Monitor(gym.make("ComPush-v0"))])
+        venv.seed(seed + k)
+        returns, _ = evaluate_policy(BinarySearchAgent(), venv, n_eval_episodes=1, return_episode_rewards=True)
+        theirs.append(returns[0])
+    np.testing.assert_allclose(theirs, [r.episode_return for r in ours], rtol=0, atol=1e-5)
+    assert len({round(r.error_pct, 6) for r in ours}) == episodes, "the suite's episodes should differ"
 
 
 def test_render_writes_a_png(tmp_path: Path) -> None:

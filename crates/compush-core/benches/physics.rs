@@ -2,7 +2,7 @@
 //!
 //! `cargo bench -p compush-core --bench physics`; `benchmarks/summarize_criterion.py` turns the
 //! results into the table of docs/performance.md. Every episode runs with
-//! `task.phase_time_limit = 1e6` and headings alternating ±0.3 rad, so no phase ever converges or
+//! `task.phase_time_limit = 1e5` and headings alternating ±0.3 rad, so no phase ever converges or
 //! times out during a measurement (an episode that ends anyway is reset).
 
 use std::hint::black_box;
@@ -23,7 +23,7 @@ fn scenario(tier: FrictionTier, grid_cells: usize, dt_physics: f64) -> Scenario 
     s.floor.grid_cells = grid_cells;
     s.timing.dt_control = 0.02;
     s.timing.dt_physics = dt_physics;
-    s.task.phase_time_limit = 1e6;
+    s.task.phase_time_limit = 1e5;
     s
 }
 
