@@ -270,6 +270,70 @@ impl Problem<'_> {
         (grad, hess)
     }
 
+    /// Objective, gradient and Hessian in one pass over the support elements, for the exact
+    /// (unsmoothed) grid tier; `None` for any other problem. Bit for bit what
+    /// [`Problem::objective`] and [`Problem::derivatives`] give separately: the same terms,
+    /// summed in the same order (the dissipation from -0.0, as `Iterator::sum` does).
+    fn eval_grid_exact(&self, xi: &Vector3<f64>) -> Option<(f64, Vector3<f64>, Matrix3<f64>)> {
+        let Contact::Grid { points, bounds, .. } = self.contact else {
+            return None;
+        };
+        if self.smoothing != 0.0 {
+            return None;
+        }
+        let (pv, pg, ph) = self.push.eval(xi);
+        let mut grad = (xi - self.xi0).component_mul(&self.m) + pg * self.h;
+        let mut hess = Matrix3::from_diagonal(&self.m) + ph * self.h;
+        let scale = xi.x.abs() + xi.y.abs() + 0.1 * xi.z.abs();
+        let floor = 1e-9 * scale.max(1e-12);
+        let mut dissipation = -0.0;
+        let (mut g0, mut g1, mut g2) = (0.0, 0.0, 0.0);
+        let (mut h00, mut h01, mut h02, mut h11, mut h12, mut h22) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        let n = points.len().min(bounds.len());
+        let (points, bounds) = (&points[..n], &bounds[..n]);
+        for i in 0..n {
+            let (r, b) = (&points[i], bounds[i]);
+            let (vx, vy, s) = element_speed(xi, r);
+            dissipation += b * s;
+            if s > 0.0 {
+                // As in `derivatives`, unsmoothed branch.
+                let (nx, ny) = (vx / s, vy / s);
+                g0 += b * nx;
+                g1 += b * ny;
+                g2 += b * (-r.y * nx + r.x * ny);
+                let (tx, ty) = (-ny, nx);
+                let t2 = -r.y * tx + r.x * ty;
+                let k = b / s.max(floor);
+                h00 += k * tx * tx;
+                h01 += k * tx * ty;
+                h02 += k * tx * t2;
+                h11 += k * ty * ty;
+                h12 += k * ty * t2;
+                h22 += k * t2 * t2;
+            }
+        }
+        grad += Vector3::new(g0, g1, g2) * self.h;
+        hess += Matrix3::new(h00, h01, h02, h01, h11, h12, h02, h12, h22) * self.h;
+        let d = xi - self.xi0;
+        let f = 0.5 * d.component_mul(&self.m).dot(&d) + self.h * (dissipation + pv);
+        Some((f, grad, hess))
+    }
+
+    /// The objective at `ξ = 0` (every element at rest: its speed is +0, so the dissipation
+    /// is the sum of `b·0`), without the square roots.
+    fn objective_at_rest(&self) -> f64 {
+        let Contact::Grid { bounds, .. } = self.contact else {
+            return self.objective(&Vector3::zeros());
+        };
+        if self.smoothing != 0.0 {
+            return self.objective(&Vector3::zeros());
+        }
+        let xi = Vector3::zeros();
+        let d = xi - self.xi0;
+        let dissipation: f64 = bounds.iter().map(|b| b * 0.0).sum();
+        0.5 * d.component_mul(&self.m).dot(&d) + self.h * (dissipation + self.push.value(&xi))
+    }
+
     /// Whether `ξ = 0` is the minimiser: exact for the ellipsoid (closed-form limit surface),
     /// and for the grid decided by an inner and an outer bound of the limit set (`None`:
     /// between them, undecided).
@@ -550,7 +614,7 @@ pub fn solve_twist(body: &Body, xi0: Vector3<f64>, push: Push, h: f64) -> Vector
     }
     let sticks = problem.sticks();
     let (mut best, mut best_f, converged) = newton(&problem, start);
-    let f_zero = problem.objective(&Vector3::zeros());
+    let f_zero = problem.objective_at_rest();
     if !converged || (best_f >= f_zero && sticks == Some(false)) {
         // Newton stalled at a kink of the grid's dissipation (an element's velocity near zero):
         // follow the smoothed problem, which is smooth and strongly convex, down a continuation
@@ -580,9 +644,20 @@ pub fn solve_twist(body: &Body, xi0: Vector3<f64>, push: Push, h: f64) -> Vector
 fn newton(problem: &Problem<'_>, start: Vector3<f64>) -> (Vector3<f64>, f64, bool) {
     let m = problem.m;
     let mut xi = start;
-    let mut f = problem.objective(&xi);
+    // On the exact grid tier the objective comes with the derivatives in one pass; the full
+    // Newton step's trial point is evaluated that way, and when the line search accepts it
+    // (the usual case) its derivatives are the next iteration's. Same values as separate passes.
+    let fused = problem.eval_grid_exact(&xi);
+    let mut f = match fused {
+        Some((f, _, _)) => f,
+        None => problem.objective(&xi),
+    };
+    let mut derivs = fused.map(|(_, g, h)| (g, h));
     for _ in 0..MAX_NEWTON {
-        let (grad, hess) = problem.derivatives(&xi);
+        let (grad, hess) = match derivs.take() {
+            Some(d) => d,
+            None => problem.derivatives(&xi),
+        };
         let step = match hess.cholesky() {
             Some(c) => -c.solve(&grad),
             None => -grad.component_div(&m),
@@ -604,10 +679,14 @@ fn newton(problem: &Problem<'_>, start: Vector3<f64>) -> (Vector3<f64>, f64, boo
         let relative_step = (step_norm / size).sqrt();
         while t * relative_step > STEP_TOLERANCE {
             let trial = xi + step * t;
-            let ft = problem.objective(&trial);
+            let (ft, trial_derivs) = match (t == 1.0).then(|| problem.eval_grid_exact(&trial)).flatten() {
+                Some((ft, g, h)) => (ft, Some((g, h))),
+                None => (problem.objective(&trial), None),
+            };
             if ft <= f + 1e-4 * t * slope {
                 xi = trial;
                 f = ft;
+                derivs = trial_derivs;
                 accepted = true;
                 break;
             }
@@ -642,7 +721,12 @@ fn push_term(push: Push) -> PushTerm {
 
 /// Advances `state` by one physics step of `h` seconds under `push` (body frame).
 pub fn step(state: &mut PayloadState, body: &Body, push: Push, h: f64) {
-    let (s, c) = state.yaw.sin_cos();
+    step_with_sin_cos(state, body, push, h, state.yaw.sin_cos());
+}
+
+/// [`step`] with `state.yaw.sin_cos()` given (the caller memoises it across calls).
+#[inline]
+pub(crate) fn step_with_sin_cos(state: &mut PayloadState, body: &Body, push: Push, h: f64, (s, c): (f64, f64)) {
     // World → body: u = Rᵀ v.
     let u = Vec2::new(c * state.velocity.x + s * state.velocity.y, -s * state.velocity.x + c * state.velocity.y);
     let xi0 = Vector3::new(u.x, u.y, state.omega);

@@ -186,14 +186,20 @@ impl Mocap {
     /// `latency_steps` steps earlier with noise then quantisation applied, or, while occluded,
     /// the last valid measurement flagged invalid. A non-positive or NaN `dt` never switches the chain.
     pub fn measure(&mut self, pose: Pose, dt: f64) -> Measurement {
-        self.line.push_back(pose);
-        // The line holds latency_steps poses between calls, so the front is the pose pushed
-        // latency_steps calls ago (this one when the latency is 0).
-        let delayed = self.line.pop_front().unwrap_or(pose);
-        // A deserialised state could carry a longer line; trim it rather than drift.
-        while self.line.len() > self.latency_steps as usize {
-            self.line.pop_front();
-        }
+        let delayed = if self.latency_steps == 0 && self.line.is_empty() {
+            // No delay: what the general path below returns, without the queue round trip.
+            pose
+        } else {
+            self.line.push_back(pose);
+            // The line holds latency_steps poses between calls, so the front is the pose pushed
+            // latency_steps calls ago (this one when the latency is 0).
+            let delayed = self.line.pop_front().unwrap_or(pose);
+            // A deserialised state could carry a longer line; trim it rather than drift.
+            while self.line.len() > self.latency_steps as usize {
+                self.line.pop_front();
+            }
+            delayed
+        };
         if let Some(occ) = &self.occlusion {
             let u: f64 = self.occlusion_rng.random();
             let mean = if self.occluded { occ.mean_duration } else { occ.mean_time_between };

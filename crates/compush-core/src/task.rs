@@ -242,6 +242,82 @@ pub struct Episode {
     model: Arc<Model>,
     body: Body,
     state: State,
+    /// Per-model constants of the step, derived from `model` (never serialised).
+    consts: StepConstants,
+    /// `sin_cos` of the last payload yaw it was taken of (derived, never serialised).
+    yaw_trig: TrigCache,
+    /// `sin_cos` of the last push-direction angle (derived, never serialised).
+    heading_trig: TrigCache,
+}
+
+/// The scenario quantities `Episode::step` needs, converted once per model instead of every
+/// step (the same arithmetic, so the same bits).
+#[derive(Debug, Clone, Copy)]
+struct StepConstants {
+    dt: f64,
+    h: f64,
+    substeps: usize,
+    heading_tol: f64,
+    theta_min: f64,
+    min_valid_fraction: f64,
+    phase_time_limit: f64,
+    speed: f64,
+    gain: f64,
+    force_limit: f64,
+    time_weight: f64,
+    error_weight: f64,
+    diameter: f64,
+}
+
+impl StepConstants {
+    fn of(model: &Model) -> Self {
+        let s = &model.scenario;
+        StepConstants {
+            dt: s.timing.dt_control,
+            h: model.dt_physics(),
+            substeps: model.substeps,
+            heading_tol: s.task.heading_tol_deg.to_radians(),
+            theta_min: s.task.theta_min_deg.to_radians(),
+            min_valid_fraction: s.task.min_valid_fraction,
+            phase_time_limit: s.task.phase_time_limit,
+            speed: s.pusher.speed,
+            gain: s.pusher.gain,
+            force_limit: model.force_limit,
+            time_weight: s.reward.time_weight,
+            error_weight: s.reward.error_weight,
+            diameter: model.diameter,
+        }
+    }
+}
+
+/// One-entry memo of `f64::sin_cos`: the same argument gives the same bits, so reusing the
+/// last result when the argument repeats (the yaw after a control step is the next step's
+/// first substep's yaw; a held heading repeats its direction) changes nothing.
+#[derive(Debug, Clone, Copy)]
+struct TrigCache {
+    angle: f64,
+    sin: f64,
+    cos: f64,
+}
+
+impl TrigCache {
+    const EMPTY: TrigCache = TrigCache { angle: f64::NAN, sin: f64::NAN, cos: f64::NAN };
+
+    #[inline]
+    fn sin_cos(&mut self, angle: f64) -> (f64, f64) {
+        // Bitwise: NaN never matches, and 0.0 and -0.0 stay apart.
+        if angle.to_bits() != self.angle.to_bits() {
+            let (s, c) = angle.sin_cos();
+            *self = TrigCache { angle, sin: s, cos: c };
+        }
+        (self.sin, self.cos)
+    }
+}
+
+/// [`rotate`] with the angle's `sin_cos` given.
+#[inline]
+fn rotate_sc(v: Vec2, (s, c): (f64, f64)) -> Vec2 {
+    Vec2::new(c * v.x - s * v.y, s * v.x + c * v.y)
 }
 
 impl Episode {
@@ -249,7 +325,9 @@ impl Episode {
     pub fn new(model: Arc<Model>, seed: u64) -> Result<Episode, ConfigError> {
         let state = Self::fresh_state(&model, seed);
         let body = model.nominal_body.clone();
-        let mut episode = Episode { model, body, state };
+        let consts = StepConstants::of(&model);
+        let mut episode =
+            Episode { model, body, state, consts, yaw_trig: TrigCache::EMPTY, heading_trig: TrigCache::EMPTY };
         episode.reset(Some(seed), None)?;
         Ok(episode)
     }
@@ -337,7 +415,7 @@ impl Episode {
     }
 
     fn begin_phase(&mut self, first: bool) {
-        let pose = self.centroid_pose();
+        let pose = self.centroid_pose_cached();
         let st = &mut self.state;
         if first {
             st.measurement = st.mocap.reset(pose);
@@ -353,11 +431,22 @@ impl Episode {
         st.attitude_perturbation = ForcePerturbation::NONE;
     }
 
-    /// True pose of the payload frame (centroid), world frame.
-    fn centroid_pose(&self) -> Pose {
+    /// True pose of the payload frame (centroid), world frame; the yaw's `sin_cos` is memoised
+    /// for the next physics substep.
+    #[inline]
+    fn centroid_pose_cached(&mut self) -> Pose {
         let p = &self.state.payload;
-        let c = p.position - rotate(self.body.mass.com, p.yaw);
+        let c = p.position - rotate_sc(self.body.mass.com, self.yaw_trig.sin_cos(p.yaw));
         Pose { x: c.x, y: c.y, yaw: p.yaw }
+    }
+
+    /// `substeps` physics steps under `push`, reusing the memoised `sin_cos` of the yaw.
+    #[inline]
+    fn physics(&mut self, push: Push, h: f64, substeps: usize) {
+        for _ in 0..substeps {
+            let sc = self.yaw_trig.sin_cos(self.state.payload.yaw);
+            dynamics::step_with_sin_cos(&mut self.state.payload, &self.body, push, h, sc);
+        }
     }
 
     /// One control step with the agent's `heading` [rad] from the inward normal at the current
@@ -367,11 +456,10 @@ impl Episode {
         if self.state.result.is_some() {
             return Err(SimError::EpisodeOver);
         }
-        let model = Arc::clone(&self.model);
-        let s = &model.scenario;
-        let dt = s.timing.dt_control;
+        let k = self.consts;
+        let dt = k.dt;
         let heading = heading.clamp(-std::f64::consts::FRAC_PI_2, std::f64::consts::FRAC_PI_2);
-        let tol = s.task.heading_tol_deg.to_radians();
+        let tol = k.heading_tol;
         {
             let st = &mut self.state;
             st.heading = heading;
@@ -382,20 +470,20 @@ impl Episode {
         }
         let slip = self.state.slip.step(dt);
         let perturbation = slip.then(self.state.attitude_perturbation);
-        let attachment = model.attachments[self.state.phase];
+        let attachment = &self.model.attachments[self.state.phase];
         let push = Push::Regulated {
             point: attachment.point - self.body.mass.com,
-            direction: attachment.direction(heading + perturbation.heading_offset),
-            speed: s.pusher.speed,
-            gain: s.pusher.gain * perturbation.force_scale,
-            max_force: model.force_limit * perturbation.force_scale,
+            direction: rotate_sc(
+                attachment.inward_normal,
+                self.heading_trig.sin_cos(heading + perturbation.heading_offset),
+            ),
+            speed: k.speed,
+            gain: k.gain * perturbation.force_scale,
+            max_force: k.force_limit * perturbation.force_scale,
         };
         let yaw_before = self.state.payload.yaw;
-        let h = model.dt_physics();
-        for _ in 0..model.substeps {
-            dynamics::step(&mut self.state.payload, &self.body, push, h);
-        }
-        let pose = self.centroid_pose();
+        self.physics(push, k.h, k.substeps);
+        let pose = self.centroid_pose_cached();
         let st = &mut self.state;
         st.time += dt;
         let previous_yaw = st.measurement.pose.yaw;
@@ -404,16 +492,16 @@ impl Episode {
         st.attitude_perturbation = st.attitude.step(st.payload.yaw - yaw_before, dt);
         st.window.push(st.measurement.pose.yaw, heading, st.measurement.valid);
 
-        let mut reward = RewardTerms { error: 0.0, time: -s.reward.time_weight * dt };
+        let mut reward = RewardTerms { error: 0.0, time: -k.time_weight * dt };
         let converged = self.converged();
-        let timed_out = self.state.time - self.state.phase_start_time >= s.task.phase_time_limit - 1e-9;
+        let timed_out = self.state.time - self.state.phase_start_time >= k.phase_time_limit - 1e-9;
         let mut phase_ended = false;
         if converged || timed_out {
             phase_ended = true;
             let settle = self.end_phase(converged);
-            reward.time -= s.reward.time_weight * settle;
+            reward.time -= k.time_weight * settle;
             if let Some(result) = &self.state.result {
-                reward.error = -s.reward.error_weight * result.error.map_or(1.0, |e| (e / model.diameter).min(1.0));
+                reward.error = -k.error_weight * result.error.map_or(1.0, |e| (e / k.diameter).min(1.0));
             }
         }
         Ok(StepOutcome {
@@ -426,16 +514,14 @@ impl Episode {
 
     /// The agent-independent stop rule over the trailing window.
     fn converged(&self) -> bool {
-        let task = &self.model.scenario.task;
+        let k = &self.consts;
         let w = &self.state.window;
-        if !w.is_full() || w.valid_fraction() < task.min_valid_fraction {
+        if !w.is_full() || w.valid_fraction() < k.min_valid_fraction {
             return false;
         }
         let (hi, lo) = w.heading_extrema();
-        let tol = task.heading_tol_deg.to_radians();
-        w.yaw_range() < task.theta_min_deg.to_radians()
-            && hi - self.state.heading <= tol
-            && self.state.heading - lo <= tol
+        let tol = k.heading_tol;
+        w.yaw_range() < k.theta_min && hi - self.state.heading <= tol && self.state.heading - lo <= tol
     }
 
     /// Records the phase's line; settles the payload and re-attaches, or finishes the episode.
@@ -465,15 +551,12 @@ impl Episode {
     /// Lets the payload slide freely until it is at rest (exact stick makes that finite) or the
     /// settle limit passes, measuring every control step. Returns the time taken [s].
     fn settle(&mut self) -> f64 {
-        let model = Arc::clone(&self.model);
-        let dt = model.scenario.timing.dt_control;
-        let h = model.dt_physics();
+        let (dt, h, substeps) = (self.consts.dt, self.consts.h, self.consts.substeps);
+        let settle_time_limit = self.model.scenario.task.settle_time_limit;
         let start = self.state.time;
-        while !self.state.payload.is_at_rest() && self.state.time - start < model.scenario.task.settle_time_limit {
-            for _ in 0..model.substeps {
-                dynamics::step(&mut self.state.payload, &self.body, Push::None, h);
-            }
-            let pose = self.centroid_pose();
+        while !self.state.payload.is_at_rest() && self.state.time - start < settle_time_limit {
+            self.physics(Push::None, h, substeps);
+            let pose = self.centroid_pose_cached();
             self.state.time += dt;
             self.state.measurement = self.state.mocap.measure(pose, dt);
         }
@@ -623,7 +706,8 @@ impl Episode {
         if state.friction_factor != 1.0 {
             body = body.with_friction_scaled(state.friction_factor);
         }
-        Ok(Episode { model, body, state })
+        let consts = StepConstants::of(&model);
+        Ok(Episode { model, body, state, consts, yaw_trig: TrigCache::EMPTY, heading_trig: TrigCache::EMPTY })
     }
 }
 
