@@ -2,7 +2,7 @@
 //! per-step costs where wall-clock timing is noisy.
 //!
 //! `cargo build --release -p compush-core --example profile_step`, then
-//! `valgrind --tool=callgrind target/release/examples/profile_step <ellipsoid|grid|reset-ellipsoid|reset-grid> [n]`:
+//! `valgrind --tool=callgrind target/release/examples/profile_step <ellipsoid|grid|reset-ellipsoid|reset-grid> [n] [dt_physics]`:
 //! builds the bench scenario (`paper-sim`, `phase_time_limit = 1e5`, headings alternating
 //! ±0.3 rad as in `benches/physics.rs`), warms up, then runs `n` env steps (or `n` resets with
 //! fresh seeds and `task.com_sampling` at 30 mm, so a new CoM is drawn each time). Subtract a run with `n = 0` and divide by `n`
@@ -19,6 +19,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let mode = args.first().map_or("ellipsoid", String::as_str);
     let n: usize = args.get(1).map_or(Ok(1000), |a| a.parse())?;
+    let dt_physics: f64 = args.get(2).map_or(Ok(0.01), |a| a.parse())?;
     let (tier, reset) = match mode {
         "ellipsoid" => (FrictionTier::Ellipsoid, false),
         "grid" => (FrictionTier::Grid, false),
@@ -30,7 +31,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     s.floor.tier = tier;
     s.floor.grid_cells = 16;
     s.timing.dt_control = 0.02;
-    s.timing.dt_physics = 0.01;
+    s.timing.dt_physics = dt_physics;
     s.task.phase_time_limit = 1e5;
     if reset {
         // A CoM drawn per episode, so that every reset rebuilds the body.
