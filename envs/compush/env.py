@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any, SupportsFloat
 
 import gymnasium as gym
@@ -16,7 +16,7 @@ from compush import _core
 from compush._core import ConfigError
 from compush.scenario import ScenarioLike, scenario_json
 
-__all__ = ["ComPushEnv", "default_time_limit"]
+__all__ = ["ComPushEnv", "default_time_limit", "final_info"]
 
 ObsArray = npt.NDArray[np.float32]
 ActArray = npt.NDArray[np.float32]
@@ -26,6 +26,35 @@ HEADING_SCALE = math.pi / 2
 
 #: The keys `reset(options=...)` understands.
 RESET_OPTIONS = frozenset({"com"})
+
+
+def final_info(
+    result: Mapping[str, Any] | None, scene: Callable[[], Mapping[str, Any]], time_s: float
+) -> dict[str, Any]:
+    """The end-of-episode entries of `info` from the core's result (``None`` when the episode was
+    truncated: no estimate, NaN errors; ``scene`` then gives the true CoM and the lines so far)."""
+    nan2 = np.full(2, np.nan)
+    if result is None:
+        current = scene()
+        return {
+            "com_true": np.array(current["com_true"], dtype=np.float64),
+            "com_estimate": nan2,
+            "error_mm": math.nan,
+            "error_pct": math.nan,
+            "elapsed_s": float(time_s),
+            "lines": _lines(current["lines"]),
+            "is_success": False,
+        }
+    estimate, error_m, error_pct = result["com_estimate"], result["error_m"], result["error_pct"]
+    return {
+        "com_true": np.array(result["com_true"], dtype=np.float64),
+        "com_estimate": nan2 if estimate is None else np.array(estimate, dtype=np.float64),
+        "error_mm": math.nan if error_m is None else 1000.0 * error_m,
+        "error_pct": math.nan if error_pct is None else error_pct,
+        "elapsed_s": result["elapsed_s"],
+        "lines": _lines(result["lines"]),
+        "is_success": bool(result["success"]),
+    }
 
 
 def default_time_limit(scenario: Mapping[str, Any], n_phases: int) -> float:
@@ -257,31 +286,7 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
 
     def _final_info(self) -> dict[str, Any]:
         """The end-of-episode entries of `info` (see Episode End)."""
-        result = self._episode.result()
-        nan2 = np.full(2, np.nan)
-        if result is None:  # truncated: no estimate
-            scene = self._episode.scene()
-            return {
-                "com_true": np.array(scene["com_true"], dtype=np.float64),
-                "com_estimate": nan2,
-                "error_mm": math.nan,
-                "error_pct": math.nan,
-                "elapsed_s": self._episode.time,
-                "lines": _lines(scene["lines"]),
-                "is_success": False,
-            }
-        estimate = result["com_estimate"]
-        error_m = result["error_m"]
-        error_pct = result["error_pct"]
-        return {
-            "com_true": np.array(result["com_true"], dtype=np.float64),
-            "com_estimate": nan2 if estimate is None else np.array(estimate, dtype=np.float64),
-            "error_mm": math.nan if error_m is None else 1000.0 * error_m,
-            "error_pct": math.nan if error_pct is None else error_pct,
-            "elapsed_s": result["elapsed_s"],
-            "lines": _lines(result["lines"]),
-            "is_success": bool(result["success"]),
-        }
+        return final_info(self._episode.result(), self._episode.scene, self._episode.time)
 
     def render(self) -> npt.NDArray[np.uint8] | None:
         if self.render_mode is None:

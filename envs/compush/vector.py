@@ -26,7 +26,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from compush import _core
-from compush.env import HEADING_SCALE, RESET_OPTIONS, _com_option, _lines, default_time_limit
+from compush.env import HEADING_SCALE, RESET_OPTIONS, _com_option, default_time_limit, final_info
 from compush.scenario import ScenarioLike, scenario_json
 
 __all__ = ["ComPushVectorEnv"]
@@ -426,29 +426,7 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
 
     def _final_info(self, i: int) -> dict[str, Any]:
         """Sub-env i's end-of-episode info entries, as ``ComPushEnv`` gives them."""
-        result = self._batch.result(i)
-        nan2 = np.full(2, np.nan)
-        if result is None:  # truncated: no estimate
-            scene = self._batch.scene(i)
-            return {
-                "com_true": np.array(scene["com_true"], dtype=np.float64),
-                "com_estimate": nan2,
-                "error_mm": math.nan,
-                "error_pct": math.nan,
-                "elapsed_s": float(self._times[i]),
-                "lines": _lines(scene["lines"]),
-                "is_success": False,
-            }
-        estimate, error_m, error_pct = result["com_estimate"], result["error_m"], result["error_pct"]
-        return {
-            "com_true": np.array(result["com_true"], dtype=np.float64),
-            "com_estimate": nan2 if estimate is None else np.array(estimate, dtype=np.float64),
-            "error_mm": math.nan if error_m is None else 1000.0 * error_m,
-            "error_pct": math.nan if error_pct is None else error_pct,
-            "elapsed_s": result["elapsed_s"],
-            "lines": _lines(result["lines"]),
-            "is_success": bool(result["success"]),
-        }
+        return final_info(self._batch.result(i), lambda: self._batch.scene(i), float(self._times[i]))
 
     # -- rendering and introspection ---------------------------------------------------------
 
