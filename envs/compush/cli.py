@@ -348,6 +348,47 @@ def cmd_compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """agents × scenarios × seed blocks on a process pool or Ray; see :mod:`compush.sweep`."""
+    from compush import sweep
+
+    positions = None
+    if args.positions:
+        first = sweep.resolve_sweep_scenario(args.scenarios[0])
+        positions = _positions(args.positions, first, args.seed)
+    tasks = sweep.make_tasks(
+        args.agents, args.scenarios, seeds=args.seeds, episodes=args.episodes, seed=args.seed, positions=positions
+    )
+    out = Path(args.out)
+    where = args.backend if args.backend == "local" else f"ray ({sweep.ray_address(args.address) or 'local cluster'})"
+    print(
+        f"sweep: {len(tasks)} tasks ({len(dict.fromkeys(args.agents))} agents x {len(dict.fromkeys(args.scenarios))} "
+        f"scenarios x {args.seeds} seed blocks of {args.episodes} episodes) on {where}, "
+        f"{args.workers or 'all'} workers",
+        file=sys.stderr,
+    )
+
+    def progress(line: str) -> None:
+        print(line, file=sys.stderr, flush=True)
+
+    result = sweep.run_sweep(
+        tasks, backend=args.backend, workers=args.workers, address=args.address, out=out, progress=progress
+    )
+    written = sweep.write_outputs(result, out, plot=not args.no_plot)
+    print((out / "leaderboard.md").read_text(), end="")
+    rate = result.episodes / result.wall_s if result.wall_s > 0 else math.nan
+    cpu = sum(t["cpu_s"] for t in result.task_times.values())
+    print(
+        f"{len(tasks)} tasks, {result.episodes} episodes in {result.wall_s:.2f} s on {where} with "
+        f"{args.workers or 'all'} workers (startup {result.startup_s:.1f} s): {rate:.1f} episodes/s "
+        f"({result.episodes / cpu if cpu > 0 else math.nan:.1f} per CPU-second of the tasks); "
+        f"{len(result.failed)} failed, "
+        f"{result.retried} retried; wrote {', '.join(str(p) for p in written.values())}",
+        file=sys.stderr,
+    )
+    return 1 if result.failed else 0
+
+
 def _run_episode(
     agent: Agent, scenario: dict[str, Any], com: tuple[float, float] | None, seed: int, frame_step: int = 0
 ) -> Any:
@@ -533,6 +574,38 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--markdown", help="also write the table to this file")
     c.add_argument("--plot", help="write error against time budget as PNG (needs matplotlib)")
     c.set_defaults(func=cmd_compare)
+
+    w = sub.add_parser(
+        "sweep",
+        help="agents x scenarios x seed blocks on a local process pool or a Ray cluster, into one table",
+    )
+    w.add_argument(
+        "--backend", choices=["local", "ray"], default="local", help="process pool or Ray tasks (default local)"
+    )
+    w.add_argument(
+        "--agents",
+        nargs="+",
+        required=True,
+        help="built-in names, SB3 .zip files, rllib:CHECKPOINT_DIR or module:factory(scenario=, seed=)",
+    )
+    w.add_argument(
+        "--scenarios",
+        nargs="+",
+        default=["ComPush-v0"],
+        help='env ids, preset names, JSON files or inline JSON like \'{"preset": "paper-sim", '
+        '"floor": {"mu": 0.2}}\' (default ComPush-v0)',
+    )
+    w.add_argument("--seeds", type=_positive_int, default=1, help="seed blocks per agent and scenario (default 1)")
+    w.add_argument("--episodes", type=_positive_int, default=10, help="episodes per seed block (default 10)")
+    w.add_argument("--seed", type=int, default=0, help="block j runs seeds seed + j*episodes onwards (default 0)")
+    w.add_argument("--positions", help="'paper' or 'random:N' to fix the CoM positions (default: drawn per episode)")
+    w.add_argument("--out", required=True, help="directory for sweep.json, sweep.csv, leaderboard.md, runs/, plot")
+    w.add_argument(
+        "--workers", type=_positive_int, help="processes (local) or tasks in flight (ray); default: all CPUs"
+    )
+    w.add_argument("--address", help="Ray cluster address (default $RAY_ADDRESS, else start a local cluster)")
+    w.add_argument("--no-plot", action="store_true", help="skip the error-against-time-budget plot")
+    w.set_defaults(func=cmd_sweep)
 
     r = sub.add_parser("render", help="a picture or video of one episode, or a multi-trial LoA plot")
     r.add_argument("--agent", default="binary-search", help="built-in name or an SB3 .zip")
