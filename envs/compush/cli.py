@@ -1,4 +1,4 @@
-"""The ``compush`` command: run the benchmark, score agents, print the tables, draw the pictures.
+"""The compush command: run the benchmark, score agents, print the tables, draw the pictures.
 
 Units at this edge are the study's: CoM positions and errors in mm, errors also in % of the
 payload's diameter, times in s. Run ``compush <command> --help`` for each command's flags.
