@@ -272,13 +272,19 @@ def cmd_eval(args: argparse.Namespace) -> int:
         progress=text_progress(f"eval {args.agent}"),
     )
     summary = summarize(records, seed=args.seed)
-    print(summary_table(args.agent, summary))
+    name = args.name or args.agent
+    # The suite's label: the id or preset asked for; by default ComPush-v0's draw of the CoM.
+    if args.scenario:
+        label = args.scenario
+    else:
+        label = "ComPush-v0" if scenario["name"] == "paper-sim" else f"{scenario['name']} (CoM within R/3)"
+    print(summary_table(name, summary))
     if args.json:
         Path(args.json).write_text(
             json.dumps(
                 {
-                    "agent": args.agent,
-                    "scenario": scenario["name"],
+                    "agent": name,
+                    "scenario": label,
                     "seed": args.seed,
                     "episodes": args.episodes,
                     "summary": summary.as_dict(),
@@ -567,6 +573,7 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--seed", type=int, default=0, help="episode k is reset with seed + k (default 0)")
     e.add_argument("--positions", help="'paper' or 'random:N' to fix the CoM positions (default: drawn per episode)")
     e.add_argument("--json", help="write summary and records as JSON to this path")
+    e.add_argument("--name", help="the agent's label in tables and the leaderboard (default: --agent)")
     e.set_defaults(func=cmd_eval)
 
     c = sub.add_parser("compare", help="leaderboard of `compush eval --json` runs")
