@@ -117,3 +117,26 @@ def test_the_ray_sweep_table_equals_the_local_one_bit_for_bit(
     assert "[12/12" in capsys.readouterr().err
     for name in ("sweep.csv", "sweep.json", "leaderboard.md"):
         assert (tmp_path / "ray" / name).read_bytes() == (tmp_path / "local" / name).read_bytes(), name
+
+
+def test_ppo_trains_on_the_lab_env_too(cluster: None) -> None:
+    """The documented path covers ComPushLab-v0 (noise, occlusion, slip): one short iteration."""
+    from compush.rllib import train_ppo
+
+    algo = train_ppo(
+        "ComPushLab-v0",
+        iterations=1,
+        num_env_runners=1,
+        num_envs_per_env_runner=2,
+        seed=1,
+        train_batch_size=128,
+        minibatch_size=64,
+        num_epochs=1,
+        env_config={"time_limit_s": 1.0},
+    )
+    try:
+        runners = algo.last_result["env_runners"]
+        assert runners["num_episodes_lifetime"] >= 2
+        assert math.isfinite(runners["episode_return_mean"])
+    finally:
+        algo.stop()
