@@ -206,6 +206,10 @@ impl Problem<'_> {
     /// kinks of the grid tier (an element at rest) the zero subgradient and a bounded curvature
     /// are used, which only slows Newton down there.
     fn derivatives(&self, xi: &Vector3<f64>) -> (Vector3<f64>, Matrix3<f64>) {
+        // The exact grid tier shares its one pass with the objective.
+        if let Some((_, grad, hess)) = self.eval_grid_exact(xi) {
+            return (grad, hess);
+        }
         let (_, pg, ph) = self.push.eval(xi);
         let mut grad = (xi - self.xi0).component_mul(&self.m) + pg * self.h;
         let mut hess = Matrix3::from_diagonal(&self.m) + ph * self.h;
@@ -219,49 +223,29 @@ impl Problem<'_> {
                 }
             }
             Contact::Grid { points, bounds, .. } => {
-                let scale = xi.x.abs() + xi.y.abs() + 0.1 * xi.z.abs();
-                let floor = 1e-9 * scale.max(1e-12);
-                // Accumulate J^T n b and b t t^T / s in scalars: the 3×3 outer products per
-                // element dominate otherwise.
+                // Only the smoothed problem gets here (the exact one returned above):
+                // gradient b·v/σ, curvature b·(σ²I − v vᵀ)/σ³ with σ² = |v|² + ε², accumulated
+                // in scalars (the 3×3 outer products per element dominate otherwise).
                 let (mut g0, mut g1, mut g2) = (0.0, 0.0, 0.0);
                 let (mut h00, mut h01, mut h02, mut h11, mut h12, mut h22) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
                 let e2 = self.smoothing * self.smoothing;
                 for (r, b) in points.iter().zip(bounds) {
                     let (vx, vy, s) = element_speed(xi, r);
-                    if e2 > 0.0 {
-                        // Smoothed: gradient b·v/σ, curvature b·(σ²I − v vᵀ)/σ³ with σ² = |v|² + ε².
-                        let sigma = (s * s + e2).sqrt();
-                        let (nx, ny) = (vx / sigma, vy / sigma);
-                        g0 += b * nx;
-                        g1 += b * ny;
-                        g2 += b * (-r.y * nx + r.x * ny);
-                        let k = b / sigma;
-                        // (I − n nᵀ) with |n| < 1 here; through J = [[1, 0, -r_y], [0, 1, r_x]].
-                        let (a00, a01, a11) = (1.0 - nx * nx, -nx * ny, 1.0 - ny * ny);
-                        let (j2x, j2y) = (-r.y, r.x);
-                        h00 += k * a00;
-                        h01 += k * a01;
-                        h11 += k * a11;
-                        h02 += k * (a00 * j2x + a01 * j2y);
-                        h12 += k * (a01 * j2x + a11 * j2y);
-                        h22 += k * (j2x * (a00 * j2x + a01 * j2y) + j2y * (a01 * j2x + a11 * j2y));
-                    } else if s > 0.0 {
-                        // J = [[1, 0, -r_y], [0, 1, r_x]]; the element's force is -b·n.
-                        let (nx, ny) = (vx / s, vy / s);
-                        g0 += b * nx;
-                        g1 += b * ny;
-                        g2 += b * (-r.y * nx + r.x * ny);
-                        // Curvature b (I − n nᵀ) / s through J, with the tangent t = (−n_y, n_x).
-                        let (tx, ty) = (-ny, nx);
-                        let t2 = -r.y * tx + r.x * ty;
-                        let k = b / s.max(floor);
-                        h00 += k * tx * tx;
-                        h01 += k * tx * ty;
-                        h02 += k * tx * t2;
-                        h11 += k * ty * ty;
-                        h12 += k * ty * t2;
-                        h22 += k * t2 * t2;
-                    }
+                    let sigma = (s * s + e2).sqrt();
+                    let (nx, ny) = (vx / sigma, vy / sigma);
+                    g0 += b * nx;
+                    g1 += b * ny;
+                    g2 += b * (-r.y * nx + r.x * ny);
+                    let k = b / sigma;
+                    // (I − n nᵀ) with |n| < 1 here; through J = [[1, 0, -r_y], [0, 1, r_x]].
+                    let (a00, a01, a11) = (1.0 - nx * nx, -nx * ny, 1.0 - ny * ny);
+                    let (j2x, j2y) = (-r.y, r.x);
+                    h00 += k * a00;
+                    h01 += k * a01;
+                    h11 += k * a11;
+                    h02 += k * (a00 * j2x + a01 * j2y);
+                    h12 += k * (a01 * j2x + a11 * j2y);
+                    h22 += k * (j2x * (a00 * j2x + a01 * j2y) + j2y * (a01 * j2x + a11 * j2y));
                 }
                 grad += Vector3::new(g0, g1, g2) * self.h;
                 hess += Matrix3::new(h00, h01, h02, h01, h11, h12, h02, h12, h22) * self.h;
@@ -271,9 +255,9 @@ impl Problem<'_> {
     }
 
     /// Objective, gradient and Hessian in one pass over the support elements, for the exact
-    /// (unsmoothed) grid tier; `None` for any other problem. Bit for bit what
-    /// [`Problem::objective`] and [`Problem::derivatives`] give separately: the same terms,
-    /// summed in the same order (the dissipation from -0.0, as `Iterator::sum` does).
+    /// (unsmoothed) grid tier; `None` for any other problem. [`Problem::derivatives`] uses it
+    /// for that tier; its objective is bit for bit [`Problem::objective`]'s (the same terms,
+    /// summed in the same order, the dissipation from -0.0 as `Iterator::sum` does).
     fn eval_grid_exact(&self, xi: &Vector3<f64>) -> Option<(f64, Vector3<f64>, Matrix3<f64>)> {
         let Contact::Grid { points, bounds, .. } = self.contact else {
             return None;
