@@ -5,6 +5,8 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Exp1, StandardNormal};
 use serde::{Deserialize, Serialize};
 
+use crate::sensing::{non_negative, positive};
+
 /// Multiplier and rotation applied to the commanded push force, in the robot's body frame.
 /// `Default` is [`ForcePerturbation::NONE`].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -284,22 +286,6 @@ fn wrap_pi(a: f64) -> f64 {
         PI
     } else {
         w
-    }
-}
-
-fn non_negative(field: &str, value: f64, unit: &str) -> Result<(), (String, String)> {
-    if value.is_finite() && value >= 0.0 {
-        Ok(())
-    } else {
-        Err((field.into(), format!("got {value} {unit}, allowed range is finite and >= 0 {unit}")))
-    }
-}
-
-fn positive(field: &str, value: f64, unit: &str) -> Result<(), (String, String)> {
-    if value.is_finite() && value > 0.0 {
-        Ok(())
-    } else {
-        Err((field.into(), format!("got {value} {unit}, allowed range is finite and > 0 {unit}")))
     }
 }
 

@@ -77,7 +77,8 @@ impl OcclusionConfig {
     }
 }
 
-fn non_negative(field: &str, value: f64, unit: &str) -> Result<(), (String, String)> {
+/// Config check shared by the sensing and perturbation models: finite and >= 0.
+pub(crate) fn non_negative(field: &str, value: f64, unit: &str) -> Result<(), (String, String)> {
     if value.is_finite() && value >= 0.0 {
         Ok(())
     } else {
@@ -85,7 +86,8 @@ fn non_negative(field: &str, value: f64, unit: &str) -> Result<(), (String, Stri
     }
 }
 
-fn positive(field: &str, value: f64, unit: &str) -> Result<(), (String, String)> {
+/// Config check shared by the sensing and perturbation models: finite and > 0.
+pub(crate) fn positive(field: &str, value: f64, unit: &str) -> Result<(), (String, String)> {
     if value.is_finite() && value > 0.0 {
         Ok(())
     } else {
