@@ -1,10 +1,14 @@
 #!/usr/bin/env bash
 # Runs every check CI runs, the same way, on a fresh machine or a working copy: installs the
-# Python package and its test dependencies into .venv (unless a virtual environment is active),
-# then lints and tests the Rust core, the bindings and the Python package; then runs the Python
-# tests again in two more virtual environments, for the two ends of the supported Gymnasium range
-# and the Ray path: .venv-ray (compush[ray]: Ray/RLlib, which pins Gymnasium 1.2.x, and torch)
-# and .venv-gym11 (the oldest supported Gymnasium, 1.1.1, and nothing optional).
+# Python package and all its test dependencies (SB3, RL Zoo, Ray/RLlib, torch) into .venv (unless
+# a virtual environment is active), then lints and tests the Rust core, the bindings and the
+# Python package; then runs the Python tests again in two light virtual environments for the two
+# ends of the supported Gymnasium range: .venv-gym-newest (the newest 1.x pip resolves) and
+# .venv-gym11 (1.1.1), neither with anything optional.
+#
+# Disk: torch with its CUDA libraries is ~5 GB installed, so it is installed once, into .venv, and
+# pip keeps no wheel cache (--no-cache-dir: the cache would hold another ~4 GB of wheels). An
+# earlier layout with a second torch venv for Ray ran CI's machine out of disk.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -20,9 +24,15 @@ if [ -z "${VIRTUAL_ENV:-}" ]; then
 fi
 export PYO3_PYTHON="$(command -v python)"
 
+pip_install() { "$1" -m pip install --quiet --no-cache-dir "${@:2}"; }
+disk_free() { df -h . | awk 'NR == 2 { print "disk free here:", $4, "of", $2 }'; }
+disk_free
+
 step "install the package and its test dependencies"
-python -m pip install --quiet --upgrade pip
-python -m pip install --quiet ".[dev]"
+pip_install python --upgrade pip
+# Ray pins its own Gymnasium (ray[rllib] 2.60: 1.2.2), so this venv runs that one; the newest 1.x
+# gets its own light venv below.
+pip_install python ".[dev,ray]"
 
 step "rust: format and lints"
 cargo fmt --all -- --check
@@ -36,13 +46,17 @@ ruff format --check envs tests benchmarks baselines
 ruff check envs tests benchmarks baselines
 mypy envs/compush
 
-step "python: tests against the installed package"
+step "python: tests against the installed package (SB3, RL Zoo, Ray)"
+# tests/test_ray.py and the SB3 tests skip where their imports fail; here they must not.
+python -c 'import ray, ray.rllib, torch, stable_baselines3 as sb3
+print("ray", ray.__version__, "torch", torch.__version__, "stable-baselines3", sb3.__version__)'
+python -c 'import gymnasium; print(".venv runs gymnasium", gymnasium.__version__, "(as ray[rllib] pins it)")'
 python -m pytest -q
 
-# The other ends of the Gymnasium range, and Ray. Each venv installs the package from this
-# checkout (the Rust build is cargo's incremental one, already done above) and runs the whole
-# Python suite: what needs a missing optional dependency (SB3, pygame, Ray) skips. The stubtest
-# check needs mypy, which only .venv has; the stub does not depend on Gymnasium or Ray.
+# The two ends of the Gymnasium range. Each venv installs the package from this checkout (the
+# Rust build is cargo's incremental one, already done above) and runs the whole Python suite:
+# what needs a missing optional dependency (SB3, pygame, Ray) skips. The stubtest check needs
+# mypy, which only .venv has; the stub does not depend on Gymnasium.
 extra_venv() {
   local dir=$1
   shift
@@ -50,21 +64,18 @@ extra_venv() {
     python3 -m venv "$dir"
     echo '*' >"$dir/.gitignore" # keep the venv out of git status (Python < 3.13 does not)
   fi
-  "$dir/bin/python" -m pip install --quiet --upgrade pip
-  PYO3_PYTHON="$dir/bin/python" "$dir/bin/python" -m pip install --quiet "$@"
-  "$dir/bin/python" -c 'import gymnasium; print("gymnasium", gymnasium.__version__)'
+  pip_install "$dir/bin/python" --upgrade pip
+  PYO3_PYTHON="$dir/bin/python" pip_install "$dir/bin/python" "$@"
 }
 no_stubtest=(--deselect tests/test_bindings.py::test_stub_matches_the_extension)
 
-python -c 'import gymnasium; print(".venv (above) ran gymnasium", gymnasium.__version__, "(the newest 1.x pip resolves)")'
-
-step "python: Ray and RLlib (.venv-ray: compush[ray], Gymnasium as ray[rllib] pins it)"
-extra_venv .venv-ray ".[ray]" pytest
-# tests/test_ray.py skips where `import ray` fails; here it must not: fail loudly instead.
-.venv-ray/bin/python -c 'import ray, ray.rllib, torch; print("ray", ray.__version__, "torch", torch.__version__)'
-.venv-ray/bin/python -m pytest -q "${no_stubtest[@]}"
+step "python: the newest Gymnasium (.venv-gym-newest: newest gymnasium 1.x, no optional dependencies)"
+extra_venv .venv-gym-newest . --upgrade "gymnasium<2" pytest
+.venv-gym-newest/bin/python -c 'import gymnasium; print("gymnasium", gymnasium.__version__)'
+.venv-gym-newest/bin/python -m pytest -q "${no_stubtest[@]}"
 
 step "python: the oldest supported Gymnasium (.venv-gym11: gymnasium 1.1.1, no optional dependencies)"
 extra_venv .venv-gym11 . "gymnasium==1.1.1" pytest
-.venv-gym11/bin/python -c 'import gymnasium, sys; sys.exit(gymnasium.__version__ != "1.1.1")'
+.venv-gym11/bin/python -c 'import gymnasium, sys; print("gymnasium", gymnasium.__version__); sys.exit(gymnasium.__version__ != "1.1.1")'
 .venv-gym11/bin/python -m pytest -q "${no_stubtest[@]}"
+disk_free

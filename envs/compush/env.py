@@ -288,7 +288,9 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
         """The end-of-episode entries of `info` (see Episode End)."""
         return final_info(self._episode.result(), self._episode.scene, self._episode.time)
 
-    def render(self) -> npt.NDArray[np.uint8] | None:
+    # Some Gymnasium releases (1.2.2, which Ray pins) type render's frame as an unbound TypeVar
+    # that no concrete override matches; others (1.4.0) accept this signature.
+    def render(self) -> npt.NDArray[np.uint8] | None:  # type: ignore[override, unused-ignore]
         if self.render_mode is None:
             gym.logger.warn(
                 "You are calling render method without specifying any render mode. "

@@ -430,7 +430,8 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
 
     # -- rendering and introspection ---------------------------------------------------------
 
-    def render(self) -> tuple[Frame, ...] | None:
+    # See ComPushEnv.render: some Gymnasium releases type the frame as an unbound TypeVar.
+    def render(self) -> tuple[Frame, ...] | None:  # type: ignore[override, unused-ignore]
         """One frame per sub-env (``render_mode="rgb_array"``), as Gymnasium's vector
         wrappers expect; :meth:`render_env` draws a single one, which is cheaper."""
         if self.render_mode is None:
