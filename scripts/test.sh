@@ -33,6 +33,7 @@ pip_install python --upgrade pip
 # Ray pins its own Gymnasium (ray[rllib] 2.60: 1.2.2), so this venv runs that one; the newest 1.x
 # gets its own light venv below.
 pip_install python ".[dev,ray]"
+disk_free # the peak: torch and its CUDA wheels are in
 
 step "rust: format and lints"
 cargo fmt --all -- --check
