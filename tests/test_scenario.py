@@ -157,3 +157,31 @@ def test_inputs_are_not_modified() -> None:
     given = {"floor": {"mu": 0.2}, "preset": "paper-lab"}
     load_scenario(given)
     assert given == {"floor": {"mu": 0.2}, "preset": "paper-lab"}
+
+
+def test_spec_names_an_env_id_a_preset_a_file_or_inline_json(tmp_path: Path) -> None:
+    # One resolver serves every command-line --scenario/--scenarios: each form gives its scenario.
+    from compush.scenario import load_scenario_spec
+
+    assert load_scenario_spec("ComPush-v0") == load_scenario(compush.ENV_IDS["ComPush-v0"])
+    assert load_scenario_spec("paper-lab") == load_scenario("paper-lab")
+    inline = '{"preset": "paper-lab", "floor": {"mu": 0.2}}'
+    assert load_scenario_spec(f"  {inline} ") == load_scenario({"preset": "paper-lab", "floor": {"mu": 0.2}})
+    path = tmp_path / "s.json"
+    path.write_text(inline)
+    assert load_scenario_spec(str(path)) == load_scenario_spec(inline)
+
+
+@pytest.mark.parametrize(
+    ("spec", "message"),
+    [
+        ("{not json", "not valid JSON"),
+        ("[1, 2]", r"unknown scenario preset \"\[1, 2\]\""),
+        ('{"floor": 1}', "FloorSpec"),
+    ],
+)
+def test_bad_spec_is_a_config_error_naming_it(spec: str, message: str) -> None:
+    from compush.scenario import load_scenario_spec
+
+    with pytest.raises(ConfigError, match=message):
+        load_scenario_spec(spec)

@@ -28,7 +28,7 @@ from compush.evaluate import (
     summarize,
     text_progress,
 )
-from compush.scenario import load_scenario
+from compush.scenario import load_scenario, load_scenario_spec
 
 __all__ = ["main"]
 
@@ -37,17 +37,16 @@ _DEFAULT_SCENARIO = {"multipoint": "paper-sim-3pt"}
 
 
 def resolve_scenario(spec: str | None, agent: str, *, sampled: bool) -> dict[str, Any]:
-    """``--scenario``: a registered env id (its scenario), a preset name or a JSON path.
+    """``--scenario``: a registered env id (its scenario), a preset name, a JSON path or inline
+    JSON (:func:`compush.scenario.load_scenario_spec`).
 
     Without one, the agent's default preset; ``sampled`` adds the registered ids' per-episode
     CoM draw (uniform in R/3), which ``eval`` wants and ``baseline`` (fixed positions) does not.
     """
     from compush import ENV_IDS
 
-    if spec in ENV_IDS:
-        return load_scenario(ENV_IDS[spec])
     if spec is not None:
-        return load_scenario(spec)
+        return load_scenario_spec(spec)
     preset = _DEFAULT_SCENARIO.get(agent, "paper-sim")
     if sampled:
         return load_scenario({"preset": preset, "task": ENV_IDS["ComPush-v0"]["task"]})
@@ -556,7 +555,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     b = sub.add_parser("baseline", help="run an agent over the study's CoM positions and print the study's table")
     b.add_argument(
-        "--scenario", help="env id, preset name or JSON file (default paper-sim; paper-sim-3pt for multipoint)"
+        "--scenario",
+        help="env id, preset name, JSON file or inline JSON (default paper-sim; paper-sim-3pt for multipoint)",
     )
     b.add_argument("--positions", default="paper", help="'paper' (the study's five) or 'random:N' (default: paper)")
     b.add_argument("--agent", default="binary-search", choices=list(AGENTS), help=f"built-in agent: {agents}")
@@ -568,7 +568,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     e = sub.add_parser("eval", help="score an agent on a fixed seed suite, with bootstrap CIs")
     e.add_argument("--agent", required=True, help=f"built-in name ({', '.join(AGENTS)}) or an SB3 .zip")
-    e.add_argument("--scenario", help="env id, preset name or JSON file (default: ComPush-v0's, the CoM drawn in R/3)")
+    e.add_argument(
+        "--scenario",
+        help="env id, preset name, JSON file or inline JSON (default: ComPush-v0's, the CoM drawn in R/3)",
+    )
     e.add_argument("--episodes", type=_positive_int, default=50, help="episodes (default 50)")
     e.add_argument("--seed", type=int, default=0, help="episode k is reset with seed + k (default 0)")
     e.add_argument("--positions", help="'paper' or 'random:N' to fix the CoM positions (default: drawn per episode)")
@@ -616,7 +619,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     r = sub.add_parser("render", help="a picture or video of one episode, or a multi-trial LoA plot")
     r.add_argument("--agent", default="binary-search", help="built-in name or an SB3 .zip")
-    r.add_argument("--scenario", help="preset name or JSON file (default paper-sim)")
+    r.add_argument("--scenario", help="env id, preset name, JSON file or inline JSON (default paper-sim)")
     r.add_argument(
         "--com",
         nargs=2,

@@ -31,7 +31,7 @@ import numpy as np
 from compush import _core
 from compush._core import ConfigError
 
-__all__ = ["PRESETS", "load_scenario", "scenario_json"]
+__all__ = ["PRESETS", "load_scenario", "load_scenario_spec", "scenario_json"]
 
 #: Names of the shipped presets.
 PRESETS: tuple[str, ...] = tuple(_core.PRESETS)
@@ -55,6 +55,28 @@ def load_scenario(scenario: ScenarioLike = None, **overrides: Any) -> dict[str, 
             value the simulator cannot accept; the message names the field.
     """
     return json.loads(scenario_json(scenario, **overrides))  # type: ignore[no-any-return]
+
+
+def load_scenario_spec(spec: str) -> dict[str, Any]:
+    """A scenario named on a command line: a registered env id, a preset name, a JSON path, or
+    inline JSON, validated and complete.
+
+    An env id gives the id's scenario (for the registered ids, the CoM drawn per episode); inline
+    JSON (text starting with ``{``) is a mapping merged over a preset, as a scenario file holds:
+    ``'{"preset": "paper-sim", "floor": {"mu": 0.2}}'``; a preset or a file is exactly what it says.
+    """
+    from compush import ENV_IDS  # the ids are registered by the package, which imports this module
+
+    text = spec.strip()
+    if text.startswith("{"):
+        try:
+            mapping = json.loads(text)
+        except json.JSONDecodeError as e:
+            raise ConfigError(f"scenario {spec!r} is not valid JSON: {e}") from e
+        return load_scenario(mapping)  # JSON text that starts with "{" is an object
+    if text in ENV_IDS:
+        return load_scenario(ENV_IDS[text])
+    return load_scenario(text)
 
 
 def scenario_json(scenario: ScenarioLike = None, **overrides: Any) -> str:

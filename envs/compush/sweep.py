@@ -111,28 +111,11 @@ class Task:
 
 
 def resolve_sweep_scenario(spec: str) -> dict[str, Any]:
-    """A ``--scenarios`` entry: a registered env id, a preset name, a JSON path, or inline JSON.
+    """A ``--scenarios`` entry: a registered env id, a preset name, a JSON path, or inline JSON
+    (see :func:`compush.scenario.load_scenario_spec`)."""
+    from compush.scenario import load_scenario_spec
 
-    Inline JSON (text starting with ``{``) is a mapping merged over a preset, as a scenario file
-    holds: ``'{"preset": "paper-sim", "floor": {"mu": 0.2}}'``. An env id gives the id's
-    scenario (the CoM drawn per episode), a preset or a file exactly what it says.
-    """
-    from compush import ENV_IDS
-    from compush._core import ConfigError
-    from compush.scenario import load_scenario
-
-    text = spec.strip()
-    if text.startswith("{"):
-        try:
-            mapping = json.loads(text)
-        except json.JSONDecodeError as e:
-            raise ConfigError(f"scenario {spec!r} is not valid JSON: {e}") from e
-        if not isinstance(mapping, dict):
-            raise ConfigError(f"scenario {spec!r} must be a JSON object")
-        return load_scenario(mapping)
-    if text in ENV_IDS:
-        return load_scenario(ENV_IDS[text])
-    return load_scenario(text)
+    return load_scenario_spec(spec)
 
 
 def make_tasks(
