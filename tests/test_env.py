@@ -7,6 +7,7 @@ from __future__ import annotations
 import copy
 import json
 import pickle
+import re
 import subprocess
 import sys
 import textwrap
@@ -197,6 +198,26 @@ def test_wrong_action_shape() -> None:
     env.reset(seed=0)
     with pytest.raises(ValueError, match=r"shape \(1,\), got shape \(2,\)"):
         env.step(np.zeros(2, np.float32))
+
+
+@pytest.mark.parametrize("form", [lambda v: v, lambda v: [v], lambda v: (v,), np.float32, lambda v: np.array(v)])
+def test_one_value_actions_in_any_form_step_like_the_array(form: Any) -> None:
+    # The array of the action space takes a fast path; every other one-value form must agree.
+    a, b = ComPushEnv(), ComPushEnv()
+    a.reset(seed=2)
+    b.reset(seed=2)
+    for v in (0.3, -0.4, 0.25):
+        oa = a.step(np.array([v], np.float32))[0]
+        ob = b.step(form(np.float32(v)))[0]
+        assert oa.tobytes() == ob.tobytes()
+
+
+@pytest.mark.parametrize("shape", [(1, 1), (0,), (2, 1)])
+def test_actions_of_more_dimensions_are_refused_with_their_shape(shape: tuple[int, ...]) -> None:
+    env = ComPushEnv()
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=rf"shape \(1,\), got shape {re.escape(str(shape))}"):
+        env.step(np.zeros(shape, np.float32))
 
 
 def test_out_of_range_actions_are_clipped() -> None:

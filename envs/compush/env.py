@@ -57,6 +57,15 @@ def final_info(
     }
 
 
+def _action_value(action: Any) -> float:
+    """The one value of an action that is not a shape-(1,) array: a scalar, a one-element
+    sequence or a 0-d array."""
+    shape = np.shape(action)
+    if shape not in ((), (1,)):
+        raise ValueError(f"action must hold one value, shape (1,), got shape {shape}")
+    return float(np.asarray(action, dtype=np.float64).reshape(-1)[0])
+
+
 def default_time_limit(scenario: Mapping[str, Any], n_phases: int) -> float:
     """The default truncation time [s]: every phase's time limit, the settling between phases,
     and one control step of margin, so that the core's own phase limits always end the episode
@@ -257,13 +266,12 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
         return obs, {"phase": 0, "phase_ended": False, "time_s": 0.0}
 
     def step(self, action: ActArray) -> tuple[ObsArray, SupportsFloat, bool, bool, dict[str, Any]]:
-        try:
-            (value,) = action
-        except TypeError:  # a scalar
-            value = action
-        except ValueError:
-            raise ValueError(f"action must hold one value, shape (1,), got shape {np.shape(action)}") from None
-        a = float(value)
+        if type(action) is np.ndarray and action.shape == (1,):
+            # What the action space samples and SB3 predicts: item() gives a Python float
+            # directly (iterating the array would build a numpy scalar first, ~8x slower).
+            a = float(action.item())
+        else:
+            a = _action_value(action)
         if not math.isfinite(a):
             raise ValueError(f"action must be a finite number in [-1, 1], got {a}")
         # Out-of-range actions are clipped (documented in the Action Space section).
