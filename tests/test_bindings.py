@@ -290,6 +290,27 @@ def test_batch_step_refuses_non_finite_headings_before_stepping() -> None:
     assert [batch.snapshot(i) for i in range(3)] == before
 
 
+def test_batch_step_with_an_active_mask_leaves_the_others_alone() -> None:
+    # The vector env's NEXT_STEP autoreset relies on it: an ended episode is skipped (not
+    # refused), its NaN heading ignored and its output rows untouched.
+    batch = _core.Batch([SHORT] * 3, [0, 1, 2])
+    single = _core.Episode(SHORT, 0)
+    buf = Buffers(3)
+    buf.obs[1] = -7.0
+    skipped = batch.snapshot(1)
+    active = np.array([True, False, True])
+    for _ in range(5):
+        batch.step(np.array([0.2, np.nan, -0.1]), *buf.args(), active)
+        want = single.step(0.2)[0]
+        assert buf.obs[0].tobytes() == want.tobytes()
+    assert batch.snapshot(1) == skipped and np.all(buf.obs[1] == -7.0)
+    for bad in (np.ones(2, bool), np.ones(3, np.int64), [True, False, True]):
+        with pytest.raises(
+            ValueError, match=r"active must be a C-contiguous numpy array of dtype bool and shape \(3,\)"
+        ):
+            batch.step(np.zeros(3), *buf.args(), bad)  # type: ignore[arg-type]
+
+
 def test_batch_construction_errors() -> None:
     with pytest.raises(ConfigError, match="seeds"):
         _core.Batch([SHORT, SHORT], [0])

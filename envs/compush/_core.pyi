@@ -185,15 +185,18 @@ class Batch:
         reward_time: npt.NDArray[np.float64],
         terminated: npt.NDArray[np.bool_],
         phase_ended: npt.NDArray[np.bool_],
+        active: npt.NDArray[np.bool_] | None = None,
     ) -> None:
-        """Steps every episode with its heading [rad] in one call with the GIL released.
+        """Steps every episode (or those where ``active``, bool ``(N,)``, holds) with its heading
+        [rad] in one call with the GIL released.
 
         ``headings`` is float64 ``(N,)``; the outputs are written in place: ``observations``
         float32 ``(N, 8)``, ``rewards``, ``reward_error``, ``reward_time`` float64 ``(N,)``,
-        ``terminated``, ``phase_ended`` bool ``(N,)``, all C-contiguous and writeable. A wrong
-        dtype, shape or layout raises ``ValueError`` naming the argument; a non-finite heading
-        raises ``ValueError`` and an ended episode :class:`SimulationError`, both before any
-        episode is stepped.
+        ``terminated``, ``phase_ended`` bool ``(N,)``, all C-contiguous and writeable. An
+        inactive episode is not stepped, may have ended, and its heading and output rows are
+        ignored and left as they are. A wrong dtype, shape or layout raises ``ValueError``
+        naming the argument; a non-finite heading of an active episode raises ``ValueError``
+        and an ended active episode :class:`SimulationError`, both before any episode is stepped.
         """
 
     def result(self, index: int) -> dict[str, Any] | None:

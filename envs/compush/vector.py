@@ -182,7 +182,6 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
 
         # The buffers the core writes into, reused every step.
         self._obs = np.zeros((n, _core.OBS_LOW.shape[0]), dtype=np.float32)
-        self._scratch = np.zeros_like(self._obs)
         self._headings = np.zeros(n, dtype=np.float64)
         self._rewards = np.zeros(n, dtype=np.float64)
         self._reward_error = np.zeros(n, dtype=np.float64)
@@ -193,9 +192,7 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
         self._times = np.zeros(n, dtype=np.float64)
         self._phases = np.zeros(n, dtype=np.int64)
         self._steps = np.zeros(n, dtype=np.int64)
-        # Whether the core episode has ended (it must be reset before the batch steps it), and
-        # which sub-envs ended on the last step (NEXT_STEP resets them on this one).
-        self._core_done = np.zeros(n, dtype=np.bool_)
+        # Which sub-envs ended on the last step (NEXT_STEP resets them on this one).
         self._ended = np.zeros(n, dtype=np.bool_)
         self._all = np.ones(n, dtype=np.bool_)
         self._env_rngs: list[np.random.Generator | None] = [None] * n
@@ -219,7 +216,6 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
         self._times[i] = 0.0
         self._phases[i] = 0
         self._steps[i] = 0
-        self._core_done[i] = False
 
     def reset(
         self,
@@ -321,13 +317,6 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
                     f"sub-env(s) {np.flatnonzero(self._ended).tolist()} ended and autoreset_mode is DISABLED: "
                     "reset them with reset(options={'reset_mask': mask}) before stepping"
                 )
-        seeds = [self._core_seed(int(i)) for i in resetting]
-        for i, s in zip(resetting, seeds, strict=True):
-            if self._core_done[i]:
-                # The batch steps every episode; an ended one must be live. The reset after
-                # the step, with the same seed, discards what this step did to it.
-                self._batch.reset(int(i), s, None, self._scratch)
-
         self._batch.step(
             self._headings,
             self._obs,
@@ -336,16 +325,15 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
             self._reward_time,
             self._terminated,
             self._phase_ended,
+            # NEXT_STEP: the sub-envs being reset are not stepped (their action is ignored).
+            ~self._ended if resetting.size else None,
         )
         self._times += self._dt
         self._steps += 1
         term, pe = self._terminated, self._phase_ended
-        for i, s in zip(resetting, seeds, strict=True):
-            # NEXT_STEP: this step is the reset; the episode starts afresh from seed `s`.
-            self._batch.reset(int(i), s, None, self._obs)
-            self._times[i] = 0.0
-            self._phases[i] = 0
-            self._steps[i] = 0
+        for i in resetting:
+            # NEXT_STEP: this step is the reset; the episode starts afresh.
+            self._reset_one(int(i), None, self._obs)
             self._rewards[i] = self._reward_error[i] = self._reward_time[i] = 0.0
             term[i] = pe[i] = False
 
@@ -355,7 +343,6 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
                 # knows: read the exact clock rather than mirror it.
                 self._times[i] = self._batch.scene(int(i))["time"]
             self._phases += pe & ~term
-            self._core_done |= term
         truncated = ~term & (self._times > self.time_limit_s)
         if self.max_episode_steps is not None:
             truncated |= self._steps >= self.max_episode_steps

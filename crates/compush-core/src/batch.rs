@@ -104,23 +104,50 @@ impl Batch {
 
     /// Steps every episode with its heading [rad]; validates all inputs before stepping any.
     pub fn step(&mut self, headings: &[f64], out: BatchOutput<'_>) -> Result<(), SimError> {
+        self.step_where(headings, None, out)
+    }
+
+    /// Steps the episodes where `active[i]` holds (all of them for `None`) with their headings
+    /// [rad]; the others are not stepped, may have ended, and their rows of `out` and headings
+    /// are left untouched. Validates all inputs before stepping any. A vector env's
+    /// next-step autoreset uses it to step the rest of the batch while it resets the ended
+    /// episodes, instead of stepping those first.
+    pub fn step_where(
+        &mut self,
+        headings: &[f64],
+        active: Option<&[bool]>,
+        out: BatchOutput<'_>,
+    ) -> Result<(), SimError> {
         let n = self.episodes.len();
         check_len("headings", headings.len(), n)?;
+        if let Some(a) = active {
+            check_len("active", a.len(), n)?;
+        }
         check_len("observations", out.observations.len(), n * OBS_SIZE)?;
         check_len("rewards", out.rewards.len(), n)?;
         check_len("reward_error", out.reward_error.len(), n)?;
         check_len("reward_time", out.reward_time.len(), n)?;
         check_len("terminated", out.terminated.len(), n)?;
         check_len("phase_ended", out.phase_ended.len(), n)?;
-        for (h, e) in headings.iter().zip(&self.episodes) {
+        let is_active = |i: usize| active.is_none_or(|a| a[i]);
+        for (i, (h, e)) in headings.iter().zip(&self.episodes).enumerate() {
+            if !is_active(i) {
+                continue;
+            }
             crate::error::finite("heading", *h)?;
             if e.is_done() {
                 return Err(SimError::EpisodeOver);
             }
         }
+        let step = |i: usize, e: &mut Episode, h: f64, o: &mut [f32], outputs: Outputs<'_>| {
+            if is_active(i) {
+                step_one(e, h, o, outputs);
+            }
+        };
         if n >= self.parallel_threshold {
             self.episodes
                 .par_iter_mut()
+                .enumerate()
                 .zip(headings.par_iter())
                 .zip(out.observations.par_chunks_mut(OBS_SIZE))
                 .zip(out.rewards.par_iter_mut())
@@ -128,10 +155,13 @@ impl Batch {
                 .zip(out.reward_time.par_iter_mut())
                 .zip(out.terminated.par_iter_mut())
                 .zip(out.phase_ended.par_iter_mut())
-                .for_each(|(((((((e, h), o), r), re), rt), term), phase)| step_one(e, *h, o, r, re, rt, term, phase));
+                .for_each(|((((((((i, e), h), o), r), re), rt), term), phase)| {
+                    step(i, e, *h, o, (r, re, rt, term, phase))
+                });
         } else {
             self.episodes
                 .iter_mut()
+                .enumerate()
                 .zip(headings.iter())
                 .zip(out.observations.chunks_mut(OBS_SIZE))
                 .zip(out.rewards.iter_mut())
@@ -139,22 +169,23 @@ impl Batch {
                 .zip(out.reward_time.iter_mut())
                 .zip(out.terminated.iter_mut())
                 .zip(out.phase_ended.iter_mut())
-                .for_each(|(((((((e, h), o), r), re), rt), term), phase)| step_one(e, *h, o, r, re, rt, term, phase));
+                .for_each(|((((((((i, e), h), o), r), re), rt), term), phase)| {
+                    step(i, e, *h, o, (r, re, rt, term, phase))
+                });
         }
         Ok(())
     }
 }
+
+/// One episode's scalar outputs: total reward, its error and time terms, terminated, phase ended.
+type Outputs<'a> = (&'a mut f64, &'a mut f64, &'a mut f64, &'a mut bool, &'a mut bool);
 
 /// Steps one episode and writes its outputs; inputs were validated by the caller.
 fn step_one(
     episode: &mut Episode,
     heading: f64,
     obs: &mut [f32],
-    reward: &mut f64,
-    reward_error: &mut f64,
-    reward_time: &mut f64,
-    terminated: &mut bool,
-    phase_ended: &mut bool,
+    (reward, reward_error, reward_time, terminated, phase_ended): Outputs<'_>,
 ) {
     match episode.step(heading) {
         Ok(StepOutcome { observation, reward: terms, terminated: t, phase_ended: p }) => {

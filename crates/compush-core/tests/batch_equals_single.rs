@@ -103,3 +103,67 @@ fn batch_rejects_wrong_buffer_lengths_and_non_finite_headings() {
     assert!(err.to_string().contains("heading"), "message does not name the heading: {err}");
     assert!(out(&[0.0, 0.0, 0.0]).is_ok());
 }
+
+/// `step_where` steps exactly the active episodes, as if alone, and leaves the others (and
+/// their output rows) untouched; an inactive episode may have ended and its heading may be
+/// NaN. Sequential and parallel paths agree.
+#[test]
+fn step_where_steps_only_the_active_episodes() {
+    let n = 70;
+    let active: Vec<bool> = (0..n).map(|i| i % 4 != 1).collect();
+    for threshold in [usize::MAX, 1] {
+        let seeds: Vec<u64> = (0..n as u64).map(|i| 100 + i).collect();
+        let mut batch = Batch::new(models(n), &seeds).unwrap();
+        batch.set_parallel_threshold(threshold);
+        let mut singles: Vec<Episode> =
+            models(n).into_iter().enumerate().map(|(i, m)| Episode::new(m, 100 + i as u64).unwrap()).collect();
+        let sentinel = -7.0f32;
+        let mut obs = vec![sentinel; n * OBS_SIZE];
+        let (mut r, mut re, mut rt) = (vec![-7.0; n], vec![-7.0; n], vec![-7.0; n]);
+        let (mut term, mut phase) = (vec![true; n], vec![true; n]);
+        for step in 0..40 {
+            let headings: Vec<f64> = (0..n).map(|i| if active[i] { heading(i, step) } else { f64::NAN }).collect();
+            let out = BatchOutput {
+                observations: &mut obs,
+                rewards: &mut r,
+                reward_error: &mut re,
+                reward_time: &mut rt,
+                terminated: &mut term,
+                phase_ended: &mut phase,
+            };
+            batch.step_where(&headings, Some(&active), out).unwrap();
+            for i in (0..n).filter(|&i| active[i]) {
+                let want = singles[i].step(headings[i]).unwrap();
+                let row = &obs[i * OBS_SIZE..(i + 1) * OBS_SIZE];
+                assert_eq!(row, &want.observation.to_array()[..], "episode {i} step {step}");
+                assert_eq!(r[i].to_bits(), want.reward.total().to_bits());
+            }
+        }
+        for i in (0..n).filter(|&i| !active[i]) {
+            assert!(obs[i * OBS_SIZE..(i + 1) * OBS_SIZE].iter().all(|&x| x == sentinel), "row {i} was written");
+            assert_eq!((r[i], re[i], rt[i], term[i], phase[i]), (-7.0, -7.0, -7.0, true, true));
+            assert_eq!(batch.episode(i).unwrap().time(), 0.0, "inactive episode {i} was stepped");
+        }
+    }
+}
+
+/// A mask of the wrong length is refused naming it, before any episode is stepped.
+#[test]
+fn step_where_refuses_a_mask_of_the_wrong_length() {
+    let n = 3;
+    let mut batch = Batch::new(models(n), &[1, 2, 3]).unwrap();
+    let mut obs = vec![0f32; n * OBS_SIZE];
+    let (mut r, mut re, mut rt) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let (mut term, mut phase) = (vec![false; n], vec![false; n]);
+    let out = BatchOutput {
+        observations: &mut obs,
+        rewards: &mut r,
+        reward_error: &mut re,
+        reward_time: &mut rt,
+        terminated: &mut term,
+        phase_ended: &mut phase,
+    };
+    let err = batch.step_where(&[0.0; 3], Some(&[true, false]), out).unwrap_err();
+    assert!(err.to_string().contains("active"), "{err}");
+    assert!(batch.episodes().iter().all(|e| e.time() == 0.0));
+}

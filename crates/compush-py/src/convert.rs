@@ -133,16 +133,17 @@ pub fn writeable_1d<'py, T: Element>(
     })
 }
 
-/// Borrows `obj` as a read-only, C-contiguous 1-D array of `f64` and length `n`.
-pub fn readonly_1d_f64<'py>(
+/// Borrows `obj` as a read-only, C-contiguous 1-D array of `T` (numpy dtype `dtype`) and length `n`.
+pub fn readonly_1d<'py, T: Element>(
     obj: &Bound<'py, PyAny>,
     name: &str,
+    dtype: &str,
     n: usize,
-) -> PyResult<numpy::PyReadonlyArray1<'py, f64>> {
-    let want = format!("dtype float64 and shape ({n},)");
+) -> PyResult<numpy::PyReadonlyArray1<'py, T>> {
+    let want = format!("dtype {dtype} and shape ({n},)");
     let err =
         || PyValueError::new_err(format!("{name} must be a C-contiguous numpy array of {want}, got {}", describe(obj)));
-    let array = obj.cast::<PyArray1<f64>>().map_err(|_| err())?;
+    let array = obj.cast::<PyArray1<T>>().map_err(|_| err())?;
     if array.len() != n || !array.is_c_contiguous() {
         return Err(err());
     }

@@ -182,6 +182,7 @@ impl Batch {
     }
 
     #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (headings, observations, rewards, reward_error, reward_time, terminated, phase_ended, active=None))]
     fn step(
         &mut self,
         py: Python<'_>,
@@ -192,9 +193,11 @@ impl Batch {
         reward_time: &Bound<'_, PyAny>,
         terminated: &Bound<'_, PyAny>,
         phase_ended: &Bound<'_, PyAny>,
+        active: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<()> {
         let n = self.inner.len();
-        let headings = convert::readonly_1d_f64(headings, "headings", n)?;
+        let headings = convert::readonly_1d::<f64>(headings, "headings", "float64", n)?;
+        let active = active.map(|a| convert::readonly_1d::<bool>(a, "active", "bool", n)).transpose()?;
         let mut obs = convert::observations_2d(observations, "observations", n)?;
         let mut rew = convert::writeable_1d::<f64>(rewards, "rewards", "float64", n)?;
         let mut r_err = convert::writeable_1d::<f64>(reward_error, "reward_error", "float64", n)?;
@@ -204,6 +207,7 @@ impl Batch {
         let contiguous =
             |what: &str, e: numpy::AsSliceError| pyo3::exceptions::PyValueError::new_err(format!("{what}: {e}"));
         let headings = headings.as_slice().map_err(|e| contiguous("headings", e))?;
+        let active = active.as_ref().map(|a| a.as_slice().map_err(|e| contiguous("active", e))).transpose()?;
         let out = BatchOutput {
             observations: obs.as_slice_mut().map_err(|e| contiguous("observations", e))?,
             rewards: rew.as_slice_mut().map_err(|e| contiguous("rewards", e))?,
@@ -213,7 +217,7 @@ impl Batch {
             phase_ended: phase.as_slice_mut().map_err(|e| contiguous("phase_ended", e))?,
         };
         let batch = &mut self.inner;
-        core(py.detach(move || batch.step(headings, out)))
+        core(py.detach(move || batch.step_where(headings, active, out)))
     }
 
     fn result<'py>(&self, py: Python<'py>, index: isize) -> PyResult<Option<Bound<'py, PyDict>>> {
