@@ -11,6 +11,7 @@ against the scripted baselines on the same seed suite).
 from __future__ import annotations
 
 import argparse
+import copy
 import dataclasses
 import itertools
 import json
@@ -48,6 +49,41 @@ class Args:
     """torch device; the policies are small, cpu is usually fastest"""
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     """extra env keyword arguments as JSON, e.g. '{"task": {"phase_time_limit": 30}}'"""
+    dt_control: float = 0.25
+    """decision period [s] of training and evaluation (the scenario's timing.dt_control: a whole
+    multiple of its dt_physics, 0.01 s, at most 1 s; the physics step is unchanged). At the
+    default 0.02 s an episode is up to 12 000 decisions and the final reward is out of reach;
+    0 keeps the scenario's (or --env-kwargs') value"""
+    gamma: float = 0.995
+    """discount factor (an episode at 0.25 s is up to 960 decisions)"""
+    gae_lambda: float = 0.95
+    """GAE lambda (ppo, recurrent-ppo)"""
+    n_steps: int = 512
+    """rollout length per env per update (ppo, recurrent-ppo)"""
+    batch_size: int = 512
+    """minibatch size (ppo, recurrent-ppo, sac)"""
+    n_epochs: int = 10
+    """optimisation epochs per rollout (ppo, recurrent-ppo)"""
+    ent_coef: float = 0.0
+    """entropy bonus (ppo, recurrent-ppo)"""
+    use_sde: bool = True
+    """state-dependent exploration (gSDE): the exploration noise is a function of the state,
+    redrawn every sde_sample_freq steps, so a converged heading holds still, as the stop rule
+    needs (0.5 deg over 3 s); independent Gaussian noise on every step never lets a phase end"""
+    sde_sample_freq: int = -1
+    """steps between gSDE noise redraws; -1 redraws only at the start of each rollout"""
+    log_std_init: float = -2.0
+    """initial log standard deviation of the exploration noise"""
+    rotation_penalty: float = 0.1
+    """weight of a training-only reward term, -w per radian the payload turns (-w*|rotation
+    rate|*dt_control each decision, from observation entry 2): the env's reward says only at
+    the end whether the lines were good, this one at every decision whether the heading is
+    nearer the line of action, where the payload stops turning and the stop rule ends the
+    phase. 0 trains on the env's reward alone; the evaluation always scores the env's own
+    error, time and reward"""
+    normalize: bool = True
+    """VecNormalize the observations and the rewards during training; the evaluation (and
+    vecnormalize.pkl, saved beside model.zip) uses the training's observation statistics"""
 
 
 def parse_args(argv: list[str] | None = None) -> Args:
@@ -59,9 +95,74 @@ def parse_args(argv: list[str] | None = None) -> Args:
         default = f.default if f.default is not dataclasses.MISSING else f.default_factory()  # type: ignore[misc]
         if f.name == "env_kwargs":
             parser.add_argument(flag, type=json.loads, default=default, help=doc.get(f.name))
+        elif isinstance(default, bool):
+            parser.add_argument(flag, type=_boolean, default=default, metavar="BOOL", help=doc.get(f.name))
         else:
             parser.add_argument(flag, type=type(default), default=default, help=doc.get(f.name))
     return Args(**vars(parser.parse_args(argv)))
+
+
+def _boolean(text: str) -> bool:
+    """A command-line boolean: true/false, yes/no, 1/0, on/off."""
+    value = text.strip().lower()
+    if value in ("1", "true", "yes", "on"):
+        return True
+    if value in ("0", "false", "no", "off"):
+        return False
+    raise argparse.ArgumentTypeError(f"expected a boolean (true/false), got {text!r}")
+
+
+def env_kwargs_of(args: Args) -> dict[str, Any]:
+    """The env keyword arguments of training and evaluation: --env-kwargs with --dt-control
+    (when > 0) set as ``timing.dt_control``."""
+    kwargs = copy.deepcopy(args.env_kwargs)
+    if args.dt_control > 0:
+        timing = dict(kwargs.get("timing") or {})
+        timing["dt_control"] = args.dt_control
+        kwargs["timing"] = timing
+    return kwargs
+
+
+def with_rotation_penalty(venv: Any, weight: float) -> Any:
+    """``venv`` with ``weight * |rotation rate| * dt_control`` taken off every step's reward (the
+    rate the step's own observation reports; the env's reward kept in ``info["env_reward"]``)."""
+    import numpy as np
+    from stable_baselines3.common.vec_env import VecEnvWrapper
+
+    dt = float(venv.get_attr("scenarios", [0])[0]["timing"]["dt_control"])
+
+    class RotationPenalty(VecEnvWrapper):  # type: ignore[misc]
+        def reset(self) -> Any:
+            return self.venv.reset()
+
+        def step_wait(self) -> Any:
+            obs, rewards, dones, infos = self.venv.step_wait()
+            rate = np.array([info["terminal_observation"][RATE] if done else o[RATE]
+                             for o, done, info in zip(obs, dones, infos, strict=True)])  # fmt: skip
+            for i, info in enumerate(infos):
+                info["env_reward"] = float(rewards[i])
+            return obs, (rewards - weight * dt * np.abs(rate)).astype(np.float32), dones, infos
+
+    return RotationPenalty(venv)
+
+
+#: Index of the rotation rate [rad/s] in the observation.
+RATE = 2
+
+
+class NormalizedAgent:
+    """A trained model behind the training's VecNormalize observation statistics, as an agent
+    with SB3's ``predict`` for :func:`compush.evaluate.run_suite` (which steps a raw env)."""
+
+    def __init__(self, model: Any, vecnormalize: Any) -> None:
+        self.model = model
+        self.vecnormalize = vecnormalize
+
+    def predict(
+        self, observation: Any, state: Any = None, episode_start: Any = None, deterministic: bool = True
+    ) -> Any:
+        obs = self.vecnormalize.normalize_obs(observation)
+        return self.model.predict(obs, state=state, episode_start=episode_start, deterministic=deterministic)
 
 
 def _field_docs() -> dict[str, str]:
@@ -81,9 +182,21 @@ def make_model(args: Args, venv: Any) -> Any:
     """The SB3 model for ``args.algo``."""
     import stable_baselines3 as sb3
 
-    common = {"seed": args.seed, "device": args.device, "learning_rate": args.learning_rate, "verbose": 0}
+    common = {
+        "seed": args.seed,
+        "device": args.device,
+        "learning_rate": args.learning_rate,
+        "gamma": args.gamma,
+        "batch_size": args.batch_size,
+        "use_sde": args.use_sde,
+        "sde_sample_freq": args.sde_sample_freq,
+        "policy_kwargs": {"log_std_init": args.log_std_init},
+        "verbose": 0,
+    }
+    on_policy = {"n_steps": args.n_steps, "n_epochs": args.n_epochs, "gae_lambda": args.gae_lambda,
+                 "ent_coef": args.ent_coef}  # fmt: skip
     if args.algo == "ppo":
-        return sb3.PPO("MlpPolicy", venv, n_steps=256, batch_size=256, **common)
+        return sb3.PPO("MlpPolicy", venv, **on_policy, **common)
     if args.algo == "sac":
         return sb3.SAC("MlpPolicy", venv, learning_starts=1000, **common)
     if args.algo == "recurrent-ppo":
@@ -91,7 +204,7 @@ def make_model(args: Args, venv: Any) -> Any:
             from sb3_contrib import RecurrentPPO
         except ImportError:
             sys.exit("recurrent-ppo needs sb3-contrib: pip install sb3-contrib")
-        return RecurrentPPO("MlpLstmPolicy", venv, n_steps=256, batch_size=256, **common)
+        return RecurrentPPO("MlpLstmPolicy", venv, **on_policy, **common)
     sys.exit(f"unknown --algo {args.algo!r}: ppo, sac or recurrent-ppo")
 
 
@@ -105,27 +218,45 @@ def main(argv: list[str] | None = None) -> Path:
     run.mkdir(parents=True, exist_ok=False)
     (run / "args.json").write_text(json.dumps(dataclasses.asdict(args), indent=2) + "\n")
 
-    venv = ComPushVecEnv(args.env_id, num_envs=args.num_envs, **args.env_kwargs)
+    env_kwargs = env_kwargs_of(args)
+    venv: Any = ComPushVecEnv(args.env_id, num_envs=args.num_envs, **env_kwargs)
     venv.seed(args.seed)
+    if args.rotation_penalty:
+        venv = with_rotation_penalty(venv, args.rotation_penalty)
+    if args.normalize:
+        from stable_baselines3.common.vec_env import VecNormalize
+
+        venv = VecNormalize(venv, norm_obs=True, norm_reward=True, gamma=args.gamma)
     model = make_model(args, venv)
     started = time.perf_counter()
     model.learn(total_timesteps=args.total_timesteps)
     train_s = time.perf_counter() - started
     model.save(run / "model.zip")
+    agent: Any = model
+    if args.normalize:
+        venv.save(str(run / "vecnormalize.pkl"))
+        venv.training = False  # freeze the statistics the evaluation normalises with
+        agent = NormalizedAgent(model, venv)
     venv.close()
 
     scenario = dict(compush.ENV_IDS[args.env_id])
     records = run_suite(
-        model, scenario, episodes=args.eval_episodes, seed=args.seed + 10_000, env_kwargs=args.env_kwargs or None
+        agent, scenario, episodes=args.eval_episodes, seed=args.seed + 10_000, env_kwargs=env_kwargs or None
     )
     summary = summarize(records, seed=args.seed)
+    decision = (
+        f", decision every {env_kwargs['timing']['dt_control']} s"
+        if "dt_control" in env_kwargs.get("timing", {})
+        else ""
+    )
     (run / "eval.json").write_text(
         json.dumps(
             {
-                "agent": f"{args.algo} ({args.total_timesteps} steps, seed {args.seed})",
+                "agent": f"{args.algo} ({args.total_timesteps} steps, seed {args.seed}{decision})",
                 "scenario": args.env_id,
                 "seed": args.seed + 10_000,
                 "episodes": args.eval_episodes,
+                "env_kwargs": env_kwargs,
                 "train_seconds": train_s,
                 "summary": summary.as_dict(),
                 "records": [r.as_dict() for r in records],

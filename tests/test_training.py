@@ -61,3 +61,85 @@ def test_rl_zoo_command_trains_on_compush(tmp_path: Path) -> None:
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=600, cwd=tmp_path)
     assert done.returncode == 0, done.stderr[-3000:]
     assert list((tmp_path / "ppo").glob("ComPush-v0_*/ComPush-v0.zip")), done.stdout[-2000:]
+
+
+def test_decision_period_reaches_training_and_evaluation(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """--dt-control sets timing.dt_control of the training envs and of the evaluation suite, and
+    the evaluation normalises observations with the statistics saved beside the model."""
+    pytest.importorskip("stable_baselines3")
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    import compush.sb3
+
+    train = _train_module()
+    seen: dict[str, object] = {}
+
+    class SpyVecEnv(compush.sb3.ComPushVecEnv):  # type: ignore[misc]
+        def __init__(self, *a: object, **kw: object) -> None:
+            super().__init__(*a, **kw)
+            seen["train_dt"] = self.get_attr("scenarios", [0])[0]["timing"]["dt_control"]
+
+    real_suite = train.run_suite
+
+    def spy_suite(agent, scenario, **kw):  # type: ignore[no-untyped-def]
+        seen["eval_kwargs"] = kw["env_kwargs"]
+        seen["agent"] = agent
+        return real_suite(agent, scenario, **kw)
+
+    monkeypatch.setattr(compush.sb3, "ComPushVecEnv", SpyVecEnv)
+    monkeypatch.setattr(train, "run_suite", spy_suite)
+    run = train.main([
+        "--total-timesteps", "256", "--num-envs", "2", "--n-steps", "64", "--batch-size", "64", "--eval-episodes", "2",
+        "--run-dir", str(tmp_path), "--env-kwargs", SHORT, "--dt-control", "0.5",
+    ])  # fmt: skip
+    assert seen["train_dt"] == 0.5
+    eval_kwargs = seen["eval_kwargs"]
+    assert eval_kwargs["timing"]["dt_control"] == 0.5 and eval_kwargs["task"]["t_check"] == 1.0  # type: ignore[index]
+    args = json.loads((run / "args.json").read_text())
+    assert args["dt_control"] == 0.5 and args["normalize"] is True
+    evaluation = json.loads((run / "eval.json").read_text())
+    assert evaluation["env_kwargs"]["timing"]["dt_control"] == 0.5
+    assert "0.5 s" in evaluation["agent"]
+    # The evaluated agent is the model behind the saved (frozen) observation statistics.
+    assert isinstance(seen["agent"], train.NormalizedAgent)
+    stats = VecNormalize.load(str(run / "vecnormalize.pkl"), compush.sb3.ComPushVecEnv("ComPush-v0", **eval_kwargs))
+    agent = train.NormalizedAgent(PPO.load(run / "model.zip", device="cpu"), stats)
+
+    again = real_suite(agent, dict(compush.ENV_IDS["ComPush-v0"]), episodes=2, seed=10_000, env_kwargs=eval_kwargs)
+    assert [r.as_dict() for r in again] == evaluation["records"]
+
+
+def test_dt_control_zero_keeps_env_kwargs_and_booleans_parse() -> None:
+    train = _train_module()
+    args = train.parse_args(
+        ["--dt-control", "0", "--env-kwargs", '{"timing": {"dt_control": 0.1}}', "--use-sde", "false"]
+    )
+    assert train.env_kwargs_of(args) == {"timing": {"dt_control": 0.1}}
+    assert args.use_sde is False and train.parse_args(["--normalize", "no"]).normalize is False
+    assert train.env_kwargs_of(train.parse_args([])) == {"timing": {"dt_control": 0.25}}
+    with pytest.raises(SystemExit):
+        train.parse_args(["--use-sde", "maybe"])
+
+
+def test_rotation_penalty_charges_the_turn_of_each_step() -> None:
+    pytest.importorskip("stable_baselines3")
+    import numpy as np
+
+    from compush.sb3 import ComPushVecEnv
+
+    train = _train_module()
+    plain = ComPushVecEnv("ComPush-v0", num_envs=2, timing={"dt_control": 0.5})
+    penalised = train.with_rotation_penalty(ComPushVecEnv("ComPush-v0", num_envs=2, timing={"dt_control": 0.5}), 0.3)
+    plain.seed(3)
+    penalised.seed(3)
+    plain.reset()
+    penalised.reset()
+    action = np.full((2, 1), 0.6, dtype=np.float32)
+    for _ in range(4):
+        obs, reward, _, _ = plain.step(action)
+        obs_p, reward_p, _, infos = penalised.step(action)
+        np.testing.assert_array_equal(obs, obs_p)
+        assert np.all(np.abs(obs[:, 2]) > 0.01)  # an off-line push turns the payload
+        np.testing.assert_allclose(reward_p, reward - 0.3 * 0.5 * np.abs(obs[:, 2]), rtol=1e-5, atol=1e-7)
+        assert [i["env_reward"] for i in infos] == pytest.approx(list(reward))
