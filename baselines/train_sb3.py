@@ -81,9 +81,16 @@ class Args:
     nearer the line of action, where the payload stops turning and the stop rule ends the
     phase. 0 trains on the env's reward alone; the evaluation always scores the env's own
     error, time and reward"""
-    normalize: bool = True
-    """VecNormalize the observations and the rewards during training; the evaluation (and
-    vecnormalize.pkl, saved beside model.zip) uses the training's observation statistics"""
+    heading_change_penalty: float = 0.0
+    """weight of a second training-only term, -w per radian the heading changes between
+    decisions: the stop rule also needs the heading held within 0.5 deg for 3 s"""
+    norm_obs: bool = False
+    """VecNormalize the observations (the evaluation then uses the training's statistics, saved
+    in vecnormalize.pkl beside model.zip). Off by default: the entries are already of order
+    one, and the held-heading fraction, which rarely grows during noisy training, gets a tiny
+    variance that blows up exactly when a deterministic policy holds a heading"""
+    norm_reward: bool = True
+    """VecNormalize the rewards during training (the evaluation scores the env's reward)"""
 
 
 def parse_args(argv: list[str] | None = None) -> Args:
@@ -123,27 +130,39 @@ def env_kwargs_of(args: Args) -> dict[str, Any]:
     return kwargs
 
 
-def with_rotation_penalty(venv: Any, weight: float) -> Any:
-    """``venv`` with ``weight * |rotation rate| * dt_control`` taken off every step's reward (the
-    rate the step's own observation reports; the env's reward kept in ``info["env_reward"]``)."""
+def with_penalties(venv: Any, rotation: float, heading_change: float = 0.0) -> Any:
+    """``venv`` with two training-only terms taken off every step's reward: ``rotation *
+    |rotation rate| * dt_control`` (the rate the step's own observation reports) and
+    ``heading_change * |heading - previous heading|`` [rad] (the clipped actions, 0 on an
+    episode's first step). The env's own reward is kept in ``info["env_reward"]``."""
+    import math
+
     import numpy as np
     from stable_baselines3.common.vec_env import VecEnvWrapper
 
     dt = float(venv.get_attr("scenarios", [0])[0]["timing"]["dt_control"])
 
-    class RotationPenalty(VecEnvWrapper):  # type: ignore[misc]
+    class Penalties(VecEnvWrapper):  # type: ignore[misc]
         def reset(self) -> Any:
+            self.previous = np.full(self.num_envs, np.nan)
             return self.venv.reset()
+
+        def step_async(self, actions: Any) -> None:
+            self.heading = np.clip(np.asarray(actions, dtype=np.float64).reshape(self.num_envs), -1.0, 1.0)
+            self.venv.step_async(actions)
 
         def step_wait(self) -> Any:
             obs, rewards, dones, infos = self.venv.step_wait()
             rate = np.array([info["terminal_observation"][RATE] if done else o[RATE]
                              for o, done, info in zip(obs, dones, infos, strict=True)])  # fmt: skip
+            turn = np.nan_to_num(np.abs(self.heading - self.previous)) * (math.pi / 2)
+            self.previous = np.where(dones, np.nan, self.heading)
             for i, info in enumerate(infos):
                 info["env_reward"] = float(rewards[i])
-            return obs, (rewards - weight * dt * np.abs(rate)).astype(np.float32), dones, infos
+            penalty = rotation * dt * np.abs(rate) + heading_change * turn
+            return obs, (rewards - penalty).astype(np.float32), dones, infos
 
-    return RotationPenalty(venv)
+    return Penalties(venv)
 
 
 #: Index of the rotation rate [rad/s] in the observation.
@@ -221,19 +240,20 @@ def main(argv: list[str] | None = None) -> Path:
     env_kwargs = env_kwargs_of(args)
     venv: Any = ComPushVecEnv(args.env_id, num_envs=args.num_envs, **env_kwargs)
     venv.seed(args.seed)
-    if args.rotation_penalty:
-        venv = with_rotation_penalty(venv, args.rotation_penalty)
-    if args.normalize:
+    if args.rotation_penalty or args.heading_change_penalty:
+        venv = with_penalties(venv, args.rotation_penalty, args.heading_change_penalty)
+    normalized = args.norm_obs or args.norm_reward
+    if normalized:
         from stable_baselines3.common.vec_env import VecNormalize
 
-        venv = VecNormalize(venv, norm_obs=True, norm_reward=True, gamma=args.gamma)
+        venv = VecNormalize(venv, norm_obs=args.norm_obs, norm_reward=args.norm_reward, gamma=args.gamma)
     model = make_model(args, venv)
     started = time.perf_counter()
     model.learn(total_timesteps=args.total_timesteps)
     train_s = time.perf_counter() - started
     model.save(run / "model.zip")
     agent: Any = model
-    if args.normalize:
+    if normalized:
         venv.save(str(run / "vecnormalize.pkl"))
         venv.training = False  # freeze the statistics the evaluation normalises with
         agent = NormalizedAgent(model, venv)

@@ -91,13 +91,13 @@ def test_decision_period_reaches_training_and_evaluation(tmp_path: Path, monkeyp
     monkeypatch.setattr(train, "run_suite", spy_suite)
     run = train.main([
         "--total-timesteps", "256", "--num-envs", "2", "--n-steps", "64", "--batch-size", "64", "--eval-episodes", "2",
-        "--run-dir", str(tmp_path), "--env-kwargs", SHORT, "--dt-control", "0.5",
+        "--run-dir", str(tmp_path), "--env-kwargs", SHORT, "--dt-control", "0.5", "--norm-obs", "true",
     ])  # fmt: skip
     assert seen["train_dt"] == 0.5
     eval_kwargs = seen["eval_kwargs"]
     assert eval_kwargs["timing"]["dt_control"] == 0.5 and eval_kwargs["task"]["t_check"] == 1.0  # type: ignore[index]
     args = json.loads((run / "args.json").read_text())
-    assert args["dt_control"] == 0.5 and args["normalize"] is True
+    assert args["dt_control"] == 0.5 and args["norm_obs"] is True
     evaluation = json.loads((run / "eval.json").read_text())
     assert evaluation["env_kwargs"]["timing"]["dt_control"] == 0.5
     assert "0.5 s" in evaluation["agent"]
@@ -116,13 +116,13 @@ def test_dt_control_zero_keeps_env_kwargs_and_booleans_parse() -> None:
         ["--dt-control", "0", "--env-kwargs", '{"timing": {"dt_control": 0.1}}', "--use-sde", "false"]
     )
     assert train.env_kwargs_of(args) == {"timing": {"dt_control": 0.1}}
-    assert args.use_sde is False and train.parse_args(["--normalize", "no"]).normalize is False
+    assert args.use_sde is False and train.parse_args(["--norm-reward", "no"]).norm_reward is False
     assert train.env_kwargs_of(train.parse_args([])) == {"timing": {"dt_control": 0.25}}
     with pytest.raises(SystemExit):
         train.parse_args(["--use-sde", "maybe"])
 
 
-def test_rotation_penalty_charges_the_turn_of_each_step() -> None:
+def test_penalties_charge_each_steps_rotation_and_heading_change() -> None:
     pytest.importorskip("stable_baselines3")
     import numpy as np
 
@@ -130,16 +130,20 @@ def test_rotation_penalty_charges_the_turn_of_each_step() -> None:
 
     train = _train_module()
     plain = ComPushVecEnv("ComPush-v0", num_envs=2, timing={"dt_control": 0.5})
-    penalised = train.with_rotation_penalty(ComPushVecEnv("ComPush-v0", num_envs=2, timing={"dt_control": 0.5}), 0.3)
+    penalised = train.with_penalties(ComPushVecEnv("ComPush-v0", num_envs=2, timing={"dt_control": 0.5}), 0.3, 0.7)
     plain.seed(3)
     penalised.seed(3)
     plain.reset()
     penalised.reset()
-    action = np.full((2, 1), 0.6, dtype=np.float32)
-    for _ in range(4):
-        obs, reward, _, _ = plain.step(action)
-        obs_p, reward_p, _, infos = penalised.step(action)
+    previous = None
+    for action in (0.6, 0.6, 1.4, 0.2):  # 1.4 is clipped to 1
+        actions = np.full((2, 1), action, dtype=np.float32)
+        obs, reward, _, _ = plain.step(actions)
+        obs_p, reward_p, _, infos = penalised.step(actions)
         np.testing.assert_array_equal(obs, obs_p)
         assert np.all(np.abs(obs[:, 2]) > 0.01)  # an off-line push turns the payload
-        np.testing.assert_allclose(reward_p, reward - 0.3 * 0.5 * np.abs(obs[:, 2]), rtol=1e-5, atol=1e-7)
+        turn = 0.0 if previous is None else abs(min(action, 1.0) - previous) * np.pi / 2
+        previous = min(action, 1.0)
+        expected = reward - 0.3 * 0.5 * np.abs(obs[:, 2]) - 0.7 * turn
+        np.testing.assert_allclose(reward_p, expected, rtol=1e-5, atol=1e-6)
         assert [i["env_reward"] for i in infos] == pytest.approx(list(reward))
