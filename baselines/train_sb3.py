@@ -3,9 +3,16 @@
     python baselines/train_sb3.py --algo ppo --total-timesteps 200000 --seed 0
     python baselines/train_sb3.py --algo recurrent-ppo --env-id ComPushLab-v0
 
-Writes ``runs/{env}__{algo}__{seed}__{time}/`` with ``model.zip``, ``args.json`` and
-``eval.json`` (the same format as ``compush eval --json``, so ``compush compare`` ranks it
-against the scripted baselines on the same seed suite).
+Writes ``runs/{env}__{algo}__{seed}__{time}/`` with ``model.zip``, ``vecnormalize.pkl`` (the
+normalisation statistics, when on), ``args.json`` and ``eval.json`` (the same format as
+``compush eval --json``, so ``compush compare`` ranks it against the scripted baselines on the
+same seed suite).
+
+The agent decides every ``--dt-control`` seconds (0.25 by default; the physics step stays
+0.01 s) and the evaluation runs at the same period, with the same env kwargs, so score a saved
+model with this script's evaluation, not with ``compush eval`` (which runs the id's 0.02 s).
+Training, and only training, adds a penalty per radian the payload turns to the env's reward
+(``--rotation-penalty``); the evaluation scores the env's own error, time and reward.
 """
 
 from __future__ import annotations
@@ -45,6 +52,9 @@ class Args:
     """where run directories are created"""
     learning_rate: float = 3e-4
     """optimizer step size"""
+    anneal_lr: bool = True
+    """decay the step size linearly to 0 over the run (the final policy must hold a heading
+    to within 0.5 deg, which late large updates keep undoing)"""
     device: str = "cpu"
     """torch device; the policies are small, cpu is usually fastest"""
     env_kwargs: dict[str, Any] = field(default_factory=dict)
@@ -72,8 +82,12 @@ class Args:
     needs (0.5 deg over 3 s); independent Gaussian noise on every step never lets a phase end"""
     sde_sample_freq: int = -1
     """steps between gSDE noise redraws; -1 redraws only at the start of each rollout"""
-    log_std_init: float = -2.0
-    """initial log standard deviation of the exploration noise"""
+    log_std_init: float = -5.0
+    """initial log standard deviation of the exploration noise (per latent feature with gSDE).
+    Small on purpose: the stop rule accepts a line only when the heading holds within 0.5 deg
+    for 3 s, and with -2 or -3 the noise moved the heading by degrees, no phase ended during
+    training, and PPO never learned to end one; the rotation penalty's signal is smooth in
+    the heading, so little noise suffices"""
     rotation_penalty: float = 0.1
     """weight of a training-only reward term, -w per radian the payload turns (-w*|rotation
     rate|*dt_control each decision, from observation entry 2): the env's reward says only at
@@ -204,7 +218,7 @@ def make_model(args: Args, venv: Any) -> Any:
     common = {
         "seed": args.seed,
         "device": args.device,
-        "learning_rate": args.learning_rate,
+        "learning_rate": (lambda progress: progress * args.learning_rate) if args.anneal_lr else args.learning_rate,
         "gamma": args.gamma,
         "batch_size": args.batch_size,
         "use_sde": args.use_sde,
