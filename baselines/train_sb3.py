@@ -1,6 +1,6 @@
 """Train a stable-baselines3 agent on ComPush (CleanRL-style: one seeded, self-contained script).
 
-    python baselines/train_sb3.py --algo ppo --total-timesteps 200000 --seed 0
+    python baselines/train_sb3.py --algo ppo --total-timesteps 1000000 --seed 0
     python baselines/train_sb3.py --algo recurrent-ppo --env-id ComPushLab-v0
 
 Writes ``runs/{env}__{algo}__{seed}__{time}/`` with ``model.zip``, ``vecnormalize.pkl`` (the
@@ -43,11 +43,15 @@ class Args:
     total_timesteps: int = 200_000
     """environment steps to train for"""
     seed: int = 0
-    """seed of the envs, the networks and the evaluation suite"""
+    """seed of the training envs, the networks and the scores' bootstrap CIs"""
     num_envs: int = 8
     """parallel environments (the native vector env)"""
     eval_episodes: int = 50
-    """episodes of the final evaluation (seeds seed+10000 ... , disjoint from training)"""
+    """episodes of the final evaluation"""
+    eval_seed: int = 10_000
+    """first seed of the evaluation suite (episode k is reset with eval_seed + k): the same for
+    every training seed, so that all runs are scored on the CoMs compare.py scores the
+    built-in agents on; training resets are seeded from --seed, far below it"""
     run_dir: str = "runs"
     """where run directories are created"""
     learning_rate: float = 3e-4
@@ -275,7 +279,7 @@ def main(argv: list[str] | None = None) -> Path:
 
     scenario = dict(compush.ENV_IDS[args.env_id])
     records = run_suite(
-        agent, scenario, episodes=args.eval_episodes, seed=args.seed + 10_000, env_kwargs=env_kwargs or None
+        agent, scenario, episodes=args.eval_episodes, seed=args.eval_seed, env_kwargs=env_kwargs or None
     )
     summary = summarize(records, seed=args.seed)
     decision = (
@@ -288,7 +292,7 @@ def main(argv: list[str] | None = None) -> Path:
             {
                 "agent": f"{args.algo} ({args.total_timesteps} steps, seed {args.seed}{decision})",
                 "scenario": args.env_id,
-                "seed": args.seed + 10_000,
+                "seed": args.eval_seed,
                 "episodes": args.eval_episodes,
                 "env_kwargs": env_kwargs,
                 "train_seconds": train_s,

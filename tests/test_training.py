@@ -91,7 +91,7 @@ def test_decision_period_reaches_training_and_evaluation(tmp_path: Path, monkeyp
     monkeypatch.setattr(train, "run_suite", spy_suite)
     run = train.main([
         "--total-timesteps", "256", "--num-envs", "2", "--n-steps", "64", "--batch-size", "64", "--eval-episodes", "2",
-        "--run-dir", str(tmp_path), "--env-kwargs", SHORT, "--dt-control", "0.5", "--norm-obs", "true",
+        "--run-dir", str(tmp_path), "--env-kwargs", SHORT, "--dt-control", "0.5", "--norm-obs", "true", "--seed", "3",
     ])  # fmt: skip
     assert seen["train_dt"] == 0.5
     eval_kwargs = seen["eval_kwargs"]
@@ -101,6 +101,8 @@ def test_decision_period_reaches_training_and_evaluation(tmp_path: Path, monkeyp
     evaluation = json.loads((run / "eval.json").read_text())
     assert evaluation["env_kwargs"]["timing"]["dt_control"] == 0.5
     assert "0.5 s" in evaluation["agent"]
+    # Every training seed is scored on the leaderboard's suite, seeds 10000, 10001, ...
+    assert run.name.startswith("ComPush-v0__ppo__3__") and evaluation["seed"] == 10_000
     # The evaluated agent is the model behind the saved (frozen) observation statistics.
     assert isinstance(seen["agent"], train.NormalizedAgent)
     stats = VecNormalize.load(str(run / "vecnormalize.pkl"), compush.sb3.ComPushVecEnv("ComPush-v0", **eval_kwargs))
