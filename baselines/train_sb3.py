@@ -1,16 +1,24 @@
 """Train a stable-baselines3 agent on ComPush (CleanRL-style: one seeded, self-contained script).
 
-    python baselines/train_sb3.py --algo ppo --total-timesteps 200000 --seed 0
+    python baselines/train_sb3.py --algo ppo --total-timesteps 1000000 --seed 0
     python baselines/train_sb3.py --algo recurrent-ppo --env-id ComPushLab-v0
 
-Writes ``runs/{env}__{algo}__{seed}__{time}/`` with ``model.zip``, ``args.json`` and
-``eval.json`` (the same format as ``compush eval --json``, so ``compush compare`` ranks it
-against the scripted baselines on the same seed suite).
+Writes ``runs/{env}__{algo}__{seed}__{time}/`` with ``model.zip``, ``vecnormalize.pkl`` (the
+normalisation statistics, when on), ``args.json`` and ``eval.json`` (the same format as
+``compush eval --json``, so ``compush compare`` ranks it against the scripted baselines on the
+same seed suite).
+
+The agent decides every ``--dt-control`` seconds (0.25 by default; the physics step stays
+0.01 s) and the evaluation runs at the same period, with the same env kwargs, so score a saved
+model with this script's evaluation, not with ``compush eval`` (which runs the id's 0.02 s).
+Training, and only training, adds a penalty per radian the payload turns to the env's reward
+(``--rotation-penalty``); the evaluation scores the env's own error, time and reward.
 """
 
 from __future__ import annotations
 
 import argparse
+import copy
 import dataclasses
 import itertools
 import json
@@ -35,19 +43,72 @@ class Args:
     total_timesteps: int = 200_000
     """environment steps to train for"""
     seed: int = 0
-    """seed of the envs, the networks and the evaluation suite"""
+    """seed of the training envs, the networks and the scores' bootstrap CIs"""
     num_envs: int = 8
     """parallel environments (the native vector env)"""
     eval_episodes: int = 50
-    """episodes of the final evaluation (seeds seed+10000 ... , disjoint from training)"""
+    """episodes of the final evaluation"""
+    eval_seed: int = 10_000
+    """first seed of the evaluation suite (episode k is reset with eval_seed + k): the same for
+    every training seed, so that all runs are scored on the CoMs compare.py scores the
+    built-in agents on; training resets are seeded from --seed, far below it"""
     run_dir: str = "runs"
     """where run directories are created"""
     learning_rate: float = 3e-4
     """optimizer step size"""
+    anneal_lr: bool = True
+    """decay the step size linearly to 0 over the run (the final policy must hold a heading
+    to within 0.5 deg, which late large updates keep undoing)"""
     device: str = "cpu"
     """torch device; the policies are small, cpu is usually fastest"""
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     """extra env keyword arguments as JSON, e.g. '{"task": {"phase_time_limit": 30}}'"""
+    dt_control: float = 0.25
+    """decision period [s] of training and evaluation (the scenario's timing.dt_control: a whole
+    multiple of its dt_physics, 0.01 s, at most 1 s; the physics step is unchanged). At the
+    default 0.02 s an episode is up to 12 000 decisions and the final reward is out of reach;
+    0 keeps the scenario's (or --env-kwargs') value"""
+    gamma: float = 0.995
+    """discount factor (an episode at 0.25 s is up to 960 decisions)"""
+    gae_lambda: float = 0.95
+    """GAE lambda (ppo, recurrent-ppo)"""
+    n_steps: int = 512
+    """rollout length per env per update (ppo, recurrent-ppo)"""
+    batch_size: int = 512
+    """minibatch size (ppo, recurrent-ppo, sac)"""
+    n_epochs: int = 10
+    """optimisation epochs per rollout (ppo, recurrent-ppo)"""
+    ent_coef: float = 0.0
+    """entropy bonus (ppo, recurrent-ppo)"""
+    use_sde: bool = True
+    """state-dependent exploration (gSDE): the exploration noise is a function of the state,
+    redrawn every sde_sample_freq steps, so a converged heading holds still, as the stop rule
+    needs (0.5 deg over 3 s); independent Gaussian noise on every step never lets a phase end"""
+    sde_sample_freq: int = -1
+    """steps between gSDE noise redraws; -1 redraws only at the start of each rollout"""
+    log_std_init: float = -5.0
+    """initial log standard deviation of the exploration noise (per latent feature with gSDE).
+    Small on purpose: the stop rule accepts a line only when the heading holds within 0.5 deg
+    for 3 s, and with -2 or -3 the noise moved the heading by degrees, no phase ended during
+    training, and PPO never learned to end one; the rotation penalty's signal is smooth in
+    the heading, so little noise suffices"""
+    rotation_penalty: float = 0.1
+    """weight of a training-only reward term, -w per radian the payload turns (-w*|rotation
+    rate|*dt_control each decision, from observation entry 2): the env's reward says only at
+    the end whether the lines were good, this one at every decision whether the heading is
+    nearer the line of action, where the payload stops turning and the stop rule ends the
+    phase. 0 trains on the env's reward alone; the evaluation always scores the env's own
+    error, time and reward"""
+    heading_change_penalty: float = 0.0
+    """weight of a second training-only term, -w per radian the heading changes between
+    decisions: the stop rule also needs the heading held within 0.5 deg for 3 s"""
+    norm_obs: bool = False
+    """VecNormalize the observations (the evaluation then uses the training's statistics, saved
+    in vecnormalize.pkl beside model.zip). Off by default: the entries are already of order
+    one, and the held-heading fraction, which rarely grows during noisy training, gets a tiny
+    variance that blows up exactly when a deterministic policy holds a heading"""
+    norm_reward: bool = True
+    """VecNormalize the rewards during training (the evaluation scores the env's reward)"""
 
 
 def parse_args(argv: list[str] | None = None) -> Args:
@@ -59,9 +120,86 @@ def parse_args(argv: list[str] | None = None) -> Args:
         default = f.default if f.default is not dataclasses.MISSING else f.default_factory()  # type: ignore[misc]
         if f.name == "env_kwargs":
             parser.add_argument(flag, type=json.loads, default=default, help=doc.get(f.name))
+        elif isinstance(default, bool):
+            parser.add_argument(flag, type=_boolean, default=default, metavar="BOOL", help=doc.get(f.name))
         else:
             parser.add_argument(flag, type=type(default), default=default, help=doc.get(f.name))
     return Args(**vars(parser.parse_args(argv)))
+
+
+def _boolean(text: str) -> bool:
+    """A command-line boolean: true/false, yes/no, 1/0, on/off."""
+    value = text.strip().lower()
+    if value in ("1", "true", "yes", "on"):
+        return True
+    if value in ("0", "false", "no", "off"):
+        return False
+    raise argparse.ArgumentTypeError(f"expected a boolean (true/false), got {text!r}")
+
+
+def env_kwargs_of(args: Args) -> dict[str, Any]:
+    """The env keyword arguments of training and evaluation: --env-kwargs with --dt-control
+    (when > 0) set as ``timing.dt_control``."""
+    kwargs = copy.deepcopy(args.env_kwargs)
+    if args.dt_control > 0:
+        timing = dict(kwargs.get("timing") or {})
+        timing["dt_control"] = args.dt_control
+        kwargs["timing"] = timing
+    return kwargs
+
+
+def with_penalties(venv: Any, rotation: float, heading_change: float = 0.0) -> Any:
+    """``venv`` with two training-only terms taken off every step's reward: ``rotation *
+    |rotation rate| * dt_control`` (the rate the step's own observation reports) and
+    ``heading_change * |heading - previous heading|`` [rad] (the clipped actions, 0 on an
+    episode's first step). The env's own reward is kept in ``info["env_reward"]``."""
+    import math
+
+    import numpy as np
+    from stable_baselines3.common.vec_env import VecEnvWrapper
+
+    dt = float(venv.get_attr("scenarios", [0])[0]["timing"]["dt_control"])
+
+    class Penalties(VecEnvWrapper):  # type: ignore[misc]
+        def reset(self) -> Any:
+            self.previous = np.full(self.num_envs, np.nan)
+            return self.venv.reset()
+
+        def step_async(self, actions: Any) -> None:
+            self.heading = np.clip(np.asarray(actions, dtype=np.float64).reshape(self.num_envs), -1.0, 1.0)
+            self.venv.step_async(actions)
+
+        def step_wait(self) -> Any:
+            obs, rewards, dones, infos = self.venv.step_wait()
+            rate = np.array([info["terminal_observation"][RATE] if done else o[RATE]
+                             for o, done, info in zip(obs, dones, infos, strict=True)])  # fmt: skip
+            turn = np.nan_to_num(np.abs(self.heading - self.previous)) * (math.pi / 2)
+            self.previous = np.where(dones, np.nan, self.heading)
+            for i, info in enumerate(infos):
+                info["env_reward"] = float(rewards[i])
+            penalty = rotation * dt * np.abs(rate) + heading_change * turn
+            return obs, (rewards - penalty).astype(np.float32), dones, infos
+
+    return Penalties(venv)
+
+
+#: Index of the rotation rate [rad/s] in the observation.
+RATE = 2
+
+
+class NormalizedAgent:
+    """A trained model behind the training's VecNormalize observation statistics, as an agent
+    with SB3's ``predict`` for :func:`compush.evaluate.run_suite` (which steps a raw env)."""
+
+    def __init__(self, model: Any, vecnormalize: Any) -> None:
+        self.model = model
+        self.vecnormalize = vecnormalize
+
+    def predict(
+        self, observation: Any, state: Any = None, episode_start: Any = None, deterministic: bool = True
+    ) -> Any:
+        obs = self.vecnormalize.normalize_obs(observation)
+        return self.model.predict(obs, state=state, episode_start=episode_start, deterministic=deterministic)
 
 
 def _field_docs() -> dict[str, str]:
@@ -81,9 +219,21 @@ def make_model(args: Args, venv: Any) -> Any:
     """The SB3 model for ``args.algo``."""
     import stable_baselines3 as sb3
 
-    common = {"seed": args.seed, "device": args.device, "learning_rate": args.learning_rate, "verbose": 0}
+    common = {
+        "seed": args.seed,
+        "device": args.device,
+        "learning_rate": (lambda progress: progress * args.learning_rate) if args.anneal_lr else args.learning_rate,
+        "gamma": args.gamma,
+        "batch_size": args.batch_size,
+        "use_sde": args.use_sde,
+        "sde_sample_freq": args.sde_sample_freq,
+        "policy_kwargs": {"log_std_init": args.log_std_init},
+        "verbose": 0,
+    }
+    on_policy = {"n_steps": args.n_steps, "n_epochs": args.n_epochs, "gae_lambda": args.gae_lambda,
+                 "ent_coef": args.ent_coef}  # fmt: skip
     if args.algo == "ppo":
-        return sb3.PPO("MlpPolicy", venv, n_steps=256, batch_size=256, **common)
+        return sb3.PPO("MlpPolicy", venv, **on_policy, **common)
     if args.algo == "sac":
         return sb3.SAC("MlpPolicy", venv, learning_starts=1000, **common)
     if args.algo == "recurrent-ppo":
@@ -91,7 +241,7 @@ def make_model(args: Args, venv: Any) -> Any:
             from sb3_contrib import RecurrentPPO
         except ImportError:
             sys.exit("recurrent-ppo needs sb3-contrib: pip install sb3-contrib")
-        return RecurrentPPO("MlpLstmPolicy", venv, n_steps=256, batch_size=256, **common)
+        return RecurrentPPO("MlpLstmPolicy", venv, **on_policy, **common)
     sys.exit(f"unknown --algo {args.algo!r}: ppo, sac or recurrent-ppo")
 
 
@@ -105,27 +255,46 @@ def main(argv: list[str] | None = None) -> Path:
     run.mkdir(parents=True, exist_ok=False)
     (run / "args.json").write_text(json.dumps(dataclasses.asdict(args), indent=2) + "\n")
 
-    venv = ComPushVecEnv(args.env_id, num_envs=args.num_envs, **args.env_kwargs)
+    env_kwargs = env_kwargs_of(args)
+    venv: Any = ComPushVecEnv(args.env_id, num_envs=args.num_envs, **env_kwargs)
     venv.seed(args.seed)
+    if args.rotation_penalty or args.heading_change_penalty:
+        venv = with_penalties(venv, args.rotation_penalty, args.heading_change_penalty)
+    normalized = args.norm_obs or args.norm_reward
+    if normalized:
+        from stable_baselines3.common.vec_env import VecNormalize
+
+        venv = VecNormalize(venv, norm_obs=args.norm_obs, norm_reward=args.norm_reward, gamma=args.gamma)
     model = make_model(args, venv)
     started = time.perf_counter()
     model.learn(total_timesteps=args.total_timesteps)
     train_s = time.perf_counter() - started
     model.save(run / "model.zip")
+    agent: Any = model
+    if normalized:
+        venv.save(str(run / "vecnormalize.pkl"))
+        venv.training = False  # freeze the statistics the evaluation normalises with
+        agent = NormalizedAgent(model, venv)
     venv.close()
 
     scenario = dict(compush.ENV_IDS[args.env_id])
     records = run_suite(
-        model, scenario, episodes=args.eval_episodes, seed=args.seed + 10_000, env_kwargs=args.env_kwargs or None
+        agent, scenario, episodes=args.eval_episodes, seed=args.eval_seed, env_kwargs=env_kwargs or None
     )
     summary = summarize(records, seed=args.seed)
+    decision = (
+        f", decision every {env_kwargs['timing']['dt_control']} s"
+        if "dt_control" in env_kwargs.get("timing", {})
+        else ""
+    )
     (run / "eval.json").write_text(
         json.dumps(
             {
-                "agent": f"{args.algo} ({args.total_timesteps} steps, seed {args.seed})",
+                "agent": f"{args.algo} ({args.total_timesteps} steps, seed {args.seed}{decision})",
                 "scenario": args.env_id,
-                "seed": args.seed + 10_000,
+                "seed": args.eval_seed,
                 "episodes": args.eval_episodes,
+                "env_kwargs": env_kwargs,
                 "train_seconds": train_s,
                 "summary": summary.as_dict(),
                 "records": [r.as_dict() for r in records],
