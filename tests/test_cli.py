@@ -45,6 +45,28 @@ def test_bad_flags_are_clear_errors(capsys: pytest.CaptureFixture[str]) -> None:
     assert "paper-sim" in capsys.readouterr().err
 
 
+def test_eval_overrides_merge_over_the_scenario_and_bad_ones_are_named(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # The overrides reach the episodes: the suite is the one on the merged scenario.
+    out = tmp_path / "e.json"
+    slow = '{"timing": {"dt_control": 0.1}}'
+    assert main(["eval", "--agent", "binary-search", "--episodes", "2", "--overrides", slow, "--json", str(out)]) == 0
+    records = json.loads(out.read_text())["records"]
+    scenario = compush.load_scenario(compush.ENV_IDS["ComPush-v0"], timing={"dt_control": 0.1})
+    want = run_suite(BinarySearchAgent(), scenario, episodes=2, seed=0)
+    assert want != run_suite(BinarySearchAgent(), compush.ENV_IDS["ComPush-v0"], episodes=2, seed=0)
+    assert records == [r.as_dict() for r in want]
+    capsys.readouterr()
+    for bad, named in [
+        ("{oops", "--overrides"),
+        ("[1]", "JSON object"),
+        ('{"timing": {"dt_control": -1}}', "dt_control"),
+    ]:
+        assert main(["eval", "--agent", "random", "--episodes", "1", "--overrides", bad]) == 2
+        assert named in capsys.readouterr().err
+
+
 def test_eval_and_compare_produce_a_leaderboard(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     runs = []
     for agent in ("binary-search", "random"):

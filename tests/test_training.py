@@ -45,10 +45,16 @@ def test_train_sb3_smoke(algo: str, tmp_path: Path) -> None:
     assert args["algo"] == algo and args["total_timesteps"] == 300
     evaluation = json.loads((run / "eval.json").read_text())
     assert evaluation["summary"]["episodes"] == 2 and len(evaluation["records"]) == 2
-    # The trained model is an agent the CLI can score and compare.
+    # The trained model is an agent the CLI can score and compare: `compush eval` with the run's
+    # env_kwargs as --overrides scores it exactly as the script did.
     from compush.cli import main
 
     assert main(["compare", str(run / "eval.json")]) == 0
+    again = tmp_path / "again.json"
+    argv = ["eval", "--agent", str(run / "model.zip"), "--overrides", json.dumps(evaluation["env_kwargs"]),
+            "--episodes", "2", "--seed", str(evaluation["seed"]), "--json", str(again)]  # fmt: skip
+    assert main(argv) == 0
+    assert json.loads(again.read_text())["records"] == evaluation["records"]
 
 
 def test_rl_zoo_command_trains_on_compush(tmp_path: Path) -> None:

@@ -260,6 +260,8 @@ def cmd_baseline(args: argparse.Namespace) -> int:
 
 def cmd_eval(args: argparse.Namespace) -> int:
     scenario = resolve_scenario(args.scenario, args.agent, sampled=True)
+    if args.overrides:
+        scenario = load_scenario(scenario, **_overrides(args.overrides))
     agent = load_agent(args.agent, scenario, args.seed)
     positions = _positions(args.positions, scenario, args.seed) if args.positions else None
     records = run_suite(
@@ -294,6 +296,17 @@ def cmd_eval(args: argparse.Namespace) -> int:
             + "\n"
         )
     return 0
+
+
+def _overrides(text: str) -> dict[str, Any]:
+    """``--overrides``: scenario sections as a JSON object."""
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError as e:
+        raise CliError(f"--overrides {text!r} is not valid JSON: {e}") from e
+    if not isinstance(value, dict):
+        raise CliError(f"--overrides must be a JSON object of scenario sections, got {text!r}")
+    return value
 
 
 def leaderboard(runs: Sequence[dict[str, Any]]) -> str:
@@ -571,6 +584,11 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument(
         "--scenario",
         help="env id, preset name, JSON file or inline JSON (default: ComPush-v0's, the CoM drawn in R/3)",
+    )
+    e.add_argument(
+        "--overrides",
+        help="scenario sections as JSON, merged over --scenario; a trained run's env_kwargs (its eval.json), "
+        """e.g. '{"timing": {"dt_control": 0.25}}' for the decision period train_sb3.py trains at""",
     )
     e.add_argument("--episodes", type=_positive_int, default=50, help="episodes (default 50)")
     e.add_argument("--seed", type=int, default=0, help="episode k is reset with seed + k (default 0)")
