@@ -9,8 +9,10 @@ normalisation statistics, when on), ``args.json`` and ``eval.json`` (the same fo
 same seed suite).
 
 The agent decides every ``--dt-control`` seconds (0.25 by default; the physics step stays
-0.01 s) and the evaluation runs at the same period, with the same env kwargs, so score a saved
-model with this script's evaluation, not with ``compush eval`` (which runs the id's 0.02 s).
+0.01 s) and the evaluation runs at the same period, with the same env kwargs (``env_kwargs`` in
+eval.json). ``compush eval --agent RUN/model.zip --overrides '<env_kwargs>' --seed 10000``
+scores a saved model the same way (without ``--norm-obs``; with it, only this script applies
+the saved observation statistics).
 Training, and only training, adds a penalty per radian the payload turns to the env's reward
 (``--rotation-penalty``); the evaluation scores the env's own error, time and reward.
 """
