@@ -344,7 +344,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
         Path(args.markdown).write_text(table + "\n")
     if args.plot:
         plt = _pyplot()
-        fig, ax = plt.subplots(figsize=(6, 4))
+        fig, ax = plt.subplots(figsize=(7, 4.5))
         for run in runs:
             recs = run["records"]
             times = np.array([r["time_s"] for r in recs])
@@ -359,9 +359,9 @@ def cmd_compare(args: argparse.Namespace) -> int:
             yscale="log",
             title="error against time budget",
         )
-        ax.legend()
-        fig.tight_layout()
-        fig.savefig(args.plot, dpi=120)
+        # Below the axes: a leaderboard has many long labels, which inside would hide the curves.
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.15), ncol=2, fontsize=7, frameon=False)
+        fig.savefig(args.plot, dpi=120, bbox_inches="tight")
         plt.close(fig)
     return 0
 
