@@ -96,7 +96,10 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
     action (LoA) through the attachment point. The payload is then left to come to rest, the
     robot moves to the next attachment point, and a new phase begins. After the last phase the
     CoM estimate is the least-squares intersection of the LoAs, and the score is its distance to
-    the true CoM as a fraction of the payload's diameter. The method follows a published study
+    the true CoM as a fraction of the payload's diameter. A policy whose heading jitters by more
+    than ``task.heading_tol_deg`` from one step to the next (exploration noise of a degree does)
+    never ends a phase by the stop rule; for training, use small or state-dependent noise
+    (``baselines/train_sb3.py``: gSDE with ``log_std_init = -5``). The method follows a published study
     of CoM estimation by iterative pushing (its Algorithms 1 and 2 are a scripted baseline).
 
     ``ComPush-v0`` is the study's simulation (``paper-sim``: a 180 g acrylic disk of radius
