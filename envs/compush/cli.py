@@ -28,7 +28,7 @@ from compush.evaluate import (
     summarize,
     text_progress,
 )
-from compush.scenario import load_scenario, load_scenario_spec
+from compush.scenario import load_scenario, load_scenario_spec, parse_json_object
 
 __all__ = ["main"]
 
@@ -300,13 +300,7 @@ def cmd_eval(args: argparse.Namespace) -> int:
 
 def _overrides(text: str) -> dict[str, Any]:
     """``--overrides``: scenario sections as a JSON object."""
-    try:
-        value = json.loads(text)
-    except json.JSONDecodeError as e:
-        raise CliError(f"--overrides {text!r} is not valid JSON: {e}") from e
-    if not isinstance(value, dict):
-        raise CliError(f"--overrides must be a JSON object of scenario sections, got {text!r}")
-    return value
+    return parse_json_object(text, f"--overrides {text!r}")
 
 
 def leaderboard(runs: Sequence[dict[str, Any]]) -> str:

@@ -69,11 +69,7 @@ def load_scenario_spec(spec: str) -> dict[str, Any]:
 
     text = spec.strip()
     if text.startswith("{"):
-        try:
-            mapping = json.loads(text)
-        except json.JSONDecodeError as e:
-            raise ConfigError(f"scenario {spec!r} is not valid JSON: {e}") from e
-        return load_scenario(mapping)  # JSON text that starts with "{" is an object
+        return load_scenario(parse_json_object(text, f"scenario {spec!r}"))
     if text in ENV_IDS:
         return load_scenario(ENV_IDS[text])
     return load_scenario(text)
@@ -115,12 +111,17 @@ def _read(path: Path) -> Mapping[str, Any]:
         text = path.read_text(encoding="utf-8")
     except OSError as e:
         raise ConfigError(f"scenario file {str(path)!r} cannot be read: {e.strerror or e}") from e
+    return parse_json_object(text, f"scenario file {str(path)!r}")
+
+
+def parse_json_object(text: str, what: str) -> dict[str, Any]:
+    """``text`` parsed as a JSON object; else a :class:`ConfigError` saying what ``what`` is not."""
     try:
         data = json.loads(text)
     except json.JSONDecodeError as e:
-        raise ConfigError(f"scenario file {str(path)!r} is not valid JSON: {e}") from e
-    if not isinstance(data, Mapping):
-        raise ConfigError(f"scenario file {str(path)!r} must hold a JSON object, got {type(data).__name__}")
+        raise ConfigError(f"{what} is not valid JSON: {e}") from e
+    if not isinstance(data, dict):
+        raise ConfigError(f"{what} must hold a JSON object, got {type(data).__name__}")
     return data
 
 
