@@ -21,31 +21,51 @@ fn heading(i: usize, step: usize) -> f64 {
     0.8 * ((i as f64) * 0.37 + (step as f64) * 0.01).sin()
 }
 
+/// Owned output buffers of a batch step, filled with `fill` so that untouched rows show.
+struct Buffers {
+    obs: Vec<f32>,
+    r: Vec<f64>,
+    re: Vec<f64>,
+    rt: Vec<f64>,
+    term: Vec<bool>,
+    phase: Vec<bool>,
+}
+
+impl Buffers {
+    fn new(n: usize, fill: f64, flag: bool) -> Buffers {
+        Buffers {
+            obs: vec![fill as f32; n * OBS_SIZE],
+            r: vec![fill; n],
+            re: vec![fill; n],
+            rt: vec![fill; n],
+            term: vec![flag; n],
+            phase: vec![flag; n],
+        }
+    }
+
+    fn out(&mut self) -> BatchOutput<'_> {
+        BatchOutput {
+            observations: &mut self.obs,
+            rewards: &mut self.r,
+            reward_error: &mut self.re,
+            reward_time: &mut self.rt,
+            terminated: &mut self.term,
+            phase_ended: &mut self.phase,
+        }
+    }
+}
+
 fn run_batch(n: usize, steps: usize, threshold: usize) -> Vec<f32> {
     let seeds: Vec<u64> = (0..n as u64).map(|i| 100 + i).collect();
     let mut batch = Batch::new(models(n), &seeds).unwrap();
     batch.set_parallel_threshold(threshold);
-    let mut obs = vec![0f32; n * OBS_SIZE];
-    let (mut r, mut re, mut rt) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-    let (mut term, mut phase) = (vec![false; n], vec![false; n]);
+    let mut buf = Buffers::new(n, 0.0, false);
     let mut trace = Vec::new();
     for step in 0..steps {
         let headings: Vec<f64> = (0..n).map(|i| heading(i, step)).collect();
-        batch
-            .step(
-                &headings,
-                BatchOutput {
-                    observations: &mut obs,
-                    rewards: &mut r,
-                    reward_error: &mut re,
-                    reward_time: &mut rt,
-                    terminated: &mut term,
-                    phase_ended: &mut phase,
-                },
-            )
-            .unwrap();
-        trace.extend_from_slice(&obs);
-        trace.extend(r.iter().map(|&x| x as f32));
+        batch.step(&headings, buf.out()).unwrap();
+        trace.extend_from_slice(&buf.obs);
+        trace.extend(buf.r.iter().map(|&x| x as f32));
     }
     trace
 }
@@ -82,22 +102,8 @@ fn batch_step_equals_single_episodes_bit_for_bit() {
 #[test]
 fn batch_rejects_wrong_buffer_lengths_and_non_finite_headings() {
     let mut batch = Batch::new(models(3), &[1, 2, 3]).unwrap();
-    let mut obs = vec![0f32; 3 * OBS_SIZE];
-    let (mut r, mut re, mut rt) = (vec![0.0; 3], vec![0.0; 3], vec![0.0; 3]);
-    let (mut term, mut phase) = (vec![false; 3], vec![false; 3]);
-    let mut out = |headings: &[f64]| {
-        batch.step(
-            headings,
-            BatchOutput {
-                observations: &mut obs,
-                rewards: &mut r,
-                reward_error: &mut re,
-                reward_time: &mut rt,
-                terminated: &mut term,
-                phase_ended: &mut phase,
-            },
-        )
-    };
+    let mut buf = Buffers::new(3, 0.0, false);
+    let mut out = |headings: &[f64]| batch.step(headings, buf.out());
     assert!(out(&[0.0, 0.0]).is_err(), "two headings for three episodes accepted");
     let err = out(&[0.0, f64::NAN, 0.0]).unwrap_err();
     assert!(err.to_string().contains("heading"), "message does not name the heading: {err}");
@@ -117,31 +123,21 @@ fn step_where_steps_only_the_active_episodes() {
         batch.set_parallel_threshold(threshold);
         let mut singles: Vec<Episode> =
             models(n).into_iter().enumerate().map(|(i, m)| Episode::new(m, 100 + i as u64).unwrap()).collect();
-        let sentinel = -7.0f32;
-        let mut obs = vec![sentinel; n * OBS_SIZE];
-        let (mut r, mut re, mut rt) = (vec![-7.0; n], vec![-7.0; n], vec![-7.0; n]);
-        let (mut term, mut phase) = (vec![true; n], vec![true; n]);
+        let mut buf = Buffers::new(n, -7.0, true);
         for step in 0..40 {
             let headings: Vec<f64> = (0..n).map(|i| if active[i] { heading(i, step) } else { f64::NAN }).collect();
-            let out = BatchOutput {
-                observations: &mut obs,
-                rewards: &mut r,
-                reward_error: &mut re,
-                reward_time: &mut rt,
-                terminated: &mut term,
-                phase_ended: &mut phase,
-            };
-            batch.step_where(&headings, Some(&active), out).unwrap();
+            batch.step_where(&headings, Some(&active), buf.out()).unwrap();
             for i in (0..n).filter(|&i| active[i]) {
                 let want = singles[i].step(headings[i]).unwrap();
-                let row = &obs[i * OBS_SIZE..(i + 1) * OBS_SIZE];
+                let row = &buf.obs[i * OBS_SIZE..(i + 1) * OBS_SIZE];
                 assert_eq!(row, &want.observation.to_array()[..], "episode {i} step {step}");
-                assert_eq!(r[i].to_bits(), want.reward.total().to_bits());
+                assert_eq!(buf.r[i].to_bits(), want.reward.total().to_bits());
             }
         }
         for i in (0..n).filter(|&i| !active[i]) {
-            assert!(obs[i * OBS_SIZE..(i + 1) * OBS_SIZE].iter().all(|&x| x == sentinel), "row {i} was written");
-            assert_eq!((r[i], re[i], rt[i], term[i], phase[i]), (-7.0, -7.0, -7.0, true, true));
+            assert!(buf.obs[i * OBS_SIZE..(i + 1) * OBS_SIZE].iter().all(|&x| x == -7.0), "row {i} was written");
+            let b = &buf;
+            assert_eq!((b.r[i], b.re[i], b.rt[i], b.term[i], b.phase[i]), (-7.0, -7.0, -7.0, true, true));
             assert_eq!(batch.episode(i).unwrap().time(), 0.0, "inactive episode {i} was stepped");
         }
     }
@@ -152,18 +148,8 @@ fn step_where_steps_only_the_active_episodes() {
 fn step_where_refuses_a_mask_of_the_wrong_length() {
     let n = 3;
     let mut batch = Batch::new(models(n), &[1, 2, 3]).unwrap();
-    let mut obs = vec![0f32; n * OBS_SIZE];
-    let (mut r, mut re, mut rt) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-    let (mut term, mut phase) = (vec![false; n], vec![false; n]);
-    let out = BatchOutput {
-        observations: &mut obs,
-        rewards: &mut r,
-        reward_error: &mut re,
-        reward_time: &mut rt,
-        terminated: &mut term,
-        phase_ended: &mut phase,
-    };
-    let err = batch.step_where(&[0.0; 3], Some(&[true, false]), out).unwrap_err();
+    let mut buf = Buffers::new(n, 0.0, false);
+    let err = batch.step_where(&[0.0; 3], Some(&[true, false]), buf.out()).unwrap_err();
     assert!(err.to_string().contains("active"), "{err}");
     assert!(batch.episodes().iter().all(|e| e.time() == 0.0));
 }
