@@ -475,7 +475,6 @@ def _plot_search(
     colors = ["tab:blue", "tab:orange", "tab:purple", "tab:brown"]
     for k, line in enumerate(info["lines"]):
         p = np.asarray(line["point"]) * 1e3
-        d = np.asarray(line["direction"])
         n = -p / max(float(np.linalg.norm(p)), 1e-12)  # inward normal on a disk
         c = colors[k % len(colors)]
         for j, (lo, hi) in enumerate(bounds[k] if k < len(bounds) else []):
@@ -490,28 +489,31 @@ def _plot_search(
                     alpha=alpha,
                     lw=0.8,
                 )
-        ax.plot(
-            [p[0], p[0] + length * d[0]],
-            [p[1], p[1] + length * d[1]],
-            "-",
-            color=c,
-            lw=2,
-            label=f"LoA {k + 1} ({'converged' if line['converged'] else 'time limit'})",
-        )
+        label = f"LoA {k + 1} ({'converged' if line['converged'] else 'time limit'})"
+        _plot_line(ax, line, length, color=c, lw=2, label=label)
         ax.plot(*p, "s", color=c)
     ax.plot(*(np.asarray(info["com_true"]) * 1e3), "o", color="tab:green", ms=8, label="true CoM")
     if not math.isnan(info["error_mm"]):
         ax.plot(*(np.asarray(info["com_estimate"]) * 1e3), "x", color="tab:red", ms=9, mew=2, label="estimate")
-    ax.set(
-        xlabel="x (mm)",
-        ylabel="y (mm)",
-        aspect="equal",
-        title=f"error {info['error_mm']:.2f} mm ({info['error_pct']:.2f} % D), {info['elapsed_s']:.1f} s",
+    _save_scene_plot(
+        fig, ax, f"error {info['error_mm']:.2f} mm ({info['error_pct']:.2f} % D), {info['elapsed_s']:.1f} s", out
     )
+
+
+def _plot_line(ax: Any, line: dict[str, Any], length: float, **style: Any) -> None:
+    """A line of action from its attachment point, ``length`` mm long (plot units: mm)."""
+    p = np.asarray(line["point"]) * 1e3
+    d = np.asarray(line["direction"])
+    ax.plot([p[0], p[0] + length * d[0]], [p[1], p[1] + length * d[1]], "-", **style)
+
+
+def _save_scene_plot(fig: Any, ax: Any, title: str, out: Path) -> None:
+    """Axes in mm, the legend, and the PNG written to ``out``."""
+    ax.set(xlabel="x (mm)", ylabel="y (mm)", aspect="equal", title=title)
     ax.legend(loc="lower left", fontsize=7)
     fig.tight_layout()
     fig.savefig(out, dpi=120)
-    plt.close(fig)
+    _pyplot().close(fig)
 
 
 def _render_trials(args: argparse.Namespace, scenario: dict[str, Any], com: tuple[float, float], out: Path) -> int:
@@ -525,30 +527,12 @@ def _render_trials(args: argparse.Namespace, scenario: dict[str, Any], com: tupl
         agent = load_agent(args.agent, scenario, args.seed + trial)
         info, _, _ = _run_episode(agent, scenario, com, args.seed + trial)
         for k, line in enumerate(info["lines"]):
-            p = np.asarray(line["point"]) * 1e3
-            d = np.asarray(line["direction"])
-            ax.plot(
-                [p[0], p[0] + length * d[0]],
-                [p[1], p[1] + length * d[1]],
-                "-",
-                lw=0.8,
-                alpha=0.6,
-                color=["tab:blue", "tab:orange", "tab:purple"][k % 3],
-            )
+            _plot_line(ax, line, length, lw=0.8, alpha=0.6, color=["tab:blue", "tab:orange", "tab:purple"][k % 3])
         if not math.isnan(info["error_mm"]):
             ax.plot(*(np.asarray(info["com_estimate"]) * 1e3), "x", color="tab:red", ms=5)
             errors.append(info["error_mm"])
     ax.plot(com[0] * 1e3, com[1] * 1e3, "o", color="tab:green", ms=8, label="true CoM")
-    ax.set(
-        xlabel="x (mm)",
-        ylabel="y (mm)",
-        aspect="equal",
-        title=f"{scenario['name']}: {args.trials} trials, mean error {np.mean(errors):.2f} mm",
-    )
-    ax.legend(loc="lower left", fontsize=7)
-    fig.tight_layout()
-    fig.savefig(out, dpi=120)
-    plt.close(fig)
+    _save_scene_plot(fig, ax, f"{scenario['name']}: {args.trials} trials, mean error {np.mean(errors):.2f} mm", out)
     print(f"wrote {out}: {args.trials} trials, mean error {np.mean(errors):.2f} mm")
     return 0
 
