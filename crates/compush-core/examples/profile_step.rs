@@ -2,7 +2,8 @@
 //! per-step costs where wall-clock timing is noisy.
 //!
 //! `cargo build --release -p compush-core --example profile_step`, then
-//! `valgrind --tool=callgrind target/release/examples/profile_step <ellipsoid|grid|reset-ellipsoid|reset-grid> [n] [dt_physics]`:
+//! `valgrind --tool=callgrind target/release/examples/profile_step <TIER|reset-TIER> [n] [dt_physics]`
+//! (TIER: `cubature`, `grid`, `decoupled`, `ellipsoid`):
 //! builds the bench scenario (`paper-sim`, `phase_time_limit = 1e5`, headings alternating
 //! ±0.3 rad as in `benches/physics.rs`), warms up, then runs `n` env steps (or `n` resets with
 //! fresh seeds and `task.com_sampling` at 30 mm, so a new CoM is drawn each time). Subtract a run with `n = 0` and divide by `n`
@@ -17,16 +18,15 @@ use compush_core::{Episode, Model, Scenario};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let mode = args.first().map_or("ellipsoid", String::as_str);
+    let mode = args.first().map_or("cubature", String::as_str);
     let n: usize = args.get(1).map_or(Ok(1000), |a| a.parse())?;
     let dt_physics: f64 = args.get(2).map_or(Ok(0.01), |a| a.parse())?;
-    let (tier, reset) = match mode {
-        "ellipsoid" => (FrictionTier::Ellipsoid, false),
-        "grid" => (FrictionTier::Grid, false),
-        "reset-ellipsoid" => (FrictionTier::Ellipsoid, true),
-        "reset-grid" => (FrictionTier::Grid, true),
-        _ => return Err("mode: ellipsoid | grid | reset-ellipsoid | reset-grid".into()),
+    let (name, reset) = match mode.strip_prefix("reset-") {
+        Some(name) => (name, true),
+        None => (mode, false),
     };
+    let tier: FrictionTier = serde_json::from_value(serde_json::Value::from(name))
+        .map_err(|_| "mode: TIER or reset-TIER, TIER one of cubature | grid | decoupled | ellipsoid")?;
     let mut s = Scenario::preset("paper-sim")?;
     s.floor.tier = tier;
     s.floor.grid_cells = 16;

@@ -9,6 +9,7 @@
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
+use crate::cubature::{compress, CUBATURE_DEGREE};
 use crate::error::ConfigError;
 use crate::geometry::{max_entropy_weights, Cell, GeometryError, Shape, Vec2};
 use crate::scenario::{FrictionTier, MuField, Scenario};
@@ -40,7 +41,15 @@ pub enum Contact {
         /// `Q⁻¹`: the limit surface is `{w : wᵀ Q⁻¹ w ≤ 1}`.
         q_inv: Matrix3<f64>,
     },
-    /// Support elements with their Coulomb bounds.
+    /// Translational Coulomb friction at the CoM plus a separate rotational Coulomb friction
+    /// about z (the `decoupled` tier): `D(ξ) = f_max·|u| + m_spin·|ω|`.
+    Decoupled {
+        /// Largest friction force, `Σ μ_i·n_i` [N].
+        f_max: f64,
+        /// Largest friction moment about the CoM, `Σ μ_i·n_i·|r_i − com|` [N·m].
+        m_spin: f64,
+    },
+    /// Support elements with their Coulomb bounds (the `grid` and `cubature` tiers).
     Grid {
         /// Element positions relative to the CoM [m].
         points: Vec<Vec2>,
@@ -64,6 +73,17 @@ impl Contact {
         let q = t.transpose() * a * t;
         let q_inv = q.try_inverse().unwrap_or_else(Matrix3::zeros);
         Contact::Ellipsoid { f_max, m_max, cof, q, q_inv }
+    }
+}
+
+impl Contact {
+    /// Point supports at `points` (from the CoM [m]) with Coulomb bounds `bounds` [N]: the
+    /// grid and cubature tiers' contact, with the totals the stick test uses.
+    pub fn grid(points: Vec<Vec2>, bounds: Vec<f64>) -> Contact {
+        let f_max: f64 = bounds.iter().sum();
+        let m_max_about_com = points.iter().zip(&bounds).map(|(r, b)| b * r.norm()).sum();
+        let cof = points.iter().zip(&bounds).map(|(r, b)| r * *b).sum::<Vec2>() / f_max;
+        Contact::Grid { points, bounds, f_max, m_max_about_com, cof }
     }
 }
 
@@ -98,7 +118,7 @@ impl Grids {
         let integration = crate::geometry::support_grid(shape, floor.integration_cells);
         let support = match floor.tier {
             FrictionTier::Grid => crate::geometry::support_grid(shape, floor.grid_cells),
-            FrictionTier::Ellipsoid => Vec::new(),
+            FrictionTier::Ellipsoid | FrictionTier::Cubature | FrictionTier::Decoupled => Vec::new(),
         };
         let mu_at = |c: &Cell| mu_at(floor.mu, &floor.mu_field, c.center);
         let integration_mu: Vec<f64> = integration.iter().map(mu_at).collect();
@@ -145,6 +165,10 @@ impl Body {
             Contact::Ellipsoid { f_max, m_max, cof, .. } => {
                 let scaled = Contact::ellipsoid(*f_max * factor, *m_max * factor, *cof);
                 self.contact = scaled;
+            }
+            Contact::Decoupled { f_max, m_spin } => {
+                *f_max *= factor;
+                *m_spin *= factor;
             }
             Contact::Grid { bounds, f_max, m_max_about_com, .. } => {
                 bounds.iter_mut().for_each(|b| *b *= factor);
@@ -231,16 +255,36 @@ impl Body {
                     .sum();
                 Contact::ellipsoid(sum_bound, m_max, cof - com)
             }
+            FrictionTier::Decoupled => {
+                let m_spin: f64 = grids
+                    .integration
+                    .iter()
+                    .zip(&pressure)
+                    .zip(&grids.integration_mu)
+                    .map(|((c, w), mu)| mu * w * weight * (c.center - com).norm())
+                    .sum();
+                Contact::Decoupled { f_max: sum_bound, m_spin }
+            }
+            FrictionTier::Cubature => {
+                // Point supports that reproduce the friction measure μ·p·dA's moments up to
+                // degree 4 about the CoM (cubature.rs): its turning near pure translation.
+                let centers: Vec<Vec2> = grids.integration.iter().map(|c| c.center).collect();
+                let measure: Vec<f64> =
+                    pressure.iter().zip(&grids.integration_mu).map(|(w, mu)| mu * w * weight).collect();
+                let rule = compress(&centers, &measure, com, CUBATURE_DEGREE).ok_or_else(|| {
+                    ConfigError::invalid("floor.tier", "cubature", "the friction field could not be compressed")
+                })?;
+                let points: Vec<Vec2> = rule.indices.iter().map(|i| centers[*i] - com).collect();
+                let bounds = rule.weights;
+                Contact::grid(points, bounds)
+            }
             FrictionTier::Grid => {
                 // The support grid gets its own field so that its discrete centre of pressure is
                 // the CoM exactly.
                 let pressure = pressure_field(&grids.support)?;
                 let points: Vec<Vec2> = grids.support.iter().map(|c| c.center - com).collect();
                 let bounds: Vec<f64> = pressure.iter().zip(&grids.support_mu).map(|(w, mu)| mu * w * weight).collect();
-                let f_max: f64 = bounds.iter().sum();
-                let m_max_about_com = points.iter().zip(&bounds).map(|(r, b)| b * r.norm()).sum();
-                let cof = points.iter().zip(&bounds).map(|(r, b)| r * *b).sum::<Vec2>() / f_max;
-                Contact::Grid { points, bounds, f_max, m_max_about_com, cof }
+                Contact::grid(points, bounds)
             }
         };
         Ok(Body { mass: mass_props, cof, contact })

@@ -180,6 +180,7 @@ impl Problem<'_> {
     fn dissipation(&self, xi: &Vector3<f64>) -> f64 {
         match self.contact {
             Contact::Ellipsoid { q, .. } => xi.dot(&(q * xi)).max(0.0).sqrt(),
+            Contact::Decoupled { f_max, m_spin } => f_max * xi.x.hypot(xi.y) + m_spin * xi.z.abs(),
             Contact::Grid { points, bounds, .. } if self.smoothing > 0.0 => {
                 let e2 = self.smoothing * self.smoothing;
                 points
@@ -220,6 +221,20 @@ impl Problem<'_> {
                 if d > 0.0 {
                     grad += qx * (self.h / d);
                     hess += (q - qx * qx.transpose() / (d * d)) * (self.h / d);
+                }
+            }
+            Contact::Decoupled { f_max, m_spin } => {
+                // Smooth away from the kinks (u = 0, ω = 0); the decoupled tier is solved in
+                // closed form by `solve_decoupled`, this serves diagnostics only.
+                let speed = xi.x.hypot(xi.y);
+                if speed > 0.0 {
+                    let (nx, ny) = (xi.x / speed, xi.y / speed);
+                    grad += Vector3::new(nx, ny, 0.0) * (self.h * f_max);
+                    let k = self.h * f_max / speed;
+                    hess += Matrix3::new(k * ny * ny, -k * nx * ny, 0.0, -k * nx * ny, k * nx * nx, 0.0, 0.0, 0.0, 0.0);
+                }
+                if xi.z != 0.0 {
+                    grad.z += self.h * m_spin * xi.z.signum();
                 }
             }
             Contact::Grid { points, bounds, .. } => {
@@ -327,6 +342,7 @@ impl Problem<'_> {
         let w = self.xi0.component_mul(&self.m) / self.h + self.push.wrench_at_rest();
         match self.contact {
             Contact::Ellipsoid { q_inv, .. } => Some(w.dot(&(q_inv * w)) <= 1.0),
+            Contact::Decoupled { f_max, m_spin } => Some(w.x.hypot(w.y) <= *f_max && w.z.abs() <= *m_spin),
             Contact::Grid { f_max, m_max_about_com, cof, .. } => {
                 let force = w.x.hypot(w.y);
                 if force > *f_max || w.z.abs() > *m_max_about_com {
@@ -576,6 +592,91 @@ fn solve_ellipsoid(
     None
 }
 
+/// Coulomb shrinkage of a 2-vector: the proximal map of `t·|·|`, zero inside the disk of radius `t`.
+fn shrink2(x: f64, y: f64, t: f64) -> (f64, f64) {
+    let n = x.hypot(y);
+    if n <= t {
+        (0.0, 0.0)
+    } else {
+        let k = 1.0 - t / n;
+        (x * k, y * k)
+    }
+}
+
+/// Most bracketing steps of the decoupled tier's scalar solve for the pusher force.
+const MAX_FORCE_ITERATIONS: usize = 200;
+
+/// The decoupled tier's step in closed form. The dissipation `f·|u| + m·|ω|` separates, so for a
+/// given pusher force `F` along the push row `a` the minimiser is two Coulomb shrinkages
+/// (exact stick per degree of freedom): `u = shrink(m·u₀ + h·F·a_u, h·f)/m`,
+/// `ω = shrink(I·ω₀ + h·F·a_ω, h·m_spin)/I`. The regulator's force solves
+/// `F = clamp(k·(v* − aᵀξ(F)), ±F_max)`; `aᵀξ(F)` is non-decreasing in `F` (a proximal map is
+/// monotone), so `F − clamp(…)` is strictly increasing and its root is bracketed and found by
+/// regula falsi (Illinois) to rounding.
+fn solve_decoupled(
+    m: &Vector3<f64>,
+    xi0: &Vector3<f64>,
+    h: f64,
+    f_max: f64,
+    m_spin: f64,
+    push: &PushTerm,
+) -> Vector3<f64> {
+    let momentum = xi0.component_mul(m);
+    let twist = |force: f64, a: &Vector3<f64>| {
+        let (ux, uy) = shrink2(momentum.x + h * force * a.x, momentum.y + h * force * a.y, h * f_max);
+        let p = momentum.z + h * force * a.z;
+        let w = p.signum() * (p.abs() - h * m_spin).max(0.0);
+        Vector3::new(ux / m.x, uy / m.y, w / m.z)
+    };
+    match *push {
+        PushTerm::None => twist(0.0, &Vector3::zeros()),
+        PushTerm::Linear { a, force } => twist(force, &a),
+        PushTerm::Huber { a, speed, gain, max_force } => {
+            let residual =
+                |force: f64| force - (gain * (speed - a.dot(&twist(force, &a)))).clamp(-max_force, max_force);
+            // Bracket: the root lies in [−F_max, F_max]; for an unbounded regulator grow a
+            // bracket from the friction scale until the residual changes sign.
+            let mut span = if max_force.is_finite() { max_force } else { f_max.max(f64::MIN_POSITIVE) };
+            let (mut lo, mut hi) = (-span, span);
+            let (mut r_lo, mut r_hi) = (residual(lo), residual(hi));
+            while (r_lo > 0.0 || r_hi < 0.0) && span < 1e30 {
+                span *= 4.0;
+                (lo, hi) = (-span, span);
+                (r_lo, r_hi) = (residual(lo), residual(hi));
+            }
+            if r_lo == 0.0 {
+                return twist(lo, &a);
+            }
+            if r_hi == 0.0 {
+                return twist(hi, &a);
+            }
+            let mut side = 0;
+            for _ in 0..MAX_FORCE_ITERATIONS {
+                let mid = (lo * r_hi - hi * r_lo) / (r_hi - r_lo);
+                let mid = if mid > lo && mid < hi { mid } else { 0.5 * (lo + hi) };
+                let r = residual(mid);
+                if r == 0.0 || hi - lo <= 1e-15 * span {
+                    return twist(mid, &a);
+                }
+                if r < 0.0 {
+                    (lo, r_lo) = (mid, r);
+                    if side == -1 {
+                        r_hi *= 0.5;
+                    }
+                    side = -1;
+                } else {
+                    (hi, r_hi) = (mid, r);
+                    if side == 1 {
+                        r_lo *= 0.5;
+                    }
+                    side = 1;
+                }
+            }
+            twist(0.5 * (lo + hi), &a)
+        }
+    }
+}
+
 /// Solves one implicit step for the body-frame twist, starting Newton from `xi0` (the current
 /// twist, which is close to the answer whenever the motion is steady). Returns the new twist.
 pub fn solve_twist(body: &Body, xi0: Vector3<f64>, push: Push, h: f64) -> Vector3<f64> {
@@ -583,6 +684,9 @@ pub fn solve_twist(body: &Body, xi0: Vector3<f64>, push: Push, h: f64) -> Vector
     let problem = Problem { m, xi0, h, contact: &body.contact, push: push_term(push), smoothing: 0.0 };
     if problem.sticks() == Some(true) {
         return Vector3::zeros();
+    }
+    if let Contact::Decoupled { f_max, m_spin } = body.contact {
+        return solve_decoupled(&m, &xi0, h, f_max, m_spin, &problem.push);
     }
     if let Contact::Ellipsoid { q, .. } = &body.contact {
         // The ellipsoid's sticks() is exact, so the minimiser is not zero here.
@@ -714,15 +818,7 @@ pub(crate) fn step_with_sin_cos(state: &mut PayloadState, body: &Body, push: Pus
     // World → body: u = Rᵀ v.
     let u = Vec2::new(c * state.velocity.x + s * state.velocity.y, -s * state.velocity.x + c * state.velocity.y);
     let xi0 = Vector3::new(u.x, u.y, state.omega);
-    let mut xi = solve_twist(body, xi0, push, h);
-    if matches!(push, Push::None) {
-        // Guard the non-expansiveness that holds in exact arithmetic against round-off.
-        let e0 = xi0.component_mul(&Vector3::new(body.mass.mass, body.mass.mass, body.mass.inertia)).dot(&xi0);
-        let e1 = xi.component_mul(&Vector3::new(body.mass.mass, body.mass.mass, body.mass.inertia)).dot(&xi);
-        if e1 > e0 {
-            xi *= (e0 / e1).sqrt();
-        }
-    }
+    let xi = solve_twist(body, xi0, push, h);
     let v_new = Vec2::new(c * xi.x - s * xi.y, s * xi.x + c * xi.y);
     state.position += (state.velocity + v_new) * (0.5 * h);
     state.yaw += (state.omega + xi.z) * 0.5 * h;

@@ -17,6 +17,7 @@
 
 pub mod batch;
 pub mod body;
+pub mod cubature;
 pub mod dynamics;
 pub mod error;
 pub mod geometry;

@@ -141,9 +141,24 @@ pub enum FrictionTier {
     /// exactly over them: the fidelity tier.
     Grid,
     /// Ellipsoidal limit surface (Howe & Cutkosky 1996) about the centre of friction, with
-    /// `f_max = Σ μ·p·dA` and `m_max = Σ μ·p·|r − r_cof|·dA` from the same pressure field:
-    /// the fast tier for reinforcement learning.
+    /// `f_max = Σ μ·p·dA` and `m_max = Σ μ·p·|r − r_cof|·dA` from the same pressure field.
+    /// Exact at pure spin, but near pure translation it turns like a characteristic length
+    /// `m_max/f_max` (57 mm on the uniform 86 mm disk) where Coulomb friction turns like R/2
+    /// (43 mm): 1.78× too slowly per millimetre of moment arm, the quantity the CoM search
+    /// measures. Kept for the v0 environments' reproducibility; use `cubature`.
     Ellipsoid,
+    /// The friction field compressed to at most 28 point supports (chosen among the
+    /// integration cells, positive weights) that reproduce its moments up to degree 6 about the
+    /// CoM (Tchakaloff's theorem; `cubature.rs`), stepped by the grid tier's exact solver. Its
+    /// turning rate is within 2 % of the grid tier's for moment arms up to 10 mm and within 10 %
+    /// up to R/2 (`tests/fast_tier_turns_like_the_grid.rs`), with an eighth of the grid's
+    /// elements: the fast tier for reinforcement learning.
+    Cubature,
+    /// The study's own reading of its simulation: translational Coulomb friction `f_max` at
+    /// the CoM plus a separate rotational Coulomb friction about z, `m = Σ μ·p·|r − com|·dA`,
+    /// each with exact stick (`D(ξ) = f_max·|u| + m·|ω|`, a cylindrical limit surface). A push
+    /// whose moment about the CoM stays below `m` does not turn the payload at all.
+    Decoupled,
 }
 
 /// Variation of the friction coefficient over the payload's underside (body frame).
@@ -177,7 +192,8 @@ pub struct FloorSpec {
     /// ≈ 0.154 for the experiment's 265 g composite, which the real robot did push. 0.12
     /// (laser-cut acrylic on a smooth coated floor) leaves both margins positive.
     pub mu: f64,
-    /// Friction integration tier. Default `ellipsoid`.
+    /// Friction integration tier. Default `cubature` (the fast tier that turns like the
+    /// exact Coulomb patch); `grid` for fidelity checks; `ellipsoid` only to reproduce v0.
     pub tier: FrictionTier,
     /// Support elements across the larger side of the shape for the `grid` tier, 2..=128.
     /// Default 16 (about 200 elements on the disk; the spin-down rate is within 0.5 % of the
@@ -202,7 +218,7 @@ impl Default for FloorSpec {
     fn default() -> Self {
         FloorSpec {
             mu: 0.12,
-            tier: FrictionTier::Ellipsoid,
+            tier: FrictionTier::Cubature,
             grid_cells: 16,
             integration_cells: 32,
             mu_field: MuField::Uniform,

@@ -1,7 +1,10 @@
 //! Without a push, kinetic energy never rises and the state stays finite, over many random
 //! seeded scenes (shapes, CoM offsets, μ fields, tiers, initial twists, time steps). The
 //! implicit friction step is a proximal step of a convex dissipation, which is non-expansive in
-//! the mass norm; this test guards that property against solver changes.
+//! the mass norm; this test guards that property against solver changes, on every tier. It
+//! asserts the solver itself: the step applies no energy clamp (an earlier one rescaled the
+//! twist whenever round-off raised the energy; with it removed this test and the golden hash
+//! still pass, so it hid nothing).
 
 mod common;
 
@@ -13,7 +16,7 @@ use serde_json::json;
 fn kinetic_energy_never_rises_without_push_over_random_scenes() {
     let mut rng = ChaCha8Rng::seed_from_u64(2024);
     for scene in 0..60 {
-        let tier = if rng.random::<bool>() { "grid" } else { "ellipsoid" };
+        let tier = ["grid", "ellipsoid", "cubature", "decoupled"][rng.random_range(0..4)];
         let shape = if rng.random::<bool>() {
             json!({"kind": "disk", "radius": rng.random_range(0.03..0.2)})
         } else {

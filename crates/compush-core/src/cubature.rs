@@ -1,0 +1,184 @@
+//! Moment-matching compression of a friction field to a few support points (the `cubature` tier).
+//!
+//! The floor's friction on a payload is the measure `μ(r)·p(r)·dA` over its underside. Near
+//! pure translation (the regime where the CoM search decides), the dissipation
+//! `D(u, ω) = ∫ μ p |u + ω ẑ × r| dA` is analytic in `r` over the whole patch whenever the
+//! instantaneous centre of rotation lies outside it, so a cubature rule that reproduces the
+//! measure's moments up to degree `d` reproduces `D`'s expansion in `ω/|u|` up to that order:
+//! degree 2 gives the limit surface's curvature at the translation pole (the turning rate per
+//! millimetre of moment arm), degrees 3 and 4 its skew and fourth-order terms.
+//!
+//! By Tchakaloff's theorem a positive measure has a rule with positive weights and at most
+//! `(d+1)(d+2)/2` nodes chosen among its own support; we find one among the integration cells
+//! by non-negative least squares (Lawson & Hanson 1974, ch. 23), whose active-set solution is
+//! sparse (Sommariva & Vianello 2009, "Compression of multivariate discrete measures and
+//! applications"). The nodes lie inside the shape and the weights are positive, so the rule is
+//! itself a physical set of point supports, stepped by the grid tier's exact solver.
+
+use nalgebra::{DMatrix, DVector};
+
+use crate::geometry::Vec2;
+
+/// Degree of the moments the `cubature` tier matches: 6, i.e. 28 moments and at most 28 support
+/// points. Measured against the grid tier (`tests/fast_tier_turns_like_the_grid.rs`): degree 4
+/// (15 points) already holds the turning rate within 1 % for moment arms up to 10 mm on the
+/// study's disk, but is 15–18 % off at R/2 and 2.4 % off at 10 mm on a rectangle; degree 5 is
+/// still 18 % off at R/2; degree 6 stays within 0.5 % up to 10 mm and 3 % up to R/2.
+pub const CUBATURE_DEGREE: usize = 6;
+
+/// A positive cubature rule: nodes (a subset of the given points) and their weights.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rule {
+    /// Indices into the points the rule was compressed from.
+    pub indices: Vec<usize>,
+    /// Weight of each node (same units as the input weights), all > 0.
+    pub weights: Vec<f64>,
+}
+
+/// Compresses the discrete measure `Σ wᵢ δ(rᵢ)` (weights ≥ 0, not all zero) to a positive rule
+/// on a subset of the `points` that reproduces every moment `∫ xᵃ yᵇ` with `a + b ≤ degree`,
+/// taken about `origin` and scaled by the measure's radius of gyration for conditioning.
+/// Moments are matched to a relative residual of about 1e-12; `None` if the measure is empty or
+/// degenerate (all weight on one point is returned as that one point).
+pub fn compress(points: &[Vec2], weights: &[f64], origin: Vec2, degree: usize) -> Option<Rule> {
+    let n = points.len().min(weights.len());
+    let total: f64 = weights[..n].iter().sum();
+    if n == 0 || !(total > 0.0 && total.is_finite()) {
+        return None;
+    }
+    let gyration = (points[..n].iter().zip(&weights[..n]).map(|(p, w)| w * (p - origin).norm_squared()).sum::<f64>()
+        / total)
+        .sqrt();
+    if gyration == 0.0 {
+        let (i, _) = weights[..n].iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1))?;
+        return Some(Rule { indices: vec![i], weights: vec![total] });
+    }
+    let exponents: Vec<(usize, usize)> = (0..=degree).flat_map(|a| (0..=degree - a).map(move |b| (a, b))).collect();
+    let mut a: DMatrix<f64> = DMatrix::zeros(exponents.len(), n);
+    let (mut px, mut py) = (vec![1.0; degree + 1], vec![1.0; degree + 1]);
+    for i in 0..n {
+        let r = (points[i] - origin) / gyration;
+        for e in 1..=degree {
+            px[e] = px[e - 1] * r.x;
+            py[e] = py[e - 1] * r.y;
+        }
+        for (k, (ea, eb)) in exponents.iter().enumerate() {
+            a[(k, i)] = px[*ea] * py[*eb];
+        }
+    }
+    // The measure normalised to unit mass: its moments are the right-hand side.
+    let w = DVector::from_iterator(n, weights[..n].iter().map(|w| w / total));
+    let b = &a * &w;
+    let x = nnls(&a, &b)?;
+    let (indices, weights): (Vec<usize>, Vec<f64>) =
+        x.iter().enumerate().filter(|(_, v)| **v > 0.0).map(|(i, v)| (i, v * total)).unzip();
+    if indices.is_empty() {
+        return None;
+    }
+    Some(Rule { indices, weights })
+}
+
+/// Most outer iterations of the active-set loop; each adds one column, so twice the number of
+/// rows is plenty for the moment systems here (Lawson and Hanson prove finite termination).
+const NNLS_MAX_OUTER: usize = 200;
+
+/// Lawson–Hanson non-negative least squares: `argmin |A x − b|` subject to `x ≥ 0`.
+fn nnls(a: &DMatrix<f64>, b: &DVector<f64>) -> Option<DVector<f64>> {
+    let (rows, cols) = a.shape();
+    let mut x: DVector<f64> = DVector::zeros(cols);
+    let mut passive = vec![false; cols];
+    let scale = b.norm().max(f64::MIN_POSITIVE);
+    let tolerance = 1e-13 * scale * (rows as f64);
+    for _ in 0..NNLS_MAX_OUTER {
+        // Only passive columns are non-zero in x.
+        let mut residual = b.clone();
+        for (j, _) in passive.iter().enumerate().filter(|(_, p)| **p) {
+            residual.axpy(-x[j], &a.column(j), 1.0);
+        }
+        if residual.norm() <= 1e-12 * scale {
+            break;
+        }
+        let gradient = a.tr_mul(&residual);
+        let candidate = (0..cols).filter(|j| !passive[*j]).max_by(|i, j| gradient[*i].total_cmp(&gradient[*j]));
+        let Some(j) = candidate else { break };
+        if gradient[j] <= tolerance {
+            break;
+        }
+        passive[j] = true;
+        // Inner loop: least squares on the passive set, stepping back towards x while any
+        // passive coefficient would turn non-positive.
+        for _ in 0..=cols {
+            let set: Vec<usize> = (0..cols).filter(|i| passive[*i]).collect();
+            let z = least_squares(a, b, &set)?;
+            if z.iter().all(|v| *v > 0.0) {
+                x.fill(0.0);
+                for (c, i) in set.iter().enumerate() {
+                    x[*i] = z[c];
+                }
+                break;
+            }
+            let mut alpha = f64::INFINITY;
+            for (c, i) in set.iter().enumerate() {
+                if z[c] <= 0.0 {
+                    alpha = alpha.min(x[*i] / (x[*i] - z[c]));
+                }
+            }
+            for (c, i) in set.iter().enumerate() {
+                x[*i] += alpha * (z[c] - x[*i]);
+                if x[*i] <= 1e-15 {
+                    x[*i] = 0.0;
+                    passive[*i] = false;
+                }
+            }
+        }
+    }
+    x.iter().all(|v| v.is_finite()).then_some(x)
+}
+
+/// `argmin |A_S z − b|` over the columns `set` of `A`, by Householder QR (the columns of a
+/// passive set are linearly independent, as Lawson and Hanson show).
+fn least_squares(a: &DMatrix<f64>, b: &DVector<f64>, set: &[usize]) -> Option<DVector<f64>> {
+    let rows = a.nrows();
+    if set.len() > rows {
+        return None;
+    }
+    let sub = DMatrix::from_fn(rows, set.len(), |r, c| a[(r, set[c])]);
+    let qr = sub.qr();
+    let qtb = qr.q().transpose() * b;
+    qr.r().solve_upper_triangular(&qtb)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reproduces_the_moments_with_few_positive_nodes() {
+        // A skewed measure on a 20 × 20 grid.
+        let points: Vec<Vec2> =
+            (0..400).map(|k| Vec2::new((k % 20) as f64 * 0.01 - 0.095, (k / 20) as f64 * 0.01 - 0.095)).collect();
+        let weights: Vec<f64> = points.iter().map(|p| (3.0 * p.x + 1.0 * p.y).exp()).collect();
+        let rule = compress(&points, &weights, Vec2::new(0.01, -0.02), 4).unwrap();
+        assert!(rule.indices.len() <= 15, "{} nodes", rule.indices.len());
+        assert!(rule.weights.iter().all(|w| *w > 0.0));
+        for a in 0..=4 {
+            for b in 0..=4 - a {
+                let m = |pts: &mut dyn Iterator<Item = (Vec2, f64)>| {
+                    pts.map(|(p, w)| w * p.x.powi(a) * p.y.powi(b)).sum::<f64>()
+                };
+                let exact = m(&mut points.iter().copied().zip(weights.iter().copied()));
+                let rule_m = m(&mut rule.indices.iter().map(|i| points[*i]).zip(rule.weights.iter().copied()));
+                let size = m(&mut points.iter().map(|p| p.abs()).zip(weights.iter().copied()));
+                assert!((exact - rule_m).abs() <= 1e-9 * size.max(1e-300), "moment ({a}, {b}): {exact} vs {rule_m}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_point_mass_compresses_to_itself() {
+        let points = [Vec2::new(0.1, 0.2), Vec2::new(0.3, 0.4)];
+        let rule = compress(&points, &[0.0, 2.0], Vec2::new(0.3, 0.4), 4).unwrap();
+        assert_eq!(rule.indices, vec![1]);
+        assert_eq!(rule.weights, vec![2.0]);
+    }
+}
