@@ -32,7 +32,7 @@ pub use batch::{Batch, BatchError, BatchOutput};
 pub use error::{ConfigError, SimError};
 pub use geometry::Vec2;
 pub use model::Model;
-pub use scenario::Scenario;
+pub use scenario::{PushResponse, PusherMode, PusherSpec, Scenario};
 pub use sim::{SimState, Simulator};
 pub use task::{
     Episode, EpisodeResult, LineOfAction, Observation, RewardTerms, StepOutcome, OBS_HIGH, OBS_LOW, OBS_NAMES, OBS_SIZE,
