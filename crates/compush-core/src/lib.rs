@@ -10,6 +10,7 @@
 //! - [`model`] and [`body`]: derived quantities (inertia, pressure field, limit surface).
 //! - [`dynamics`]: one implicit friction step with exact stick.
 //! - [`sensing`], [`perturbation`]: motion capture, occlusion, wheel slip, attitude correction.
+//! - [`pusher`]: the robot's push modes, its PI regulator state and its direction response.
 //! - [`task`]: the search episode, its stop rule and the LoA intersection; [`batch`]: N at once.
 //! - [`sim`]: the physics without the task.
 //!
@@ -22,6 +23,7 @@ pub mod error;
 pub mod geometry;
 pub mod model;
 pub mod perturbation;
+pub mod pusher;
 pub mod scenario;
 pub mod sensing;
 pub mod sim;
@@ -32,6 +34,7 @@ pub use batch::{Batch, BatchError, BatchOutput};
 pub use error::{ConfigError, SimError};
 pub use geometry::Vec2;
 pub use model::Model;
+pub use pusher::{Pusher, PusherState, KINEMATIC_STIFFNESS};
 pub use scenario::{PushResponse, PusherMode, PusherSpec, Scenario};
 pub use sim::{SimState, Simulator};
 pub use task::{

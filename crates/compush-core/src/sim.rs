@@ -7,6 +7,7 @@ use crate::dynamics::{self, PayloadState, Push};
 use crate::error::{finite, ConfigError, SimError};
 use crate::geometry::Vec2;
 use crate::model::{rotate, Attachment, Model};
+use crate::pusher::{point_speed_along, Pusher, PusherState};
 
 /// A payload on the floor with a robot attached at one edge point; world frame, CoM state.
 #[derive(Debug, Clone)]
@@ -16,6 +17,12 @@ pub struct Simulator {
     state: PayloadState,
     time: f64,
     attachment: Attachment,
+    /// The scenario's pusher controller (derived from the model).
+    pusher: Pusher,
+    /// Its integral and delivered heading, kept across [`Simulator::push_regulated`] calls.
+    pusher_state: PusherState,
+    /// Physics steps into the current control step of the pusher (0 at a boundary).
+    substep: usize,
 }
 
 /// Plain kinematic state of the payload's CoM, world frame.
@@ -49,7 +56,8 @@ impl Simulator {
         let body = model.nominal_body.clone();
         let attachment = model.attachments[0];
         let state = PayloadState::at_rest(body.mass.com, 0.0);
-        Simulator { model, body, state, time: 0.0, attachment }
+        let pusher = Pusher::of(&model);
+        Simulator { model, body, state, time: 0.0, attachment, pusher, pusher_state: PusherState::AT_REST, substep: 0 }
     }
 
     /// Puts the payload at rest at the origin with the body CoM `com` (payload frame, from the
@@ -62,6 +70,7 @@ impl Simulator {
         self.body = self.model.body(c, "com")?;
         self.state = PayloadState::at_rest(self.body.mass.com, 0.0);
         self.time = 0.0;
+        self.restart_pusher();
         Ok(())
     }
 
@@ -81,15 +90,18 @@ impl Simulator {
             range: "directions in which the shape has a boundary point".into(),
         })?;
         self.attachment = Attachment { angle, point, inward_normal };
+        self.restart_pusher();
         Ok(())
     }
 
     /// Pushes with a constant `force` [N] (negative pulls) along `heading` [rad] from the inward
-    /// normal at the attachment point, for `duration` [s] rounded to whole physics steps.
+    /// normal at the attachment point, for `duration` [s] rounded to whole physics steps. The
+    /// scenario's pusher controller restarts afterwards (see [`Simulator::push_regulated`]).
     pub fn push(&mut self, heading: f64, force: f64, duration: f64) -> Result<(), SimError> {
         finite("heading", heading)?;
         finite("force", force)?;
         let steps = self.steps_for(duration)?;
+        self.restart_pusher();
         let push = Push::Constant {
             point: self.attachment.point - self.body.mass.com,
             direction: self.attachment.direction(heading),
@@ -99,28 +111,69 @@ impl Simulator {
         Ok(())
     }
 
-    /// Pushes along `heading` [rad] from the inward normal with the scenario's speed regulator
-    /// (`pusher.speed`, `pusher.gain`, saturated at the robot's force limit) for `duration` [s].
+    /// Pushes along the commanded `heading` [rad] from the inward normal with the scenario's
+    /// pusher (`pusher.mode`: proportional or PI speed regulator, constant force or kinematic
+    /// drive; `pusher.response`) for `duration` [s] rounded to whole physics steps. No slip or
+    /// attitude model acts here. As in an episode, the controller's state (the PI integral,
+    /// the delivered heading) changes once per control step of `timing.dt_control`: the
+    /// delivered heading at its start, the integral at its end. Control steps run on across
+    /// calls; a new heading takes effect at once with no response, else from the next control
+    /// step. [`Simulator::reset`], [`Simulator::attach`], [`Simulator::push`] and
+    /// [`Simulator::free`] restart the controller (integral 0, delivered heading 0).
     pub fn push_regulated(&mut self, heading: f64, duration: f64) -> Result<(), SimError> {
         finite("heading", heading)?;
         let steps = self.steps_for(duration)?;
-        let p = &self.model.scenario.pusher;
-        let push = Push::Regulated {
-            point: self.attachment.point - self.body.mass.com,
-            direction: self.attachment.direction(heading),
-            speed: p.speed,
-            gain: p.gain,
-            max_force: self.model.force_limit,
-        };
-        self.advance(push, steps);
+        let h = self.model.dt_physics();
+        let (substeps, dt) = (self.model.substeps, self.model.scenario.timing.dt_control);
+        let pusher = self.pusher;
+        let point = self.attachment.point - self.body.mass.com;
+        let mut current: Option<(Push, Vec2)> = None;
+        for _ in 0..steps {
+            let (push, direction) = match current {
+                Some(pd) if self.substep != 0 => pd,
+                _ => {
+                    let delivered = if self.substep == 0 || pusher.responds_at_once() {
+                        pusher.respond(&mut self.pusher_state, heading)
+                    } else {
+                        self.pusher_state.delivered_heading()
+                    };
+                    let direction = self.attachment.direction(delivered);
+                    let pd = (pusher.push(&self.pusher_state, point, direction, 1.0), direction);
+                    current = Some(pd);
+                    pd
+                }
+            };
+            dynamics::step(&mut self.state, &self.body, push, h);
+            self.time += h;
+            self.substep += 1;
+            if self.substep >= substeps {
+                self.substep = 0;
+                if pusher.has_integral() {
+                    let v_along = point_speed_along(&self.state, self.state.yaw.sin_cos(), point, direction);
+                    pusher.after_step(&mut self.pusher_state, v_along, dt);
+                }
+            }
+        }
         Ok(())
     }
 
-    /// Lets the payload move freely for `duration` [s].
+    /// Lets the payload move freely for `duration` [s]. The scenario's pusher controller
+    /// restarts afterwards.
     pub fn free(&mut self, duration: f64) -> Result<(), SimError> {
         let steps = self.steps_for(duration)?;
+        self.restart_pusher();
         self.advance(Push::None, steps);
         Ok(())
+    }
+
+    /// The pusher controller's state (PI integral, delivered heading).
+    pub fn pusher(&self) -> &PusherState {
+        &self.pusher_state
+    }
+
+    fn restart_pusher(&mut self) {
+        self.pusher_state = PusherState::AT_REST;
+        self.substep = 0;
     }
 
     fn steps_for(&self, duration: f64) -> Result<usize, SimError> {

@@ -20,6 +20,7 @@ use crate::error::{finite, ConfigError, SimError};
 use crate::geometry::Vec2;
 use crate::model::{rotate, Model};
 use crate::perturbation::{AttitudeCorrection, ForcePerturbation, WheelSlip};
+use crate::pusher::{point_speed_along, Pusher, PusherState};
 use crate::scenario::Scenario;
 use crate::sensing::{Measurement, Mocap, Pose};
 use crate::window::StopWindow;
@@ -219,6 +220,8 @@ struct State {
     slip: WheelSlip,
     attitude: AttitudeCorrection,
     attitude_perturbation: ForcePerturbation,
+    /// The pusher's integral and delivered heading.
+    pusher: PusherState,
     rng_com: ChaCha8Rng,
     rng_physics: ChaCha8Rng,
     lines: Vec<LineOfAction>,
@@ -233,7 +236,9 @@ struct Snapshot {
     state: State,
 }
 
-const SNAPSHOT_VERSION: u32 = 1;
+/// 2: the state gained the pusher's integral and delivered heading (`pusher`), the scenario
+/// `pusher.mode`, `pusher.integral_time` and `pusher.response`.
+const SNAPSHOT_VERSION: u32 = 2;
 
 /// One CoM-search episode on a model. Deterministic: the same seed, model and actions give the
 /// same trajectory bit for bit.
@@ -261,9 +266,7 @@ struct StepConstants {
     theta_min: f64,
     min_valid_fraction: f64,
     phase_time_limit: f64,
-    speed: f64,
-    gain: f64,
-    force_limit: f64,
+    pusher: Pusher,
     time_weight: f64,
     error_weight: f64,
     diameter: f64,
@@ -280,9 +283,7 @@ impl StepConstants {
             theta_min: s.task.theta_min_deg.to_radians(),
             min_valid_fraction: s.task.min_valid_fraction,
             phase_time_limit: s.task.phase_time_limit,
-            speed: s.pusher.speed,
-            gain: s.pusher.gain,
-            force_limit: model.force_limit,
+            pusher: Pusher::of(model),
             time_weight: s.reward.time_weight,
             error_weight: s.reward.error_weight,
             diameter: model.diameter,
@@ -352,6 +353,7 @@ impl Episode {
             slip: WheelSlip::new(&s.slip, stream(seed, streams::SLIP)),
             attitude: AttitudeCorrection::new(&s.attitude),
             attitude_perturbation: ForcePerturbation::NONE,
+            pusher: PusherState::AT_REST,
             rng_com: stream(seed, streams::COM),
             rng_physics: stream(seed, streams::PHYSICS),
             lines: Vec::new(),
@@ -429,6 +431,7 @@ impl Episode {
         st.rate = 0.0;
         st.attitude.reset();
         st.attitude_perturbation = ForcePerturbation::NONE;
+        st.pusher = PusherState::AT_REST;
     }
 
     /// True pose of the payload frame (centroid), world frame; the yaw's `sin_cos` is memoised
@@ -469,21 +472,25 @@ impl Episode {
             }
         }
         let slip = self.state.slip.step(dt);
-        let perturbation = slip.then(self.state.attitude_perturbation);
+        let pusher = k.pusher;
+        let perturbation = pusher.perturbation(slip, self.state.attitude_perturbation);
+        // The direction the robot delivers trails the commanded heading (`pusher.response`);
+        // with no response it is the commanded heading itself.
+        let delivered = pusher.respond(&mut self.state.pusher, heading);
         let attachment = &self.model.attachments[self.state.phase];
-        let push = Push::Regulated {
-            point: attachment.point - self.body.mass.com,
-            direction: rotate_sc(
-                attachment.inward_normal,
-                self.heading_trig.sin_cos(heading + perturbation.heading_offset),
-            ),
-            speed: k.speed,
-            gain: k.gain * perturbation.force_scale,
-            max_force: k.force_limit * perturbation.force_scale,
-        };
+        let point = attachment.point - self.body.mass.com;
+        let direction =
+            rotate_sc(attachment.inward_normal, self.heading_trig.sin_cos(delivered + perturbation.heading_offset));
+        let push = pusher.push(&self.state.pusher, point, direction, perturbation.force_scale);
         let yaw_before = self.state.payload.yaw;
         self.physics(push, k.h, k.substeps);
         let pose = self.centroid_pose_cached();
+        if pusher.has_integral() {
+            // The robot's odometry: the point's true speed along the direction it pushed.
+            let sc = self.yaw_trig.sin_cos(self.state.payload.yaw);
+            let v_along = point_speed_along(&self.state.payload, sc, point, direction);
+            pusher.after_step(&mut self.state.pusher, v_along, dt);
+        }
         let st = &mut self.state;
         st.time += dt;
         let previous_yaw = st.measurement.pose.yaw;
@@ -624,6 +631,11 @@ impl Episode {
         &self.state.payload
     }
 
+    /// The pusher's controller state: the PI regulator's integral and the delivered heading.
+    pub fn pusher(&self) -> &PusherState {
+        &self.state.pusher
+    }
+
     /// The latest measurement.
     pub fn measurement(&self) -> &Measurement {
         &self.state.measurement
@@ -701,6 +713,9 @@ impl Episode {
         let f = state.attitude_perturbation;
         if !(f.force_scale.is_finite() && (0.0..=1.0).contains(&f.force_scale) && f.heading_offset.is_finite()) {
             return bad("attitude perturbation out of range");
+        }
+        if !state.pusher.is_finite() || state.pusher.integral().abs() > model.force_limit {
+            return bad("pusher integral or delivered heading out of range");
         }
         let mut body = model.body(state.body_com, "com").map_err(|e| SimError::Snapshot { message: e.to_string() })?;
         if state.friction_factor != 1.0 {
