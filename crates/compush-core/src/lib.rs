@@ -8,6 +8,7 @@
 //!
 //! - [`scenario`]: every parameter as data, loaded from JSON presets and validated once.
 //! - [`model`] and [`body`]: derived quantities (inertia, pressure field, limit surface).
+//! - [`floor_map`]: friction that varies over the floor, drawn per episode.
 //! - [`dynamics`]: one implicit friction step with exact stick.
 //! - [`sensing`], [`perturbation`]: motion capture, occlusion, wheel slip, attitude correction.
 //! - [`task`]: the search episode, its stop rule and the LoA intersection; [`batch`]: N at once.
@@ -19,6 +20,7 @@ pub mod batch;
 pub mod body;
 pub mod dynamics;
 pub mod error;
+pub mod floor_map;
 pub mod geometry;
 pub mod model;
 pub mod perturbation;

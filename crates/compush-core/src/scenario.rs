@@ -10,6 +10,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::ConfigError;
+use crate::floor_map::{MuMap, MAX_AMPLITUDE, MAX_FEATURES, MIN_CORRELATION_LENGTH};
 use crate::geometry::{GeometryError, Shape, Vec2};
 use crate::perturbation::{AttitudeConfig, SlipConfig};
 use crate::sensing::SensingConfig;
@@ -196,6 +197,13 @@ pub struct FloorSpec {
     /// of unit mean and this standard deviation of its logarithm, ≥ 0, drawn from the physics
     /// stream (domain randomisation). Default 0 (μ exactly as given).
     pub mu_jitter: f64,
+    /// Variation of μ over the floor (world frame), a fresh random map each episode from its
+    /// own stream (see `floor_map.rs`): `null` (off) or
+    /// `{"amplitude": σ, "correlation_length": ℓ, "features": K}` with
+    /// `μ_world(x) = μ·exp(σ·g(x) − σ²/2)`, g a unit-variance Gaussian random field of
+    /// correlation length ℓ [m]; σ in [0, 1], ℓ ≥ 0.001 m, K in 1..=1024 (default 64).
+    /// Multiplies `mu_field` and `mu_jitter`. Default `null`: the study's uniform floor.
+    pub mu_map: Option<MuMap>,
 }
 
 impl Default for FloorSpec {
@@ -208,6 +216,7 @@ impl Default for FloorSpec {
             mu_field: MuField::Uniform,
             gravity: 9.81,
             mu_jitter: 0.0,
+            mu_map: None,
         }
     }
 }
@@ -414,6 +423,25 @@ impl Scenario {
                 finite("floor.mu_field.angle_deg", *angle_deg)?;
                 positive("floor.mu_field.ratio", *ratio)?;
             }
+        }
+        if let Some(m) = &f.mu_map {
+            non_negative("floor.mu_map.amplitude", m.amplitude)?;
+            if m.amplitude > MAX_AMPLITUDE {
+                return Err(ConfigError::invalid(
+                    "floor.mu_map.amplitude",
+                    m.amplitude,
+                    format!("must be at most {MAX_AMPLITUDE} (the standard deviation of ln mu)"),
+                ));
+            }
+            positive("floor.mu_map.correlation_length", m.correlation_length)?;
+            if m.correlation_length < MIN_CORRELATION_LENGTH {
+                return Err(ConfigError::invalid(
+                    "floor.mu_map.correlation_length",
+                    m.correlation_length,
+                    format!("must be at least {MIN_CORRELATION_LENGTH} m"),
+                ));
+            }
+            in_range_usize("floor.mu_map.features", m.features, 1, MAX_FEATURES)?;
         }
         let q = &self.pusher;
         positive("pusher.max_force", q.max_force)?;

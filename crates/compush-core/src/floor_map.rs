@@ -1,0 +1,199 @@
+//! Friction that varies over the floor (world frame), drawn per episode: a log-normal μ map over a
+//! stationary Gaussian random field realised with random Fourier features (Rahimi & Recht 2007,
+//! "Random Features for Large-Scale Kernel Machines").
+//!
+//! Why: a μ gradient under the payload moves its centre of friction away from the CoM, so the
+//! line of action an agent finds misses the CoM for a physical reason, and the turning rate at a
+//! fixed heading drifts as the payload travels over the floor. `floor.mu_field` varies μ over the
+//! payload's underside (it moves with the payload); this map stays put while the payload moves.
+//!
+//! The field: `g(x) = sqrt(2/K) Σ_k cos(ω_k·x + b_k)`, `ω_k ~ N(0, I/ℓ²)`, `b_k ~ U(0, 2π)`, has
+//! zero mean, unit variance and correlation `E[g(x) g(x+d)] = exp(−|d|²/(2ℓ²))` over the draws
+//! (a squared-exponential kernel of length ℓ), and tends to a Gaussian field as K grows. The
+//! friction is `μ_world(x) = μ · exp(σ·g(x) − σ²/2)`: log-normal, so μ stays > 0 for any draw
+//! (`μ·(1 + σ·g)` would need clipping, which biases the mean and puts kinks in the field) and has
+//! unit mean factor (`E[exp(σg − σ²/2)] = 1` for Gaussian g), so the map adds spatial variation
+//! without changing the floor's average friction; σ is the standard deviation of `ln μ`, the same
+//! convention as `floor.mu_jitter` (for small σ, the relative standard deviation of μ:
+//! `sqrt(exp(σ²) − 1)`, 0.202 at σ = 0.2).
+//!
+//! Applying it: the friction of each integration (and support) cell is the map at the cell
+//! centre's world position times the payload-frame `mu_field` value, and the episode rebuilds its
+//! `Body` from those cells with the unchanged `Body::new` (so every friction tier gets the map,
+//! and mass properties stay bit for bit those of the uniform floor). The cells' world positions
+//! change as the payload moves, so the rebuild is repeated when the centroid has moved more than
+//! ℓ/20 or turned more than 2° since the last one (see [`FloorMap::needs_refresh`]).
+
+use rand::RngExt;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+use serde::{Deserialize, Serialize};
+
+use crate::body::Grids;
+use crate::geometry::{Cell, Vec2};
+use crate::sensing::Pose;
+
+/// Default number of random Fourier features K. 64 terms make `g` close to Gaussian at every
+/// point (a sum of 64 independent bounded terms; the log-normal's mean factor is then 1 within
+/// σ⁴/(16·K) ≈ 0.1 % at σ = 1) while one evaluation stays 64 cosines per cell.
+pub const DEFAULT_FEATURES: usize = 64;
+
+/// Smallest accepted correlation length [m]: 1 mm. Below it the field varies faster than any
+/// integration grid resolves (a 32-cell grid on the 172 mm disk has 5 mm cells, so the cells
+/// would see uncorrelated μ that averages out), and the refresh distance ℓ/20 would fall under
+/// 50 µm, i.e. a rebuild nearly every control step.
+pub const MIN_CORRELATION_LENGTH: f64 = 1e-3;
+
+/// Largest accepted amplitude σ (standard deviation of `ln μ`): 1. Up to there μ varies by a
+/// factor `e^{±2σ}` ≤ 7.4 at two standard deviations, already beyond real floors (tens of
+/// percent); above it the log-normal is dominated by rare peaks (the median factor
+/// `e^{−σ²/2}` falls below 0.6 and the relative standard deviation `sqrt(e^{σ²} − 1)` above 1.3),
+/// and the change of μ between refreshes, O(σ/20), is no longer small.
+pub const MAX_AMPLITUDE: f64 = 1.0;
+
+/// Largest accepted number of features: 1024 (a rebuild evaluates K cosines per cell).
+pub const MAX_FEATURES: usize = 1024;
+
+/// The refresh distance as a fraction of the correlation length: the friction is rebuilt when
+/// the centroid has moved more than ℓ/20. The field's gradient has RMS 1/ℓ per unit of g, so
+/// between refreshes `ln μ` changes by σ/20 RMS at a cell (5 % of the map's own spread), while a
+/// payload pushed at 3 cm/s over a 10 cm map is rebuilt only every 0.17 s.
+pub const REFRESH_DISTANCE_FRACTION: f64 = 1.0 / 20.0;
+
+/// The refresh rotation [deg]: the friction is rebuilt when the payload has turned more than 2°
+/// since the last refresh. That moves the rim of the study's 86 mm-radius disk by 3 mm, the
+/// same order as ℓ/20 for maps of 6 cm and longer, so μ again changes by O(σ/20) there.
+pub const REFRESH_ANGLE_DEG: f64 = 2.0;
+
+/// `floor.mu_map`: the parameters of the world-frame μ map. JSON:
+/// `{"amplitude": σ, "correlation_length": ℓ, "features": K}` (`features` optional, default 64).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MuMap {
+    /// σ: standard deviation of `ln μ` over the floor [dimensionless], in [0, 1]; for small σ the
+    /// relative standard deviation of μ. Required. σ = 0 gives `μ` exactly everywhere.
+    pub amplitude: f64,
+    /// ℓ: correlation length of the field [m], ≥ 1 mm: μ at two points ℓ apart is correlated
+    /// by `exp(−1/2)` in `ln μ`. Required.
+    pub correlation_length: f64,
+    /// K: number of random Fourier features, 1..=1024. Default 64.
+    #[serde(default = "default_features")]
+    pub features: usize,
+}
+
+fn default_features() -> usize {
+    DEFAULT_FEATURES
+}
+
+/// One random Fourier feature `cos(ω·x + b)`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Feature {
+    /// Wave vector ω [rad/m], drawn from N(0, I/ℓ²).
+    pub omega: [f64; 2],
+    /// Phase b [rad], drawn from U(0, 2π).
+    pub phase: f64,
+}
+
+/// One realisation of the floor's μ map: the drawn features and the spec's σ and ℓ.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FloorMap {
+    /// σ, standard deviation of `ln μ` [dimensionless].
+    pub amplitude: f64,
+    /// ℓ, correlation length [m].
+    pub correlation_length: f64,
+    /// The K features.
+    pub features: Vec<Feature>,
+}
+
+impl FloorMap {
+    /// Draws a map from `rng`: per feature ω_x, ω_y (normal, over ℓ) then b (uniform), in order.
+    pub fn draw(spec: &MuMap, rng: &mut ChaCha8Rng) -> FloorMap {
+        let inv_l = 1.0 / spec.correlation_length;
+        let features = (0..spec.features)
+            .map(|_| {
+                let wx: f64 = StandardNormal.sample(rng);
+                let wy: f64 = StandardNormal.sample(rng);
+                let u: f64 = rng.random();
+                Feature { omega: [wx * inv_l, wy * inv_l], phase: std::f64::consts::TAU * u }
+            })
+            .collect();
+        FloorMap { amplitude: spec.amplitude, correlation_length: spec.correlation_length, features }
+    }
+
+    /// Whether this map was drawn for `spec` and holds only finite numbers (snapshot checks).
+    pub fn matches(&self, spec: &MuMap) -> bool {
+        self.amplitude == spec.amplitude
+            && self.correlation_length == spec.correlation_length
+            && self.features.len() == spec.features
+            && self.features.iter().all(|f| f.omega.iter().chain([&f.phase]).all(|v| v.is_finite()))
+    }
+
+    /// The unit-variance field `g(x)` at world point `x` [m] [dimensionless].
+    pub fn g(&self, x: Vec2) -> f64 {
+        let sum: f64 = self.features.iter().map(|f| (f.omega[0] * x.x + f.omega[1] * x.y + f.phase).cos()).sum();
+        (2.0 / self.features.len() as f64).sqrt() * sum
+    }
+
+    /// The friction factor `μ_world(x)/μ = exp(σ·g(x) − σ²/2)` at world point `x` [m], > 0.
+    pub fn factor(&self, x: Vec2) -> f64 {
+        let s = self.amplitude;
+        (s * self.g(x) - 0.5 * s * s).exp()
+    }
+
+    /// `grids` with each cell's μ multiplied by the map's factor at the cell centre's world
+    /// position for the payload frame at `pose` (centroid, world frame). The payload-frame μ
+    /// (`mu_at`, which already carries `floor.mu`) times the factor is `μ_world × mu_at/μ`.
+    pub fn world_grids(&self, grids: &Grids, pose: Pose) -> Grids {
+        let (s, c) = pose.yaw.sin_cos();
+        let scaled = |cells: &[Cell], mu: &[f64]| -> Vec<f64> {
+            cells
+                .iter()
+                .zip(mu)
+                .map(|(cell, m)| {
+                    let r = cell.center;
+                    m * self.factor(Vec2::new(pose.x + c * r.x - s * r.y, pose.y + s * r.x + c * r.y))
+                })
+                .collect()
+        };
+        Grids {
+            integration: grids.integration.clone(),
+            integration_mu: scaled(&grids.integration, &grids.integration_mu),
+            support: grids.support.clone(),
+            support_mu: scaled(&grids.support, &grids.support_mu),
+        }
+    }
+
+    /// Whether the payload at `now` has moved more than ℓ·[`REFRESH_DISTANCE_FRACTION`] or turned
+    /// more than [`REFRESH_ANGLE_DEG`] since the refresh at `last` (both centroid poses, world).
+    pub fn needs_refresh(&self, last: Pose, now: Pose) -> bool {
+        let d = REFRESH_DISTANCE_FRACTION * self.correlation_length;
+        let (dx, dy) = (now.x - last.x, now.y - last.y);
+        dx * dx + dy * dy > d * d || (now.yaw - last.yaw).abs() > REFRESH_ANGLE_DEG.to_radians()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn map(amplitude: f64, l: f64) -> FloorMap {
+        let mut rng = <ChaCha8Rng as rand::SeedableRng>::seed_from_u64(3);
+        FloorMap::draw(&MuMap { amplitude, correlation_length: l, features: 64 }, &mut rng)
+    }
+
+    #[test]
+    fn zero_amplitude_is_exactly_one() {
+        let m = map(0.0, 0.1);
+        assert_eq!(m.factor(Vec2::new(0.3, -1.2)), 1.0);
+    }
+
+    #[test]
+    fn refresh_thresholds() {
+        let m = map(0.5, 0.2);
+        let p = Pose { x: 0.0, y: 0.0, yaw: 0.0 };
+        assert!(!m.needs_refresh(p, Pose { x: 0.0099, ..p }));
+        assert!(m.needs_refresh(p, Pose { x: 0.0101, ..p }));
+        assert!(!m.needs_refresh(p, Pose { yaw: 1.9f64.to_radians(), ..p }));
+        assert!(m.needs_refresh(p, Pose { yaw: -2.1f64.to_radians(), ..p }));
+    }
+}
