@@ -172,6 +172,18 @@ impl FloorMap {
     }
 }
 
+/// The map's part of an episode's state: its stream, this episode's map and the pose at which
+/// the friction was last rebuilt. Serialised with the episode so a restore continues bit for bit.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub(crate) struct FloorState {
+    /// The floor stream (`streams::FLOOR`), continued by a reset without a seed.
+    pub rng: ChaCha8Rng,
+    /// This episode's map.
+    pub map: FloorMap,
+    /// Centroid pose (world) of the last friction rebuild.
+    pub refresh: Pose,
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -17,6 +17,7 @@ use serde::{Deserialize, Serialize};
 use crate::body::Body;
 use crate::dynamics::{self, PayloadState, Push};
 use crate::error::{finite, ConfigError, SimError};
+use crate::floor_map::{FloorMap, FloorState};
 use crate::geometry::Vec2;
 use crate::model::{rotate, Model};
 use crate::perturbation::{AttitudeCorrection, ForcePerturbation, WheelSlip};
@@ -37,6 +38,8 @@ pub mod streams {
     pub const OCCLUSION: u64 = 4;
     /// Wheel slip events.
     pub const SLIP: u64 = 5;
+    /// The floor's μ map (`floor.mu_map`), drawn at reset.
+    pub const FLOOR: u64 = 6;
 }
 
 /// The stream `id` of `seed`.
@@ -223,6 +226,10 @@ struct State {
     rng_physics: ChaCha8Rng,
     lines: Vec<LineOfAction>,
     result: Option<EpisodeResult>,
+    /// The floor's μ map, its stream and the last refresh pose; `None` while `floor.mu_map` is
+    /// off, and then left out of the snapshot (which stays as it was without the map).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    floor: Option<FloorState>,
 }
 
 /// A snapshot: the scenario and the full episode state, RNG streams included.
@@ -356,6 +363,7 @@ impl Episode {
             rng_physics: stream(seed, streams::PHYSICS),
             lines: Vec::new(),
             result: None,
+            floor: None,
         }
     }
 
@@ -373,6 +381,7 @@ impl Episode {
                 st.slip = self.state.slip.clone();
                 st.rng_com = self.state.rng_com.clone();
                 st.rng_physics = self.state.rng_physics.clone();
+                st.floor = self.state.floor.clone();
                 st
             }
         };
@@ -410,6 +419,7 @@ impl Episode {
         state.payload = PayloadState::at_rest(rotate(body.mass.com, 0.0), 0.0);
         self.body = body;
         self.state = state;
+        self.draw_floor_map(seed)?;
         self.begin_phase(true);
         Ok(self.observation())
     }
@@ -443,6 +453,7 @@ impl Episode {
     /// `substeps` physics steps under `push`, reusing the memoised `sin_cos` of the yaw.
     #[inline]
     fn physics(&mut self, push: Push, h: f64, substeps: usize) {
+        self.refresh_floor_if_moved();
         for _ in 0..substeps {
             let sc = self.yaw_trig.sin_cos(self.state.payload.yaw);
             dynamics::step_with_sin_cos(&mut self.state.payload, &self.body, push, h, sc);
@@ -706,8 +717,78 @@ impl Episode {
         if state.friction_factor != 1.0 {
             body = body.with_friction_scaled(state.friction_factor);
         }
+        if !floor_state_consistent(&model, &state) {
+            return bad("floor map missing, unexpected, or not drawn for floor.mu_map");
+        }
         let consts = StepConstants::of(&model);
-        Ok(Episode { model, body, state, consts, yaw_trig: TrigCache::EMPTY, heading_trig: TrigCache::EMPTY })
+        let mut episode =
+            Episode { model, body, state, consts, yaw_trig: TrigCache::EMPTY, heading_trig: TrigCache::EMPTY };
+        if episode.state.floor.is_some() {
+            episode.body = episode.floor_body().map_err(|e| SimError::Snapshot { message: e.to_string() })?;
+        }
+        Ok(episode)
+    }
+
+    /// At reset, with `floor.mu_map` on: draws this episode's map from the floor stream (fresh
+    /// from `seed`, else continued) and puts the body's friction on it at the current pose.
+    fn draw_floor_map(&mut self, seed: Option<u64>) -> Result<(), ConfigError> {
+        let model = Arc::clone(&self.model);
+        let Some(spec) = &model.scenario.floor.mu_map else {
+            return Ok(());
+        };
+        let mut rng = match (seed, self.state.floor.take()) {
+            (Some(seed), _) => stream(seed, streams::FLOOR),
+            (None, Some(previous)) => previous.rng,
+            (None, None) => stream(0, streams::FLOOR),
+        };
+        let map = FloorMap::draw(spec, &mut rng);
+        let refresh = self.centroid_pose_cached();
+        self.state.floor = Some(FloorState { rng, map, refresh });
+        self.body = self.floor_body()?;
+        Ok(())
+    }
+
+    /// With `floor.mu_map` on: rebuilds the friction on the map when the payload has moved or
+    /// turned past the refresh thresholds (`FloorMap::needs_refresh`) since the last rebuild.
+    #[inline]
+    fn refresh_floor_if_moved(&mut self) {
+        if self.state.floor.is_none() {
+            return;
+        }
+        let pose = self.centroid_pose_cached();
+        let Some(floor) = &mut self.state.floor else { return };
+        if floor.map.needs_refresh(floor.refresh, pose) {
+            floor.refresh = pose;
+            // Cannot fail: the CoM was accepted at reset, and μ enters no fallible step of
+            // `Body::new`; should it ever, the previous friction stays.
+            if let Ok(body) = self.floor_body() {
+                self.body = body;
+            }
+        }
+    }
+
+    /// The body with its friction on the floor map at the last refresh pose, the per-episode
+    /// friction factor on top (as at reset); mass properties are those of `model.body`.
+    fn floor_body(&self) -> Result<Body, ConfigError> {
+        let m = &self.model;
+        let Some(floor) = &self.state.floor else {
+            return m.body(self.state.body_com, "com");
+        };
+        let grids = floor.map.world_grids(&m.grids, floor.refresh);
+        let body = Body::new(&m.scenario, &m.shape, &grids, self.state.body_com, "com")?;
+        let factor = self.state.friction_factor;
+        Ok(if factor != 1.0 { body.with_friction_scaled(factor) } else { body })
+    }
+}
+
+/// Whether a restored state's floor map agrees with the scenario's `floor.mu_map`.
+fn floor_state_consistent(model: &Model, state: &State) -> bool {
+    match (&model.scenario.floor.mu_map, &state.floor) {
+        (None, None) => true,
+        (Some(spec), Some(f)) => {
+            f.map.matches(spec) && [f.refresh.x, f.refresh.y, f.refresh.yaw].iter().all(|v| v.is_finite())
+        }
+        _ => false,
     }
 }
 
