@@ -219,6 +219,9 @@ fn snapshot_with_the_map_on_restores_bit_identically() {
     assert!(original.is_done());
     assert_ne!(original.body().cof, cof_at_snapshot, "no refresh after the snapshot: the test proves little");
     assert_eq!(original.result(), restored.result());
+    // The reported error is measured against the true CoM, which the map does not move.
+    let true_com = model.body(Vec2::new(0.01, -0.005), "com").unwrap().mass.com;
+    assert_eq!(original.result().unwrap().com_true, true_com, "the map moved the CoM the error is measured against");
 
     // A reset without a seed continues the floor stream: the same in both.
     original.reset(None, None).unwrap();
