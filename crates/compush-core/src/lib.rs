@@ -8,6 +8,7 @@
 //!
 //! - [`scenario`]: every parameter as data, loaded from JSON presets and validated once.
 //! - [`model`] and [`body`]: derived quantities (inertia, pressure field, limit surface).
+//! - [`floor_map`]: friction that varies over the floor, drawn per episode.
 //! - [`dynamics`]: one implicit friction step with exact stick.
 //! - [`sensing`], [`perturbation`]: motion capture, occlusion, wheel slip, attitude correction.
 //! - [`pusher`]: the robot's push modes, its PI regulator state and its direction response.
@@ -21,6 +22,7 @@ pub mod body;
 pub mod cubature;
 pub mod dynamics;
 pub mod error;
+pub mod floor_map;
 pub mod geometry;
 pub mod model;
 pub mod perturbation;
