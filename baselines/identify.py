@@ -92,6 +92,12 @@ class Args:
     lab_target_error_mm: float = arg(9.40, "the study's experimental mean error [mm] (predicted)")
     lab_target_line_s: float = arg(9.6, "the study's experimental mean time per line [s] (fitted)")
     lab_target_total_s: float = arg(19.2, "the study's experimental mean total time [s] (predicted)")
+    lab_error_field: str = arg(
+        "floor.mu_map.amplitude", "the lab field fitted to the experimental error at v_lab ('' skips that fit)"
+    )
+    lab_error_values: tuple[float, ...] = arg(
+        (0.0, 0.2, 0.3, 0.4, 0.5), "values of --lab-error-field swept for that fit"
+    )
     refine_tol: float = arg(0.01, "bisection stops when the fitted metric is within this fraction of its target")
     refine_max_iter: int = arg(12, "most fresh runs of the bisection")
 
@@ -297,7 +303,44 @@ def fit_speed(
     args = runner.args
     speeds = [r["speed_mm_s"] for r in sweep]
     values = [r["aggregate"][metric] for r in sweep]
-    found = crossings(speeds, values, target)
+    # For the time fit, the working branch starts at the slowest speed at which no trial ended at
+    # the centroid: slower, the first heading is accepted (the acceptance band is wider than the
+    # CoM's offset), the search never searches, and short lines say nothing about the study.
+    first = 0
+    if metric == "line_s":
+        first = next((k for k in range(len(speeds)) if not sweep[k]["aggregate"]["at_centroid"]), 0)
+    found = crossings(speeds[first:], values[first:], target)
+    found = [(i + first, v) for i, v in found]
+    if not found and metric == "line_s" and len(speeds) - first >= 1:
+        # The target is not reached on the working branch: the closest speed there, refined
+        # between its neighbours (the time curve has a minimum on that branch).
+        k = min(range(first, len(speeds)), key=lambda j: abs(values[j] - target))
+        candidates = [sweep[k]]
+        for j in (k - 1, k + 1):
+            if first <= j < len(speeds):
+                v = math.sqrt(speeds[j] * speeds[k])
+                candidates.append(runner.run(f"{label} refine", base, [*overrides, speed_override(v)], trials))
+        final = min(candidates, key=lambda r: abs(r["aggregate"][metric] - target))
+        residual = (final["aggregate"][metric] - target) / target
+        print(
+            f"[{label}] {metric} never reaches {target} on the working branch (>= {speeds[first]:.2f} mm/s); "
+            f"closest {final['aggregate'][metric]:.2f} at {final['speed_mm_s']:.2f} mm/s",
+            flush=True,
+        )
+        return {
+            "fitted": True,
+            "metric": metric,
+            "target": target,
+            "crossings_mm_s": [],
+            "closest_only": True,
+            "speed_mm_s": final["speed_mm_s"],
+            "residual": residual,
+            "within_tol": abs(residual) <= args.refine_tol,
+            "jump": False,
+            "refine_runs": len(candidates) - 1,
+            "bracket": {"speed_mm_s": [speeds[first], speeds[-1]], metric: [values[first], values[-1]]},
+            "run": final,
+        }
     if not found:
         print(f"[{label}] {metric} never crosses {target} on the sweep: no fit", flush=True)
         return {"fitted": False, "metric": metric, "target": target, "crossings_mm_s": []}
@@ -354,6 +397,47 @@ def fit_speed(
         "refine_runs": iterations,
         "bracket": {"speed_mm_s": [lo[0], hi[0]], metric: [lo[1], hi[1]]},
         "run": final,
+    }
+
+
+def fit_field(
+    runner: Runner,
+    base: str,
+    overrides: Sequence[dict[str, Any]],
+    trials: int,
+    path: str,
+    values: Sequence[float],
+    metric: str,
+    target: float,
+) -> dict[str, Any]:
+    """Fits one scenario field so that ``metric`` meets ``target``: a sweep over ``values``,
+    linear interpolation at the first crossing, and one fresh run at the interpolated value."""
+    err = accepts(base, [*overrides, nested(path, values[-1])])
+    if err is not None:
+        print(f"[lab fit {path}] skipped: the core rejects it ({err})", flush=True)
+        return {"fitted": False, "field": path, "reason": err}
+    sweep = [runner.run(f"lab fit {path}={v:g}", base, [*overrides, nested(path, v)], trials) for v in values]
+    got = [r["aggregate"][metric] for r in sweep]
+    for i in range(len(values) - 1):
+        a, b = got[i], got[i + 1]
+        if (a - target) * (b - target) <= 0 and a != b:
+            value = values[i] + (target - a) / (b - a) * (values[i + 1] - values[i])
+            value = round(value, 3)
+            run = runner.run(f"lab fit {path}={value:g}", base, [*overrides, nested(path, value)], trials)
+            return {
+                "fitted": True,
+                "field": path,
+                "metric": metric,
+                "target": target,
+                "value": value,
+                "sweep": [{"value": v, "run": r} for v, r in zip(values, sweep, strict=True)],
+                "run": run,
+            }
+    print(f"[lab fit {path}] {metric} never crosses {target} over {list(values)}: no fit", flush=True)
+    return {
+        "fitted": False,
+        "field": path,
+        "sweep": [{"value": v, "run": r} for v, r in zip(values, sweep, strict=True)],
     }
 
 
@@ -478,6 +562,17 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
                 dict(runner.run(f"lab mode {m}", args.lab_preset, [*at_v, {"pusher": {"mode": m}}], args.seeds), mode=m)
                 for m in modes
             ]
+            if args.lab_error_field:
+                lab["error_fit"] = fit_field(
+                    runner,
+                    args.lab_preset,
+                    at_v,
+                    args.seeds,
+                    args.lab_error_field,
+                    args.lab_error_values,
+                    "error_mm",
+                    args.lab_target_error_mm,
+                )
 
     doc = {
         "command": command,
@@ -545,7 +640,7 @@ def summary_lines(doc: dict[str, Any]) -> list[str]:
         if crossings_text(fit):
             lines.append("    " + crossings_text(fit))
         if a["at_centroid"]:
-            lines.append(f"    {a['at_centroid']} off-centre trial(s) ended at the centroid (the no-breakaway bug)")
+            lines.append(f"    {a['at_centroid']} off-centre trial(s) at the centroid (first heading accepted)")
     lab = doc["lab"]
     if lab:
         fit = lab["fit"]
@@ -564,11 +659,25 @@ def summary_lines(doc: dict[str, Any]) -> list[str]:
             if crossings_text(fit):
                 lines.append("    " + crossings_text(fit))
             if a["at_centroid"]:
-                lines.append(f"    {a['at_centroid']} off-centre trial(s) ended at the centroid (the no-breakaway bug)")
+                lines.append(f"    {a['at_centroid']} off-centre trial(s) at the centroid (first heading accepted)")
             best: dict[str, dict[str, Any]] = {}
             for s in lab["sensitivity"]:
                 if s["field"] not in best or s["toward_target_mm"] > best[s["field"]]["toward_target_mm"]:
                     best[s["field"]] = s
+            efit = lab.get("error_fit")
+            if efit and efit.get("fitted"):
+                e = efit["run"]["aggregate"]
+                lines.append(
+                    f"  lab: {efit['field']} = {efit['value']:g} fitted at v_lab (error {e['error_mm']:.2f} mm, target "
+                    f"{t['lab']['error_mm']}); predicted line {e['line_s']:.1f} s (study {t['lab']['line_s']}, "
+                    f"x{e['line_s'] / t['lab']['line_s']:.2f}), total {e['total_s']:.1f} s "
+                    f"(study {t['lab']['total_s']}), "
+                    f"LoAs {e['phases_converged']}/{e['phases']}"
+                )
+            elif efit:
+                lines.append(
+                    f"  lab: {efit['field']} not fitted ({efit.get('reason', 'the error never crosses the target')})"
+                )
             lines.append("  lab sensitivity, each field's value that moves the error most toward the study's:")
             for s in sorted(best.values(), key=lambda s: -s["toward_target_mm"]):
                 lines.append(
@@ -584,6 +693,11 @@ def jump_text(fit: dict[str, Any]) -> str:
     b = fit["bracket"]
     lo, hi = b["speed_mm_s"]
     vlo, vhi = b[fit["metric"]]
+    if fit.get("closest_only"):
+        return (
+            f"the target is not reached on the working branch ({lo:.2f}-{hi:.2f} mm/s): the closest "
+            f"{fit['metric']} there, residual {fit['residual'] * 100:+.1f} %"
+        )
     if not fit["jump"]:
         return (
             f"not met to tolerance after {fit['refine_runs']} runs (bracket {lo:.3f}-{hi:.3f} mm/s, "
@@ -723,6 +837,13 @@ def markdown(doc: dict[str, Any], figures: list[str], summary: list[str]) -> str
         if lab["modes"]:
             md += ["Pusher modes at v_lab:", ""]
             md += _table(["mode", *RUN_HEADER[1:]], [_run_row(r, r["mode"]) for r in lab["modes"]])
+        efit = lab.get("error_fit")
+        if efit and efit.get("sweep"):
+            md += [f"## Experiment: `{efit['field']}` fitted to the error at v_lab", ""]
+            rows = [_run_row(e["run"], f"{e['value']:g}") for e in efit["sweep"]]
+            if efit.get("fitted"):
+                rows.append(_run_row(efit["run"], f"**{efit['value']:g}** (fit)"))
+            md += _table([efit["field"], *RUN_HEADER[1:]], rows)
     if figures:
         md += ["## Figures", "", *(f"![{name}]({name})" for name in figures), ""]
     if doc["notes"]:

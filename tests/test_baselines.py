@@ -152,7 +152,7 @@ def test_summary_statistics() -> None:
     assert interquartile_mean([1, 2, 3, 4]) == pytest.approx(2.5)
     assert interquartile_mean([0, 0, 0, 0, 100, 100, 100, 100]) == pytest.approx(50.0)
     assert interquartile_mean([5.0, 1.0, 100.0, 2.0, 3.0, 4.0, 6.0, 7.0]) == pytest.approx(4.5)
-    records = run_suite(BinarySearchAgent(), "paper-sim", positions=[(0.0, 0.0), (0.01, 0.0)], seed=0)
+    records = run_suite(BinarySearchAgent(), "fast-push", positions=[(0.0, 0.0), (0.01, 0.0)], seed=0)
     s = summarize(records)
     assert s.episodes == 2
     assert s.mean_error_pct_ci[0] <= s.mean_error_pct <= s.mean_error_pct_ci[1]

@@ -38,14 +38,16 @@ def headings(n: int, seed: int = 0) -> list[float]:
 
 
 def test_constants() -> None:
-    assert _core.PRESETS == ["paper-sim", "paper-lab", "paper-sim-3pt"]
+    assert _core.PRESETS == ["paper-sim", "paper-lab", "paper-sim-3pt", "fast-push", "fast-push-lab", "fast-push-3pt"]
     assert len(_core.OBS_NAMES) == 8
     assert _core.OBS_NAMES[0] == "rotation_since_phase_start"
     for bound in (_core.OBS_LOW, _core.OBS_HIGH):
         assert bound.dtype == np.float32
         assert bound.shape == (8,)
     assert np.all(_core.OBS_LOW < _core.OBS_HIGH)
-    assert np.all(np.isfinite(_core.OBS_LOW)) and np.all(np.isfinite(_core.OBS_HIGH))
+    # Entry 0 (rotation since the phase began) is unbounded in v1; the others are finite.
+    assert _core.OBS_LOW[0] == -np.inf and _core.OBS_HIGH[0] == np.inf
+    assert np.all(np.isfinite(_core.OBS_LOW[1:])) and np.all(np.isfinite(_core.OBS_HIGH[1:]))
 
 
 def test_exception_hierarchy() -> None:

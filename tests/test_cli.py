@@ -53,9 +53,9 @@ def test_eval_overrides_merge_over_the_scenario_and_bad_ones_are_named(
     slow = '{"timing": {"dt_control": 0.1}}'
     assert main(["eval", "--agent", "binary-search", "--episodes", "2", "--overrides", slow, "--json", str(out)]) == 0
     records = json.loads(out.read_text())["records"]
-    scenario = compush.load_scenario(compush.ENV_IDS["ComPush-v0"], timing={"dt_control": 0.1})
+    scenario = compush.load_scenario(compush.ENV_IDS["ComPush-v1"], timing={"dt_control": 0.1})
     want = run_suite(BinarySearchAgent(), scenario, episodes=2, seed=0)
-    assert want != run_suite(BinarySearchAgent(), compush.ENV_IDS["ComPush-v0"], episodes=2, seed=0)
+    assert want != run_suite(BinarySearchAgent(), compush.ENV_IDS["ComPush-v1"], episodes=2, seed=0)
     assert records == [r.as_dict() for r in want]
     capsys.readouterr()
     for bad, named in [

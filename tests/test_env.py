@@ -23,7 +23,7 @@ from gymnasium.utils.env_checker import check_env
 import compush
 from compush import ComPushEnv, ConfigError
 
-IDS = ["ComPush-v0", "ComPushLab-v0"]
+IDS = ["ComPush-v1", "ComPushLab-v1", "ComPush-v0", "ComPushLab-v0"]
 # Short phases keep whole episodes under a second.
 SHORT = {"task": {"phase_time_limit": 4.0}}
 
@@ -92,7 +92,14 @@ def test_spaces() -> None:
     assert env.action_space == gym.spaces.Box(-1.0, 1.0, (1,), np.float32)
     assert env.observation_space.dtype == np.float32
     assert env.observation_space.shape == (8,)
-    assert np.all(np.isfinite(env.observation_space.low)) and np.all(np.isfinite(env.observation_space.high))
+    # v1: the rotation since the phase began (entry 0) is unbounded, the other entries are not.
+    low, high = env.observation_space.low, env.observation_space.high
+    assert low[0] == -np.inf and high[0] == np.inf
+    assert np.all(np.isfinite(low[1:])) and np.all(np.isfinite(high[1:]))
+    # v0 keeps the clip at ±2π it was published with.
+    v0 = gym.make("ComPush-v0").observation_space
+    assert isinstance(v0, gym.spaces.Box)
+    assert v0.high[0] == np.float32(2 * np.pi) and v0.low[0] == -np.float32(2 * np.pi)
 
 
 def test_same_seed_same_rollout_different_seed_differs() -> None:

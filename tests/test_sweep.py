@@ -50,7 +50,7 @@ def test_seed_blocks_pool_into_the_run_compush_eval_makes(tmp_path: Path, positi
     # Block j runs seeds seed + j*E...: three blocks of 2 from seed 7 are eval's 6 episodes from
     # 7, with the same CoM positions (the paper's five cycle across the blocks as in one run).
     fixed = ["--positions", positions] if positions else []
-    argv = ["--agents", "binary-search", "--scenarios", "ComPush-v0", "--seeds", "3", "--episodes", "2", *fixed]
+    argv = ["--agents", "binary-search", "--scenarios", "ComPush-v1", "--seeds", "3", "--episodes", "2", *fixed]
     assert main(["sweep", *argv, "--seed", "7", "--out", str(tmp_path / "s"), "--no-plot", "--workers", "2"]) == 0
     e = ["eval", "--agent", "binary-search", "--episodes", "6", "--seed", "7", *fixed]
     assert main([*e, "--json", str(tmp_path / "e.json")]) == 0

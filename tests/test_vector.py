@@ -21,7 +21,10 @@ from compush import ComPushEnv
 from compush.vector import ComPushVectorEnv
 
 #: Short phases, so that an episode ends within a few hundred steps; CoM drawn per episode.
-SHORT: dict[str, Any] = {"task": {"phase_time_limit": 4.0, "t_check": 1.0, "com_sampling": {"radius": 0.0286}}}
+SHORT: dict[str, Any] = {
+    "preset": "fast-push",
+    "task": {"phase_time_limit": 4.0, "t_check": 1.0, "com_sampling": {"radius": 0.0286}},
+}
 #: The same with another friction coefficient: per-env scenarios.
 SHORT_MU: dict[str, Any] = {**SHORT, "floor": {"mu": 0.2}}
 #: Per-env time limits: sub-env 1 is truncated before its second phase can end.

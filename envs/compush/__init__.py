@@ -1,17 +1,22 @@
 """ComPush: find a payload's centre of mass by pushing it, as Gymnasium environments.
 
-``import compush`` registers two environments (Gymnasium 1.x loads no plugins, so import the
-package first, or name the module in the id: ``gymnasium.make("compush:ComPush-v0")``, the
+``import compush`` registers the environments (Gymnasium 1.x loads no plugins, so import the
+package first, or name the module in the id: ``gymnasium.make("compush:ComPush-v1")``, the
 form to use wherever a fresh process makes the environment):
 
-- ``ComPush-v0``: the study's simulation (``paper-sim``) with the CoM drawn per episode
+- ``ComPush-v1``: the benchmark. The study's simulation (``paper-sim``: the regime identified
+  from the study's reported averages, docs/fidelity.md) with the CoM drawn per episode
   uniformly from the disk of radius R/3 around the centroid, ideal sensing.
-- ``ComPushLab-v0``: the study's experiment (``paper-lab``: motion-capture noise, latency and
+- ``ComPushLab-v1``: the study's experiment (``paper-lab``: motion-capture noise, latency and
   occlusion, wheel slip, attitude correction, a 100 g weight on the disk); the disk's own CoM
   is drawn from the same R/3 disk and the true CoM is the composite's.
+- ``ComPush-v0``, ``ComPushLab-v0``: the v0 environments as published (presets
+  ``fast-push`` and ``fast-push-lab``: guessed push speed, the ellipsoid friction tier, a
+  proportional regulator, the rotation observation clipped at ±2π), kept so that published v0
+  numbers stay reproducible. They are far easier than the study.
 
-Both have a native vector env (``gymnasium.make_vec(id, num_envs=N)``). The low-level physics is
-:class:`Simulator`; scenarios are loaded by :func:`load_scenario`.
+Each has a native vector env (``gymnasium.make_vec(id, num_envs=N)``). The low-level physics
+is :class:`Simulator`; scenarios are loaded by :func:`load_scenario`.
 """
 
 from __future__ import annotations
@@ -47,8 +52,10 @@ _COM_SAMPLING = {"com_sampling": {"radius": _DISK_RADIUS / 3}}
 
 #: The registered ids and the scenario each runs (a mapping merged over its preset).
 ENV_IDS: dict[str, dict[str, object]] = {
-    "ComPush-v0": {"preset": "paper-sim", "task": _COM_SAMPLING},
-    "ComPushLab-v0": {"preset": "paper-lab", "task": _COM_SAMPLING},
+    "ComPush-v1": {"preset": "paper-sim", "task": _COM_SAMPLING},
+    "ComPushLab-v1": {"preset": "paper-lab", "task": _COM_SAMPLING},
+    "ComPush-v0": {"preset": "fast-push", "task": _COM_SAMPLING},
+    "ComPushLab-v0": {"preset": "fast-push-lab", "task": _COM_SAMPLING},
 }
 
 for _id, _scenario in ENV_IDS.items():

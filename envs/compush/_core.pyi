@@ -50,10 +50,14 @@ OBS_NAMES: list[str]
 """Names of the 8 observation entries, in order."""
 
 OBS_LOW: npt.NDArray[np.float32]
-"""Lower bounds of the observation entries, float32 ``(8,)``; observations are clipped to them."""
+"""Lower bounds of the observation entries, float32 ``(8,)``; observations are clipped to them.
+
+Entry 0 (rotation since the phase began) is unbounded (``-inf``) unless a scenario's
+``task.rotation_observation_limit`` bounds it: :meth:`Episode.observation_bounds` gives a
+scenario's bounds."""
 
 OBS_HIGH: npt.NDArray[np.float32]
-"""Upper bounds of the observation entries, float32 ``(8,)``."""
+"""Upper bounds of the observation entries, float32 ``(8,)`` (entry 0: see :data:`OBS_LOW`)."""
 
 def preset_json(name: str) -> str:
     """The JSON text of the shipped preset ``name``, every default filled in.
@@ -146,6 +150,11 @@ class Episode:
     @property
     def dt_control(self) -> float:
         """The control period: simulated time of one :meth:`step` [s] (settling excluded)."""
+
+    def observation_bounds(self) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]]:
+        """This scenario's observation bounds ``(low, high)``, float32 ``(8,)`` each:
+        :data:`OBS_LOW` and :data:`OBS_HIGH` with entry 0 bounded by
+        ``task.rotation_observation_limit`` [rad] where it is set."""
 
     @property
     def scenario_json(self) -> str:

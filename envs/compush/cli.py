@@ -274,11 +274,11 @@ def cmd_eval(args: argparse.Namespace) -> int:
     )
     summary = summarize(records, seed=args.seed)
     name = args.name or args.agent
-    # The suite's label: the id or preset asked for; by default ComPush-v0's draw of the CoM.
+    # The suite's label: the id or preset asked for; by default ComPush-v1's draw of the CoM.
     if args.scenario:
         label = args.scenario
     else:
-        label = "ComPush-v0" if scenario["name"] == "paper-sim" else f"{scenario['name']} (CoM within R/3)"
+        label = "ComPush-v1" if scenario["name"] == "paper-sim" else f"{scenario['name']} (CoM within R/3)"
     print(summary_table(name, summary))
     if args.json:
         Path(args.json).write_text(
@@ -561,7 +561,7 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--agent", required=True, help=f"built-in name ({', '.join(AGENTS)}) or an SB3 .zip")
     e.add_argument(
         "--scenario",
-        help="env id, preset name, JSON file or inline JSON (default: ComPush-v0's, the CoM drawn in R/3)",
+        help="env id, preset name, JSON file or inline JSON (default: ComPush-v1's, the CoM drawn in R/3)",
     )
     e.add_argument(
         "--overrides",
@@ -597,9 +597,9 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument(
         "--scenarios",
         nargs="+",
-        default=["ComPush-v0"],
+        default=["ComPush-v1"],
         help='env ids, preset names, JSON files or inline JSON like \'{"preset": "paper-sim", '
-        '"floor": {"mu": 0.2}}\' (default ComPush-v0)',
+        '"floor": {"mu": 0.2}}\' (default ComPush-v1)',
     )
     w.add_argument("--seeds", type=_positive_int, default=1, help="seed blocks per agent and scenario (default 1)")
     w.add_argument("--episodes", type=_positive_int, default=10, help="episodes per seed block (default 10)")

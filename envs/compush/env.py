@@ -246,7 +246,8 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
         #: The agent's current heading bounds [rad from the inward normal], drawn by `render`.
         self.agent_bounds: tuple[float, float] | None = None
         self.action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
-        self.observation_space = spaces.Box(_core.OBS_LOW.copy(), _core.OBS_HIGH.copy(), dtype=np.float32)
+        low, high = self._episode.observation_bounds()
+        self.observation_space = spaces.Box(low, high, dtype=np.float32)
         # One frame per control step.
         fps = 1.0 / self._episode.dt_control
         self.metadata = {**self.metadata, "render_fps": round(fps) if abs(fps - round(fps)) < 1e-9 else fps}

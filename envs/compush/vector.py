@@ -57,6 +57,7 @@ class _Kind:
         self.scenario: dict[str, Any] = json.loads(text)
         self.n_phases = probe.n_phases
         self.dt_control = probe.dt_control
+        self.observation_bounds = probe.observation_bounds()
         self.default_time_limit = default_time_limit(self.scenario, self.n_phases)
 
 
@@ -167,7 +168,10 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
 
         self._batch = _core.Batch(texts, list(range(n)))
         self.single_action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
-        self.single_observation_space = spaces.Box(_core.OBS_LOW.copy(), _core.OBS_HIGH.copy(), dtype=np.float32)
+        # Sub-envs share one space: the union of their scenarios' bounds.
+        low = np.minimum.reduce([k.observation_bounds[0] for k in env_kinds])
+        high = np.maximum.reduce([k.observation_bounds[1] for k in env_kinds])
+        self.single_observation_space = spaces.Box(low, high, dtype=np.float32)
         self.action_space = batch_space(self.single_action_space, n)
         self.observation_space = batch_space(self.single_observation_space, n)
         fps = 1.0 / float(self._dt[0])

@@ -5,6 +5,7 @@ use crate::error::ConfigError;
 use crate::geometry::{Shape, Vec2};
 use crate::perturbation::traction_limit;
 use crate::scenario::Scenario;
+use crate::task::{OBS_HIGH, OBS_LOW, OBS_SIZE};
 
 /// An attachment point on the payload's edge.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -103,6 +104,16 @@ impl Model {
             return Ok(self.nominal_body.clone());
         }
         Body::new(&self.scenario, &self.shape, &self.grids, com, field)
+    }
+
+    /// The observation's lower and upper bounds for this scenario: [`crate::task::OBS_LOW`]
+    /// and [`crate::task::OBS_HIGH`] with entry 0 bounded by `task.rotation_observation_limit`.
+    pub fn observation_bounds(&self) -> ([f32; OBS_SIZE], [f32; OBS_SIZE]) {
+        let (mut low, mut high) = (OBS_LOW, OBS_HIGH);
+        if let Some(limit) = self.scenario.task.rotation_observation_limit {
+            (low[0], high[0]) = (-limit as f32, limit as f32);
+        }
+        (low, high)
     }
 
     /// Physics step [s].

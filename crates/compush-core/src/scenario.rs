@@ -308,13 +308,19 @@ pub enum PushResponse {
 pub struct PusherSpec {
     /// How the push is generated: `"proportional"`, `"regulated"`, `"constant"` or
     /// `"kinematic"` (see [`PusherMode`]). Default `"regulated"`, the PI regulator that holds
-    /// `speed`; the study presets say `"proportional"`, the behaviour they were published with.
+    /// `speed`; the v0 presets (`fast-push*`) say `"proportional"`, the behaviour they were
+    /// published with.
     pub mode: PusherMode,
     /// Saturation of the push force [N], > 0. Default 0.4 (the study's nominal maximum).
     pub max_force: f64,
-    /// Target speed of the attachment point along the heading [m/s], > 0. Default 0.03. Not
-    /// given by the study; reasoning: quasi-static pushing of a 172 mm payload (one diameter
-    /// in under 6 s), slow enough that residual momentum after a bound update stays small.
+    /// Target speed of the attachment point along the heading [m/s], > 0. Default 0.0035. Not
+    /// given by the study, and it sets the benchmark's error: the stop rule accepts a heading
+    /// whose moment arm about the CoM is below c²·(θ_min/t_check)/v (c ≈ R/2 near pure
+    /// translation). Identified from the study's simulated mean error (8.51 mm) by
+    /// `baselines/identify.py` (docs/fidelity.md): the error is a staircase in v (the search's
+    /// headings are discrete) and 3.5 mm/s is the middle of the step that holds the target
+    /// (7.8 mm from 3.33 to 3.66 mm/s). The experiment's robot pushed faster (`paper-lab`: 12
+    /// mm/s, from its time per line). v0 (`fast-push`) guessed 0.03.
     pub speed: f64,
     /// Proportional gain of the speed regulator [N/(m/s)], > 0: force = gain · (speed − v),
     /// saturated at ±`max_force` (plus the integral term in `regulated` mode). Default 50 (the
@@ -347,7 +353,7 @@ impl Default for PusherSpec {
         PusherSpec {
             mode: PusherMode::Regulated,
             max_force: 0.4,
-            speed: 0.03,
+            speed: 0.0035,
             gain: 50.0,
             integral_time: 0.2,
             robot_mass: 0.25,
@@ -430,6 +436,11 @@ pub struct TaskSpec {
     /// An episode succeeds when its error is below this [% of the payload diameter], > 0.
     /// Default 5.
     pub success_threshold_pct: f64,
+    /// Bound on observation entry 0, the rotation since the phase began [rad], > 0; `null`
+    /// leaves it unbounded. Default `null`. The v0 environments clipped it at 2π, so that an
+    /// agent differencing it went blind once a phase had turned the payload a full turn; their
+    /// presets (`fast-push*`) set 2π to stay reproducible.
+    pub rotation_observation_limit: Option<f64>,
 }
 
 impl Default for TaskSpec {
@@ -444,6 +455,7 @@ impl Default for TaskSpec {
             settle_time_limit: 5.0,
             com_sampling: None,
             success_threshold_pct: 5.0,
+            rotation_observation_limit: None,
         }
     }
 }
@@ -478,6 +490,9 @@ pub const PRESETS: &[(&str, &str)] = &[
     ("paper-sim", include_str!("../presets/paper-sim.json")),
     ("paper-lab", include_str!("../presets/paper-lab.json")),
     ("paper-sim-3pt", include_str!("../presets/paper-sim-3pt.json")),
+    ("fast-push", include_str!("../presets/fast-push.json")),
+    ("fast-push-lab", include_str!("../presets/fast-push-lab.json")),
+    ("fast-push-3pt", include_str!("../presets/fast-push-3pt.json")),
 ];
 
 impl Scenario {
@@ -662,6 +677,9 @@ impl Scenario {
             positive("task.com_sampling.radius", s.radius)?;
         }
         positive("task.success_threshold_pct", k.success_threshold_pct)?;
+        if let Some(limit) = k.rotation_observation_limit {
+            positive("task.rotation_observation_limit", limit)?;
+        }
         non_negative("reward.error_weight", self.reward.error_weight)?;
         non_negative("reward.time_weight", self.reward.time_weight)?;
         let sub = |prefix: &str, r: Result<(), (String, String)>| {

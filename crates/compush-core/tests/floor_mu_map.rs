@@ -69,7 +69,7 @@ fn field_has_unit_mean_sigma_spread_and_squared_exponential_correlation() {
 }
 
 fn lab(patch: Value) -> Arc<Model> {
-    Arc::new(Model::new(common::scenario_from("paper-lab", patch)).unwrap())
+    Arc::new(Model::new(common::scenario_from("fast-push-lab", patch)).unwrap())
 }
 
 fn map_patch(amplitude: f64, l: f64) -> Value {
@@ -141,7 +141,8 @@ fn switching_the_map_on_leaves_the_other_streams_unchanged() {
 /// returns the largest |yaw| [rad], the body's centre of friction at the start and at the end
 /// (payload frame, from the centroid) and the episode.
 fn push_through_com(patch: Value, seed: u64) -> (f64, Vec2, Vec2, Episode) {
-    let mut base = json!({"task": {"t_check": 30.0}});
+    // 30 mm/s: the payload travels 0.36 m over the map, several correlation lengths.
+    let mut base = json!({"task": {"t_check": 30.0}, "pusher": {"speed": 0.03}});
     common::merge(&mut base, patch);
     let model = common::model(base);
     let mut e = Episode::new(model, seed).unwrap();

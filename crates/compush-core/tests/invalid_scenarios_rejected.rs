@@ -104,9 +104,6 @@ fn every_shipped_preset_is_valid_and_round_trips_through_json() {
         Model::new(scenario.clone()).unwrap_or_else(|e| panic!("preset {name} invalid: {e}"));
         assert_eq!(Scenario::from_json(&scenario.to_json()).unwrap(), scenario, "preset {name} does not round-trip");
     }
-    // The defaults are the paper-sim preset, except the pusher mode (the presets keep the
-    // proportional regulator they were published with; the default is the PI regulator).
-    let mut paper_sim = Scenario::preset("paper-sim").unwrap();
-    paper_sim.pusher.mode = compush_core::PusherMode::Regulated;
-    assert_eq!(Scenario::default(), paper_sim);
+    // The defaults are the paper-sim preset (with its name).
+    assert_eq!(Scenario::default(), Scenario::preset("paper-sim").unwrap());
 }

@@ -11,7 +11,8 @@ use compush_core::{Episode, Vec2, KINEMATIC_STIFFNESS};
 use serde_json::{json, Value};
 
 fn episode(patch: Value) -> Episode {
-    let mut base = json!({"task": {"t_check": 30.0}});
+    // At 30 mm/s (the v0 presets' speed) the point travels far enough in 100 steps to show the bound.
+    let mut base = json!({"task": {"t_check": 30.0}, "pusher": {"speed": 0.03}});
     common::merge(&mut base, patch);
     let mut ep = Episode::new(common::model(base), 3).unwrap();
     ep.reset(Some(3), Some(Vec2::zeros())).unwrap();

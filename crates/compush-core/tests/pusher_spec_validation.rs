@@ -18,8 +18,12 @@ fn json_forms_and_defaults() {
     assert_eq!(d.mode, PusherMode::Regulated);
     assert_eq!(d.integral_time, 0.2);
     assert_eq!(d.response, PushResponse::None);
-    for name in ["paper-sim", "paper-lab", "paper-sim-3pt"] {
+    // The v0 presets keep the proportional regulator they were published with; v1's run the PI one.
+    for name in ["fast-push", "fast-push-lab", "fast-push-3pt"] {
         assert_eq!(Scenario::preset(name).unwrap().pusher.mode, PusherMode::Proportional, "{name}");
+    }
+    for name in ["paper-sim", "paper-lab", "paper-sim-3pt"] {
+        assert_eq!(Scenario::preset(name).unwrap().pusher.mode, PusherMode::Regulated, "{name}");
     }
     for (text, mode) in [
         ("proportional", PusherMode::Proportional),

@@ -118,6 +118,12 @@ impl Episode {
     fn scenario_json(&self) -> String {
         self.inner.model().scenario.to_json()
     }
+
+    #[allow(clippy::type_complexity)]
+    fn observation_bounds<'py>(&self, py: Python<'py>) -> (Bound<'py, PyArray1<f32>>, Bound<'py, PyArray1<f32>>) {
+        let (low, high) = self.inner.model().observation_bounds();
+        (PyArray1::from_slice(py, &low), PyArray1::from_slice(py, &high))
+    }
 }
 
 /// N episodes stepped in one call (`compush_core::Batch`).
