@@ -92,10 +92,11 @@ def test_spaces() -> None:
     assert env.action_space == gym.spaces.Box(-1.0, 1.0, (1,), np.float32)
     assert env.observation_space.dtype == np.float32
     assert env.observation_space.shape == (8,)
-    # v1: the rotation since the phase began (entry 0) is unbounded, the other entries are not.
+    # v1: the rotation since the phase began (entry 0) is bounded far beyond a turn (2π rad/s
+    # over a whole phase), and every bound is finite (Gymnasium's checker warns on infinite ones).
     low, high = env.observation_space.low, env.observation_space.high
-    assert low[0] == -np.inf and high[0] == np.inf
-    assert np.all(np.isfinite(low[1:])) and np.all(np.isfinite(high[1:]))
+    assert high[0] == np.float32(2 * np.pi * 120.0) and low[0] == -high[0]
+    assert np.all(np.isfinite(low)) and np.all(np.isfinite(high))
     # v0 keeps the clip at ±2π it was published with.
     v0 = gym.make("ComPush-v0").observation_space
     assert isinstance(v0, gym.spaces.Box)

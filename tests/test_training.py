@@ -51,7 +51,10 @@ def test_train_sb3_smoke(algo: str, tmp_path: Path) -> None:
 
     assert main(["compare", str(run / "eval.json")]) == 0
     again = tmp_path / "again.json"
-    argv = ["eval", "--agent", str(run / "model.zip"), "--overrides", json.dumps(evaluation["env_kwargs"]),
+    # The training script's env id (its default is still v0, whose published runs it made).
+    env_id = json.loads((run / "args.json").read_text())["env_id"]
+    argv = ["eval", "--agent", str(run / "model.zip"), "--scenario", env_id,
+            "--overrides", json.dumps(evaluation["env_kwargs"]),
             "--episodes", "2", "--seed", str(evaluation["seed"]), "--json", str(again)]  # fmt: skip
     assert main(argv) == 0
     assert json.loads(again.read_text())["records"] == evaluation["records"]

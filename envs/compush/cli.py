@@ -147,6 +147,15 @@ def baseline_table(records: Sequence[EpisodeRecord]) -> str:
     lines.append(
         f"{'mean':>8}  {'':>17}  {'':>17}  {np.nanmean(err):>10.2f}  {np.nanmean(pct):>10.2f}  {np.mean(t):>8.1f}"
     )
+    # The study averages errors over the off-centre positions only (the centred one is its
+    # control) and times over all of them.
+    off = [r for r in records if any(abs(c) > 1e-9 for c in r.com_true_mm)]
+    if off and len(off) < len(records):
+        lines.append(
+            f"{'off-centre mean (the study reports this)':<44}  "
+            f"{np.nanmean([r.error_mm for r in off]):>10.2f}  {np.nanmean([r.error_pct for r in off]):>10.2f}  "
+            f"{np.mean(t):>8.1f}"
+        )
     return "\n".join(lines)
 
 

@@ -110,10 +110,17 @@ impl Model {
     /// and [`crate::task::OBS_HIGH`] with entry 0 bounded by `task.rotation_observation_limit`.
     pub fn observation_bounds(&self) -> ([f32; OBS_SIZE], [f32; OBS_SIZE]) {
         let (mut low, mut high) = (OBS_LOW, OBS_HIGH);
-        if let Some(limit) = self.scenario.task.rotation_observation_limit {
-            (low[0], high[0]) = (-limit as f32, limit as f32);
-        }
+        let limit = self.rotation_observation_limit();
+        (low[0], high[0]) = (-limit as f32, limit as f32);
         (low, high)
+    }
+
+    /// Bound on observation entry 0 [rad]: `task.rotation_observation_limit`, or by default a
+    /// turn rate of 2π rad/s (the rate entry's own bound) sustained over a whole phase, a
+    /// rotation no push reaches (finite, so that spaces stay finite for Gymnasium's checker).
+    pub fn rotation_observation_limit(&self) -> f64 {
+        let task = &self.scenario.task;
+        task.rotation_observation_limit.unwrap_or(std::f64::consts::TAU * task.phase_time_limit)
     }
 
     /// Physics step [s].

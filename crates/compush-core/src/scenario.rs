@@ -319,7 +319,7 @@ pub struct PusherSpec {
     /// translation). Identified from the study's simulated mean error (8.51 mm) by
     /// `baselines/identify.py` (docs/fidelity.md): the error is a staircase in v (the search's
     /// headings are discrete) and 3.5 mm/s is the middle of the step that holds the target
-    /// (7.8 mm from 3.33 to 3.66 mm/s). The experiment's robot pushed faster (`paper-lab`: 12
+    /// (7.8 mm from 3.33 to 3.66 mm/s). The experiment's robot pushed faster (`paper-lab`: 10
     /// mm/s, from its time per line). v0 (`fast-push`) guessed 0.03.
     pub speed: f64,
     /// Proportional gain of the speed regulator [N/(m/s)], > 0: force = gain · (speed − v),
@@ -437,7 +437,8 @@ pub struct TaskSpec {
     /// Default 5.
     pub success_threshold_pct: f64,
     /// Bound on observation entry 0, the rotation since the phase began [rad], > 0; `null`
-    /// leaves it unbounded. Default `null`. The v0 environments clipped it at 2π, so that an
+    /// bounds it at 2π rad/s over a whole phase (`2π·phase_time_limit`, 754 rad by default), a
+    /// rotation no push reaches. Default `null`. The v0 environments clipped it at 2π, so that an
     /// agent differencing it went blind once a phase had turned the payload a full turn; their
     /// presets (`fast-push*`) set 2π to stay reproducible.
     pub rotation_observation_limit: Option<f64>,

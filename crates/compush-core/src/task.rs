@@ -53,10 +53,10 @@ pub fn stream(seed: u64, id: u64) -> ChaCha8Rng {
 /// Number of entries of [`Observation::to_array`].
 pub const OBS_SIZE: usize = 8;
 /// Lower bounds of the observation entries (the values are clipped to them). Entry 0, the
-/// rotation since the phase began, is unbounded: a phase may turn the payload many times
-/// before its time limit, and an agent that differences entry 0 must not go blind after one
-/// turn. `task.rotation_observation_limit` bounds it for the v0 environments, which clipped it
-/// at ±2π; [`crate::Model::observation_bounds`] gives a scenario's bounds.
+/// rotation since the phase began, has no fixed bound here: a phase may turn the payload many
+/// times before its time limit, and an agent that differences entry 0 must not go blind after
+/// one turn. [`crate::Model::observation_bounds`] gives a scenario's bounds (2π rad/s over a
+/// whole phase by default; ±2π for the v0 environments, via `task.rotation_observation_limit`).
 pub const OBS_LOW: [f32; OBS_SIZE] = [f32::NEG_INFINITY, -OBS_ROT, -OBS_RATE, -HALF_PI_F32, 0.0, 0.0, 0.0, 0.0];
 /// Upper bounds of the observation entries (entry 0: see [`OBS_LOW`]).
 pub const OBS_HIGH: [f32; OBS_SIZE] = [f32::INFINITY, OBS_ROT, OBS_RATE, HALF_PI_F32, 1.0, 1.0, 1.0, 1.0];
@@ -621,9 +621,9 @@ impl Episode {
         let phases = self.model.attachments.len() as f64;
         let rotation = yaw - st.phase_start_yaw;
         Observation {
-            rotation_since_phase_start: match task.rotation_observation_limit {
-                Some(limit) => rotation.clamp(-limit, limit),
-                None => rotation,
+            rotation_since_phase_start: {
+                let limit = self.model.rotation_observation_limit();
+                rotation.clamp(-limit, limit)
             },
             rotation_over_window: yaw - window_start,
             rotation_rate: st.rate,

@@ -16,7 +16,7 @@ use compush_core::{Episode, Model, Scenario, Vec2};
 /// `fast-push-lab`, the v0 `paper-lab` (`ComPushLab-v0`): unchanged since v0.
 const GOLDEN_V0: u64 = 0xd2de_5baa_0a37_4f41;
 /// `paper-lab` of v1 (`ComPushLab-v1`): the identified regime (cubature tier, PI regulator).
-const GOLDEN_V1: u64 = 0xcae0_4433_09e1_f18b;
+const GOLDEN_V1: u64 = 0x2fa6_366a_db42_49a1;
 
 fn hash_of(preset: &str) -> u64 {
     let model = Arc::new(Model::new(Scenario::preset(preset).unwrap()).unwrap());

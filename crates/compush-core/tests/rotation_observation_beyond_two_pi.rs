@@ -1,7 +1,7 @@
 //! Observation entry 0, the rotation since the phase began, is how an agent measures rotation
 //! from a remembered moment (the study's search differences it). v0 clipped it at ±2π, so an
 //! agent went blind once a phase had turned the payload a full turn (seen on v0's paper-lab in
-//! its 120 s phases). v1 leaves it unbounded; the v0 presets keep the clip (their
+//! its 120 s phases). v1 bounds it at 2π rad/s over a whole phase; the v0 presets keep the clip (their
 //! `task.rotation_observation_limit` is 2π) so that published v0 numbers stay reproducible.
 
 use std::sync::Arc;
@@ -33,7 +33,8 @@ fn v1_reports_rotations_beyond_a_full_turn() {
     assert!(f64::from(entry).abs() > 2.0 * std::f64::consts::PI, "entry 0 = {entry} with the payload at {yaw} rad");
     assert!((f64::from(entry) - yaw).abs() < 1e-3, "entry 0 = {entry} is not the rotation {yaw}");
     let (low, high) = model.observation_bounds();
-    assert_eq!((low[0], high[0]), (f32::NEG_INFINITY, f32::INFINITY));
+    let bound = (std::f64::consts::TAU * model.scenario.task.phase_time_limit) as f32;
+    assert_eq!((low[0], high[0]), (-bound, bound));
     assert_eq!((OBS_LOW[0], OBS_HIGH[0]), (f32::NEG_INFINITY, f32::INFINITY));
 }
 
