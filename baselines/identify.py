@@ -47,16 +47,17 @@ from compush.evaluate import PAPER_POSITIONS_MM, EpisodeRecord, run_suite
 DIAMETER_MM = 172.0
 
 #: The (field path, values) sweeps run around the lab preset at v_lab. ``pusher.response.lag``
-#: is the first-order lag's time constant [s] (0 = no lag); ``floor.mu_map.amplitude`` the
-#: relative amplitude of the friction map.
+#: is the first-order lag's time constant [s] (0 = no lag). The friction map's amplitude is not
+#: here: the lab error fit (``--lab-error-field``) sweeps it.
 DEFAULT_SENSITIVITY = (
     "slip.rate=0,0.1,0.4,0.8",
     "attitude.gain_a=0.75,3.0",
-    "sensing.yaw_noise_deg=0,0.3,1.0",
+    # Not 1.0: above about 0.5° the measured yaw's range over the window exceeds θ_min, no phase
+    # converges, every phase runs its 120 s, and the sweep costs more than the rest together.
+    "sensing.yaw_noise_deg=0,0.3",
     "sensing.latency_steps=0,2,4",
     "sensing.occlusion.mean_time_between=2,4,16",
     "pusher.response.lag=0.1,0.2,0.4",
-    "floor.mu_map.amplitude=0.1,0.2,0.4",
 )
 
 
