@@ -321,11 +321,11 @@ def fit_speed(
             if first <= j < len(speeds):
                 v = math.sqrt(speeds[j] * speeds[k])
                 candidates.append(runner.run(f"{label} refine", base, [*overrides, speed_override(v)], trials))
-        final = min(candidates, key=lambda r: abs(r["aggregate"][metric] - target))
-        residual = (final["aggregate"][metric] - target) / target
+        closest = min(candidates, key=lambda r: abs(r["aggregate"][metric] - target))
+        residual = (closest["aggregate"][metric] - target) / target
         print(
             f"[{label}] {metric} never reaches {target} on the working branch (>= {speeds[first]:.2f} mm/s); "
-            f"closest {final['aggregate'][metric]:.2f} at {final['speed_mm_s']:.2f} mm/s",
+            f"closest {closest['aggregate'][metric]:.2f} at {closest['speed_mm_s']:.2f} mm/s",
             flush=True,
         )
         return {
@@ -334,13 +334,13 @@ def fit_speed(
             "target": target,
             "crossings_mm_s": [],
             "closest_only": True,
-            "speed_mm_s": final["speed_mm_s"],
+            "speed_mm_s": closest["speed_mm_s"],
             "residual": residual,
             "within_tol": abs(residual) <= args.refine_tol,
             "jump": False,
             "refine_runs": len(candidates) - 1,
             "bracket": {"speed_mm_s": [speeds[first], speeds[-1]], metric: [values[first], values[-1]]},
-            "run": final,
+            "run": closest,
         }
     if not found:
         print(f"[{label}] {metric} never crosses {target} on the sweep: no fit", flush=True)
@@ -620,6 +620,19 @@ def _f(v: Any, digits: int = 2) -> str:
     return "n/a" if v is None or (isinstance(v, float) and math.isnan(v)) else f"{v:.{digits}f}"
 
 
+def fit_caveats(fit: dict[str, Any], aggregate: dict[str, Any]) -> list[str]:
+    """The indented lines that qualify a fit: not within tolerance, other crossings, trials that
+    ended at the centroid."""
+    lines = []
+    if not fit["within_tol"]:
+        lines.append("    " + jump_text(fit))
+    if crossings_text(fit):
+        lines.append("    " + crossings_text(fit))
+    if aggregate["at_centroid"]:
+        lines.append(f"    {aggregate['at_centroid']} off-centre trial(s) at the centroid (first heading accepted)")
+    return lines
+
+
 def summary_lines(doc: dict[str, Any]) -> list[str]:
     t = doc["targets"]
     lines = ["summary (fitted = matched to the study's number; predicted = what the fit gives):"]
@@ -636,12 +649,7 @@ def summary_lines(doc: dict[str, Any]) -> list[str]:
             f"(study {t['sim']['total_s']}, x{a['total_s'] / t['sim']['total_s']:.2f}), LoAs "
             f"{a['phases_converged']}/{a['phases']}"
         )
-        if not fit["within_tol"]:
-            lines.append("    " + jump_text(fit))
-        if crossings_text(fit):
-            lines.append("    " + crossings_text(fit))
-        if a["at_centroid"]:
-            lines.append(f"    {a['at_centroid']} off-centre trial(s) at the centroid (first heading accepted)")
+        lines += fit_caveats(fit, a)
     lab = doc["lab"]
     if lab:
         fit = lab["fit"]
@@ -655,12 +663,7 @@ def summary_lines(doc: dict[str, Any]) -> list[str]:
                 f"(study {t['lab']['error_mm']}, x{a['error_mm'] / t['lab']['error_mm']:.2f}), total "
                 f"{a['total_s']:.1f} s (study {t['lab']['total_s']}), LoAs {a['phases_converged']}/{a['phases']}"
             )
-            if not fit["within_tol"]:
-                lines.append("    " + jump_text(fit))
-            if crossings_text(fit):
-                lines.append("    " + crossings_text(fit))
-            if a["at_centroid"]:
-                lines.append(f"    {a['at_centroid']} off-centre trial(s) at the centroid (first heading accepted)")
+            lines += fit_caveats(fit, a)
             best: dict[str, dict[str, Any]] = {}
             for s in lab["sensitivity"]:
                 if s["field"] not in best or s["toward_target_mm"] > best[s["field"]]["toward_target_mm"]:

@@ -244,30 +244,22 @@ impl Body {
         }
         let cof = first_bound / sum_bound;
 
+        // The largest friction moment about a point: Σ μ·p·dA·|r − o| over the integration grid.
+        let moment_about = |o: Vec2| -> f64 {
+            grids
+                .integration
+                .iter()
+                .zip(&pressure)
+                .zip(&grids.integration_mu)
+                .map(|((c, w), mu)| mu * w * weight * (c.center - o).norm())
+                .sum()
+        };
         let contact = match scenario.floor.tier {
-            FrictionTier::Ellipsoid => {
-                let m_max: f64 = grids
-                    .integration
-                    .iter()
-                    .zip(&pressure)
-                    .zip(&grids.integration_mu)
-                    .map(|((c, w), mu)| mu * w * weight * (c.center - cof).norm())
-                    .sum();
-                Contact::ellipsoid(sum_bound, m_max, cof - com)
-            }
-            FrictionTier::Decoupled => {
-                let m_spin: f64 = grids
-                    .integration
-                    .iter()
-                    .zip(&pressure)
-                    .zip(&grids.integration_mu)
-                    .map(|((c, w), mu)| mu * w * weight * (c.center - com).norm())
-                    .sum();
-                Contact::Decoupled { f_max: sum_bound, m_spin }
-            }
+            FrictionTier::Ellipsoid => Contact::ellipsoid(sum_bound, moment_about(cof), cof - com),
+            FrictionTier::Decoupled => Contact::Decoupled { f_max: sum_bound, m_spin: moment_about(com) },
             FrictionTier::Cubature => {
                 // Point supports that reproduce the friction measure μ·p·dA's moments up to
-                // degree 4 about the CoM (cubature.rs): its turning near pure translation.
+                // degree 6 about the CoM (cubature.rs): its turning near pure translation.
                 let centers: Vec<Vec2> = grids.integration.iter().map(|c| c.center).collect();
                 let measure: Vec<f64> =
                     pressure.iter().zip(&grids.integration_mu).map(|(w, mu)| mu * w * weight).collect();

@@ -98,27 +98,24 @@ fn the_closed_form_step_minimises_the_objective() {
     }
 }
 
+/// Time [s] until a free payload starting with twist `xi` stops exactly, in steps of `h`.
+fn time_to_rest(body: &compush_core::body::Body, mut xi: Vector3<f64>, h: f64) -> f64 {
+    let mut steps = 0;
+    while xi != Vector3::zeros() && steps < 10_000 {
+        xi = solve_twist(body, xi, Push::None, h);
+        steps += 1;
+    }
+    steps as f64 * h
+}
+
 #[test]
 fn sliding_and_spinning_decelerate_separately_and_stop_exactly() {
     let model = decoupled();
     let body = &model.nominal_body;
     let (h, mu_g) = (0.001, 0.12 * 9.81);
-    let mut xi = Vector3::new(0.05, 0.0, 0.0);
-    let mut steps = 0;
-    while xi != Vector3::zeros() && steps < 10_000 {
-        xi = solve_twist(body, xi, Push::None, h);
-        steps += 1;
-    }
-    let t = steps as f64 * h;
+    let t = time_to_rest(body, Vector3::new(0.05, 0.0, 0.0), h);
     assert!((t - 0.05 / mu_g).abs() <= 1.5 * h, "slide stopped after {t} s, v0/(μg) = {}", 0.05 / mu_g);
-    let ms = m_spin(&model);
-    let mut xi = Vector3::new(0.0, 0.0, 2.0);
-    let mut steps = 0;
-    while xi != Vector3::zeros() && steps < 10_000 {
-        xi = solve_twist(body, xi, Push::None, h);
-        steps += 1;
-    }
-    let t = steps as f64 * h;
-    let expected = 2.0 * body.mass.inertia / ms;
+    let t = time_to_rest(body, Vector3::new(0.0, 0.0, 2.0), h);
+    let expected = 2.0 * body.mass.inertia / m_spin(&model);
     assert!((t - expected).abs() <= 1.5 * h, "spin stopped after {t} s, ω0·I/m_spin = {expected}");
 }
