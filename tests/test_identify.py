@@ -27,11 +27,12 @@ def _load() -> ModuleType:
 @pytest.mark.slow
 def test_identify_quick(tmp_path: Path) -> None:
     identify = _load()
-    low, high, tol = 6.0, 20.0, 0.01
+    # paper-sim's cubature tier meets the error target near 3.3 mm/s (docs/fidelity.md).
+    low, high, tol = 2.5, 6.0, 0.01
     doc = identify.main(
-        ["--quick", "--out", str(tmp_path), "--tiers", "ellipsoid", "--speed-min-mm-s", str(low),
+        ["--quick", "--out", str(tmp_path), "--tiers", "cubature", "--speed-min-mm-s", str(low),
          "--speed-max-mm-s", str(high), "--speed-points", "4", "--refine-tol", str(tol), "--refine-max-iter", "10",
-         "--lags-s", "0", "0.2", "--sensitivity", "slip.rate=0"]
+         "--lags-s", "0", "0.2", "--sensitivity", "slip.rate=0", "--lab-error-values", "0.3", "0.4"]
     )  # fmt: skip
     for name in ("identify.json", "identify.md", "speed.png"):
         assert (tmp_path / name).is_file(), name
@@ -42,7 +43,7 @@ def test_identify_quick(tmp_path: Path) -> None:
         assert set(run["aggregate"]) >= {"error_mm", "error_pct", "line_s", "total_s", "phases_converged"}
         assert len(run["positions"]) == 5
         assert run["overrides"], "every run records its override dicts"
-    fit = doc["sim"]["tiers"]["ellipsoid"]["fit"]
+    fit = doc["sim"]["tiers"]["cubature"]["fit"]
     assert fit["fitted"]
     assert low <= fit["speed_mm_s"] <= high
     target = doc["targets"]["sim"]["error_mm"]

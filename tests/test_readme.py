@@ -24,5 +24,7 @@ def test_readme_python_examples_run_and_print_the_stated_figures() -> None:
             exec(compile(block, str(README), "exec"), namespace)
     first = out.getvalue().splitlines()[0].split()
     # The quickstart's comment states these figures; they must be what the code prints.
-    assert f"{float(first[0]):.2f}" == "0.72" and f"{float(first[1]):.2f}" == "0.42"
-    assert f"{float(first[2]):.1f}" == "42.9"
+    stated = re.search(r"# ([\d.]+) mm, ([\d.]+) % of the diameter, ([\d.]+) s", blocks[0])
+    assert stated, "the quickstart's print has no comment stating its figures"
+    assert f"{float(first[0]):.2f}" == stated[1] and f"{float(first[1]):.2f}" == stated[2]
+    assert f"{float(first[2]):.1f}" == stated[3]
