@@ -1,4 +1,4 @@
-"""The Gymnasium environment ``ComPush-v0`` (and ``ComPushLab-v0``): find a payload's CoM by pushing."""
+"""The Gymnasium environment ``ComPush-v1`` (and ``ComPushLab-v1``, and the v0 ids): find a payload's CoM by pushing."""
 
 from __future__ import annotations
 
@@ -102,12 +102,17 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
     (``baselines/train_sb3.py``: gSDE with ``log_std_init = -5``). The method follows a published study
     of CoM estimation by iterative pushing (its Algorithms 1 and 2 are a scripted baseline).
 
-    ``ComPush-v0`` is the study's simulation (``paper-sim``: a 180 g acrylic disk of radius
-    86 mm, attachment points at 0° and 90°, ideal sensing) with the CoM drawn per episode
-    uniformly from the disk of radius R/3 around the centroid. ``ComPushLab-v0`` is the study's
-    experiment (``paper-lab``: a 165 g disk carrying a 100 g weight, attachment points at 180°
-    and 90°, motion-capture noise, latency and occlusion, wheel slip, attitude correction); there
-    the disk's own CoM is drawn from the same R/3 disk and the true CoM is the composite's.
+    ``ComPush-v1`` is the study's simulation (``paper-sim``: a 180 g acrylic disk of radius
+    86 mm, attachment points at 0° and 90°, ideal sensing, pushed at 3.5 mm/s) with the CoM
+    drawn per episode uniformly from the disk of radius R/3 around the centroid.
+    ``ComPushLab-v1`` is the study's experiment (``paper-lab``: a 165 g disk carrying a 100 g
+    weight, attachment points at 180° and 90°, pushed at 10 mm/s, motion-capture noise, latency
+    and occlusion, wheel slip, attitude correction, a floor whose friction varies); there the
+    disk's own CoM is drawn from the same R/3 disk and the true CoM is the composite's. The
+    parameters the study did not give are identified from its reported averages
+    (docs/fidelity.md), so the study's search makes errors of the study's size here (≈ 5 % of
+    the diameter). ``ComPush-v0`` and ``ComPushLab-v0`` run v0's presets (``fast-push``,
+    ``fast-push-lab``), about ten times easier; see Version History.
 
     ## Action Space
 
@@ -180,13 +185,13 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
 
     ```python
     import gymnasium as gym
-    import compush  # registers the ids; or use the id "compush:ComPush-v0"
+    import compush  # registers the ids; or use the id "compush:ComPush-v1"
 
-    env = gym.make("ComPush-v0", render_mode="rgb_array")
-    env = gym.make("ComPush-v0", task={"phase_time_limit": 30.0})   # merged over the id's scenario
-    env = gym.make("ComPush-v0", scenario="paper-sim-3pt")           # another preset
-    env = gym.make("ComPush-v0", scenario={"floor": {"mu": 0.2}})    # merged over paper-sim
-    env = gym.make("ComPush-v0", scenario="my_scenario.json")
+    env = gym.make("ComPush-v1", render_mode="rgb_array")
+    env = gym.make("ComPush-v1", task={"phase_time_limit": 30.0})   # merged over the id's scenario
+    env = gym.make("ComPush-v1", scenario="paper-sim-3pt")           # another preset
+    env = gym.make("ComPush-v1", scenario={"floor": {"mu": 0.2}})    # merged over paper-sim
+    env = gym.make("ComPush-v1", scenario="my_scenario.json")
     ```
 
     - ``scenario``: a preset name (``paper-sim``, ``paper-lab``, ``paper-sim-3pt``), a mapping
@@ -203,7 +208,7 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
       the stop rule or their own time limit, so such an episode always *terminates* and pays
       its error term; the truncation only cuts an episode the core would not end.
     - ``**overrides``: top-level scenario sections (``floor``, ``task``, ``sensing``, ...)
-      deep-merged over ``scenario``: ``gym.make("ComPush-v0", floor={"mu": 0.2})`` keeps the
+      deep-merged over ``scenario``: ``gym.make("ComPush-v1", floor={"mu": 0.2})`` keeps the
       id's scenario and changes μ only.
 
     Invalid scenarios raise ``compush.ConfigError`` (a ``ValueError``) naming the field.
@@ -215,7 +220,13 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
 
     ## Version History
 
-    - v0: Initial version.
+    - v1: the study's regime. The `cubature` friction tier (v0's `ellipsoid` turned 1.78× too
+      slowly per millimetre of moment arm near pure translation), a PI speed regulator that
+      reaches its target (v0's proportional one fell short by μmg/k and never broke away below
+      about 4 mm/s), push speeds identified from the study's averages (3.5 and 10 mm/s; v0
+      guessed 30), a floor friction map in the lab, and observation entry 0 no longer clipped at
+      ±2π (it is bounded at 2π rad/s over a whole phase).
+    - v0: Initial version (presets `fast-push`, `fast-push-lab`; still registered).
     """
 
     # An instance attribute in gym.Env (not a ClassVar); __init__ sets render_fps per instance.
@@ -307,7 +318,7 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
             gym.logger.warn(
                 "You are calling render method without specifying any render mode. "
                 "You can specify the render_mode at initialization, "
-                'e.g. gym.make("ComPush-v0", render_mode="rgb_array")'
+                'e.g. gym.make("ComPush-v1", render_mode="rgb_array")'
             )
             return None
         # Imported here: rendering is optional and the step loop should not pay for it.
