@@ -38,8 +38,8 @@ from compush.evaluate import run_suite, summarize
 class Args:
     """Command-line arguments; each field's docstring is its --help text."""
 
-    env_id: str = "ComPush-v0"
-    """registered env id (ComPush-v0, ComPushLab-v0)"""
+    env_id: str = "ComPush-v1"
+    """registered env id (ComPush-v1, ComPushLab-v1; the v0 ids reproduce the v0 leaderboard)"""
     algo: str = "ppo"
     """ppo, sac, or recurrent-ppo (needs sb3-contrib; the task needs memory)"""
     total_timesteps: int = 200_000

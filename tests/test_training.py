@@ -39,7 +39,7 @@ def test_train_sb3_smoke(algo: str, tmp_path: Path) -> None:
         "--algo", algo, "--total-timesteps", "300", "--num-envs", "2", "--eval-episodes", "2",
         "--run-dir", str(tmp_path), "--env-kwargs", SHORT,
     ])  # fmt: skip
-    assert run.name.startswith(f"ComPush-v0__{algo}__0__")
+    assert run.name.startswith(f"ComPush-v1__{algo}__0__")
     assert (run / "model.zip").is_file()
     args = json.loads((run / "args.json").read_text())
     assert args["algo"] == algo and args["total_timesteps"] == 300
@@ -111,13 +111,13 @@ def test_decision_period_reaches_training_and_evaluation(tmp_path: Path, monkeyp
     assert evaluation["env_kwargs"]["timing"]["dt_control"] == 0.5
     assert "0.5 s" in evaluation["agent"]
     # Every training seed is scored on the leaderboard's suite, seeds 10000, 10001, ...
-    assert run.name.startswith("ComPush-v0__ppo__3__") and evaluation["seed"] == 10_000
+    assert run.name.startswith("ComPush-v1__ppo__3__") and evaluation["seed"] == 10_000
     # The evaluated agent is the model behind the saved (frozen) observation statistics.
     assert isinstance(seen["agent"], train.NormalizedAgent)
-    stats = VecNormalize.load(str(run / "vecnormalize.pkl"), compush.sb3.ComPushVecEnv("ComPush-v0", **eval_kwargs))
+    stats = VecNormalize.load(str(run / "vecnormalize.pkl"), compush.sb3.ComPushVecEnv("ComPush-v1", **eval_kwargs))
     agent = train.NormalizedAgent(PPO.load(run / "model.zip", device="cpu"), stats)
 
-    again = real_suite(agent, dict(compush.ENV_IDS["ComPush-v0"]), episodes=2, seed=10_000, env_kwargs=eval_kwargs)
+    again = real_suite(agent, dict(compush.ENV_IDS["ComPush-v1"]), episodes=2, seed=10_000, env_kwargs=eval_kwargs)
     assert [r.as_dict() for r in again] == evaluation["records"]
 
 
