@@ -34,7 +34,9 @@ def test_identify_quick(tmp_path: Path) -> None:
          "--speed-max-mm-s", str(high), "--speed-points", "4", "--refine-tol", str(tol), "--refine-max-iter", "10",
          "--lags-s", "0", "0.2", "--sensitivity", "slip.rate=0", "--lab-error-values", "0.3", "0.4"]
     )  # fmt: skip
-    for name in ("identify.json", "identify.md", "speed.png"):
+    # The figures need matplotlib (the plot extra); the light CI venvs run without it.
+    figures = ("speed.png",) if importlib.util.find_spec("matplotlib") else ()
+    for name in ("identify.json", "identify.md", *figures):
         assert (tmp_path / name).is_file(), name
     saved = json.loads((tmp_path / "identify.json").read_text())
     assert saved["command"].startswith("python baselines/identify.py --quick")
