@@ -13,6 +13,7 @@ use crate::cubature::{compress, CUBATURE_DEGREE};
 use crate::error::ConfigError;
 use crate::geometry::{max_entropy_weights, Cell, GeometryError, Shape, Vec2};
 use crate::scenario::{FrictionTier, MuField, Scenario};
+use crate::support::{spring_normal_forces, SupportError, SupportSpec};
 
 /// Mass properties of the whole payload (body plus point masses), payload frame.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -105,32 +106,66 @@ pub struct Grids {
     pub integration: Vec<Cell>,
     /// μ at each integration cell.
     pub integration_mu: Vec<f64>,
-    /// Support elements of the grid tier (empty for the ellipsoid tier).
+    /// Support elements of the grid tier (empty for the other tiers and for feet).
     pub support: Vec<Cell>,
     /// μ at each support element.
     pub support_mu: Vec<f64>,
+    /// Point loads on the floor, from the centroid [m]: the feet of `floor.support.points`, or
+    /// the point masses of `plate_and_point_masses`; empty for `max_entropy`.
+    pub feet: Vec<Vec2>,
+    /// μ under each point load.
+    pub feet_mu: Vec<f64>,
 }
 
 impl Grids {
-    /// Builds the grids and μ values, checking that μ stays positive over the shape.
+    /// Builds the grids and μ values, checking that μ stays positive over the shape and that
+    /// every foot stands strictly inside it.
     pub fn new(scenario: &Scenario, shape: &Shape) -> Result<Grids, ConfigError> {
         let floor = &scenario.floor;
         let integration = crate::geometry::support_grid(shape, floor.integration_cells);
-        let support = match floor.tier {
-            FrictionTier::Grid => crate::geometry::support_grid(shape, floor.grid_cells),
-            FrictionTier::Ellipsoid | FrictionTier::Cubature | FrictionTier::Decoupled => Vec::new(),
+        let feet: Vec<Vec2> = match &floor.support {
+            SupportSpec::MaxEntropy => Vec::new(),
+            SupportSpec::Points { points } => {
+                let feet: Vec<Vec2> = points.iter().map(|p| Vec2::new(p[0], p[1])).collect();
+                if let Some(i) = feet.iter().position(|f| !shape.contains(*f)) {
+                    return Err(ConfigError::invalid(
+                        format!("floor.support.points[{i}]"),
+                        format!("[{}, {}]", feet[i].x, feet[i].y),
+                        "a foot must stand strictly inside the shape (payload frame, from the centroid)",
+                    ));
+                }
+                if crate::support::hull_margin(&feet, Vec2::zeros()).is_err() {
+                    return Err(ConfigError::invalid(
+                        "floor.support.points",
+                        format!("{points:?}"),
+                        "the feet lie on one line: the payload would tip",
+                    ));
+                }
+                feet
+            }
+            SupportSpec::PlateAndPointMasses => {
+                scenario.payload.point_masses.iter().map(|pm| Vec2::new(pm.position[0], pm.position[1])).collect()
+            }
         };
-        let mu_at = |c: &Cell| mu_at(floor.mu, &floor.mu_field, c.center);
-        let integration_mu: Vec<f64> = integration.iter().map(mu_at).collect();
-        let support_mu: Vec<f64> = support.iter().map(mu_at).collect();
-        if let Some(bad) = integration_mu.iter().chain(&support_mu).find(|m| !(m.is_finite() && **m > 0.0)) {
+        let support = match (floor.tier, &floor.support) {
+            (_, SupportSpec::Points { .. }) => Vec::new(),
+            (FrictionTier::Grid, _) => crate::geometry::support_grid(shape, floor.grid_cells),
+            (FrictionTier::Ellipsoid | FrictionTier::Cubature | FrictionTier::Decoupled, _) => Vec::new(),
+        };
+        let mu_of = |r: Vec2| mu_at(floor.mu, &floor.mu_field, r);
+        let integration_mu: Vec<f64> = integration.iter().map(|c| mu_of(c.center)).collect();
+        let support_mu: Vec<f64> = support.iter().map(|c| mu_of(c.center)).collect();
+        let feet_mu: Vec<f64> = feet.iter().map(|f| mu_of(*f)).collect();
+        if let Some(bad) =
+            integration_mu.iter().chain(&support_mu).chain(&feet_mu).find(|m| !(m.is_finite() && **m > 0.0))
+        {
             return Err(ConfigError::invalid(
                 "floor.mu_field",
                 format!("{:?}", floor.mu_field),
                 format!("gives mu = {bad} somewhere on the shape; mu must stay > 0 over the whole patch"),
             ));
         }
-        Ok(Grids { integration, integration_mu, support, support_mu })
+        Ok(Grids { integration, integration_mu, support, support_mu, feet, feet_mu })
     }
 }
 
@@ -229,54 +264,91 @@ impl Body {
         let mass_props = MassProperties { mass, com, inertia };
         let weight = mass * g;
 
-        // Pressure: the rigid plate carries the whole weight with its centre of pressure at the
-        // total CoM; the maximum-entropy field is the least-assuming positive field with that mean.
-        let pressure_field = |cells: &[Cell]| {
-            max_entropy_weights(cells, com).map(|(w, _)| w).map_err(|e| field_error("payload", com, e))
+        // The friction measure: points (from the centroid) and their Coulomb bounds μ·N [N].
+        let pressure_field = |cells: &[Cell], mean: Vec2| {
+            max_entropy_weights(cells, mean).map(|(w, _)| w).map_err(|e| field_error("payload", mean, e))
         };
-        // Without point masses the total CoM is the body's: the pressure is the density.
-        let pressure = if p.point_masses.is_empty() { density.clone() } else { pressure_field(&grids.integration)? };
-        let (mut sum_bound, mut first_bound) = (0.0, Vec2::zeros());
-        for ((c, w), mu) in grids.integration.iter().zip(&pressure).zip(&grids.integration_mu) {
-            let b = mu * w * weight;
-            sum_bound += b;
-            first_bound += c.center * b;
-        }
-        let cof = first_bound / sum_bound;
-
-        // The largest friction moment about a point: Σ μ·p·dA·|r − o| over the integration grid.
-        let moment_about = |o: Vec2| -> f64 {
+        let cell_measure = |cells: &[Cell], share: &[f64], mu: &[f64], load: f64| -> Vec<(Vec2, f64)> {
+            cells.iter().zip(share).zip(mu).map(|((c, w), m)| (c.center, m * w * load)).collect()
+        };
+        let point_mass_loads = || -> Vec<(Vec2, f64)> {
             grids
-                .integration
+                .feet
                 .iter()
-                .zip(&pressure)
-                .zip(&grids.integration_mu)
-                .map(|((c, w), mu)| mu * w * weight * (c.center - o).norm())
-                .sum()
+                .zip(&grids.feet_mu)
+                .zip(&p.point_masses)
+                .map(|((f, mu), pm)| (*f, mu * pm.mass * g))
+                .collect()
         };
+        let measure: Vec<(Vec2, f64)> = match &scenario.floor.support {
+            // The rigid face carries the whole weight with its centre of pressure at the total
+            // CoM; the maximum-entropy field is the least-assuming positive field with that mean.
+            // Without point masses the total CoM is the body's: the pressure is the density.
+            SupportSpec::MaxEntropy => {
+                let pressure =
+                    if p.point_masses.is_empty() { density.clone() } else { pressure_field(&grids.integration, com)? };
+                cell_measure(&grids.integration, &pressure, &grids.integration_mu, weight)
+            }
+            SupportSpec::Points { points } => {
+                let normal = spring_normal_forces(&grids.feet, com, weight).map_err(|e| {
+                    let reason = match e {
+                        SupportError::Tips => format!(
+                            "the CoM [{}, {}] (from `{field}` and the point masses) is not strictly inside the feet's convex hull: the payload would tip",
+                            com.x, com.y
+                        ),
+                        SupportError::Degenerate => "the feet lie on one line: the payload would tip".to_string(),
+                        SupportError::NoSolution => "the feet's normal forces could not be balanced".to_string(),
+                    };
+                    ConfigError::invalid("floor.support.points", format!("{points:?}"), reason)
+                })?;
+                grids.feet.iter().zip(&grids.feet_mu).zip(&normal).map(|((f, mu), n)| (*f, mu * n)).collect()
+            }
+            SupportSpec::PlateAndPointMasses => {
+                let mut m = cell_measure(&grids.integration, &density, &grids.integration_mu, p.mass * g);
+                m.extend(point_mass_loads());
+                m
+            }
+        };
+        let sum_bound: f64 = measure.iter().map(|(_, b)| b).sum();
+        let cof = measure.iter().map(|(r, b)| r * *b).sum::<Vec2>() / sum_bound;
+
+        // The largest friction moment about a point: Σ μ·N·|r − o| over the measure.
+        let moment_about = |o: Vec2| -> f64 { measure.iter().map(|(r, b)| b * (r - o).norm()).sum() };
         let contact = match scenario.floor.tier {
             FrictionTier::Ellipsoid => Contact::ellipsoid(sum_bound, moment_about(cof), cof - com),
             FrictionTier::Decoupled => Contact::Decoupled { f_max: sum_bound, m_spin: moment_about(com) },
+            // A measure of few atoms (feet) is its own exact rule.
+            FrictionTier::Cubature if measure.len() <= crate::cubature::moment_count(CUBATURE_DEGREE) => {
+                Contact::grid(measure.iter().map(|(r, _)| r - com).collect(), measure.iter().map(|(_, b)| *b).collect())
+            }
             FrictionTier::Cubature => {
-                // Point supports that reproduce the friction measure μ·p·dA's moments up to
-                // degree 6 about the CoM (cubature.rs): its turning near pure translation.
-                let centers: Vec<Vec2> = grids.integration.iter().map(|c| c.center).collect();
-                let measure: Vec<f64> =
-                    pressure.iter().zip(&grids.integration_mu).map(|(w, mu)| mu * w * weight).collect();
-                let rule = compress(&centers, &measure, com, CUBATURE_DEGREE).ok_or_else(|| {
+                // Point supports that reproduce the friction measure's moments up to degree 6
+                // about the CoM (cubature.rs): its turning near pure translation.
+                let centers: Vec<Vec2> = measure.iter().map(|(r, _)| *r).collect();
+                let bounds: Vec<f64> = measure.iter().map(|(_, b)| *b).collect();
+                let rule = compress(&centers, &bounds, com, CUBATURE_DEGREE).ok_or_else(|| {
                     ConfigError::invalid("floor.tier", "cubature", "the friction field could not be compressed")
                 })?;
                 let points: Vec<Vec2> = rule.indices.iter().map(|i| centers[*i] - com).collect();
-                let bounds = rule.weights;
-                Contact::grid(points, bounds)
+                Contact::grid(points, rule.weights)
             }
             FrictionTier::Grid => {
-                // The support grid gets its own field so that its discrete centre of pressure is
-                // the CoM exactly.
-                let pressure = pressure_field(&grids.support)?;
-                let points: Vec<Vec2> = grids.support.iter().map(|c| c.center - com).collect();
-                let bounds: Vec<f64> = pressure.iter().zip(&grids.support_mu).map(|(w, mu)| mu * w * weight).collect();
-                Contact::grid(points, bounds)
+                let support: Vec<(Vec2, f64)> = match &scenario.floor.support {
+                    // The support grid gets its own field so that its discrete centre of
+                    // pressure is the CoM exactly.
+                    SupportSpec::MaxEntropy => {
+                        let pressure = pressure_field(&grids.support, com)?;
+                        cell_measure(&grids.support, &pressure, &grids.support_mu, weight)
+                    }
+                    SupportSpec::Points { .. } => measure.clone(),
+                    SupportSpec::PlateAndPointMasses => {
+                        let density = pressure_field(&grids.support, body_com)?;
+                        let mut m = cell_measure(&grids.support, &density, &grids.support_mu, p.mass * g);
+                        m.extend(point_mass_loads());
+                        m
+                    }
+                };
+                Contact::grid(support.iter().map(|(r, _)| r - com).collect(), support.iter().map(|(_, b)| *b).collect())
             }
         };
         Ok(Body { mass: mass_props, cof, contact })

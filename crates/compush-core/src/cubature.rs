@@ -26,6 +26,12 @@ use crate::geometry::Vec2;
 /// still 18 % off at R/2; degree 6 stays within 0.5 % up to 10 mm and 3 % up to R/2.
 pub const CUBATURE_DEGREE: usize = 6;
 
+/// Number of bivariate monomials of total degree at most `degree`, `(d + 1)(d + 2)/2`: the
+/// most nodes a rule of that degree needs.
+pub const fn moment_count(degree: usize) -> usize {
+    (degree + 1) * (degree + 2) / 2
+}
+
 /// A positive cubature rule: nodes (a subset of the given points) and their weights.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Rule {

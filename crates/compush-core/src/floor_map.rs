@@ -145,21 +145,17 @@ impl FloorMap {
     /// (`mu_at`, which already carries `floor.mu`) times the factor is `μ_world × mu_at/μ`.
     pub fn world_grids(&self, grids: &Grids, pose: Pose) -> Grids {
         let (s, c) = pose.yaw.sin_cos();
+        let world = |r: Vec2| self.factor(Vec2::new(pose.x + c * r.x - s * r.y, pose.y + s * r.x + c * r.y));
         let scaled = |cells: &[Cell], mu: &[f64]| -> Vec<f64> {
-            cells
-                .iter()
-                .zip(mu)
-                .map(|(cell, m)| {
-                    let r = cell.center;
-                    m * self.factor(Vec2::new(pose.x + c * r.x - s * r.y, pose.y + s * r.x + c * r.y))
-                })
-                .collect()
+            cells.iter().zip(mu).map(|(cell, m)| m * world(cell.center)).collect()
         };
         Grids {
             integration: grids.integration.clone(),
             integration_mu: scaled(&grids.integration, &grids.integration_mu),
             support: grids.support.clone(),
             support_mu: scaled(&grids.support, &grids.support_mu),
+            feet: grids.feet.clone(),
+            feet_mu: grids.feet.iter().zip(&grids.feet_mu).map(|(f, m)| m * world(*f)).collect(),
         }
     }
 

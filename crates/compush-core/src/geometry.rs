@@ -623,7 +623,7 @@ pub fn support_grid(shape: &Shape, cells_across: usize) -> Vec<Cell> {
 
 /// Convex hull (counter-clockwise, collinear points dropped) by Andrew's
 /// monotone chain.
-fn convex_hull(points: &[Vec2]) -> Vec<Vec2> {
+pub fn convex_hull(points: &[Vec2]) -> Vec<Vec2> {
     let mut pts: Vec<Vec2> = points.to_vec();
     pts.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
     pts.dedup();

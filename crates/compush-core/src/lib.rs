@@ -9,6 +9,8 @@
 //! - [`scenario`]: every parameter as data, loaded from JSON presets and validated once.
 //! - [`model`] and [`body`]: derived quantities (inertia, pressure field, limit surface).
 //! - [`floor_map`]: friction that varies over the floor, drawn per episode.
+//! - [`support`]: what carries the weight (the face, feet, point loads); [`limit_surface`]: the
+//!   friction wrench for a twist and the twist for a wrench.
 //! - [`dynamics`]: one implicit friction step with exact stick.
 //! - [`sensing`], [`perturbation`]: motion capture, occlusion, wheel slip, attitude correction.
 //! - [`pusher`]: the robot's push modes, its PI regulator state and its direction response.
@@ -24,18 +26,21 @@ pub mod dynamics;
 pub mod error;
 pub mod floor_map;
 pub mod geometry;
+pub mod limit_surface;
 pub mod model;
 pub mod perturbation;
 pub mod pusher;
 pub mod scenario;
 pub mod sensing;
 pub mod sim;
+pub mod support;
 pub mod task;
 pub mod window;
 
 pub use batch::{Batch, BatchError, BatchOutput};
 pub use error::{ConfigError, SimError};
 pub use geometry::Vec2;
+pub use limit_surface::{LimitSurface, Motion};
 pub use model::Model;
 pub use pusher::{Pusher, PusherState, KINEMATIC_STIFFNESS};
 pub use scenario::{PushResponse, PusherMode, PusherSpec, Scenario};

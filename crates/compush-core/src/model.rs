@@ -82,6 +82,23 @@ impl Model {
                     "the sampling disk around the centroid must lie strictly inside the shape",
                 ));
             }
+            if let crate::support::SupportSpec::Points { .. } = &scenario.floor.support {
+                // Every draw must stand: the total CoM's disk, `(m_b·c_b + Σ m_k·p_k)/M` for
+                // `|c_b| ≤ radius`, strictly inside the feet's hull.
+                let p = &scenario.payload;
+                let total = p.mass + p.point_masses.iter().map(|m| m.mass).sum::<f64>();
+                let centre =
+                    p.point_masses.iter().map(|m| Vec2::new(m.position[0], m.position[1]) * m.mass).sum::<Vec2>()
+                        / total;
+                let margin = crate::support::hull_margin(&grids.feet, centre).unwrap_or(f64::NEG_INFINITY);
+                if margin <= s.radius * p.mass / total {
+                    return Err(ConfigError::invalid(
+                        "task.com_sampling.radius",
+                        s.radius,
+                        "the sampled CoMs must all lie strictly inside the convex hull of floor.support.points (or the payload tips)",
+                    ));
+                }
+            }
         }
         let substeps = (scenario.timing.dt_control / scenario.timing.dt_physics).round() as usize;
         let force_limit = scenario.pusher.max_force.min(traction_limit(

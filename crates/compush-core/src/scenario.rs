@@ -16,6 +16,7 @@ use crate::floor_map::{MuMap, MAX_AMPLITUDE, MAX_FEATURES, MIN_CORRELATION_LENGT
 use crate::geometry::{GeometryError, Shape, Vec2};
 use crate::perturbation::{AttitudeConfig, SlipConfig};
 use crate::sensing::SensingConfig;
+pub use crate::support::SupportSpec;
 
 /// One complete, self-contained description of a ComPush run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -222,6 +223,12 @@ pub struct FloorSpec {
     /// correlation length ℓ [m]; σ in [0, 1], ℓ ≥ 0.001 m, K in 1..=1024 (default 64).
     /// Multiplies `mu_field` and `mu_jitter`. Default `null`: the study's uniform floor.
     pub mu_map: Option<MuMap>,
+    /// What carries the payload's weight (see `support.rs`): `{"kind": "max_entropy"}` (the
+    /// whole face, the default), `{"kind": "points", "points": [[x, y], ...]}` (feet, payload
+    /// frame from the centroid [m]; 3..=1024 of them, strictly inside the shape, the CoM strictly
+    /// inside their convex hull) or `{"kind": "plate_and_point_masses"}` (each point mass
+    /// pressing the floor where it stands). Every friction tier takes each kind.
+    pub support: SupportSpec,
 }
 
 impl Default for FloorSpec {
@@ -235,6 +242,7 @@ impl Default for FloorSpec {
             gravity: 9.81,
             mu_jitter: 0.0,
             mu_map: None,
+            support: SupportSpec::MaxEntropy,
         }
     }
 }
@@ -479,6 +487,9 @@ impl Default for RewardSpec {
     }
 }
 
+/// Most feet `floor.support.points` may list.
+pub const MAX_SUPPORT_POINTS: usize = 1024;
+
 /// Smallest accepted control step [s].
 pub const MIN_DT_CONTROL: f64 = 1e-4;
 /// Smallest accepted physics step [s].
@@ -582,6 +593,20 @@ impl Scenario {
                 ));
             }
             in_range_usize("floor.mu_map.features", m.features, 1, MAX_FEATURES)?;
+        }
+        if let SupportSpec::Points { points } = &f.support {
+            if !(3..=MAX_SUPPORT_POINTS).contains(&points.len()) {
+                return Err(ConfigError::invalid(
+                    "floor.support.points",
+                    format!("{} points", points.len()),
+                    format!(
+                        "needs 3..={MAX_SUPPORT_POINTS} feet (fewer than three cannot keep the payload from tipping)"
+                    ),
+                ));
+            }
+            for (i, q) in points.iter().enumerate() {
+                finite_pair(&format!("floor.support.points[{i}]"), *q)?;
+            }
         }
         self.pusher.validate()?;
         if self.attachments_deg.is_empty() {

@@ -1,0 +1,260 @@
+//! The payload's planar limit surface: the friction wrench for a body twist, and the twist for a wrench.
+//!
+//! Quasi-static sliding (Goyal, Ruina & Papadopoulos 1991): a payload sliding with body twist
+//! `ξ = (v_x, v_y, ω)` (velocity of the CoM [m/s] and rate [rad/s], payload frame) dissipates
+//! `D(ξ) = Σ μ_i·N_i·|v_i(ξ)|` (each contact point's Coulomb bound times its speed; the tiers
+//! of `body.rs` approximate this sum). By the principle of maximal dissipation the friction
+//! wrench is `−∇D(ξ)`, so the wrench that must be *applied* to keep it sliding, the *load*
+//! `w = (f_x, f_y, m_z)` (force [N] and moment about the CoM [N·m], payload frame), is `∇D(ξ)`;
+//! the loads friction can resist form the convex limit surface's interior, and `D` is its
+//! support function. Both maps here use loads, the convention of Zhou et al.'s data: the floor's
+//! friction wrench is the load's negative.
+//!
+//! - [`LimitSurface::wrench`]: `ξ ↦ ∇D(ξ)`, a load on the surface (independent of `|ξ|`).
+//! - [`LimitSurface::twist`]: a load `w` ↦ the direction in which it slides the payload (the
+//!   surface's normal where the ray through `w` crosses it), and its load factor `g`, the
+//!   gauge of `w` (`w/g` lies on the surface): `g < 1` sticks. Computed as the maximiser of
+//!   `wᵀξ` subject to `D(ξ) ≤ 1` (the dual pair of the support function), solved as
+//!   `min D(ξ)` on the plane `wᵀξ = 1`: `g = 1 / min D`.
+//!
+//! On point contacts (`grid`, `cubature`, feet) `D` has a kink wherever the instantaneous centre
+//! of rotation is a contact point: a whole face of loads there turns the payload about that
+//! point (the payload pivots on a foot), and `twist` returns that pivot exactly.
+
+use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
+
+use crate::body::{Body, Contact};
+use crate::geometry::Vec2;
+
+/// The limit surface of one body on the floor (one CoM, one μ distribution).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LimitSurface {
+    contact: Contact,
+    /// Length [m] that makes moments and rates commensurate with forces and speeds in the solve
+    /// (the friction measure's radius of gyration about the CoM).
+    length: f64,
+}
+
+/// What [`LimitSurface::twist`] returns for one load.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Motion {
+    /// Body twist `(v_x, v_y, ω)` [m/s, m/s, rad/s], payload frame, CoM, scaled to unit
+    /// dissipation `D(ξ) = 1` [W]: only its direction is physical in quasi-static sliding.
+    pub twist: [f64; 3],
+    /// Gauge of the load: `w / load_factor` lies on the limit surface. Below 1 the load is
+    /// resisted by friction and the payload does not move.
+    pub load_factor: f64,
+    /// Whether friction resists the load (`load_factor < 1`).
+    pub sticks: bool,
+    /// Whether the motion is a pivot about a contact point (a kink of `D`).
+    pub pivots: bool,
+}
+
+/// Newton iterations of the smooth solve on the plane `wᵀξ = 1`.
+const MAX_NEWTON: usize = 80;
+
+impl LimitSurface {
+    /// The surface of `body`'s friction contact.
+    pub fn new(body: &Body) -> LimitSurface {
+        let length = match &body.contact {
+            Contact::Grid { points, bounds, f_max, .. } => {
+                (points.iter().zip(bounds).map(|(r, b)| b * r.norm_squared()).sum::<f64>() / f_max).sqrt()
+            }
+            Contact::Ellipsoid { f_max, m_max, .. } => m_max / f_max,
+            Contact::Decoupled { f_max, m_spin } => m_spin / f_max,
+        };
+        LimitSurface { contact: body.contact.clone(), length: length.max(1e-9) }
+    }
+
+    /// Largest friction force `Σ μ_i·N_i` [N] (the surface's extent along pure force).
+    pub fn max_force(&self) -> f64 {
+        match &self.contact {
+            Contact::Grid { f_max, .. } | Contact::Ellipsoid { f_max, .. } | Contact::Decoupled { f_max, .. } => *f_max,
+        }
+    }
+
+    /// Largest friction moment about the CoM [N·m] (the surface's extent along pure moment):
+    /// the load of a pure spin about the CoM.
+    pub fn max_moment(&self) -> f64 {
+        self.wrench([0.0, 0.0, 1.0])[2]
+    }
+
+    /// The friction measure's radius of gyration about the CoM [m] (for the grid-like tiers;
+    /// `m/f` for the ellipsoid and decoupled ones): a natural length to compare moments with
+    /// forces.
+    pub fn length(&self) -> f64 {
+        self.length
+    }
+
+    /// Dissipation rate `D(ξ)` [W] of the body twist `ξ` (the surface's support function).
+    pub fn dissipation(&self, xi: [f64; 3]) -> f64 {
+        let xi = Vector3::from(xi);
+        match &self.contact {
+            Contact::Ellipsoid { q, .. } => xi.dot(&(q * xi)).max(0.0).sqrt(),
+            Contact::Decoupled { f_max, m_spin } => f_max * xi.x.hypot(xi.y) + m_spin * xi.z.abs(),
+            Contact::Grid { points, bounds, .. } => {
+                points.iter().zip(bounds).map(|(r, b)| b * (xi.x - xi.z * r.y).hypot(xi.y + xi.z * r.x)).sum()
+            }
+        }
+    }
+
+    /// The load on the surface that slides the payload with body twist `xi` [m/s, m/s, rad/s]
+    /// (payload frame, CoM): `∇D(ξ)`, force [N] and moment about the CoM [N·m]. The friction
+    /// wrench is its negative. Zero for a zero twist; where `D` has a kink (the twist pivots on a
+    /// contact point, or `ω = 0` or `v = 0` on the decoupled tier) the loads form a set and the
+    /// one returned gives that point (that degree of freedom) no share.
+    pub fn wrench(&self, xi: [f64; 3]) -> [f64; 3] {
+        let xi = Vector3::from(xi);
+        let w = match &self.contact {
+            Contact::Ellipsoid { q, .. } => {
+                let qx = q * xi;
+                let d = xi.dot(&qx).max(0.0).sqrt();
+                if d > 0.0 {
+                    qx / d
+                } else {
+                    Vector3::zeros()
+                }
+            }
+            Contact::Decoupled { f_max, m_spin } => {
+                let s = xi.x.hypot(xi.y);
+                let (fx, fy) = if s > 0.0 { (f_max * xi.x / s, f_max * xi.y / s) } else { (0.0, 0.0) };
+                let m = if xi.z != 0.0 { m_spin * xi.z.signum() } else { 0.0 };
+                Vector3::new(fx, fy, m)
+            }
+            Contact::Grid { points, bounds, .. } => grid_derivatives(points, bounds, &xi).1,
+        };
+        [w.x, w.y, w.z]
+    }
+
+    /// The motion a load `w` (force [N], moment about the CoM [N·m], payload frame) produces, and
+    /// its load factor; see [`Motion`]. A zero load sticks with a zero twist.
+    pub fn twist(&self, w: [f64; 3]) -> Motion {
+        let w = Vector3::from(w);
+        if !(w.iter().all(|x| x.is_finite())) || w == Vector3::zeros() {
+            return Motion { twist: [0.0; 3], load_factor: 0.0, sticks: true, pivots: false };
+        }
+        let (xi, pivots) = match &self.contact {
+            Contact::Ellipsoid { q_inv, .. } => (q_inv * w, false),
+            Contact::Decoupled { f_max, m_spin } => {
+                // The cylinder |F| ≤ f, |m| ≤ m_spin: the ray leaves through the side (slides
+                // without turning), the caps (spins in place), or their rim (both at once).
+                let (a, b) = (w.x.hypot(w.y) / f_max, w.z.abs() / m_spin);
+                let slide = Vector3::new(w.x, w.y, 0.0) / (f_max * w.x.hypot(w.y)).max(f64::MIN_POSITIVE);
+                let spin = Vector3::new(0.0, 0.0, w.z.signum() / m_spin);
+                if a > b {
+                    (slide, false)
+                } else if b > a {
+                    (spin, false)
+                } else {
+                    (slide + spin, false)
+                }
+            }
+            Contact::Grid { points, bounds, .. } => self.grid_twist(points, bounds, &w),
+        };
+        let d = self.dissipation([xi.x, xi.y, xi.z]);
+        let wx = w.dot(&xi);
+        let (twist, load_factor) = if d > 0.0 && wx > 0.0 { (xi / d, wx / d) } else { (Vector3::zeros(), 0.0) };
+        Motion { twist: [twist.x, twist.y, twist.z], load_factor, sticks: load_factor < 1.0, pivots }
+    }
+
+    /// `argmin D(ξ)` on the plane `wᵀξ = 1` for point contacts: the best of every pivot (each
+    /// contact point as the centre of rotation) and of a damped Newton descent on the smooth
+    /// part started from the best pivot and from the ellipsoidal guess. `D` is convex, so the
+    /// minimum is either a smooth stationary point or a pivot.
+    fn grid_twist(&self, points: &[Vec2], bounds: &[f64], w: &Vector3<f64>) -> (Vector3<f64>, bool) {
+        let l = self.length;
+        // Scaled coordinates: ξ_s = (v_x, v_y, ω·l), w_s = (f_x, f_y, m/l); wᵀξ is unchanged.
+        let ws = Vector3::new(w.x, w.y, w.z / l);
+        let unscale = |z: Vector3<f64>| Vector3::new(z.x, z.y, z.z / l);
+        let d_of = |xs: &Vector3<f64>| -> f64 {
+            let xi = unscale(*xs);
+            points.iter().zip(bounds).map(|(r, b)| b * (xi.x - xi.z * r.y).hypot(xi.y + xi.z * r.x)).sum()
+        };
+        let mut best: Option<(f64, Vector3<f64>, bool)> = None;
+        let consider = |xs: Vector3<f64>, pivot: bool, best: &mut Option<(f64, Vector3<f64>, bool)>| {
+            let d = d_of(&xs);
+            if d.is_finite() && best.as_ref().is_none_or(|(bd, _, _)| d < *bd) {
+                *best = Some((d, xs, pivot));
+            }
+        };
+        for r in points {
+            // Rotation about r: ξ = ω·(r_y, −r_x, 1), scaled (ω r_y, −ω r_x, ω l).
+            let dir = Vector3::new(r.y, -r.x, l);
+            let den = ws.dot(&dir);
+            if den.abs() > 1e-12 * ws.norm() * dir.norm() {
+                consider(dir / den, true, &mut best);
+            }
+        }
+        // The plane wᵀξ = 1 as ξ = p + B·z with p the point nearest the origin, B orthonormal.
+        let p = ws / ws.norm_squared();
+        let n = ws.normalize();
+        let seed = if n.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
+        let b1 = (seed - n * n.dot(&seed)).normalize();
+        let b2 = n.cross(&b1);
+        let to_plane = |xs: &Vector3<f64>| Vector2::new(b1.dot(&(xs - p)), b2.dot(&(xs - p)));
+        let from_plane = |z: &Vector2<f64>| p + b1 * z.x + b2 * z.y;
+        let mut starts = vec![Vector2::zeros()];
+        if let Some((_, xs, _)) = &best {
+            starts.push(to_plane(xs) * 0.999);
+        }
+        for z0 in starts {
+            let mut z = z0;
+            let mut f = d_of(&from_plane(&z));
+            for _ in 0..MAX_NEWTON {
+                let xs = from_plane(&z);
+                let (_, g3, h3) = grid_derivatives(points, bounds, &unscale(xs));
+                // Chain rule through the scaling ξ = S ξ_s, S = diag(1, 1, 1/l).
+                let gs = Vector3::new(g3.x, g3.y, g3.z / l);
+                let s = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, 1.0 / l));
+                let hs = s * h3 * s;
+                let g = Vector2::new(b1.dot(&gs), b2.dot(&gs));
+                let hb = Matrix2::new(b1.dot(&(hs * b1)), b1.dot(&(hs * b2)), b2.dot(&(hs * b1)), b2.dot(&(hs * b2)));
+                let step = match (hb + Matrix2::identity() * (1e-14 * hb.trace().abs().max(1e-300))).try_inverse() {
+                    Some(inv) => -(inv * g),
+                    None => -g,
+                };
+                let mut t = 1.0;
+                let mut moved = false;
+                while t > 1e-10 {
+                    let trial = z + step * t;
+                    let ft = d_of(&from_plane(&trial));
+                    if ft < f {
+                        z = trial;
+                        f = ft;
+                        moved = true;
+                        break;
+                    }
+                    t *= 0.5;
+                }
+                if !moved || (step * t).norm() <= 1e-13 * (1.0 + z.norm()) {
+                    break;
+                }
+            }
+            consider(from_plane(&z), false, &mut best);
+        }
+        match best {
+            Some((_, xs, pivot)) => (unscale(xs), pivot),
+            None => (Vector3::zeros(), false),
+        }
+    }
+}
+
+/// `D`, `∇D` and `∇²D` for point contacts at `points` (from the CoM) with bounds `bounds`, at
+/// twist `xi`; a contact at rest contributes nothing to the derivatives.
+fn grid_derivatives(points: &[Vec2], bounds: &[f64], xi: &Vector3<f64>) -> (f64, Vector3<f64>, Matrix3<f64>) {
+    let mut d = 0.0;
+    let mut g = Vector3::zeros();
+    let mut h = Matrix3::zeros();
+    for (r, b) in points.iter().zip(bounds) {
+        let (vx, vy) = (xi.x - xi.z * r.y, xi.y + xi.z * r.x);
+        let s = vx.hypot(vy);
+        d += b * s;
+        if s > 0.0 {
+            let (nx, ny) = (vx / s, vy / s);
+            g += Vector3::new(nx, ny, -r.y * nx + r.x * ny) * *b;
+            let t = Vector3::new(-ny, nx, -r.y * (-ny) + r.x * nx);
+            h += t * t.transpose() * (b / s);
+        }
+    }
+    (d, g, h)
+}
