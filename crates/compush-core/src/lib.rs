@@ -13,7 +13,8 @@
 //!   friction wrench for a twist and the twist for a wrench.
 //! - [`dynamics`]: one implicit friction step with exact stick.
 //! - [`sensing`], [`perturbation`]: motion capture, occlusion, wheel slip, attitude correction.
-//! - [`pusher`]: the robot's push modes, its PI regulator state and its direction response.
+//! - [`pusher`]: the robot's push modes, its PI regulator state and its direction response;
+//!   [`point_pusher`]: a pin that touches an edge and may slide along it, replayed quasi-statically.
 //! - [`task`]: the search episode, its stop rule and the LoA intersection; [`batch`]: N at once.
 //! - [`sim`]: the physics without the task.
 //!
@@ -29,6 +30,7 @@ pub mod geometry;
 pub mod limit_surface;
 pub mod model;
 pub mod perturbation;
+pub mod point_pusher;
 pub mod pusher;
 pub mod scenario;
 pub mod sensing;

@@ -93,7 +93,7 @@ impl LimitSurface {
             Contact::Ellipsoid { q, .. } => xi.dot(&(q * xi)).max(0.0).sqrt(),
             Contact::Decoupled { f_max, m_spin } => f_max * xi.x.hypot(xi.y) + m_spin * xi.z.abs(),
             Contact::Grid { points, bounds, .. } => {
-                points.iter().zip(bounds).map(|(r, b)| b * (xi.x - xi.z * r.y).hypot(xi.y + xi.z * r.x)).sum()
+                points.iter().zip(bounds).map(|(r, b)| b * speed(xi.x - xi.z * r.y, xi.y + xi.z * r.x)).sum()
             }
         }
     }
@@ -168,7 +168,7 @@ impl LimitSurface {
         let unscale = |z: Vector3<f64>| Vector3::new(z.x, z.y, z.z / l);
         let d_of = |xs: &Vector3<f64>| -> f64 {
             let xi = unscale(*xs);
-            points.iter().zip(bounds).map(|(r, b)| b * (xi.x - xi.z * r.y).hypot(xi.y + xi.z * r.x)).sum()
+            points.iter().zip(bounds).map(|(r, b)| b * speed(xi.x - xi.z * r.y, xi.y + xi.z * r.x)).sum()
         };
         let mut best: Option<(f64, Vector3<f64>, bool)> = None;
         let consider = |xs: Vector3<f64>, pivot: bool, best: &mut Option<(f64, Vector3<f64>, bool)>| {
@@ -185,6 +185,27 @@ impl LimitSurface {
                 consider(dir / den, true, &mut best);
             }
         }
+        // The best pivot is the minimiser exactly when a subgradient there is parallel to w:
+        // ∇D_rest(ξ_j) + b_j·J_jᵀ s = λ·w for some |s| ≤ 1 (J_jᵀ s = (s_x, s_y, r_j × s)), a
+        // 3×3 linear system in (s, λ). Then no descent is needed.
+        if let Some((_, xs, true)) = &best {
+            let xi = unscale(*xs);
+            if let Some(j) = points.iter().position(|r| {
+                speed(xi.x - xi.z * r.y, xi.y + xi.z * r.x) == 0.0
+                    || (speed(xi.x - xi.z * r.y, xi.y + xi.z * r.x)
+                        <= 1e-13 * (xi.x.abs() + xi.y.abs() + (xi.z * l).abs()))
+            }) {
+                let (_, g_rest, _) = grid_derivatives_except(points, bounds, &xi, j);
+                let r = points[j];
+                let bj = bounds[j];
+                let a = Matrix3::new(bj, 0.0, -w.x, 0.0, bj, -w.y, -r.y * bj, r.x * bj, -w.z);
+                if let Some(sol) = a.lu().solve(&(-g_rest)) {
+                    if sol.x.hypot(sol.y) <= 1.0 + 1e-9 {
+                        return (xi, true);
+                    }
+                }
+            }
+        }
         // The plane wᵀξ = 1 as ξ = p + B·z with p the point nearest the origin, B orthonormal.
         let p = ws / ws.norm_squared();
         let n = ws.normalize();
@@ -197,6 +218,7 @@ impl LimitSurface {
         if let Some((_, xs, _)) = &best {
             starts.push(to_plane(xs) * 0.999);
         }
+        let f_scale: f64 = bounds.iter().sum();
         for z0 in starts {
             let mut z = z0;
             let mut f = d_of(&from_plane(&z));
@@ -208,11 +230,18 @@ impl LimitSurface {
                 let s = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, 1.0 / l));
                 let hs = s * h3 * s;
                 let g = Vector2::new(b1.dot(&gs), b2.dot(&gs));
+                if g.norm() <= 1e-13 * f_scale {
+                    break;
+                }
                 let hb = Matrix2::new(b1.dot(&(hs * b1)), b1.dot(&(hs * b2)), b2.dot(&(hs * b1)), b2.dot(&(hs * b2)));
                 let step = match (hb + Matrix2::identity() * (1e-14 * hb.trace().abs().max(1e-300))).try_inverse() {
                     Some(inv) => -(inv * g),
                     None => -g,
                 };
+                // Converged when the Newton decrement is below rounding of D.
+                if -g.dot(&step) <= 1e-15 * f {
+                    break;
+                }
                 let mut t = 1.0;
                 let mut moved = false;
                 while t > 1e-10 {
@@ -239,6 +268,25 @@ impl LimitSurface {
     }
 }
 
+/// `|(x, y)|` by the plain square root: speeds here are far from overflow, and `hypot`'s care
+/// costs several times more in these inner loops.
+#[inline]
+fn speed(x: f64, y: f64) -> f64 {
+    (x * x + y * y).sqrt()
+}
+
+/// [`grid_derivatives`] without contact `skip`.
+fn grid_derivatives_except(
+    points: &[Vec2],
+    bounds: &[f64],
+    xi: &Vector3<f64>,
+    skip: usize,
+) -> (f64, Vector3<f64>, Matrix3<f64>) {
+    let mut bounds = bounds.to_vec();
+    bounds[skip] = 0.0;
+    grid_derivatives(points, &bounds, xi)
+}
+
 /// `D`, `∇D` and `∇²D` for point contacts at `points` (from the CoM) with bounds `bounds`, at
 /// twist `xi`; a contact at rest contributes nothing to the derivatives.
 fn grid_derivatives(points: &[Vec2], bounds: &[f64], xi: &Vector3<f64>) -> (f64, Vector3<f64>, Matrix3<f64>) {
@@ -247,7 +295,7 @@ fn grid_derivatives(points: &[Vec2], bounds: &[f64], xi: &Vector3<f64>) -> (f64,
     let mut h = Matrix3::zeros();
     for (r, b) in points.iter().zip(bounds) {
         let (vx, vy) = (xi.x - xi.z * r.y, xi.y + xi.z * r.x);
-        let s = vx.hypot(vy);
+        let s = speed(vx, vy);
         d += b * s;
         if s > 0.0 {
             let (nx, ny) = (vx / s, vy / s);

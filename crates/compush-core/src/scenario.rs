@@ -354,6 +354,11 @@ pub struct PusherSpec {
     /// `{"kind": "lag", "time_constant": s}` or `{"kind": "rate_limit", "max_rate_deg": deg/s}`
     /// (see [`PushResponse`]). Default `{"kind": "none"}`.
     pub response: PushResponse,
+    /// Coulomb friction coefficient between a point pusher and the payload's edge, ≥ 0 (used by
+    /// [`crate::point_pusher::PointPusher`] only: the rotary joint holds its point and does not
+    /// slide). Default 0.5, the value Zhou et al.'s force directions show for a steel pin on
+    /// their block (90 % of the mean forces within 27° of the edge normal, tan 27° ≈ 0.51).
+    pub contact_mu: f64,
 }
 
 impl Default for PusherSpec {
@@ -367,6 +372,7 @@ impl Default for PusherSpec {
             robot_mass: 0.25,
             wheel_mu: 0.5,
             response: PushResponse::None,
+            contact_mu: 0.5,
         }
     }
 }
@@ -380,6 +386,7 @@ impl PusherSpec {
         positive("pusher.integral_time", self.integral_time)?;
         positive("pusher.robot_mass", self.robot_mass)?;
         positive("pusher.wheel_mu", self.wheel_mu)?;
+        non_negative("pusher.contact_mu", self.contact_mu)?;
         match self.response {
             PushResponse::None => Ok(()),
             PushResponse::Lag { time_constant } => positive("pusher.response.time_constant", time_constant),

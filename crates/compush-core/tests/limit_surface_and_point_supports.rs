@@ -224,3 +224,71 @@ fn point_masses_press_where_they_stand_with_plate_and_point_masses() {
     let first: f64 = points.iter().zip(&bounds).map(|(p, b)| p[0] * b).sum();
     assert!(first.abs() < 1e-9, "{first}");
 }
+
+mod point_pusher {
+    use super::*;
+    use compush_core::point_pusher::{ContactMode, PointPusher, Pose};
+    use compush_core::Vec2;
+
+    /// A 100 mm square (CoM at its centre) on the max-entropy (uniform) face, cubature tier.
+    fn square(contact_mu: f64) -> PointPusher {
+        let m = model(json!({
+            "payload": {"shape": {"kind": "rectangle", "width": 0.1, "height": 0.1}, "mass": 1.0},
+            "floor": {"tier": "cubature"},
+            "pusher": {"contact_mu": contact_mu}
+        }))
+        .unwrap();
+        PointPusher::new(&m)
+    }
+
+    /// The pusher moves +x from 1 mm outside the left edge (x = −0.05) at height `y` for `travel`.
+    fn push(p: &PointPusher, y: f64, travel: f64) -> Vec<(Pose, ContactMode)> {
+        let path: Vec<Vec2> = (0..=100).map(|i| Vec2::new(-0.051 + (travel + 0.001) * i as f64 / 100.0, y)).collect();
+        p.replay(Pose { x: 0.0, y: 0.0, yaw: 0.0 }, &path)
+    }
+
+    #[test]
+    fn a_push_through_the_com_translates_by_the_pushers_travel() {
+        let out = push(&square(0.5), 0.0, 0.01);
+        let (end, mode) = out.last().unwrap();
+        assert_eq!(*mode, ContactMode::Sticking);
+        assert!((end.x - 0.01).abs() < 1e-9 && end.y.abs() < 1e-9 && end.yaw.abs() < 1e-8, "{end:?}");
+        // Before it reaches the edge the pusher moves freely.
+        assert_eq!(out[1].1, ContactMode::Free);
+        assert_eq!(out[1].0, Pose { x: 0.0, y: 0.0, yaw: 0.0 });
+    }
+
+    #[test]
+    fn an_off_centre_push_turns_the_payload_away_and_a_frictionless_pin_slides() {
+        // Pushing +x below the CoM turns the payload counter-clockwise.
+        for mu in [0.0, 0.5, 5.0] {
+            let out = push(&square(mu), -0.03, 0.01);
+            let (end, mode) = out.last().unwrap();
+            assert!(end.yaw > 0.0, "mu {mu}: {end:?}");
+            if mu == 0.0 {
+                assert_eq!(*mode, ContactMode::Sliding, "a frictionless pin cannot hold tangentially");
+            }
+        }
+        // The turn slides the contact point along the edge (−y here); a pin that grips pushes
+        // back along +y, whose moment about the CoM opposes the turn: friction at the pin turns
+        // the payload less per millimetre than a frictionless pin does, until it sticks; beyond
+        // that more friction changes nothing.
+        let yaw = |mu: f64| push(&square(mu), -0.03, 0.01).last().unwrap().0.yaw;
+        let (y0, y3, y5, y50) = (yaw(0.0), yaw(0.3), yaw(0.5), yaw(5.0));
+        assert!(y0 > y3 && y3 > y5, "{y0} {y3} {y5}");
+        assert!((y5 - y50).abs() < 1e-8, "{y5} {y50}");
+    }
+
+    #[test]
+    fn a_sticking_contact_follows_the_pusher() {
+        // With a very sticky pin the payload's contact point stays under the pusher: the
+        // pusher's end position, seen in the payload frame, is the first contact point.
+        let p = square(50.0);
+        let out = push(&p, -0.02, 0.01);
+        let (end, mode) = *out.last().unwrap();
+        assert_eq!(mode, ContactMode::Sticking);
+        let pusher = Vec2::new(-0.051 + 0.011, -0.02);
+        let local = compush_core::model::rotate(pusher - Vec2::new(end.x, end.y), -end.yaw);
+        assert!((local.x + 0.05).abs() < 2e-6 && (local.y + 0.02).abs() < 2e-6, "{local:?}");
+    }
+}
