@@ -16,7 +16,9 @@ form to use wherever a fresh process makes the environment):
   numbers stay reproducible. They are far easier than the study.
 
 Each has a native vector env (``gymnasium.make_vec(id, num_envs=N)``). The low-level physics
-is :class:`Simulator`; scenarios are loaded by :func:`load_scenario`.
+is :class:`Simulator`; the payload's limit surface (friction wrench for a twist, twist for a
+wrench) is :class:`LimitSurface`, and a pin that may slide along the edge is
+:class:`PointPusher`; scenarios are loaded by :func:`load_scenario`.
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ import gymnasium
 
 from compush._core import ConfigError, SimulationError
 from compush.env import ComPushEnv
+from compush.limit_surface import LimitSurface, PointPusher
 from compush.scenario import PRESETS, load_scenario
 from compush.simulator import Simulator
 
@@ -40,6 +43,8 @@ __all__ = [
     "PRESETS",
     "ComPushEnv",
     "ConfigError",
+    "LimitSurface",
+    "PointPusher",
     "SimulationError",
     "Simulator",
     "__version__",

@@ -27,6 +27,8 @@ __all__ = [
     "Batch",
     "ConfigError",
     "Episode",
+    "LimitSurface",
+    "PointPusher",
     "SimulationError",
     "Simulator",
     "preset_json",
@@ -255,3 +257,57 @@ class Simulator:
     @property
     def scenario_json(self) -> str:
         """The validated scenario, every default filled in, as JSON text."""
+
+@final
+class LimitSurface:
+    """The limit surface of a scenario's payload on its floor (one CoM, one μ distribution).
+
+    Twists are body twists ``(vx, vy, omega)`` of the CoM in the payload frame [m/s, m/s,
+    rad/s]; loads are the wrenches ``(fx, fy, mz)`` that must be applied to the payload [N, N,
+    N·m, moment about the CoM, payload frame]; the floor's friction wrench is the load's
+    negative."""
+
+    def __new__(cls, scenario_json: str, com: tuple[float, float] | None = None) -> Self:
+        """Validates ``scenario_json``; ``com`` is the body CoM [m, payload frame, from the
+        centroid], ``payload.com`` when ``None``. Raises :class:`ConfigError`."""
+
+    def wrench(self, twists: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+        """The load on the surface for each twist, float64 ``(n, 3)`` to ``(n, 3)``."""
+
+    def dissipation(self, twists: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+        """The dissipation rate [W] of each twist, float64 ``(n, 3)`` to ``(n,)``."""
+
+    def twist(
+        self, wrenches: npt.NDArray[np.float64]
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.bool_], npt.NDArray[np.bool_]]:
+        """For each load, float64 ``(n, 3)``: the twist it slides the payload with (scaled to unit
+        dissipation), its load factor (the load over the surface along its ray), whether it
+        sticks (load factor below 1), and whether the motion pivots on a contact point."""
+
+    @property
+    def max_force(self) -> float:
+        """Largest friction force [N]."""
+
+    @property
+    def max_moment(self) -> float:
+        """Largest friction moment about the CoM [N·m]."""
+
+    @property
+    def length(self) -> float:
+        """The friction measure's radius of gyration about the CoM [m]."""
+
+@final
+class PointPusher:
+    """A point pusher against a scenario's payload (nominal CoM), replayed quasi-statically,
+    sliding along the edge with Coulomb friction ``pusher.contact_mu``."""
+
+    def __new__(cls, scenario_json: str) -> Self:
+        """Validates ``scenario_json``; raises :class:`ConfigError`."""
+
+    def replay(
+        self, start: tuple[float, float, float], path: npt.NDArray[np.float64]
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.uint8]]:
+        """Moves the pusher along ``path`` (world positions [m], float64 ``(n, 2)``) from the
+        payload's CoM pose ``start`` ``(x, y, yaw)`` [m, m, rad]: the pose after each path point,
+        float64 ``(n, 3)``, and the contact mode of the segment ending there (0 free, 1 sticking,
+        2 sliding)."""

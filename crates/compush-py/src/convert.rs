@@ -163,3 +163,16 @@ pub fn observations_2d<'py>(obj: &Bound<'py, PyAny>, name: &str, n: usize) -> Py
         ))
     })
 }
+
+/// Reads `obj` as a C-contiguous float64 array of shape `(n, width)` into rows.
+pub fn rows<const W: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<[f64; W]>> {
+    let err = || PyValueError::new_err(format!("{name} must be a C-contiguous float64 numpy array of shape (n, {W})"));
+    let array = obj.cast::<PyArray2<f64>>().map_err(|_| err())?;
+    let view = array.try_readonly().map_err(|_| err())?;
+    let shape = view.shape();
+    if shape[1] != W {
+        return Err(err());
+    }
+    let flat = view.as_slice().map_err(|_| err())?;
+    Ok(flat.chunks_exact(W).map(|c| std::array::from_fn(|i| c[i])).collect())
+}

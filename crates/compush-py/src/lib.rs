@@ -11,16 +11,18 @@ mod errors;
 use std::collections::HashMap;
 use std::sync::Arc;
 
+use compush_core::point_pusher::{ContactMode, PointPusher as CorePointPusher, Pose};
 use compush_core::scenario::PRESETS as CORE_PRESETS;
 use compush_core::{
-    Batch as CoreBatch, BatchOutput, Episode as CoreEpisode, Model, Scenario, Simulator as CoreSimulator, OBS_HIGH,
-    OBS_LOW, OBS_NAMES,
+    Batch as CoreBatch, BatchOutput, Episode as CoreEpisode, LimitSurface as CoreLimitSurface, Model, Scenario,
+    Simulator as CoreSimulator, OBS_HIGH, OBS_LOW, OBS_NAMES,
 };
 use numpy::PyArray1;
 use pyo3::exceptions::PyIndexError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use compush_core::Vec2;
 use convert::vec2;
 use errors::py as core;
 
@@ -297,6 +299,123 @@ impl Simulator {
     }
 }
 
+/// The limit surface of a scenario's payload on its floor (`compush_core::LimitSurface`).
+#[pyclass(module = "compush._core")]
+struct LimitSurface {
+    inner: CoreLimitSurface,
+}
+
+#[pymethods]
+impl LimitSurface {
+    #[new]
+    #[pyo3(signature = (scenario_json, com=None))]
+    fn new(scenario_json: &str, com: Option<(f64, f64)>) -> PyResult<Self> {
+        let model = core(Model::from_json(scenario_json))?;
+        let body = match vec2(com) {
+            Some(c) => core(model.body(c, "com"))?,
+            None => model.nominal_body.clone(),
+        };
+        Ok(LimitSurface { inner: CoreLimitSurface::new(&body) })
+    }
+
+    fn wrench<'py>(&self, py: Python<'py>, twists: &Bound<'py, PyAny>) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+        let xs = convert::rows::<3>(twists, "twists")?;
+        let out: Vec<Vec<f64>> = py.detach(|| xs.iter().map(|x| self.inner.wrench(*x).to_vec()).collect());
+        Ok(numpy::PyArray2::from_vec2(py, &out)?)
+    }
+
+    fn dissipation<'py>(&self, py: Python<'py>, twists: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let xs = convert::rows::<3>(twists, "twists")?;
+        let out: Vec<f64> = py.detach(|| xs.iter().map(|x| self.inner.dissipation(*x)).collect());
+        Ok(PyArray1::from_vec(py, out))
+    }
+
+    #[allow(clippy::type_complexity)]
+    fn twist<'py>(
+        &self,
+        py: Python<'py>,
+        wrenches: &Bound<'py, PyAny>,
+    ) -> PyResult<(
+        Bound<'py, numpy::PyArray2<f64>>,
+        Bound<'py, PyArray1<f64>>,
+        Bound<'py, PyArray1<bool>>,
+        Bound<'py, PyArray1<bool>>,
+    )> {
+        let ws = convert::rows::<3>(wrenches, "wrenches")?;
+        let motions: Vec<compush_core::Motion> = py.detach(|| ws.iter().map(|w| self.inner.twist(*w)).collect());
+        let twists: Vec<Vec<f64>> = motions.iter().map(|m| m.twist.to_vec()).collect();
+        Ok((
+            numpy::PyArray2::from_vec2(py, &twists)?,
+            PyArray1::from_vec(py, motions.iter().map(|m| m.load_factor).collect()),
+            PyArray1::from_vec(py, motions.iter().map(|m| m.sticks).collect()),
+            PyArray1::from_vec(py, motions.iter().map(|m| m.pivots).collect()),
+        ))
+    }
+
+    #[getter]
+    fn max_force(&self) -> f64 {
+        self.inner.max_force()
+    }
+
+    #[getter]
+    fn max_moment(&self) -> f64 {
+        self.inner.max_moment()
+    }
+
+    #[getter]
+    fn length(&self) -> f64 {
+        self.inner.length()
+    }
+}
+
+/// A point pusher replayed quasi-statically (`compush_core::point_pusher::PointPusher`).
+#[pyclass(module = "compush._core")]
+struct PointPusher {
+    inner: CorePointPusher,
+}
+
+#[pymethods]
+impl PointPusher {
+    #[new]
+    fn new(scenario_json: &str) -> PyResult<Self> {
+        let model = core(Model::from_json(scenario_json))?;
+        Ok(PointPusher { inner: CorePointPusher::new(&model) })
+    }
+
+    #[allow(clippy::type_complexity)]
+    fn replay<'py>(
+        &self,
+        py: Python<'py>,
+        start: (f64, f64, f64),
+        path: &Bound<'py, PyAny>,
+    ) -> PyResult<(Bound<'py, numpy::PyArray2<f64>>, Bound<'py, PyArray1<u8>>)> {
+        let points = convert::rows::<2>(path, "path")?;
+        if !(start.0.is_finite() && start.1.is_finite() && start.2.is_finite())
+            || points.iter().flatten().any(|v| !v.is_finite())
+        {
+            return Err(pyo3::exceptions::PyValueError::new_err("start and path must be finite numbers"));
+        }
+        let path: Vec<Vec2> = points.iter().map(|p| Vec2::new(p[0], p[1])).collect();
+        let start = Pose { x: start.0, y: start.1, yaw: start.2 };
+        let out = py.detach(|| self.inner.replay(start, &path));
+        let poses: Vec<Vec<f64>> = out.iter().map(|(p, _)| vec![p.x, p.y, p.yaw]).collect();
+        let modes: Vec<u8> = out
+            .iter()
+            .map(|(_, m)| match m {
+                ContactMode::Free => 0,
+                ContactMode::Sticking => 1,
+                ContactMode::Sliding => 2,
+            })
+            .collect();
+        let poses = if poses.is_empty() {
+            numpy::PyArray2::zeros(py, [0, 3], false)
+        } else {
+            numpy::PyArray2::from_vec2(py, &poses)?
+        };
+        Ok((poses, PyArray1::from_vec(py, modes)))
+    }
+}
+
 /// The JSON text of a shipped preset, every default filled in.
 #[pyfunction]
 fn preset_json(name: &str) -> PyResult<String> {
@@ -325,5 +444,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Episode>()?;
     m.add_class::<Batch>()?;
     m.add_class::<Simulator>()?;
+    m.add_class::<LimitSurface>()?;
+    m.add_class::<PointPusher>()?;
     Ok(())
 }
