@@ -278,19 +278,18 @@ def stats(values: Iterable[float]) -> dict[str, float]:
     }
 
 
-#: The groups every table is split into: a name and a membership test.
 def groups(pushes: Sequence[Push]) -> list[tuple[str, list[Push]]]:
-    """``icra_eval`` (400), all clean pushes (no quality flag), then per layout and surface
-    within the clean pushes."""
-    out: list[tuple[str, list[Push]]] = [
-        ("icra_eval", [p for p in pushes if p.subset == "icra_eval"]),
-        ("clean", [p for p in pushes if p.clean]),
+    """``icra_eval`` (400) and all clean pushes (no quality flag), then each of them per layout
+    and surface."""
+    subsets: list[tuple[str, Callable[[Push], bool]]] = [
+        ("icra_eval", lambda p: p.subset == "icra_eval"),
+        ("clean", lambda p: p.clean),
     ]
-    keys = sorted({(p.config, p.surface) for p in pushes if p.clean})
-    for config, surface in keys:
-        out.append(
-            (f"clean {config} {surface}", [p for p in pushes if p.clean and (p.config, p.surface) == (config, surface)])
-        )
+    out: list[tuple[str, list[Push]]] = [(name, [p for p in pushes if member(p)]) for name, member in subsets]
+    for name, member in subsets:
+        for config, surface in sorted({(p.config, p.surface) for p in pushes if member(p)}):
+            chosen = [p for p in pushes if member(p) and (p.config, p.surface) == (config, surface)]
+            out.append((f"{name} {config} {surface}", chosen))
     return out
 
 
