@@ -174,6 +174,11 @@ class Batch:
         """Episode i runs ``scenario_jsons[i]`` seeded with ``seeds[i]``; the lists must have
         the same length."""
 
+    @staticmethod
+    def restore(snapshots: list[str]) -> Batch:
+        """A batch continuing the episodes of ``snapshots`` (each from :meth:`snapshot`), in
+        order, bit for bit. Raises :class:`SimulationError` for one that does not decode."""
+
     def __len__(self) -> int:
         """Number of episodes."""
 
@@ -253,6 +258,15 @@ class Simulator:
     def state(self) -> dict[str, float]:
         """``x``, ``y`` [m], ``theta`` [rad], ``vx``, ``vy`` [m/s], ``omega`` [rad/s] of the CoM,
         world frame, and ``t`` [s] since reset."""
+
+    def snapshot(self) -> str:
+        """The simulator as JSON text (scenario, body CoM, attachment, payload and pusher
+        state); :meth:`restore` continues it bit for bit."""
+
+    @staticmethod
+    def restore(snapshot: str) -> Simulator:
+        """Continues a :meth:`snapshot`; raises :class:`SimulationError` when the text does not
+        decode or holds an inconsistent state."""
 
     @property
     def scenario_json(self) -> str:

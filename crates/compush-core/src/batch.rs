@@ -53,6 +53,11 @@ impl Batch {
         Ok(Batch { episodes, parallel_threshold: PARALLEL_THRESHOLD })
     }
 
+    /// A batch of already-built episodes (restored from snapshots, say), in order.
+    pub fn from_episodes(episodes: Vec<Episode>) -> Batch {
+        Batch { episodes, parallel_threshold: PARALLEL_THRESHOLD }
+    }
+
     /// `n` episodes of one model, seeds `seed, seed + 1, …`.
     pub fn uniform(model: Arc<Model>, n: usize, seed: u64) -> Result<Batch, ConfigError> {
         let seeds: Vec<u64> = (0..n as u64).map(|i| seed.wrapping_add(i)).collect();

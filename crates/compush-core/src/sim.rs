@@ -2,6 +2,8 @@
 
 use std::sync::Arc;
 
+use serde::{Deserialize, Serialize};
+
 use crate::body::Body;
 use crate::dynamics::{self, PayloadState, Push};
 use crate::error::{finite, ConfigError, SimError};
@@ -22,6 +24,26 @@ pub struct Simulator {
     /// Its integral and delivered heading, kept across [`Simulator::push_regulated`] calls.
     pusher_state: PusherState,
     /// Physics steps into the current control step of the pusher (0 at a boundary).
+    substep: usize,
+    /// The body CoM of the last reset (payload frame, from the centroid [m]).
+    body_com: Vec2,
+    /// Polar angle of the attachment point [deg], as last given to [`Simulator::attach`].
+    attachment_deg: f64,
+}
+
+/// Format version of [`Simulator::snapshot`]; bumped when its layout changes.
+pub const SIM_SNAPSHOT_VERSION: u32 = 1;
+
+/// What a simulator snapshot holds: the scenario and the state that is not derived from it.
+#[derive(Serialize, Deserialize)]
+struct SimSnapshot {
+    version: u32,
+    scenario: crate::scenario::Scenario,
+    body_com: Vec2,
+    attachment_deg: f64,
+    state: PayloadState,
+    time: f64,
+    pusher_state: PusherState,
     substep: usize,
 }
 
@@ -57,7 +79,69 @@ impl Simulator {
         let attachment = model.attachments[0];
         let state = PayloadState::at_rest(body.mass.com, 0.0);
         let pusher = Pusher::of(&model);
-        Simulator { model, body, state, time: 0.0, attachment, pusher, pusher_state: PusherState::AT_REST, substep: 0 }
+        let body_com = Vec2::new(model.scenario.payload.com[0], model.scenario.payload.com[1]);
+        let attachment_deg = model.scenario.attachments_deg[0];
+        Simulator {
+            model,
+            body,
+            state,
+            time: 0.0,
+            attachment,
+            pusher,
+            pusher_state: PusherState::AT_REST,
+            substep: 0,
+            body_com,
+            attachment_deg,
+        }
+    }
+
+    /// The simulator as JSON text (scenario, body CoM, attachment, payload and pusher state);
+    /// [`Simulator::restore`] continues it bit for bit.
+    pub fn snapshot(&self) -> String {
+        let snap = SimSnapshot {
+            version: SIM_SNAPSHOT_VERSION,
+            scenario: self.model.scenario.clone(),
+            body_com: self.body_com,
+            attachment_deg: self.attachment_deg,
+            state: self.state,
+            time: self.time,
+            pusher_state: self.pusher_state,
+            substep: self.substep,
+        };
+        serde_json::to_string(&snap).expect("simulator state always serialises")
+    }
+
+    /// Restores a [`Simulator::snapshot`]; the text is checked like any outside input (the
+    /// scenario is validated, the CoM and attachment re-derived, the state must be finite).
+    pub fn restore(text: &str) -> Result<Simulator, SimError> {
+        let bad = |message: String| SimError::Snapshot { message };
+        let snap: SimSnapshot = serde_json::from_str(text).map_err(|e| bad(e.to_string()))?;
+        if snap.version != SIM_SNAPSHOT_VERSION {
+            return Err(bad(format!("version {} (expected {SIM_SNAPSHOT_VERSION})", snap.version)));
+        }
+        let model = Model::new(snap.scenario).map_err(|e| bad(e.to_string()))?;
+        let mut sim = Simulator::new(Arc::new(model));
+        sim.reset(Some(snap.body_com)).map_err(|e| bad(e.to_string()))?;
+        sim.attach(snap.attachment_deg).map_err(|e| bad(e.to_string()))?;
+        let p = &snap.state;
+        if ![p.position.x, p.position.y, p.yaw, p.velocity.x, p.velocity.y, p.omega, snap.time]
+            .iter()
+            .all(|x| x.is_finite())
+            || snap.time < 0.0
+        {
+            return Err(bad("inconsistent state: non-finite payload state or time".into()));
+        }
+        if snap.substep >= sim.model.substeps.max(1) {
+            return Err(bad("inconsistent state: substep beyond the control step".into()));
+        }
+        if !snap.pusher_state.is_finite() || snap.pusher_state.integral().abs() > sim.model.force_limit {
+            return Err(bad("inconsistent state: pusher state out of range".into()));
+        }
+        sim.state = snap.state;
+        sim.time = snap.time;
+        sim.pusher_state = snap.pusher_state;
+        sim.substep = snap.substep;
+        Ok(sim)
     }
 
     /// Puts the payload at rest at the origin with the body CoM `com` (payload frame, from the
@@ -68,6 +152,7 @@ impl Simulator {
             return Err(ConfigError::invalid("com", format!("[{}, {}]", c.x, c.y), "must be two finite numbers"));
         }
         self.body = self.model.body(c, "com")?;
+        self.body_com = c;
         self.state = PayloadState::at_rest(self.body.mass.com, 0.0);
         self.time = 0.0;
         self.restart_pusher();
@@ -90,6 +175,7 @@ impl Simulator {
             range: "directions in which the shape has a boundary point".into(),
         })?;
         self.attachment = Attachment { angle, point, inward_normal };
+        self.attachment_deg = angle_deg;
         self.restart_pusher();
         Ok(())
     }

@@ -67,3 +67,40 @@ fn corrupt_snapshot_is_an_error_not_a_panic() {
         assert!(Episode::restore(&corrupt).is_err(), "corrupt snapshot ({to}) accepted");
     }
 }
+
+/// The simulator's snapshot continues bit for bit, and tampered text is refused, not trusted.
+#[test]
+fn simulator_snapshot_continues_bit_for_bit() {
+    use compush_core::Simulator;
+    let model = Arc::new(Model::new(common::scenario_from("paper-sim", serde_json::json!({}))).unwrap());
+    let mut a = Simulator::new(model);
+    a.reset(Some(Vec2::new(0.01, -0.02))).unwrap();
+    a.attach(30.0).unwrap();
+    a.push_regulated(0.2, 0.77).unwrap();
+    let text = a.snapshot();
+    let mut b = Simulator::restore(&text).unwrap();
+    for sim in [&mut a, &mut b] {
+        sim.push_regulated(-0.1, 1.31).unwrap();
+        sim.free(0.5).unwrap();
+    }
+    let (sa, sb) = (a.state(), b.state());
+    assert_eq!(
+        [sa.x, sa.y, sa.theta, sa.vx, sa.vy, sa.omega, sa.t].map(f64::to_bits),
+        [sb.x, sb.y, sb.theta, sb.vx, sb.vy, sb.omega, sb.t].map(f64::to_bits)
+    );
+    let edited = |key: &str, value: serde_json::Value| {
+        let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        v[key] = value;
+        v.to_string()
+    };
+    for (key, value) in [
+        ("substep", serde_json::json!(9999)),
+        ("time", serde_json::json!(-1.0)),
+        ("version", serde_json::json!(99)),
+        ("body_com", serde_json::json!([5.0, 5.0])),
+        ("attachment_deg", serde_json::json!("north")),
+    ] {
+        assert!(Simulator::restore(&edited(key, value.clone())).is_err(), "{key} = {value} accepted");
+    }
+    assert!(Simulator::restore("{}").is_err());
+}

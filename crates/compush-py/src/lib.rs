@@ -171,6 +171,30 @@ impl Batch {
         Ok(Batch { inner })
     }
 
+    /// A batch continuing the episodes of `snapshots` (from `snapshot(i)`), in order; episodes
+    /// whose scenarios are equal share one model.
+    #[staticmethod]
+    fn restore(py: Python<'_>, snapshots: Vec<String>) -> PyResult<Batch> {
+        let episodes = py.detach(|| {
+            let mut models: Vec<Arc<Model>> = Vec::new();
+            let mut episodes = Vec::with_capacity(snapshots.len());
+            for text in &snapshots {
+                let shared = models.iter().find_map(|m| CoreEpisode::restore_with_model(Arc::clone(m), text).ok());
+                let episode = match shared {
+                    Some(e) => e,
+                    None => {
+                        let e = CoreEpisode::restore(text)?;
+                        models.push(Arc::clone(e.model()));
+                        e
+                    }
+                };
+                episodes.push(episode);
+            }
+            Ok::<_, compush_core::SimError>(episodes)
+        });
+        Ok(Batch { inner: CoreBatch::from_episodes(core(episodes)?) })
+    }
+
     fn __len__(&self) -> usize {
         self.inner.len()
     }
@@ -296,6 +320,15 @@ impl Simulator {
     #[getter]
     fn scenario_json(&self) -> String {
         self.inner.model().scenario.to_json()
+    }
+
+    fn snapshot(&self) -> String {
+        self.inner.snapshot()
+    }
+
+    #[staticmethod]
+    fn restore(snapshot: &str) -> PyResult<Simulator> {
+        Ok(Simulator { inner: core(CoreSimulator::restore(snapshot))? })
     }
 }
 
