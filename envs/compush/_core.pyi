@@ -41,6 +41,11 @@ class ConfigError(ValueError):
     The message names the offending field by its dotted path (e.g. ``floor.mu``) and its value.
     """
 
+    field: str | None
+    """The field's dotted path (``floor.mu``, ``payload.point_masses[0].position``; ``scenario``
+    for the document as a whole, ``preset`` for an unknown preset name); ``None`` only on an
+    error raised from Python without one."""
+
 class SimulationError(RuntimeError):
     """A simulation call refused in its context: stepping an ended episode, or a snapshot that
     does not decode."""

@@ -7,7 +7,11 @@ use std::fmt;
 pub enum ConfigError {
     /// The JSON text did not parse into a scenario (syntax, unknown field, wrong type).
     Parse {
-        /// serde_json's message, which names the field and the position.
+        /// Dotted path of the field being read, e.g. `floor.mu` or `payload.com` (`scenario`
+        /// for the document itself, e.g. a syntax error or a top level that is not an object).
+        field: String,
+        /// What was wrong there (serde's message, without a position in text the user may
+        /// not have written; a syntax error keeps its line and column).
         message: String,
     },
     /// A field parsed but holds a value the simulator cannot accept.
@@ -34,19 +38,44 @@ impl ConfigError {
         ConfigError::Invalid { field: field.into(), value: value.to_string(), reason: reason.into() }
     }
 
-    /// The field this error is about, when it is about one.
+    /// The field this error is about: a dotted path (`floor.mu`), `scenario` for the document
+    /// as a whole, `preset` for an unknown preset name.
     pub fn field(&self) -> Option<&str> {
         match self {
-            ConfigError::Invalid { field, .. } => Some(field),
-            _ => None,
+            ConfigError::Invalid { field, .. } | ConfigError::Parse { field, .. } => Some(field),
+            ConfigError::UnknownPreset { .. } => Some("preset"),
         }
+    }
+
+    /// A parse error from serde_json at `path` (serde_path_to_error's `.`-joined path).
+    pub fn parse(path: &str, error: &serde_json::Error) -> ConfigError {
+        let field = if path.is_empty() || path == "." { "scenario".to_string() } else { path.to_string() };
+        // Type and value errors carry the position in the JSON text; text built from a
+        // dict by the Python package has positions the user never saw, and the path says more.
+        let text = error.to_string();
+        // serde_json reports a fixed-length array given too many elements (`[x, y, z]` for
+        // `[x, y]`) as trailing characters inside that array.
+        if field != "scenario" && text.starts_with("trailing characters") {
+            return ConfigError::Parse { field, message: "too many elements for this fixed-length array".into() };
+        }
+        let message = match error.classify() {
+            serde_json::error::Category::Syntax
+            | serde_json::error::Category::Eof
+            | serde_json::error::Category::Io => error.to_string(),
+            serde_json::error::Category::Data => match text.rfind(" at line ") {
+                Some(i) => text[..i].to_string(),
+                None => text,
+            },
+        };
+        ConfigError::Parse { field, message }
     }
 }
 
 impl fmt::Display for ConfigError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            ConfigError::Parse { message } => write!(f, "scenario JSON: {message}"),
+            ConfigError::Parse { field, message } if field == "scenario" => write!(f, "scenario JSON: {message}"),
+            ConfigError::Parse { field, message } => write!(f, "scenario field `{field}`: {message}"),
             ConfigError::Invalid { field, value, reason } if value.is_empty() => {
                 write!(f, "scenario field `{field}`: {reason}")
             }

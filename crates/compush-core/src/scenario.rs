@@ -517,7 +517,19 @@ pub const PRESETS: &[(&str, &str)] = &[
 impl Scenario {
     /// Parses a scenario from JSON (unknown fields are errors) without validating values.
     pub fn from_json(text: &str) -> Result<Scenario, ConfigError> {
-        serde_json::from_str(text).map_err(|e| ConfigError::Parse { message: e.to_string() })
+        // serde would also read a struct from a JSON array, field by field in order.
+        if !text.trim_start().starts_with('{') {
+            return Err(ConfigError::Parse {
+                field: "scenario".into(),
+                message: "a scenario must be a JSON object ({...})".into(),
+            });
+        }
+        let mut reader = serde_json::Deserializer::from_str(text);
+        let scenario: Scenario = serde_path_to_error::deserialize(&mut reader)
+            .map_err(|e| ConfigError::parse(&e.path().to_string(), e.inner()))?;
+        // Trailing characters after the object (serde_json's `end`).
+        reader.end().map_err(|e| ConfigError::parse("", &e))?;
+        Ok(scenario)
     }
 
     /// The scenario as pretty JSON.

@@ -9,8 +9,8 @@ use serde_json::{json, Value};
 fn rejected(patch: Value) -> ConfigError {
     let mut base = serde_json::to_value(Scenario::preset("paper-sim").unwrap()).unwrap();
     common::merge(&mut base, patch.clone());
-    match serde_json::from_value::<Scenario>(base.clone()) {
-        Err(e) => ConfigError::Parse { message: e.to_string() },
+    match Scenario::from_json(&base.to_string()) {
+        Err(e) => e,
         Ok(s) => Model::new(s).err().unwrap_or_else(|| panic!("accepted invalid patch {patch}")),
     }
 }
@@ -74,16 +74,29 @@ fn each_invalid_field_is_named_in_the_error() {
 
 #[test]
 fn unknown_fields_and_wrong_types_are_parse_errors_naming_the_key() {
-    for (text, key) in [
-        (r#"{"payload": {"masss": 0.2}}"#, "masss"),
-        (r#"{"flor": {}}"#, "flor"),
-        (r#"{"floor": {"mu": "high"}}"#, "invalid type"),
-        (r#"{"floor": {"tier": "exact"}}"#, "exact"),
-        (r#"{"payload": {"shape": {"kind": "hexagon"}}}"#, "hexagon"),
+    for (text, key, field) in [
+        (r#"{"payload": {"masss": 0.2}}"#, "masss", "payload.masss"),
+        (r#"{"flor": {}}"#, "flor", "flor"),
+        (r#"{"floor": {"mu": "high"}}"#, "invalid type", "floor.mu"),
+        (r#"{"floor": {"tier": "exact"}}"#, "exact", "floor.tier"),
+        (r#"{"payload": {"shape": {"kind": "hexagon"}}}"#, "hexagon", "payload.shape.kind"),
+        (r#"{"payload": {"com": [0.0, 0.0, 0.0]}}"#, "too many elements", "payload.com"),
+        (
+            r#"{"payload": {"point_masses": [{"mass": "x", "position": [0, 0]}]}}"#,
+            "invalid type",
+            "payload.point_masses[0].mass",
+        ),
+        (r#"{"floor": {"mu": 0.2}} trailing"#, "trailing", "scenario"),
+        (r#"[1, 2]"#, "JSON object", "scenario"),
     ] {
         let err = Scenario::from_json(text).unwrap_err();
         assert!(matches!(err, ConfigError::Parse { .. }), "{text}: {err:?}");
         assert!(err.to_string().contains(key), "{text}: message does not mention {key}: {err}");
+        assert_eq!(err.field(), Some(field), "{text}: {err}");
+        // Positions in text the user may not have written are left out of type errors.
+        if field != "scenario" {
+            assert!(!err.to_string().contains("column"), "{text}: {err}");
+        }
     }
 }
 

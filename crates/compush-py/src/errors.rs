@@ -8,6 +8,7 @@
 use compush_core::{BatchError, ConfigError as CoreConfigError, SimError};
 use pyo3::create_exception;
 use pyo3::exceptions::{PyIndexError, PyRuntimeError, PyValueError};
+use pyo3::types::PyAnyMethods;
 use pyo3::PyErr;
 
 create_exception!(
@@ -62,12 +63,17 @@ impl From<CoreError> for PyErr {
     }
 }
 
+/// A `ConfigError` whose `field` attribute is the core's field path (`floor.mu`; `scenario`
+/// for the document as a whole; `preset` for an unknown preset name).
 fn config_error(e: &CoreConfigError) -> PyErr {
-    match e {
-        CoreConfigError::Parse { .. } | CoreConfigError::Invalid { .. } | CoreConfigError::UnknownPreset { .. } => {
-            ConfigError::new_err(e.to_string())
-        }
-    }
+    let err = ConfigError::new_err(e.to_string());
+    let field = e.field().map(str::to_string);
+    pyo3::Python::attach(|py| {
+        // Setting an attribute on a fresh exception instance cannot fail short of memory
+        // exhaustion; the error then still carries the field in its message.
+        let _ = err.value(py).setattr("field", field);
+    });
+    err
 }
 
 fn sim_error(e: &SimError) -> PyErr {

@@ -465,7 +465,10 @@ fn validate_scenario(scenario_json: &str) -> PyResult<String> {
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
-    m.add("ConfigError", py.get_type::<errors::ConfigError>())?;
+    let config_error = py.get_type::<errors::ConfigError>();
+    // The class default, for a ConfigError raised from Python without a field.
+    config_error.setattr("field", py.None())?;
+    m.add("ConfigError", config_error)?;
     m.add("SimulationError", py.get_type::<errors::SimulationError>())?;
     let presets: Vec<&str> = CORE_PRESETS.iter().map(|(name, _)| *name).collect();
     m.add("PRESETS", presets)?;
