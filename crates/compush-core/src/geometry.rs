@@ -31,6 +31,11 @@ pub enum GeometryError {
         /// Number of vertices supplied.
         count: usize,
     },
+    /// More than [`MAX_POLYGON_VERTICES`] vertices were given.
+    TooManyVertices {
+        /// Number of vertices supplied.
+        count: usize,
+    },
     /// A vertex has a NaN or infinite coordinate.
     NonFiniteVertex {
         /// Position of the offending vertex in the input list.
@@ -69,6 +74,9 @@ impl fmt::Display for GeometryError {
         match self {
             GeometryError::TooFewVertices { count } => {
                 write!(f, "polygon needs at least 3 vertices, got {count}")
+            }
+            GeometryError::TooManyVertices { count } => {
+                write!(f, "polygon has {count} vertices, more than the {MAX_POLYGON_VERTICES} allowed")
             }
             GeometryError::NonFiniteVertex { index } => {
                 write!(f, "polygon vertex {index} has a non-finite coordinate")
@@ -170,6 +178,11 @@ impl TryFrom<RawPolygon> for Polygon {
     }
 }
 
+/// Most vertices a polygon may have. A payload outline needs tens (the disk is integrated as a
+/// 256-gon); the cap keeps validation and every per-vertex loop bounded (simplicity is checked
+/// by a sort-and-sweep whose worst case is quadratic in the vertices whose x-ranges overlap).
+pub const MAX_POLYGON_VERTICES: usize = 4096;
+
 /// A simple polygon stored counter-clockwise; vertices in metres.
 ///
 /// Invariants (enforced by [`Polygon::new`] and on deserialisation): at least
@@ -191,12 +204,17 @@ impl Polygon {
     /// is checked before the area so that a symmetric bowtie, whose signed
     /// lobes cancel to zero area, is reported as `SelfIntersecting`; likewise
     /// an all-collinear vertex list folds back on itself and is reported as
-    /// `SelfIntersecting`. Error indices refer to the input order. The
-    /// simplicity test is O(n²).
+    /// `SelfIntersecting`. Error indices refer to the input order. At most
+    /// [`MAX_POLYGON_VERTICES`] vertices. The simplicity test sorts the edges
+    /// by their left end and sweeps, testing only pairs whose x-ranges overlap:
+    /// O(n log n + k) for k such pairs (a few per edge on payload outlines).
     pub fn new(vertices: Vec<Vec2>) -> Result<Polygon, GeometryError> {
         let n = vertices.len();
         if n < 3 {
             return Err(GeometryError::TooFewVertices { count: n });
+        }
+        if n > MAX_POLYGON_VERTICES {
+            return Err(GeometryError::TooManyVertices { count: n });
         }
         if let Some(index) = vertices.iter().position(|v| !(v.x.is_finite() && v.y.is_finite())) {
             return Err(GeometryError::NonFiniteVertex { index });
@@ -234,18 +252,36 @@ impl Polygon {
                 return Err(GeometryError::SelfIntersecting { edge_a: lo.min(hi), edge_b: lo.max(hi) });
             }
         }
-        for i in 0..n {
-            for j in (i + 2)..n {
-                // Edges 0 and n-1 are adjacent through vertex 0.
-                if i == 0 && j == n - 1 {
+        // Sort-and-sweep: edges in order of their left end; an edge is tested against the
+        // active edges whose right end lies at or beyond its left end. Every touching pair
+        // overlaps in x, so every one is found; the first in input order is reported.
+        let span = |k: usize| {
+            let (a, b) = edge(k);
+            (a.x.min(b.x), a.x.max(b.x))
+        };
+        let mut order: Vec<usize> = (0..n).collect();
+        order.sort_by(|&a, &b| span(a).0.total_cmp(&span(b).0));
+        let mut active: Vec<usize> = Vec::new();
+        let mut first: Option<(usize, usize)> = None;
+        for &k in &order {
+            let (left, _) = span(k);
+            active.retain(|&a| span(a).1 >= left);
+            for &a in &active {
+                let (i, j) = (a.min(k), a.max(k));
+                // Adjacent edges share a vertex (edges 0 and n-1 through vertex 0).
+                if j == i + 1 || (i == 0 && j == n - 1) {
                     continue;
                 }
                 let (p1, p2) = edge(i);
                 let (q1, q2) = edge(j);
-                if segments_touch(p1, p2, q1, q2) {
-                    return Err(GeometryError::SelfIntersecting { edge_a: i, edge_b: j });
+                if segments_touch(p1, p2, q1, q2) && first.is_none_or(|f| (i, j) < f) {
+                    first = Some((i, j));
                 }
             }
+            active.push(k);
+        }
+        if let Some((edge_a, edge_b)) = first {
+            return Err(GeometryError::SelfIntersecting { edge_a, edge_b });
         }
         Ok(())
     }
@@ -864,6 +900,70 @@ mod tests {
         assert!(signed > 0.0);
         assert_eq!(p.vertices()[0], cw[0]);
         assert_eq!(p.vertices(), &[v(0.0, 1.0), v(0.0, 0.0), v(1.0, 0.0), v(1.0, 1.0)]);
+    }
+
+    /// The O(n²) test the sweep replaced: every non-adjacent pair, first in input order.
+    fn brute_force_first_touching_pair(v: &[Vec2]) -> Option<(usize, usize)> {
+        let n = v.len();
+        let edge = |k: usize| (v[k], v[(k + 1) % n]);
+        for i in 0..n {
+            for j in (i + 2)..n {
+                if i == 0 && j == n - 1 {
+                    continue;
+                }
+                let ((p1, p2), (q1, q2)) = (edge(i), edge(j));
+                if segments_touch(p1, p2, q1, q2) {
+                    return Some((i, j));
+                }
+            }
+        }
+        None
+    }
+
+    #[test]
+    fn the_sweep_finds_the_same_first_crossing_as_the_pairwise_test() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        for trial in 0..400 {
+            let n = 3 + trial % 17;
+            // Random points (often self-intersecting) and grid points (touching, collinear).
+            let v: Vec<Vec2> = (0..n)
+                .map(|_| {
+                    if trial % 2 == 0 {
+                        v(rng.random::<f64>(), rng.random::<f64>())
+                    } else {
+                        v(rng.random_range(0..4) as f64, rng.random_range(0..4) as f64)
+                    }
+                })
+                .collect();
+            if (0..n).any(|i| v[i] == v[(i + n - 1) % n]) {
+                continue;
+            }
+            let sweep = match Polygon::check_simple(&v) {
+                Err(GeometryError::SelfIntersecting { edge_a, edge_b }) => Some((edge_a, edge_b)),
+                _ => None,
+            };
+            // The adjacent-fold check runs first in both; compare only the crossing search.
+            let folded = matches!(sweep, Some((a, b)) if b == a + 1 || (a == 0 && b == n - 1));
+            if !folded {
+                assert_eq!(sweep, brute_force_first_touching_pair(&v), "trial {trial}: {v:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn vertex_count_is_capped_and_a_capped_circle_validates() {
+        let circle = |n: usize| {
+            (0..n).map(move |k| {
+                let a = std::f64::consts::TAU * k as f64 / n as f64;
+                v(0.1 * a.cos(), 0.1 * a.sin())
+            })
+        };
+        assert!(Polygon::new(circle(MAX_POLYGON_VERTICES).collect()).is_ok());
+        assert_eq!(
+            Polygon::new(circle(MAX_POLYGON_VERTICES + 1).collect()),
+            Err(GeometryError::TooManyVertices { count: MAX_POLYGON_VERTICES + 1 })
+        );
     }
 
     #[test]
