@@ -53,6 +53,91 @@ pub struct Model {
     pub nominal_body: Body,
 }
 
+/// Points on the sampling circle at which [`check_com_sampling`] solves the pressure fields.
+const SAMPLING_RING_POINTS: usize = 64;
+
+/// Checks that every CoM `task.com_sampling` can draw gives a body that [`Body::new`] accepts, so
+/// that no reset of a validated scenario fails: the body CoMs fill the disk of `radius` about
+/// the centroid, and with point masses the total CoMs fill the disk `(Σ m_k·p_k)/M` of radius
+/// `radius·m_body/M`. Each maximum-entropy field (the density, the pressure, the grid tier's
+/// support pressure) needs its mean strictly inside the convex hull of its cells' centres, and
+/// the feet need the total CoM strictly inside theirs; each disk must clear its hull, and the
+/// fields are solved at points around each circle, where the solve is hardest.
+fn check_com_sampling(scenario: &Scenario, shape: &Shape, grids: &Grids, radius: f64) -> Result<(), ConfigError> {
+    use crate::scenario::FrictionTier;
+    use crate::support::{hull_margin, SupportSpec};
+    let fail = |reason: String| Err(ConfigError::invalid("task.com_sampling.radius", radius, reason));
+    if shape.distance_to_boundary(Vec2::zeros()) <= radius || !shape.contains(Vec2::zeros()) {
+        return fail("the sampling disk around the centroid must lie strictly inside the shape".into());
+    }
+    let p = &scenario.payload;
+    let total = p.mass + p.point_masses.iter().map(|m| m.mass).sum::<f64>();
+    let centre = p.point_masses.iter().map(|m| Vec2::new(m.position[0], m.position[1]) * m.mass).sum::<Vec2>() / total;
+    let body_disk = (Vec2::zeros(), radius, "body CoM");
+    let total_disk = (centre, radius * p.mass / total, "total CoM");
+    let grid_tier = scenario.floor.tier == FrictionTier::Grid;
+    // (cells, disk of means, what the field is) for every maximum-entropy solve of Body::new.
+    let mut fields: Vec<(&[crate::geometry::Cell], (Vec2, f64, &str), &str)> =
+        vec![(&grids.integration, body_disk, "the density on the integration grid (floor.integration_cells)")];
+    match &scenario.floor.support {
+        SupportSpec::MaxEntropy => {
+            if !p.point_masses.is_empty() {
+                fields.push((
+                    &grids.integration,
+                    total_disk,
+                    "the pressure on the integration grid (floor.integration_cells)",
+                ));
+            }
+            if grid_tier {
+                fields.push((&grids.support, total_disk, "the grid tier's pressure (floor.grid_cells)"));
+            }
+        }
+        SupportSpec::PlateAndPointMasses if grid_tier => {
+            fields.push((&grids.support, body_disk, "the grid tier's density (floor.grid_cells)"));
+        }
+        SupportSpec::PlateAndPointMasses => {}
+        SupportSpec::Points { .. } => {
+            let margin = hull_margin(&grids.feet, centre).unwrap_or(f64::NEG_INFINITY);
+            if margin <= total_disk.1 {
+                return fail(format!(
+                    "the sampled CoMs must all lie strictly inside the convex hull of floor.support.points (or the payload tips): the total CoM reaches {} m from {:?}, the hull's edge is {margin} m away",
+                    total_disk.1, [centre.x, centre.y]
+                ));
+            }
+        }
+    }
+    // The largest radius every field allows (each disk's radius scales with the radius).
+    let mut largest = f64::INFINITY;
+    let mut binding = "";
+    for (cells, (at, r, _), field) in &fields {
+        let centres: Vec<Vec2> = cells.iter().map(|c| c.center).collect();
+        let margin = hull_margin(&centres, *at).unwrap_or(f64::NEG_INFINITY);
+        let allowed = margin * radius / r.max(f64::MIN_POSITIVE);
+        if allowed < largest {
+            (largest, binding) = (allowed, field);
+        }
+    }
+    if radius >= largest {
+        return fail(format!(
+            "the CoMs it draws reach past the region where {binding} is defined (the convex hull of its cells' centres); the largest radius that stays inside is {:.6} m",
+            largest.max(0.0)
+        ));
+    }
+    for (cells, (at, r, what), field) in fields {
+        for k in 0..SAMPLING_RING_POINTS {
+            let a = std::f64::consts::TAU * k as f64 / SAMPLING_RING_POINTS as f64;
+            let mean = at + Vec2::new(r * a.cos(), r * a.sin());
+            if crate::geometry::max_entropy_weights(cells, mean).is_err() {
+                return fail(format!(
+                    "{field} cannot be solved for a {what} of [{}, {}] that the disk can draw; use a smaller radius",
+                    mean.x, mean.y
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
 impl Model {
     /// Validates `scenario` and derives its model; the error names the first bad field.
     pub fn new(scenario: Scenario) -> Result<Model, ConfigError> {
@@ -74,31 +159,7 @@ impl Model {
         let com = Vec2::new(scenario.payload.com[0], scenario.payload.com[1]);
         let nominal_body = Body::new(&scenario, &shape, &grids, com, "payload.com")?;
         if let Some(s) = &scenario.task.com_sampling {
-            // Every draw must be a valid CoM: the whole sampling disk inside the shape.
-            if shape.distance_to_boundary(Vec2::zeros()) <= s.radius || !shape.contains(Vec2::zeros()) {
-                return Err(ConfigError::invalid(
-                    "task.com_sampling.radius",
-                    s.radius,
-                    "the sampling disk around the centroid must lie strictly inside the shape",
-                ));
-            }
-            if let crate::support::SupportSpec::Points { .. } = &scenario.floor.support {
-                // Every draw must stand: the total CoM's disk, `(m_b·c_b + Σ m_k·p_k)/M` for
-                // `|c_b| ≤ radius`, strictly inside the feet's hull.
-                let p = &scenario.payload;
-                let total = p.mass + p.point_masses.iter().map(|m| m.mass).sum::<f64>();
-                let centre =
-                    p.point_masses.iter().map(|m| Vec2::new(m.position[0], m.position[1]) * m.mass).sum::<Vec2>()
-                        / total;
-                let margin = crate::support::hull_margin(&grids.feet, centre).unwrap_or(f64::NEG_INFINITY);
-                if margin <= s.radius * p.mass / total {
-                    return Err(ConfigError::invalid(
-                        "task.com_sampling.radius",
-                        s.radius,
-                        "the sampled CoMs must all lie strictly inside the convex hull of floor.support.points (or the payload tips)",
-                    ));
-                }
-            }
+            check_com_sampling(&scenario, &shape, &grids, s.radius)?;
         }
         let substeps = (scenario.timing.dt_control / scenario.timing.dt_physics).round() as usize;
         let force_limit = scenario.pusher.max_force.min(traction_limit(
