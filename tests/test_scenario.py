@@ -187,3 +187,131 @@ def test_bad_spec_is_a_config_error_naming_it(spec: str, message: str) -> None:
 
     with pytest.raises(ConfigError, match=message):
         load_scenario_spec(spec)
+
+
+# -- bounded input: every oversized, over-deep or undecodable scenario is a ConfigError ------
+def test_a_file_over_the_size_cap_is_refused_before_it_is_read(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from compush.scenario import MAX_SCENARIO_BYTES
+
+    assert MAX_SCENARIO_BYTES == 1 << 20
+    path = tmp_path / "huge.json"
+    with path.open("wb") as f:
+        f.truncate(100 << 20)  # 100 MB, sparse: instant to make, a minute to parse
+
+    def opened(*args: object, **kwargs: object) -> None:
+        raise AssertionError("the file was opened: its size is known from stat")
+
+    monkeypatch.setattr(Path, "open", opened)
+    monkeypatch.setattr(Path, "read_text", opened)
+    monkeypatch.setattr(Path, "read_bytes", opened)
+    with pytest.raises(ConfigError, match=rf"scenario file '.*huge\.json' is {100 << 20} bytes, more than the limit"):
+        load_scenario(path)
+
+
+def test_the_size_cap_is_inclusive(tmp_path: Path) -> None:
+    from compush.scenario import MAX_SCENARIO_BYTES
+
+    body = json.dumps({"preset": "paper-lab", "floor": {"mu": 0.11}})
+    path = tmp_path / "padded.json"
+    path.write_text(body + " " * (MAX_SCENARIO_BYTES - len(body)))
+    assert load_scenario(path)["floor"]["mu"] == 0.11
+    path.write_text(body + " " * (MAX_SCENARIO_BYTES - len(body) + 1))
+    with pytest.raises(ConfigError, match="more than the limit"):
+        load_scenario(path)
+
+
+def test_inline_json_over_the_size_cap_is_refused() -> None:
+    from compush.scenario import MAX_SCENARIO_BYTES, load_scenario_spec
+
+    # Counted in UTF-8 bytes: 600 000 two-byte characters are over 1 MiB though fewer characters.
+    text = '{"name": "' + "é" * 600_000 + '"}'
+    assert len(text) < MAX_SCENARIO_BYTES < len(text.encode())
+    with pytest.raises(ConfigError, match=r"scenario '.*\(600012 characters\) is 1200012 bytes") as e:
+        load_scenario_spec(text)
+    assert len(str(e.value)) < 200, "the message cites the text cut short"
+
+
+def test_a_file_that_is_not_utf8_names_the_file_and_the_byte(tmp_path: Path) -> None:
+    path = tmp_path / "latin1.json"
+    path.write_bytes(b'{"name": "caf\xe9"}')
+    with pytest.raises(ConfigError, match=r"scenario file '.*latin1\.json' is not UTF-8 text: byte 0xe9 at offset 13"):
+        load_scenario(path)
+
+
+def test_inline_json_that_was_not_utf8_on_the_command_line_is_named() -> None:
+    from compush.scenario import load_scenario_spec
+
+    # How Python hands over an argv byte that is not UTF-8: a lone surrogate (surrogateescape).
+    text = b'{"name": "caf\xe9"}'.decode("utf-8", "surrogateescape")
+    with pytest.raises(ConfigError, match="is not UTF-8 text: undecodable character at offset 13"):
+        load_scenario_spec(text)
+
+
+@pytest.mark.parametrize("depth", [65, 200, 10_000])
+def test_nesting_past_the_limit_is_a_config_error(tmp_path: Path, depth: int) -> None:
+    from compush.scenario import load_scenario_spec
+
+    text = '{"name": ' + "[" * (depth - 1) + "]" * (depth - 1) + "}"
+    path = tmp_path / "deep.json"
+    path.write_text(text)
+    with pytest.raises(ConfigError, match=r"scenario file '.*deep\.json' is nested more than 64 levels deep"):
+        load_scenario(path)
+    with pytest.raises(ConfigError, match=rf"scenario '.*'\.\.\. \({len(text)} characters\) is nested more than 64"):
+        load_scenario_spec(text)
+
+
+def test_nesting_up_to_the_limit_reaches_the_field_checks(tmp_path: Path) -> None:
+    # 64 levels is parsed; the core then refuses a list where the name goes, naming the type.
+    path = tmp_path / "deep.json"
+    path.write_text('{"name": ' + "[" * 63 + "]" * 63 + "}")
+    with pytest.raises(ConfigError, match="invalid type: sequence, expected a string"):
+        load_scenario(path)
+
+
+def test_a_deep_mapping_is_a_config_error_not_a_recursion_error() -> None:
+    deep: dict[str, object] = {}
+    node = deep
+    for _ in range(10_000):
+        node["kind"] = {}
+        node = node["kind"]  # type: ignore[assignment]
+    with pytest.raises(ConfigError, match="scenario is nested more than 64 levels deep"):
+        load_scenario({"payload": {"shape": deep}})
+    with pytest.raises(ConfigError, match="scenario overrides is nested more than 64 levels deep"):
+        load_scenario(None, payload=deep)
+
+
+def test_a_huge_integer_is_a_config_error_naming_the_file(tmp_path: Path) -> None:
+    from compush.scenario import MAX_INT_DIGITS, load_scenario_spec
+
+    path = tmp_path / "digits.json"
+    path.write_text('{"floor": {"mu": ' + "9" * 5000 + "}}")
+    with pytest.raises(ConfigError, match=r"scenario file '.*digits\.json': an integer of 5000 digits"):
+        load_scenario(path)
+    with pytest.raises(ConfigError, match=f"an integer of {MAX_INT_DIGITS + 1} digits"):
+        load_scenario_spec('{"floor": {"mu": -' + "1" * (MAX_INT_DIGITS + 1) + "}}")
+    # At the limit the number is parsed, and the core finds it out of range.
+    with pytest.raises(ConfigError, match="floor") as e:
+        load_scenario_spec('{"floor": {"mu": ' + "1" * MAX_INT_DIGITS + "}}")
+    assert "digits" not in str(e.value)
+
+
+def test_a_huge_integer_in_a_mapping_names_the_field() -> None:
+    with pytest.raises(ConfigError, match=r"scenario field `floor\.mu`: an integer of 16610 bits"):
+        load_scenario({"floor": {"mu": 10**5000}})
+
+
+@pytest.mark.parametrize("literal", ["1e999", "-1e999", "NaN", "Infinity"])
+def test_a_number_that_is_not_finite_names_the_file_and_field(tmp_path: Path, literal: str) -> None:
+    path = tmp_path / "inf.json"
+    path.write_text('{"floor": {"mu": ' + literal + "}}")
+    with pytest.raises(
+        ConfigError, match=r"scenario file '.*inf\.json' field `floor\.mu` = (-?inf|nan): must be a finite number"
+    ):
+        load_scenario(path)
+
+
+def test_a_directory_given_as_a_scenario_file_cannot_be_read(tmp_path: Path) -> None:
+    folder = tmp_path / "dir.json"
+    folder.mkdir()
+    with pytest.raises(ConfigError, match=r"scenario file '.*dir\.json' cannot be read"):
+        load_scenario(folder)

@@ -15,6 +15,12 @@ tagged mapping whose ``"kind"`` changes (``{"kind": "rectangle", ...}`` over a d
 shape). The result is validated by the Rust core, which fills in every default; an invalid value
 raises :class:`compush.ConfigError` naming the field by its dotted path (``floor.mu``).
 Units are SI; fields ending in ``_deg`` are degrees.
+
+Scenario text (a file, or inline JSON on a command line) is bounded before it is parsed: at most
+:data:`MAX_SCENARIO_BYTES` of UTF-8, nested at most :data:`MAX_SCENARIO_DEPTH` deep, no integer
+literal longer than :data:`MAX_INT_DIGITS` digits, every number finite. Input beyond those is a
+:class:`ConfigError` naming the file (or the text) and what is wrong, never a parse that takes
+minutes, a ``RecursionError`` or a ``UnicodeDecodeError``.
 """
 
 from __future__ import annotations
@@ -22,6 +28,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import sys
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -31,7 +38,17 @@ import numpy as np
 from compush import _core
 from compush._core import ConfigError
 
-__all__ = ["PRESETS", "load_scenario", "load_scenario_spec", "scenario_json"]
+__all__ = [
+    "MAX_INT_DIGITS",
+    "MAX_SCENARIO_BYTES",
+    "MAX_SCENARIO_DEPTH",
+    "PRESETS",
+    "load_scenario",
+    "load_scenario_spec",
+    "parse_json_object",
+    "read_json_object",
+    "scenario_json",
+]
 
 #: Names of the shipped presets.
 PRESETS: tuple[str, ...] = tuple(_core.PRESETS)
@@ -40,6 +57,19 @@ PRESETS: tuple[str, ...] = tuple(_core.PRESETS)
 PRESET_KEY = "preset"
 
 ScenarioLike = str | os.PathLike[str] | Mapping[str, Any] | None
+
+#: Largest scenario file, or inline scenario JSON, read [bytes of UTF-8]. A complete scenario is
+#: a few KiB; a 100 MB file took a minute and 2.4 GB to parse before being refused field by field.
+#: A file's size is checked with ``stat`` before it is opened.
+MAX_SCENARIO_BYTES = 1 << 20
+
+#: Deepest nesting of objects and arrays accepted in scenario JSON (the top-level object is 1).
+#: A real scenario is less than 6 deep; the limit keeps a hostile file from exhausting the stack.
+MAX_SCENARIO_DEPTH = 64
+
+#: Most digits in an integer literal. A double ends near 1.8e308, so no field can take a longer
+#: one, and Python's own int-string limit (4300 digits) would raise a bare ``ValueError``.
+MAX_INT_DIGITS = 400
 
 
 def load_scenario(scenario: ScenarioLike = None, **overrides: Any) -> dict[str, Any]:
@@ -69,7 +99,7 @@ def load_scenario_spec(spec: str) -> dict[str, Any]:
 
     text = spec.strip()
     if text.startswith("{"):
-        return load_scenario(parse_json_object(text, f"scenario {spec!r}"))
+        return load_scenario(parse_json_object(text, f"scenario {quote(spec)}"))
     if text in ENV_IDS:
         return load_scenario(ENV_IDS[text])
     return load_scenario(text)
@@ -80,8 +110,9 @@ def scenario_json(scenario: ScenarioLike = None, **overrides: Any) -> str:
     takes)."""
     merged = _resolve(scenario)
     if overrides:
+        _check_values(overrides, "scenario overrides")  # before merging: the merge recurses
         merged = _merge(merged, overrides, "")
-    _check_finite(merged, "")
+    _check_values(merged, "scenario")
     return _core.validate_scenario(json.dumps(merged))
 
 
@@ -90,6 +121,7 @@ def _resolve(scenario: ScenarioLike) -> dict[str, Any]:
     if scenario is None:
         return _preset(PRESETS[0])
     if isinstance(scenario, Mapping):
+        _check_values(scenario, "scenario")  # before merging: the merge recurses
         return _over_preset(scenario, "scenario")
     if isinstance(scenario, str) and scenario in PRESETS:
         return _preset(scenario)
@@ -107,22 +139,79 @@ def _looks_like_path(text: str) -> bool:
 
 
 def _read(path: Path) -> Mapping[str, Any]:
+    return read_json_object(path, f"scenario file {str(path)!r}")
+
+
+def read_json_object(path: Path, what: str, *, max_bytes: int = MAX_SCENARIO_BYTES) -> dict[str, Any]:
+    """The JSON object in the UTF-8 file ``path``, at most ``max_bytes`` long (checked before it
+    is read), parsed as :func:`parse_json_object` does; else a :class:`ConfigError` on ``what``."""
     try:
-        text = path.read_text(encoding="utf-8")
+        size = path.stat().st_size
+        if size > max_bytes:
+            raise ConfigError(f"{what} is {size} bytes, more than the limit of {max_bytes}")
+        with path.open("rb") as f:
+            # One byte past the limit: a file that grew since the stat, or a pipe (size 0).
+            data = f.read(max_bytes + 1)
     except OSError as e:
-        raise ConfigError(f"scenario file {str(path)!r} cannot be read: {e.strerror or e}") from e
-    return parse_json_object(text, f"scenario file {str(path)!r}")
-
-
-def parse_json_object(text: str, what: str) -> dict[str, Any]:
-    """``text`` parsed as a JSON object; else a :class:`ConfigError` saying what ``what`` is not."""
+        raise ConfigError(f"{what} cannot be read: {e.strerror or e}") from e
+    if len(data) > max_bytes:
+        raise ConfigError(f"{what} is more than the limit of {max_bytes} bytes")
     try:
-        data = json.loads(text)
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise ConfigError(f"{what} is not UTF-8 text: byte {data[e.start]:#04x} at offset {e.start}") from e
+    return parse_json_object(text, what, max_bytes=max_bytes)
+
+
+def parse_json_object(text: str, what: str, *, max_bytes: int = MAX_SCENARIO_BYTES) -> dict[str, Any]:
+    """``text`` parsed as a JSON object; else a :class:`ConfigError` saying what ``what`` is not.
+
+    The text is bounded as the module docs say (``max_bytes`` of UTF-8, nesting, integer length,
+    finite numbers), so no input can make the parse slow or raise anything but ConfigError."""
+    # Characters never outnumber UTF-8 bytes: a longer text is refused before it is encoded.
+    if len(text) > max_bytes:
+        raise ConfigError(f"{what} is more than the limit of {max_bytes} bytes")
+    try:
+        size = len(text.encode("utf-8"))
+    except UnicodeEncodeError as e:
+        # A lone surrogate: a command-line argument that was not UTF-8 (Python's surrogateescape).
+        raise ConfigError(f"{what} is not UTF-8 text: undecodable character at offset {e.start}") from e
+    if size > max_bytes:
+        raise ConfigError(f"{what} is {size} bytes, more than the limit of {max_bytes}")
+    try:
+        data = json.loads(text, parse_int=_parse_int)
     except json.JSONDecodeError as e:
         raise ConfigError(f"{what} is not valid JSON: {e}") from e
+    except _IntTooLong as e:
+        raise ConfigError(f"{what}: an integer of {e.digits} digits, more than the limit of {MAX_INT_DIGITS}") from e
+    except RecursionError as e:
+        raise ConfigError(f"{what} is nested more than {MAX_SCENARIO_DEPTH} levels deep") from e
     if not isinstance(data, dict):
         raise ConfigError(f"{what} must hold a JSON object, got {type(data).__name__}")
+    _check_values(data, what)
     return data
+
+
+class _IntTooLong(Exception):
+    def __init__(self, digits: int) -> None:
+        super().__init__(digits)
+        self.digits = digits
+
+
+def _parse_int(literal: str) -> int:
+    """``int(literal)``, refused past :data:`MAX_INT_DIGITS` (int() is quadratic in the digits)."""
+    digits = len(literal) - literal.startswith("-")
+    if digits > MAX_INT_DIGITS:
+        raise _IntTooLong(digits)
+    return int(literal)
+
+
+def quote(text: str, limit: int = 60) -> str:
+    """``repr(text)``, cut to about ``limit`` characters: an error message must stay one line
+    even when the text it names is a megabyte of inline JSON."""
+    if len(text) <= limit:
+        return repr(text)
+    return repr(text[:limit]) + f"... ({len(text)} characters)"
 
 
 def _preset(name: str) -> dict[str, Any]:
@@ -170,13 +259,21 @@ def _plain(value: Any) -> Any:
     return value
 
 
-def _check_finite(value: Any, path: str) -> None:
-    """JSON has no NaN or infinity: name the field rather than fail to parse."""
+def _check_values(value: Any, what: str, path: str = "", depth: int = 1) -> None:
+    """Every number finite and within a double's range, nesting at most MAX_SCENARIO_DEPTH deep:
+    JSON has no NaN or infinity, so name the field rather than fail to serialise or parse."""
     if isinstance(value, float) and not math.isfinite(value):
-        raise ConfigError(f"scenario field `{path}` = {value}: must be a finite number")
-    if isinstance(value, dict):
+        raise ConfigError(f"{what} field `{path}` = {value}: must be a finite number")
+    if isinstance(value, int) and not isinstance(value, bool) and abs(value) > sys.float_info.max:
+        # Not formatted: str() of a long enough int raises (Python's int-string limit).
+        raise ConfigError(
+            f"{what} field `{path}`: an integer of {value.bit_length()} bits, past any number a field takes"
+        )
+    if isinstance(value, Mapping | list | tuple) and depth > MAX_SCENARIO_DEPTH:
+        raise ConfigError(f"{what} is nested more than {MAX_SCENARIO_DEPTH} levels deep")
+    if isinstance(value, Mapping):
         for k, v in value.items():
-            _check_finite(v, f"{path}.{k}" if path else str(k))
-    elif isinstance(value, list):
+            _check_values(v, what, f"{path}.{k}" if path else str(k), depth + 1)
+    elif isinstance(value, list | tuple):
         for i, v in enumerate(value):
-            _check_finite(v, f"{path}[{i}]")
+            _check_values(v, what, f"{path}[{i}]", depth + 1)
