@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -119,3 +120,242 @@ def test_write_png_round_trips_through_a_decoder(tmp_path: Path) -> None:
     raw = zlib.decompress(idat)
     rows = [raw[i * 16 + 1 : (i + 1) * 16] for i in range(4)]
     assert np.array_equal(np.frombuffer(b"".join(rows), np.uint8).reshape(4, 5, 3), rgb)
+
+
+# -- user errors: exit 2, one line naming the flag and the path, before any work -------------
+def _no_work(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Makes running an episode, a suite or a sweep fail the test: the errors below must be found first."""
+    import compush.cli
+    import compush.sweep
+
+    def ran(*args: object, **kwargs: object) -> None:
+        raise AssertionError("the work started before the user error was found")
+
+    monkeypatch.setattr(compush.cli, "run_suite", ran)
+    monkeypatch.setattr(compush.cli, "_run_episode", ran)
+    monkeypatch.setattr(compush.sweep, "run_sweep", ran)
+
+
+def _one_line_error(capsys: pytest.CaptureFixture[str], command: str, *named: str) -> str:
+    """The captured stderr: exactly one line, from `command`, naming each of `named`; nothing on stdout."""
+    captured = capsys.readouterr()
+    assert captured.out == "", "nothing is printed (no table) before a user error"
+    lines = captured.err.splitlines()
+    assert len(lines) == 1, captured.err
+    assert lines[0].startswith(f"compush {command}: "), lines[0]
+    for text in named:
+        assert text in lines[0], (text, lines[0])
+    return lines[0]
+
+
+def _run_doc(episodes: int = 2) -> dict[str, object]:
+    """A valid `compush eval --json` document, made without running an episode."""
+    from compush.evaluate import EpisodeRecord, summarize
+
+    records = [
+        EpisodeRecord(
+            position=k,
+            seed=k,
+            com_true_mm=(1.0, 2.0),
+            com_estimate_mm=(1.5, 2.0),
+            error_mm=0.5 + k,
+            error_pct=(0.5 + k) / 1.72,
+            time_s=20.0 + k,
+            phases_converged=2,
+            phases=2,
+            success=True,
+            episode_return=-1.0,
+            phase_times_s=[10.0, 10.0 + k],
+        )
+        for k in range(episodes)
+    ]
+    summary = summarize(records, n_boot=50)
+    return {
+        "agent": "fake",
+        "scenario": "ComPush-v1",
+        "seed": 0,
+        "episodes": episodes,
+        "summary": summary.as_dict(),
+        "records": [r.as_dict() for r in records],
+    }
+
+
+@pytest.fixture
+def run_file(tmp_path: Path) -> Path:
+    path = tmp_path / "run.json"
+    path.write_text(json.dumps(_run_doc()))
+    return path
+
+
+def _bad_outputs(tmp: Path, run: Path) -> list[tuple[list[str], str, str]]:
+    """(argv, flag, what the message says) for each kind of unwritable output path; the path
+    given to the flag is argv's last but one or last item."""
+    missing = str(tmp / "no-such-dir" / "out")
+    a_file = tmp / "a-file.txt"
+    a_file.write_text("x")
+    r = str(run)
+    return [
+        (["baseline", "--json", f"{missing}.json"], "--json", "does not exist"),
+        (["baseline", "--json", str(tmp)], "--json", "is a directory"),
+        (["baseline", "--json", f"{a_file}/x.json"], "--json", "is not a directory"),
+        (["baseline", "--plot", f"{missing}.png"], "--plot", "does not exist"),
+        (["baseline", "--plot", str(tmp / "plot.txt")], "--plot", "must end in"),
+        (["baseline", "--plot", str(tmp / "plot")], "--plot", "no suffix"),
+        (["eval", "--agent", "random", "--json", f"{missing}.json"], "--json", "does not exist"),
+        (["eval", "--agent", "random", "--json", str(tmp)], "--json", "is a directory"),
+        (["compare", r, "--markdown", f"{missing}.md"], "--markdown", "does not exist"),
+        (["compare", r, "--markdown", str(tmp)], "--markdown", "is a directory"),
+        (["compare", r, "--plot", f"{missing}.png"], "--plot", "does not exist"),
+        (["compare", r, "--plot", str(tmp / "board.csv")], "--plot", "must end in"),
+        (["render", "--out", f"{missing}.png"], "--out", "does not exist"),
+        (["render", "--out", str(tmp / "x.jpg")], "--out", "must end in .gif, .mp4, .png"),
+        (["render", "--trials", "2", "--out", str(tmp / "x.gif")], "--out", "must end in .png"),
+        (["sweep", "--agents", "random", "--out", str(a_file)], "--out", "is a file"),
+        (["sweep", "--agents", "random", "--out", f"{a_file}/sub/dir"], "--out", "cannot be made"),
+    ]
+
+
+def test_unwritable_outputs_are_one_line_errors_before_any_work(
+    tmp_path: Path, run_file: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    pytest.importorskip("matplotlib")
+    _no_work(monkeypatch)
+    for argv, flag, says in _bad_outputs(tmp_path, run_file):
+        assert argv[-2] == flag
+        assert main(argv) == 2, argv
+        _one_line_error(capsys, argv[0], f"{flag} {argv[-1]!r}", says)
+    assert not (tmp_path / "no-such-dir").exists()
+
+
+def test_a_directory_that_is_not_writable_is_named(
+    tmp_path: Path, run_file: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # Root may write anywhere, so the permission is faked: os.access says no for this directory.
+    import os
+
+    locked = tmp_path / "locked"
+    locked.mkdir()
+    real_access = os.access
+    monkeypatch.setattr(os, "access", lambda p, mode, **kw: Path(p) != locked and real_access(p, mode, **kw))
+    _no_work(monkeypatch)
+    assert main(["eval", "--agent", "random", "--json", str(locked / "e.json")]) == 2
+    _one_line_error(capsys, "eval", "--json", str(locked), "is not writable")
+    assert main(["compare", str(run_file), "--markdown", str(locked / "b.md")]) == 2
+    _one_line_error(capsys, "compare", "--markdown", "is not writable")
+    assert main(["sweep", "--agents", "random", "--out", str(locked / "new" / "sweep")]) == 2
+    _one_line_error(capsys, "sweep", "--out", str(locked), "is not writable")
+
+
+def test_a_write_that_fails_after_the_checks_is_still_a_named_error(tmp_path: Path) -> None:
+    from compush.cli import CliError, writing
+
+    with pytest.raises(CliError, match=r"--json '.*x\.json': cannot write it: No space left on device"):
+        with writing("--json", tmp_path / "x.json"):
+            raise OSError(28, "No space left on device")
+    with pytest.raises(KeyError):  # not an OSError: a bug, which must still raise
+        with writing("--json", tmp_path / "x.json"):
+            raise KeyError("x")
+
+
+@pytest.mark.parametrize("command", ["baseline", "eval", "sweep", "render"])
+@pytest.mark.parametrize(
+    ("seed", "says"),
+    [
+        ("-5", "a seed must be >= 0 and < 2**63, got -5"),
+        ("-1", "a seed must be >= 0 and < 2**63, got -1"),
+        (str(2**63), f"a seed must be >= 0 and < 2**63, got {2**63}"),
+        ("1" * 5000, "expected a whole number, got '11111111111111111111'... (5000 characters)"),
+        ("1.5", "expected a whole number, got '1.5'"),
+    ],
+)
+def test_a_bad_seed_is_refused_by_the_parser(
+    command: str,
+    seed: str,
+    says: str,
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    # argparse's own error: its usage, then one line naming the flag, exit status 2.
+    _no_work(monkeypatch)
+    argv = {
+        "baseline": ["baseline"],
+        "eval": ["eval", "--agent", "random"],
+        "sweep": ["sweep", "--agents", "random", "--out", str(tmp_path / "s")],
+        "render": ["render", "--out", str(tmp_path / "r.png")],
+    }[command]
+    with pytest.raises(SystemExit) as exit_:
+        main([*argv, "--seed", seed])
+    assert exit_.value.code == 2
+    last = capsys.readouterr().err.splitlines()[-1]
+    assert last == f"compush {command}: error: argument --seed: {says}"
+    assert not (tmp_path / "s").exists()
+
+
+def test_the_largest_seed_is_accepted() -> None:
+    from compush.cli import SEED_LIMIT, build_parser
+
+    args = build_parser().parse_args(["eval", "--agent", "random", "--seed", str(SEED_LIMIT - 1)])
+    assert args.seed == 2**63 - 1
+    assert build_parser().parse_args(["baseline", "--seed", "0"]).seed == 0
+
+
+def test_a_bad_scenario_file_is_one_line_naming_it_before_any_work(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from compush.scenario import MAX_SCENARIO_BYTES
+
+    _no_work(monkeypatch)
+    cases = {
+        "deep.json": ("[" * 10_000 + "]" * 10_000, "nested more than 64 levels"),
+        "digits.json": ('{"floor": {"mu": ' + "1" * 5000 + "}}", "5000 digits"),
+        "inf.json": ('{"floor": {"mu": 1e999}}', "`floor.mu` = inf"),
+        "latin1.json": (b'{"name": "caf\xe9"}', "not UTF-8"),
+        "big.json": (b" " * (MAX_SCENARIO_BYTES + 1), "more than the limit"),
+    }
+    for name, (text, says) in cases.items():
+        path = tmp_path / name
+        if isinstance(text, bytes):
+            path.write_bytes(text)
+        else:
+            path.write_text(text)
+        for argv, command in [
+            (["eval", "--agent", "random", "--scenario", str(path)], "eval"),
+            (["baseline", "--scenario", str(path)], "baseline"),
+            (["sweep", "--agents", "random", "--scenarios", str(path), "--out", str(tmp_path / "s")], "sweep"),
+        ]:
+            assert main(argv) == 2, argv
+            _one_line_error(capsys, command, f"scenario file {str(path)!r}", says)
+    assert not (tmp_path / "s").exists()
+
+
+def test_overrides_are_bounded_like_scenario_files(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    _no_work(monkeypatch)
+    deep = '{"timing": ' + "[" * 5000 + "]" * 5000 + "}"
+    assert main(["eval", "--agent", "random", "--overrides", deep]) == 2
+    line = _one_line_error(capsys, "eval", "--overrides", "nested more than 64 levels")
+    assert len(line) < 200, "a long value is cut in the message"
+
+
+def test_unexpected_os_and_json_errors_are_one_line_but_bugs_still_raise(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import compush.cli
+
+    def raising(error: BaseException) -> Any:
+        def command(args: object) -> int:
+            raise error
+
+        return command
+
+    monkeypatch.setattr(compush.cli, "cmd_compare", raising(PermissionError(13, "Permission denied", "/x/run.json")))
+    assert main(["compare", "run.json"]) == 2
+    _one_line_error(capsys, "compare", "'/x/run.json'", "Permission denied")
+    monkeypatch.setattr(compush.cli, "cmd_compare", raising(json.JSONDecodeError("Expecting value", "{", 1)))
+    assert main(["compare", "run.json"]) == 2
+    _one_line_error(capsys, "compare", "not valid JSON", "Expecting value")
+    monkeypatch.setattr(compush.cli, "cmd_compare", raising(KeyError("summary")))
+    with pytest.raises(KeyError):
+        main(["compare", "run.json"])

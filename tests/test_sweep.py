@@ -153,3 +153,102 @@ def test_importing_compush_does_not_import_ray() -> None:
     code = "import sys, compush, compush.sweep, compush.rllib, compush.cli; print('ray' in sys.modules)"
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert proc.stdout.strip() == "False"
+
+
+# -- --out and --force -------------------------------------------------------------------------
+def _fake_result(agent: str) -> object:
+    """A finished one-task sweep, without running it."""
+    from compush.evaluate import EpisodeRecord, summarize
+    from compush.sweep import SweepResult
+
+    rec = EpisodeRecord(0, 0, (1.0, 2.0), (1.5, 2.0), 0.5, 0.29, 20.0, 2, 2, True, -1.0, [10.0, 10.0])
+    row = {
+        "task": 0,
+        "agent": agent,
+        "scenario": "ComPush-v1",
+        "scenario_name": "paper-sim",
+        "seed": 0,
+        "episodes": 1,
+        "status": "ok",
+        "summary": summarize([rec], n_boot=10).as_dict(),
+        "error": None,
+        "records": [rec.as_dict()],
+    }
+    return SweepResult([row], "local", 1, 0.1, 0)
+
+
+def test_out_holding_a_sweep_needs_force_and_force_replaces_all_of_it(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import compush.sweep
+
+    out = tmp_path / "out"
+    (out / "runs").mkdir(parents=True)
+    (out / "sweep.json").write_text('{"rows": []}\n')
+    stale_run = out / "runs" / "000-rest-ComPush-v0.json"
+    stale_run.write_text("{}")
+    (out / "error-vs-time.png").write_bytes(b"old plot")
+    (out / "runs" / "notes.txt").write_text("mine")
+
+    def must_not_run(*args: object, **kwargs: object) -> None:
+        raise AssertionError("the sweep ran over an earlier one without --force")
+
+    monkeypatch.setattr(compush.sweep, "run_sweep", must_not_run)
+    argv = ["sweep", "--agents", "random", "--episodes", "1", "--out", str(out), "--no-plot"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert err == [
+        f"compush sweep: --out {str(out)!r}: already holds a sweep (sweep.json); pass --force to overwrite it"
+    ]
+    assert (out / "sweep.json").read_text() == '{"rows": []}\n', "the earlier sweep is untouched"
+
+    monkeypatch.setattr(compush.sweep, "run_sweep", lambda *a, **k: _fake_result("random"))
+    assert main([*argv, "--force"]) == 0
+    assert [r["agent"] for r in json.loads((out / "sweep.json").read_text())["rows"]] == ["random"]
+    assert [p.name for p in (out / "runs").glob("*.json")] == ["000-random-ComPush-v1.json"]
+    assert not stale_run.exists(), "a run file of the earlier sweep would be read as this one's"
+    assert not (out / "error-vs-time.png").exists(), "the earlier sweep's plot went with it (--no-plot)"
+    assert (out / "runs" / "notes.txt").read_text() == "mine", "only the sweep's own files are removed"
+
+
+def test_out_that_is_an_empty_or_unrelated_directory_is_used_as_it_is(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import compush.sweep
+
+    (tmp_path / "other.txt").write_text("x")
+    monkeypatch.setattr(compush.sweep, "run_sweep", lambda *a, **k: _fake_result("random"))
+    assert main(["sweep", "--agents", "random", "--episodes", "1", "--out", str(tmp_path), "--no-plot"]) == 0
+    assert (tmp_path / "sweep.json").exists() and (tmp_path / "other.txt").read_text() == "x"
+
+
+def test_force_is_in_the_help(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit):
+        main(["sweep", "--help"])
+    assert "--force" in capsys.readouterr().out
+
+
+def test_make_tasks_refuses_a_seed_the_core_cannot_take() -> None:
+    from compush.sweep import make_tasks
+
+    with pytest.raises(ValueError, match="seed must be >= 0"):
+        make_tasks(["random"], ["ComPush-v1"], seeds=1, episodes=1, seed=-1)
+    with pytest.raises(ValueError, match="seed must be >= 0"):
+        make_tasks(["random"], ["ComPush-v1"], seeds=2, episodes=3, seed=2**64 - 5)
+    (task,) = make_tasks(["random"], ["ComPush-v1"], seeds=1, episodes=3, seed=2**64 - 3)
+    assert task.seed == 2**64 - 3
+
+
+def test_an_agent_file_that_cannot_be_read_is_named(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    model = tmp_path / "model.zip"
+    model.write_bytes(b"PK")
+
+    def unreadable(self: Path) -> bytes:
+        raise PermissionError(13, "Permission denied", str(self))
+
+    monkeypatch.setattr(Path, "read_bytes", unreadable)
+    assert main(["sweep", "--agents", str(model), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert err == [f"compush sweep: agent {str(model)!r} cannot be read: Permission denied"]

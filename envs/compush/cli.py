@@ -2,6 +2,10 @@
 
 Units at this edge are the study's: CoM positions and errors in mm, errors also in % of the
 payload's diameter, times in s. Run ``compush <command> --help`` for each command's flags.
+
+A user error (a bad flag, an unwritable output path, a malformed scenario or run file) is one
+line on stderr and exit status 2, found before any episode runs: every output path is checked
+up front, so a job never runs for minutes and then fails to write its result.
 """
 
 from __future__ import annotations
@@ -9,10 +13,12 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import struct
 import sys
 import zlib
-from collections.abc import Sequence
+from collections.abc import Collection, Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -28,7 +34,7 @@ from compush.evaluate import (
     summarize,
     text_progress,
 )
-from compush.scenario import load_scenario, load_scenario_spec, parse_json_object
+from compush.scenario import load_scenario, load_scenario_spec, parse_json_object, quote
 
 __all__ = ["main"]
 
@@ -72,6 +78,83 @@ BASELINE_KEYS = (
 
 class CliError(Exception):
     """A user error: printed without a traceback, exit status 2."""
+
+
+#: Seeds are below 2**63: the core takes u64 seeds, and episode k of a run is reset with
+#: seed + k, which must stay below 2**64 for any number of episodes a run could have.
+SEED_LIMIT = 2**63
+
+#: What `compush render --out` can write, by suffix.
+RENDER_SUFFIXES = (".png", ".gif", ".mp4")
+
+
+# -- output paths ----------------------------------------------------------------------------
+def check_output_file(flag: str, path: str | None, *, suffixes: Collection[str] | None = None) -> Path | None:
+    """``path`` (given as ``flag``) as a file this process can write, checked before any work:
+    not a directory, in an existing writable directory, with one of ``suffixes`` when given."""
+    if path is None:
+        return None
+    out = Path(path)
+    what = f"{flag} {path!r}"
+    if not path:
+        raise CliError(f"{flag}: the path is empty")
+    if out.is_dir():
+        raise CliError(f"{what}: is a directory; give a file path")
+    if suffixes is not None and out.suffix.lower() not in suffixes:
+        raise CliError(f"{what}: must end in {', '.join(sorted(suffixes))}, got {out.suffix or 'no suffix'!r}")
+    parent = out.parent
+    if not parent.exists():
+        raise CliError(f"{what}: directory {str(parent)!r} does not exist")
+    if not parent.is_dir():
+        raise CliError(f"{what}: {str(parent)!r} is not a directory")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise CliError(f"{what}: directory {str(parent)!r} is not writable")
+    if out.exists() and not os.access(out, os.W_OK):
+        raise CliError(f"{what}: the file exists and is not writable")
+    return out
+
+
+def check_plot_file(flag: str, path: str | None) -> Path | None:
+    """``path`` as a figure matplotlib can save (its suffix names the format), and matplotlib
+    importable: both checked before the work, not after it."""
+    if path is None:
+        return None
+    _pyplot()
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    formats = {f".{ext}" for ext in FigureCanvasBase.get_supported_filetypes()}
+    return check_output_file(flag, path, suffixes=formats)
+
+
+def check_output_dir(flag: str, path: str, *, force: bool) -> Path:
+    """``path`` as the directory a sweep writes: a directory or nothing yet (made, parents
+    too), where this process can write; one that already holds a sweep only with ``force``."""
+    out = Path(path)
+    what = f"{flag} {path!r}"
+    if not path:
+        raise CliError(f"{flag}: the path is empty")
+    if out.exists() and not out.is_dir():
+        raise CliError(f"{what}: is a file; give a directory (it is made when missing)")
+    if (out / "sweep.json").exists() and not force:
+        raise CliError(f"{what}: already holds a sweep (sweep.json); pass --force to overwrite it")
+    existing = out
+    while not existing.exists() and existing.parent != existing:
+        existing = existing.parent
+    if not existing.is_dir():
+        raise CliError(f"{what}: {str(existing)!r} is a file, so the directory cannot be made")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise CliError(f"{what}: directory {str(existing)!r} is not writable")
+    return out
+
+
+@contextmanager
+def writing(flag: str, path: Path) -> Iterator[None]:
+    """An OSError while writing ``path`` (the disk filled, the directory went since the check)
+    as a CliError naming the flag."""
+    try:
+        yield
+    except OSError as e:
+        raise CliError(f"{flag} {str(path)!r}: cannot write it: {e.strerror or e}") from e
 
 
 # -- agents ----------------------------------------------------------------------------------
@@ -243,6 +326,8 @@ def _draw_outline(ax: Any, scenario: dict[str, Any]) -> None:
 
 # -- commands --------------------------------------------------------------------------------
 def cmd_baseline(args: argparse.Namespace) -> int:
+    json_out = check_output_file("--json", args.json)
+    plot_out = check_plot_file("--plot", args.plot)
     scenario = resolve_scenario(args.scenario, args.agent, sampled=False)
     positions = _positions(args.positions, scenario, args.seed)
     agent = load_agent(args.agent, scenario, args.seed)
@@ -257,17 +342,20 @@ def cmd_baseline(args: argparse.Namespace) -> int:
     records.sort(key=lambda r: (r.position, r.seed))
     print(f"{args.agent} on {scenario['name']} ({len(positions)} CoM positions x {args.seeds} seeds)")
     print(baseline_table(records))
-    if args.json:
+    if json_out is not None:
         rows = [r.as_dict() for r in records]
-        Path(args.json).write_text(
-            json.dumps({"agent": args.agent, "scenario": scenario["name"], "rows": rows}, indent=2) + "\n"
-        )
-    if args.plot:
-        plot_baseline(records, scenario, Path(args.plot))
+        with writing("--json", json_out):
+            json_out.write_text(
+                json.dumps({"agent": args.agent, "scenario": scenario["name"], "rows": rows}, indent=2) + "\n"
+            )
+    if plot_out is not None:
+        with writing("--plot", plot_out):
+            plot_baseline(records, scenario, plot_out)
     return 0
 
 
 def cmd_eval(args: argparse.Namespace) -> int:
+    json_out = check_output_file("--json", args.json)
     scenario = resolve_scenario(args.scenario, args.agent, sampled=True)
     if args.overrides:
         scenario = load_scenario(scenario, **_overrides(args.overrides))
@@ -289,27 +377,23 @@ def cmd_eval(args: argparse.Namespace) -> int:
     else:
         label = "ComPush-v1" if scenario["name"] == "paper-sim" else f"{scenario['name']} (CoM within R/3)"
     print(summary_table(name, summary))
-    if args.json:
-        Path(args.json).write_text(
-            json.dumps(
-                {
-                    "agent": name,
-                    "scenario": label,
-                    "seed": args.seed,
-                    "episodes": args.episodes,
-                    "summary": summary.as_dict(),
-                    "records": [r.as_dict() for r in records],
-                },
-                indent=2,
-            )
-            + "\n"
-        )
+    if json_out is not None:
+        doc = {
+            "agent": name,
+            "scenario": label,
+            "seed": args.seed,
+            "episodes": args.episodes,
+            "summary": summary.as_dict(),
+            "records": [r.as_dict() for r in records],
+        }
+        with writing("--json", json_out):
+            json_out.write_text(json.dumps(doc, indent=2) + "\n")
     return 0
 
 
 def _overrides(text: str) -> dict[str, Any]:
     """``--overrides``: scenario sections as a JSON object."""
-    return parse_json_object(text, f"--overrides {text!r}")
+    return parse_json_object(text, f"--overrides {quote(text)}")
 
 
 def leaderboard(runs: Sequence[dict[str, Any]]) -> str:
@@ -332,7 +416,33 @@ def leaderboard(runs: Sequence[dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
+def plot_runs(runs: Sequence[dict[str, Any]], path: Path) -> None:
+    """Error against time budget of each run, as a figure at ``path``."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for run in runs:
+        recs = run["records"]
+        times = np.array([r["time_s"] for r in recs])
+        errs = np.array([100.0 if r["error_pct"] is None else r["error_pct"] for r in recs])
+        budget = np.linspace(0, max(times.max(), 1.0), 100)
+        # Error against time budget: an episode not finished within the budget scores 100 %.
+        curve = [np.mean(np.where(times <= b, errs, 100.0)) for b in budget]
+        ax.plot(budget, curve, label=run["agent"])
+    ax.set(
+        xlabel="time budget (s)",
+        ylabel="mean error (% of diameter)",
+        yscale="log",
+        title="error against time budget",
+    )
+    # Below the axes: a leaderboard has many long labels, which inside would hide the curves.
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.15), ncol=2, fontsize=7, frameon=False)
+    fig.savefig(path, dpi=120, bbox_inches="tight")
+    plt.close(fig)
+
+
 def cmd_compare(args: argparse.Namespace) -> int:
+    markdown_out = check_output_file("--markdown", args.markdown)
+    plot_out = check_plot_file("--plot", args.plot)
     runs = []
     for p in args.runs:
         try:
@@ -343,29 +453,12 @@ def cmd_compare(args: argparse.Namespace) -> int:
         runs.append(run)
     table = leaderboard(runs)
     print(table)
-    if args.markdown:
-        Path(args.markdown).write_text(table + "\n")
-    if args.plot:
-        plt = _pyplot()
-        fig, ax = plt.subplots(figsize=(7, 4.5))
-        for run in runs:
-            recs = run["records"]
-            times = np.array([r["time_s"] for r in recs])
-            errs = np.array([100.0 if r["error_pct"] is None else r["error_pct"] for r in recs])
-            budget = np.linspace(0, max(times.max(), 1.0), 100)
-            # Error against time budget: an episode not finished within the budget scores 100 %.
-            curve = [np.mean(np.where(times <= b, errs, 100.0)) for b in budget]
-            ax.plot(budget, curve, label=run["agent"])
-        ax.set(
-            xlabel="time budget (s)",
-            ylabel="mean error (% of diameter)",
-            yscale="log",
-            title="error against time budget",
-        )
-        # Below the axes: a leaderboard has many long labels, which inside would hide the curves.
-        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.15), ncol=2, fontsize=7, frameon=False)
-        fig.savefig(args.plot, dpi=120, bbox_inches="tight")
-        plt.close(fig)
+    if markdown_out is not None:
+        with writing("--markdown", markdown_out):
+            markdown_out.write_text(table + "\n")
+    if plot_out is not None:
+        with writing("--plot", plot_out):
+            plot_runs(runs, plot_out)
     return 0
 
 
@@ -373,6 +466,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     """agents × scenarios × seed blocks on a process pool or Ray; see :mod:`compush.sweep`."""
     from compush import sweep
 
+    out = check_output_dir("--out", args.out, force=args.force)
     positions = None
     if args.positions:
         first = sweep.resolve_sweep_scenario(args.scenarios[0])
@@ -380,7 +474,6 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     tasks = sweep.make_tasks(
         args.agents, args.scenarios, seeds=args.seeds, episodes=args.episodes, seed=args.seed, positions=positions
     )
-    out = Path(args.out)
     where = args.backend if args.backend == "local" else f"ray ({sweep.ray_address(args.address) or 'local cluster'})"
     print(
         f"sweep: {len(tasks)} tasks ({len(dict.fromkeys(args.agents))} agents x {len(dict.fromkeys(args.scenarios))} "
@@ -443,32 +536,44 @@ def _run_episode(
     return info, frames, bounds_history
 
 
+def _image_sequence_clip() -> Any:
+    try:
+        from moviepy import ImageSequenceClip
+    except ImportError:
+        try:
+            from moviepy.editor import ImageSequenceClip
+        except ImportError as e:
+            raise CliError("videos need moviepy: pip install 'compush[render]'") from e
+    return ImageSequenceClip
+
+
 def cmd_render(args: argparse.Namespace) -> int:
+    out = check_output_file("--out", args.out, suffixes=RENDER_SUFFIXES)
+    assert out is not None  # --out is required
+    video = out.suffix.lower() in (".mp4", ".gif")
+    # What each output needs, checked before the episode runs.
+    if args.trials > 1 and video:
+        raise CliError(f"--out {args.out!r}: --trials {args.trials} draws one figure, so it must end in .png")
+    clip_class = _image_sequence_clip() if video else None
+    if args.trials > 1 or (not video and args.style == "figure"):
+        _pyplot()
     scenario = resolve_scenario(args.scenario, args.agent, sampled=False)
     com = (args.com[0] / 1e3, args.com[1] / 1e3)
-    out = Path(args.out)
     if args.trials > 1:
         return _render_trials(args, scenario, com, out)
     agent = load_agent(args.agent, scenario, args.seed)
-    video = out.suffix.lower() in (".mp4", ".gif")
     info, frames, bounds = _run_episode(agent, scenario, com, args.seed, frame_step=args.frame_step if video else 0)
-    if video:
-        try:
-            from moviepy import ImageSequenceClip
-        except ImportError:
-            try:
-                from moviepy.editor import ImageSequenceClip
-            except ImportError as e:
-                raise CliError("videos need moviepy: pip install 'compush[render]'") from e
-        clip = ImageSequenceClip(frames, fps=50 / args.frame_step)
-        if out.suffix.lower() == ".gif":
-            clip.write_gif(str(out), logger=None)
+    with writing("--out", out):
+        if clip_class is not None:
+            clip = clip_class(frames, fps=50 / args.frame_step)
+            if out.suffix.lower() == ".gif":
+                clip.write_gif(str(out), logger=None)
+            else:
+                clip.write_videofile(str(out), logger=None)
+        elif args.style == "frame":
+            write_png(out, frames[-1])
         else:
-            clip.write_videofile(str(out), logger=None)
-    elif args.style == "frame":
-        write_png(out, frames[-1])
-    else:
-        _plot_search(info, bounds, scenario, out)
+            _plot_search(info, bounds, scenario, out)
     print(f"wrote {out}: error {info['error_mm']:.2f} mm ({info['error_pct']:.2f} % of the diameter)")
     return 0
 
@@ -541,7 +646,8 @@ def _render_trials(args: argparse.Namespace, scenario: dict[str, Any], com: tupl
             ax.plot(*(np.asarray(info["com_estimate"]) * 1e3), "x", color="tab:red", ms=5)
             errors.append(info["error_mm"])
     ax.plot(com[0] * 1e3, com[1] * 1e3, "o", color="tab:green", ms=8, label="true CoM")
-    _save_scene_plot(fig, ax, f"{scenario['name']}: {args.trials} trials, mean error {np.mean(errors):.2f} mm", out)
+    with writing("--out", out):
+        _save_scene_plot(fig, ax, f"{scenario['name']}: {args.trials} trials, mean error {np.mean(errors):.2f} mm", out)
     print(f"wrote {out}: {args.trials} trials, mean error {np.mean(errors):.2f} mm")
     return 0
 
@@ -561,9 +667,11 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--positions", default="paper", help="'paper' (the study's five) or 'random:N' (default: paper)")
     b.add_argument("--agent", default="binary-search", choices=list(AGENTS), help=f"built-in agent: {agents}")
     b.add_argument("--seeds", type=_positive_int, default=1, help="episodes per position, seeds seed..seed+K-1")
-    b.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
-    b.add_argument("--json", help="write the rows as JSON to this path")
-    b.add_argument("--plot", help="write a PNG of true CoMs and estimates (needs matplotlib)")
+    b.add_argument("--seed", type=_seed, default=0, help="first seed, 0 <= seed < 2**63 (default 0)")
+    b.add_argument("--json", help="write the rows as JSON to this path (its directory must exist)")
+    b.add_argument(
+        "--plot", help="write a figure of true CoMs and estimates, .png (or .pdf, .svg, ...; needs matplotlib)"
+    )
     b.set_defaults(func=cmd_baseline)
 
     e = sub.add_parser("eval", help="score an agent on a fixed seed suite, with bootstrap CIs")
@@ -578,16 +686,18 @@ def build_parser() -> argparse.ArgumentParser:
         """e.g. '{"timing": {"dt_control": 0.25}}' for the decision period train_sb3.py trains at""",
     )
     e.add_argument("--episodes", type=_positive_int, default=50, help="episodes (default 50)")
-    e.add_argument("--seed", type=int, default=0, help="episode k is reset with seed + k (default 0)")
+    e.add_argument(
+        "--seed", type=_seed, default=0, help="episode k is reset with seed + k, 0 <= seed < 2**63 (default 0)"
+    )
     e.add_argument("--positions", help="'paper' or 'random:N' to fix the CoM positions (default: drawn per episode)")
-    e.add_argument("--json", help="write summary and records as JSON to this path")
+    e.add_argument("--json", help="write summary and records as JSON to this path (its directory must exist)")
     e.add_argument("--name", help="the agent's label in tables and the leaderboard (default: --agent)")
     e.set_defaults(func=cmd_eval)
 
     c = sub.add_parser("compare", help="leaderboard of `compush eval --json` runs")
     c.add_argument("runs", nargs="+", help="JSON files written by compush eval --json")
     c.add_argument("--markdown", help="also write the table to this file")
-    c.add_argument("--plot", help="write error against time budget as PNG (needs matplotlib)")
+    c.add_argument("--plot", help="write error against time budget, .png (or .pdf, .svg, ...; needs matplotlib)")
     c.set_defaults(func=cmd_compare)
 
     w = sub.add_parser(
@@ -612,9 +722,24 @@ def build_parser() -> argparse.ArgumentParser:
     )
     w.add_argument("--seeds", type=_positive_int, default=1, help="seed blocks per agent and scenario (default 1)")
     w.add_argument("--episodes", type=_positive_int, default=10, help="episodes per seed block (default 10)")
-    w.add_argument("--seed", type=int, default=0, help="block j runs seeds seed + j*episodes onwards (default 0)")
+    w.add_argument(
+        "--seed",
+        type=_seed,
+        default=0,
+        help="block j runs seeds seed + j*episodes onwards, 0 <= seed < 2**63 (default 0)",
+    )
     w.add_argument("--positions", help="'paper' or 'random:N' to fix the CoM positions (default: drawn per episode)")
-    w.add_argument("--out", required=True, help="directory for sweep.json, sweep.csv, leaderboard.md, runs/, plot")
+    w.add_argument(
+        "--out",
+        required=True,
+        help="directory for sweep.json, sweep.csv, leaderboard.md, runs/, plot (made when missing; "
+        "one that already holds a sweep.json needs --force)",
+    )
+    w.add_argument(
+        "--force",
+        action="store_true",
+        help="overwrite the sweep already in --out (its sweep.json, tables, runs/ and plot are replaced)",
+    )
     w.add_argument(
         "--workers", type=_positive_int, help="processes (local) or tasks in flight (ray); default: all CPUs"
     )
@@ -633,7 +758,7 @@ def build_parser() -> argparse.ArgumentParser:
         default=(22.68, -15.12),
         help="true CoM [mm from the centroid] (default: the study's second position)",
     )
-    r.add_argument("--seed", type=int, default=0)
+    r.add_argument("--seed", type=_seed, default=0, help="the episode's seed (trial i: seed + i), 0 <= seed < 2**63")
     r.add_argument("--out", required=True, help=".png (figure, or --style frame), .gif or .mp4 (needs moviepy)")
     r.add_argument(
         "--style",
@@ -647,13 +772,28 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def _positive_int(text: str) -> int:
+def _whole_number(text: str) -> int:
+    # Bounded before int(): a 5000-digit argument would raise Python's int-string limit error.
+    if len(text) > 40:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {quote(text, 20)}")
     try:
-        v = int(text)
+        return int(text)
     except ValueError as e:
         raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from e
+
+
+def _positive_int(text: str) -> int:
+    v = _whole_number(text)
     if v <= 0:
         raise argparse.ArgumentTypeError(f"expected a number > 0, got {v}")
+    return v
+
+
+def _seed(text: str) -> int:
+    """``--seed``: the core's seeds are u64, and episode indices are added to it (:data:`SEED_LIMIT`)."""
+    v = _whole_number(text)
+    if not 0 <= v < SEED_LIMIT:
+        raise argparse.ArgumentTypeError(f"a seed must be >= 0 and < 2**63, got {v}")
     return v
 
 
@@ -666,8 +806,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args.func(args))
     except (CliError, ConfigError) as e:
-        print(f"compush {args.command}: {e}", file=sys.stderr)
-        return 2
+        message = str(e)
+    except json.JSONDecodeError as e:
+        message = f"not valid JSON: {e}"
+    except OSError as e:
+        # A file the user named that cannot be read, a cluster that cannot be reached: not a bug.
+        # (The commands name their files themselves; this is the net under them.)
+        message = f"{e.filename!r}: {e.strerror}" if e.filename and e.strerror else str(e)
+    print(f"compush {args.command}: {message}", file=sys.stderr)
+    return 2
 
 
 if __name__ == "__main__":  # pragma: no cover

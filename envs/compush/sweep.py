@@ -33,7 +33,6 @@ import math
 import multiprocessing
 import os
 import platform
-import sys
 import tempfile
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
@@ -130,6 +129,9 @@ def make_tasks(
     """The cross product agents × scenarios × seed blocks, each scenario resolved once, here."""
     if seeds < 1 or episodes < 1:
         raise ValueError(f"seeds and episodes must be >= 1, got {seeds} and {episodes}")
+    if not 0 <= seed <= 2**64 - seeds * episodes:
+        # The core's seeds are u64: the last episode's, seed + seeds*episodes - 1, must be one.
+        raise ValueError(f"seed must be >= 0 and leave seed + seeds*episodes <= 2**64, got {seed}")
     specs = {s: resolve_sweep_scenario(s) for s in dict.fromkeys(scenarios)}
     blobs = {a: _agent_blob(a) for a in dict.fromkeys(agents)}
     pos = tuple((float(x), float(y)) for x, y in positions) if positions else None
@@ -160,12 +162,16 @@ def _agent_blob(agent: str) -> bytes | None:
 
     if agent in AGENTS or agent.startswith("rllib:"):
         return None
+    from compush.cli import CliError
+
     path = Path(agent)
     if path.is_file():
-        return path.read_bytes()
+        try:
+            return path.read_bytes()
+        except OSError as e:
+            raise CliError(f"agent {agent!r} cannot be read: {e.strerror or e}") from e
     if _is_factory(agent):
         return None
-    from compush.cli import CliError
 
     raise CliError(
         f"agent {agent!r} is neither a built-in agent ({', '.join(AGENTS)}), an SB3 .zip, "
@@ -517,10 +523,21 @@ def _slug(text: str) -> str:
     return keep.strip("_.")[:60] or "x"
 
 
+#: The names of the run files in ``runs/``: the run's place in the table, agent, scenario.
+_RUN_FILE_GLOB = "[0-9][0-9][0-9]-*.json"
+
+#: The error-against-time-budget plot of ``compush compare --plot``.
+_PLOT_NAME = "error-vs-time.png"
+
+
 def write_outputs(result: SweepResult, out: Path, *, plot: bool = True) -> dict[str, Path]:
     """The final table, one eval-format run per agent and scenario, ``leaderboard.md`` (via
-    ``compush compare``'s code), the plot when matplotlib is there, and ``timing.json``."""
-    from compush.cli import leaderboard
+    ``compush compare``'s code), the plot when matplotlib is there, and ``timing.json``.
+
+    Over an earlier sweep in ``out`` (``compush sweep --force``), what it wrote and this one
+    does not is removed: run files of other agents or scenarios in ``runs/``, and the plot when
+    this sweep draws none, so every file in ``out`` describes this sweep."""
+    from compush.cli import leaderboard, plot_runs
 
     write_table(result.rows, out)
     written = {"json": out / "sweep.json", "csv": out / "sweep.csv"}
@@ -532,6 +549,8 @@ def write_outputs(result: SweepResult, out: Path, *, plot: bool = True) -> dict[
         p = run_dir / f"{k:03d}-{_slug(Path(run['agent']).name)}-{_slug(run['scenario'])}.json"
         p.write_text(json.dumps(run, indent=1) + "\n")
         paths.append(p)
+    for stale in set(run_dir.glob(_RUN_FILE_GLOB)) - set(paths):
+        stale.unlink()
     board = leaderboard(runs) if runs else "(no task succeeded)"
     if result.failed:
         board += "\n\nFailed tasks:\n\n" + "\n".join(
@@ -540,15 +559,12 @@ def write_outputs(result: SweepResult, out: Path, *, plot: bool = True) -> dict[
         )
     (out / "leaderboard.md").write_text(board + "\n")
     written["leaderboard"] = out / "leaderboard.md"
+    png = out / _PLOT_NAME
     if plot and runs and _has_matplotlib():
-        from argparse import Namespace
-
-        from compush.cli import cmd_compare
-
-        png = out / "error-vs-time.png"
-        with _quiet_stdout():
-            cmd_compare(Namespace(runs=[str(p) for p in paths], markdown=None, plot=str(png)))
+        plot_runs(runs, png)
         written["plot"] = png
+    else:
+        png.unlink(missing_ok=True)
     timing = {
         "backend": result.backend,
         "workers": result.workers,
@@ -581,14 +597,3 @@ def _has_matplotlib() -> bool:
     except ImportError:
         return False
     return True
-
-
-class _quiet_stdout:
-    """Silences ``cmd_compare``'s own print of the table (the sweep prints it once)."""
-
-    def __enter__(self) -> None:
-        self._saved = sys.stdout
-        sys.stdout = io.StringIO()
-
-    def __exit__(self, *exc: object) -> None:
-        sys.stdout = self._saved
