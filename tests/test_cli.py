@@ -359,3 +359,108 @@ def test_unexpected_os_and_json_errors_are_one_line_but_bugs_still_raise(
     monkeypatch.setattr(compush.cli, "cmd_compare", raising(KeyError("summary")))
     with pytest.raises(KeyError):
         main(["compare", "run.json"])
+
+
+# -- compare: every run file checked before the leaderboard ----------------------------------
+def _set(doc: dict[str, Any], key: str, value: object) -> None:
+    """Sets (or with value ``...`` deletes) the dotted ``key`` (list indices as numbers)."""
+    *parents, last = key.split(".")
+    node: Any = doc
+    for part in parents:
+        node = node[int(part)] if part.isdigit() else node[part]
+    index: Any = int(last) if last.isdigit() else last
+    if value is ...:
+        del node[index]
+    else:
+        node[index] = value
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "says"),
+    [
+        ("agent", ..., "`agent` is missing"),
+        ("scenario", ..., "`scenario` is missing"),
+        ("summary", ..., "`summary` is missing"),
+        ("agent", 3, "`agent` must be a string, got int"),
+        ("summary", [], "`summary` must be an object, got list"),
+        ("summary", None, "`summary` must be an object, got null"),
+        ("summary.iqm_error_pct", ..., "`summary.iqm_error_pct` is missing"),
+        ("summary.mean_time_s_ci", ..., "`summary.mean_time_s_ci` is missing"),
+        ("summary.episodes", ..., "`summary.episodes` is missing"),
+        ("summary.mean_error_pct", "12.5", "`summary.mean_error_pct` must be a number, got str"),
+        ("summary.success_rate", None, "`summary.success_rate` must be a number, got null"),
+        ("summary.success_rate", True, "`summary.success_rate` must be a number, got bool"),
+        ("summary.episodes", 2.5, "`summary.episodes` must be a whole number"),
+        ("summary.iqm_error_pct_ci", [1.0], "`summary.iqm_error_pct_ci` must be a pair of numbers"),
+        ("summary.iqm_error_pct_ci", "[1, 2]", "`summary.iqm_error_pct_ci` must be a pair of numbers"),
+        ("summary.iqm_error_pct_ci", [1.0, None], "`summary.iqm_error_pct_ci` must be a pair of numbers"),
+    ],
+)
+def test_compare_names_the_file_and_key_of_a_malformed_run(
+    key: str, value: object, says: str, tmp_path: Path, run_file: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    doc = _run_doc()
+    _set(doc, key, value)
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps(doc))
+    board = tmp_path / "board.md"
+    # The good run first: nothing may be printed or written before the bad one is found.
+    assert main(["compare", str(run_file), str(bad), "--markdown", str(board)]) == 2
+    _one_line_error(capsys, "compare", f"run file {str(bad)!r}", says)
+    assert not board.exists()
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "says"),
+    [
+        ("records", ..., "`records` must be a non-empty list"),
+        ("records", [], "`records` must be a non-empty list"),
+        ("records.1", "episode", "`records[1]` must be an object, got str"),
+        ("records.0.time_s", ..., "`records[0].time_s` is missing"),
+        ("records.0.time_s", None, "`records[0].time_s` must be a number, got null"),
+        ("records.1.error_pct", "3", "`records[1].error_pct` must be a number or null, got str"),
+    ],
+)
+def test_compare_plot_checks_the_records_it_draws(
+    key: str, value: object, says: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    pytest.importorskip("matplotlib")
+    doc = _run_doc()
+    _set(doc, key, value)
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps(doc))
+    png = tmp_path / "plot.png"
+    assert main(["compare", str(bad), "--plot", str(png)]) == 2
+    _one_line_error(capsys, "compare", f"run file {str(bad)!r}", says)
+    assert not png.exists()
+    # Without the plot, the records are not read: the same file makes a leaderboard.
+    assert main(["compare", str(bad)]) == 0
+    assert capsys.readouterr().out.startswith("| agent |")
+
+
+def test_compare_names_a_run_file_that_is_not_json(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    cases = {
+        "missing.json": (None, "cannot be read"),
+        "list.json": (b"[1, 2]", "must hold a JSON object, got list"),
+        "broken.json": (b'{"agent": ', "not valid JSON"),
+        "latin1.json": (b'{"agent": "caf\xe9"}', "not UTF-8"),
+        "deep.json": (b"[" * 10_000 + b"]" * 10_000, "nested more than 64 levels"),
+        "nan.json": (b'{"summary": {"iqm_error_pct": NaN}}', "`summary.iqm_error_pct` = nan"),
+    }
+    for name, (data, says) in cases.items():
+        path = tmp_path / name
+        if data is not None:
+            path.write_bytes(data)
+        assert main(["compare", str(path)]) == 2, name
+        _one_line_error(capsys, "compare", f"run file {str(path)!r}", says)
+
+
+def test_compare_reads_the_published_runs_and_plots_them(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    # The check is no stricter than what `compush eval --json` and train_sb3.py wrote.
+    pytest.importorskip("matplotlib")
+    published = sorted(str(p) for p in (Path(__file__).parents[1] / "docs" / "results").glob("eval-*.json"))
+    assert published, "docs/results holds the published eval runs"
+    png = tmp_path / "plot.png"
+    assert main(["compare", *published, "--plot", str(png)]) == 0
+    assert len(capsys.readouterr().out.strip().splitlines()) == 2 + len(published)
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -34,7 +34,7 @@ from compush.evaluate import (
     summarize,
     text_progress,
 )
-from compush.scenario import load_scenario, load_scenario_spec, parse_json_object, quote
+from compush.scenario import load_scenario, load_scenario_spec, parse_json_object, quote, read_json_object
 
 __all__ = ["main"]
 
@@ -83,6 +83,10 @@ class CliError(Exception):
 #: Seeds are below 2**63: the core takes u64 seeds, and episode k of a run is reset with
 #: seed + k, which must stay below 2**64 for any number of episodes a run could have.
 SEED_LIMIT = 2**63
+
+#: Largest `compush eval --json` run file `compush compare` reads [bytes]: ~100 000 episodes'
+#: records (a real run has at most a few thousand); a bigger file is refused before it is read.
+MAX_RUN_BYTES = 256 << 20
 
 #: What `compush render --out` can write, by suffix.
 RENDER_SUFFIXES = (".png", ".gif", ".mp4")
@@ -378,6 +382,7 @@ def cmd_eval(args: argparse.Namespace) -> int:
         label = "ComPush-v1" if scenario["name"] == "paper-sim" else f"{scenario['name']} (CoM within R/3)"
     print(summary_table(name, summary))
     if json_out is not None:
+        # The keys `compush compare` reads are checked by check_run: keep the two in step.
         doc = {
             "agent": name,
             "scenario": label,
@@ -416,8 +421,75 @@ def leaderboard(runs: Sequence[dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
+#: The summary figures the leaderboard prints, each with its ``*_ci`` pair.
+_BOARD_FIGURES = ("mean_error_pct", "iqm_error_pct", "success_rate", "mean_time_s")
+
+
+def check_run(run: dict[str, Any], where: str, *, records: bool) -> None:
+    """Raises a CliError naming ``where`` and the key unless ``run`` has what `compush compare`
+    reads of a `compush eval --json` output: ``agent`` and ``scenario`` (strings), ``summary``
+    with ``episodes`` and the leaderboard's figures and their CIs, and, for the plot
+    (``records``), a non-empty ``records`` list of episodes with ``time_s`` and ``error_pct``."""
+
+    def fail(key: str, why: str) -> CliError:
+        return CliError(f"{where}: `{key}` {why}; not a `compush eval --json` output")
+
+    def number(value: Any) -> bool:
+        return isinstance(value, int | float) and not isinstance(value, bool)
+
+    def kind(value: Any) -> str:
+        return "null" if value is None else type(value).__name__
+
+    for key in ("agent", "scenario", "summary"):
+        if key not in run:
+            raise fail(key, "is missing")
+    for key in ("agent", "scenario"):
+        if not isinstance(run[key], str):
+            raise fail(key, f"must be a string, got {kind(run[key])}")
+    s = run["summary"]
+    if not isinstance(s, dict):
+        raise fail("summary", f"must be an object, got {kind(s)}")
+    wanted = ["episodes", *(k for f in _BOARD_FIGURES for k in (f, f"{f}_ci"))]
+    for key in wanted:
+        if key not in s:
+            raise fail(f"summary.{key}", "is missing")
+        v = s[key]
+        if key == "episodes":
+            if not isinstance(v, int) or isinstance(v, bool) or v < 0:
+                raise fail(f"summary.{key}", f"must be a whole number >= 0, got {kind(v)} {v!r}")
+        elif key.endswith("_ci"):
+            if not (isinstance(v, list) and len(v) == 2 and all(number(x) for x in v)):
+                raise fail(f"summary.{key}", f"must be a pair of numbers [lo, hi], got {quote(json.dumps(v))}")
+        elif not number(v):
+            raise fail(f"summary.{key}", f"must be a number, got {kind(v)}")
+    if not records:
+        return
+    recs = run.get("records")
+    if not isinstance(recs, list) or not recs:
+        raise fail("records", "must be a non-empty list of episodes (the plot draws them)")
+    for i, r in enumerate(recs):
+        if not isinstance(r, dict):
+            raise fail(f"records[{i}]", f"must be an object, got {kind(r)}")
+        for key, nullable in (("time_s", False), ("error_pct", True)):
+            if key not in r:
+                raise fail(f"records[{i}].{key}", "is missing")
+            if not (number(r[key]) or (nullable and r[key] is None)):
+                raise fail(
+                    f"records[{i}].{key}", f"must be a number{' or null' if nullable else ''}, got {kind(r[key])}"
+                )
+
+
+def read_run(path: str, *, records: bool) -> dict[str, Any]:
+    """A `compush eval --json` output, read and checked (:func:`check_run`); a CliError or
+    ConfigError naming the file when it is not one."""
+    where = f"run file {path!r}"
+    run = read_json_object(Path(path), where, max_bytes=MAX_RUN_BYTES)
+    check_run(run, where, records=records)
+    return run
+
+
 def plot_runs(runs: Sequence[dict[str, Any]], path: Path) -> None:
-    """Error against time budget of each run, as a figure at ``path``."""
+    """Error against time budget of each run (checked with ``records``), as a figure at ``path``."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(7, 4.5))
     for run in runs:
@@ -443,14 +515,8 @@ def plot_runs(runs: Sequence[dict[str, Any]], path: Path) -> None:
 def cmd_compare(args: argparse.Namespace) -> int:
     markdown_out = check_output_file("--markdown", args.markdown)
     plot_out = check_plot_file("--plot", args.plot)
-    runs = []
-    for p in args.runs:
-        try:
-            run = json.loads(Path(p).read_text())
-            run["summary"]["iqm_error_pct"]
-        except (OSError, ValueError, KeyError, TypeError) as e:
-            raise CliError(f"{p}: not a `compush eval --json` output ({e})") from e
-        runs.append(run)
+    # Every file read and checked before anything is printed or written.
+    runs = [read_run(p, records=plot_out is not None) for p in args.runs]
     table = leaderboard(runs)
     print(table)
     if markdown_out is not None:
