@@ -53,6 +53,10 @@ pub struct Model {
     pub nominal_body: Body,
 }
 
+/// A maximum-entropy field that a sampled CoM must be able to solve: its cells, the disk of
+/// means it gets (centre, radius, what the mean is), and the field's name for errors.
+type SampledField<'a> = (&'a [crate::geometry::Cell], (Vec2, f64, &'a str), &'a str);
+
 /// Points on the sampling circle at which [`check_com_sampling`] solves the pressure fields.
 const SAMPLING_RING_POINTS: usize = 64;
 
@@ -77,7 +81,7 @@ fn check_com_sampling(scenario: &Scenario, shape: &Shape, grids: &Grids, radius:
     let total_disk = (centre, radius * p.mass / total, "total CoM");
     let grid_tier = scenario.floor.tier == FrictionTier::Grid;
     // (cells, disk of means, what the field is) for every maximum-entropy solve of Body::new.
-    let mut fields: Vec<(&[crate::geometry::Cell], (Vec2, f64, &str), &str)> =
+    let mut fields: Vec<SampledField<'_>> =
         vec![(&grids.integration, body_disk, "the density on the integration grid (floor.integration_cells)")];
     match &scenario.floor.support {
         SupportSpec::MaxEntropy => {
