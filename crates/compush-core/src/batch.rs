@@ -144,12 +144,11 @@ impl Batch {
                 return Err(SimError::EpisodeOver);
             }
         }
-        let step = |i: usize, e: &mut Episode, h: f64, o: &mut [f32], outputs: Outputs<'_>| {
-            if is_active(i) {
-                step_one(e, h, o, outputs);
-            }
+        // Whether an episode diverged (its state left as before the step; see `step_one`).
+        let step = |i: usize, e: &mut Episode, h: f64, o: &mut [f32], outputs: Outputs<'_>| -> bool {
+            is_active(i) && step_one(e, h, o, outputs)
         };
-        if n >= self.parallel_threshold {
+        let diverged = if n >= self.parallel_threshold {
             self.episodes
                 .par_iter_mut()
                 .enumerate()
@@ -160,9 +159,8 @@ impl Batch {
                 .zip(out.reward_time.par_iter_mut())
                 .zip(out.terminated.par_iter_mut())
                 .zip(out.phase_ended.par_iter_mut())
-                .for_each(|((((((((i, e), h), o), r), re), rt), term), phase)| {
-                    step(i, e, *h, o, (r, re, rt, term, phase))
-                });
+                .map(|((((((((i, e), h), o), r), re), rt), term), phase)| step(i, e, *h, o, (r, re, rt, term, phase)))
+                .reduce(|| false, |a, b| a || b)
         } else {
             self.episodes
                 .iter_mut()
@@ -174,9 +172,12 @@ impl Batch {
                 .zip(out.reward_time.iter_mut())
                 .zip(out.terminated.iter_mut())
                 .zip(out.phase_ended.iter_mut())
-                .for_each(|((((((((i, e), h), o), r), re), rt), term), phase)| {
-                    step(i, e, *h, o, (r, re, rt, term, phase))
-                });
+                .fold(false, |any, ((((((((i, e), h), o), r), re), rt), term), phase)| {
+                    step(i, e, *h, o, (r, re, rt, term, phase)) || any
+                })
+        };
+        if diverged {
+            return Err(SimError::Diverged { what: "an episode's payload pose or velocity" });
         }
         Ok(())
     }
@@ -185,14 +186,17 @@ impl Batch {
 /// One episode's scalar outputs: total reward, its error and time terms, terminated, phase ended.
 type Outputs<'a> = (&'a mut f64, &'a mut f64, &'a mut f64, &'a mut bool, &'a mut bool);
 
-/// Steps one episode and writes its outputs; inputs were validated by the caller.
+/// Steps one episode and writes its outputs; inputs were validated by the caller. Returns
+/// whether the episode diverged (its outputs are then those of an ended episode).
 fn step_one(
     episode: &mut Episode,
     heading: f64,
     obs: &mut [f32],
     (reward, reward_error, reward_time, terminated, phase_ended): Outputs<'_>,
-) {
-    match episode.step(heading) {
+) -> bool {
+    let step = episode.step(heading);
+    let diverged = matches!(step, Err(SimError::Diverged { .. }));
+    match step {
         Ok(StepOutcome { observation, reward: terms, terminated: t, phase_ended: p }) => {
             obs.copy_from_slice(&observation.to_array());
             *reward = terms.total();
@@ -201,7 +205,7 @@ fn step_one(
             *terminated = t;
             *phase_ended = p;
         }
-        // Unreachable after validation; an ended episode reports itself as terminated.
+        // Divergence, or (unreachable after validation) an ended episode: reported as terminated.
         Err(_) => {
             obs.copy_from_slice(&episode.observation().to_array());
             *reward = 0.0;
@@ -211,6 +215,7 @@ fn step_one(
             *phase_ended = false;
         }
     }
+    diverged
 }
 
 fn check_len(what: &'static str, actual: usize, expected: usize) -> Result<(), SimError> {

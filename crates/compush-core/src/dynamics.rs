@@ -52,6 +52,13 @@ impl PayloadState {
         self.velocity == Vec2::zeros() && self.omega == 0.0
     }
 
+    /// Whether every component is a finite number.
+    pub fn is_finite(&self) -> bool {
+        [self.position.x, self.position.y, self.yaw, self.velocity.x, self.velocity.y, self.omega]
+            .iter()
+            .all(|x| x.is_finite())
+    }
+
     /// Kinetic energy [J] for mass `m` [kg] and inertia `i` [kg·m²].
     pub fn kinetic_energy(&self, m: f64, i: f64) -> f64 {
         0.5 * (m * self.velocity.norm_squared() + i * self.omega * self.omega)

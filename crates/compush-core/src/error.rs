@@ -112,6 +112,12 @@ pub enum SimError {
     },
     /// A step was asked of an episode that has already ended.
     EpisodeOver,
+    /// A step produced a non-finite state (values at the edge of their ranges can overflow);
+    /// the state is left as it was before the step.
+    Diverged {
+        /// What became non-finite.
+        what: &'static str,
+    },
     /// Buffer lengths of a batch call disagree with the batch size.
     BufferLength {
         /// Which buffer.
@@ -143,6 +149,10 @@ impl fmt::Display for SimError {
                 write!(f, "{what} = {value} is outside {range}")
             }
             SimError::EpisodeOver => write!(f, "the episode has ended: call reset() before step()"),
+            SimError::Diverged { what } => write!(
+                f,
+                "the simulation diverged: {what} became non-finite (the state is left as it was before this call; the scenario's values are too extreme to integrate)"
+            ),
             SimError::BufferLength { what, expected, actual } => {
                 write!(f, "{what} has length {actual}, expected {expected}")
             }

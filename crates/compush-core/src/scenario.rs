@@ -494,6 +494,64 @@ impl Default for RewardSpec {
     }
 }
 
+/// The physical range `[min, max]` of every bounded parameter, with its unit. Lower bounds of
+/// zero or positivity are checked where the field is; these add the ceilings (and floors above
+/// zero) that keep a run finite: values a small-robot pushing experiment can have, far enough
+/// out that no real setup is refused, close enough that the integration cannot overflow (a
+/// 1e-300 kg payload pushed with 1e300 N gave NaN at the second step, and a `mu_jitter` of 40
+/// drew friction factors that underflowed to 0 and made snapshots unloadable). A `[]` in a name
+/// stands for every index. docs/physics.md lists the table (a test keeps the two in step).
+pub const PHYSICAL_RANGES: &[(&str, f64, f64, &str)] = &[
+    ("payload.mass", 1e-4, 1e3, "kg"),
+    ("payload.com[]", -10.0, 10.0, "m"),
+    ("payload.point_masses[].mass", 1e-6, 1e3, "kg"),
+    ("payload.point_masses[].position[]", -10.0, 10.0, "m"),
+    ("payload.point_masses[].radius", 0.0, 10.0, "m"),
+    ("payload.shape.radius", 1e-3, 10.0, "m"),
+    ("payload.shape.width", 1e-3, 10.0, "m"),
+    ("payload.shape.height", 1e-3, 10.0, "m"),
+    ("payload.shape.vertices[][]", -10.0, 10.0, "m"),
+    ("floor.mu", 1e-4, 10.0, "1"),
+    ("floor.gravity", 0.1, 100.0, "m/s²"),
+    ("floor.mu_jitter", 0.0, 2.0, "1"),
+    ("floor.mu_field.gradient[]", -1e3, 1e3, "1/m"),
+    ("floor.mu_field.ratio", 1e-3, 1e3, "1"),
+    ("floor.support.points[][]", -10.0, 10.0, "m"),
+    ("pusher.max_force", 1e-6, 1e4, "N"),
+    ("pusher.speed", 1e-6, 10.0, "m/s"),
+    ("pusher.gain", 1e-6, 1e6, "N/(m/s)"),
+    ("pusher.integral_time", 1e-3, 1e3, "s"),
+    ("pusher.robot_mass", 1e-3, 1e3, "kg"),
+    ("pusher.wheel_mu", 1e-4, 10.0, "1"),
+    ("pusher.contact_mu", 0.0, 10.0, "1"),
+    ("pusher.response.time_constant", 1e-4, 100.0, "s"),
+    ("pusher.response.max_rate_deg", 1e-3, 1e6, "deg/s"),
+    ("attachments_deg[]", -3600.0, 3600.0, "deg"),
+    ("task.t_check", 1e-4, 1e4, "s"),
+    ("task.theta_min_deg", 1e-6, 360.0, "deg"),
+    ("task.theta_max_deg", 1e-6, 3600.0, "deg"),
+    ("task.heading_tol_deg", 0.0, 90.0, "deg"),
+    ("task.phase_time_limit", 1e-4, 1e5, "s"),
+    ("task.settle_time_limit", 1e-4, 1e5, "s"),
+    ("task.success_threshold_pct", 1e-6, 1e3, "%"),
+    ("task.rotation_observation_limit", 1e-6, 1e6, "rad"),
+    ("reward.error_weight", 0.0, 1e6, "1"),
+    ("reward.time_weight", 0.0, 1e6, "1/s"),
+    ("sensing.yaw_noise_deg", 0.0, 180.0, "deg"),
+    ("sensing.position_noise", 0.0, 1.0, "m"),
+    ("sensing.yaw_quantum_deg", 0.0, 90.0, "deg"),
+    ("sensing.occlusion.mean_time_between", 1e-4, 1e5, "s"),
+    ("sensing.occlusion.mean_duration", 1e-4, 1e5, "s"),
+    ("slip.rate", 0.0, 1e3, "1/s"),
+    ("slip.mean_duration", 1e-4, 1e3, "s"),
+    ("slip.heading_error_deg", 0.0, 180.0, "deg"),
+    ("attitude.linear_threshold_deg", 0.0, 180.0, "deg"),
+    ("attitude.gain_a", 0.0, 1e3, "deg/s"),
+    ("attitude.gain_b", 0.0, 10.0, "1"),
+    ("attitude.gain_c", -1e3, 1e3, "deg"),
+    ("attitude.max_rate_deg", 0.0, 1e5, "deg/s"),
+];
+
 /// Most feet `floor.support.points` may list.
 pub const MAX_SUPPORT_POINTS: usize = 1024;
 
@@ -737,7 +795,127 @@ impl Scenario {
         sub("sensing", self.sensing.validate())?;
         sub("slip", self.slip.validate())?;
         sub("attitude", self.attitude.validate())?;
+        for (field, key, value) in self.ranged_values() {
+            let &(_, lo, hi, unit) =
+                PHYSICAL_RANGES.iter().find(|(k, ..)| *k == key).expect("every ranged value has its range");
+            if !(value.is_finite() && (lo..=hi).contains(&value)) {
+                return Err(ConfigError::invalid(field, value, format!("must be in [{lo}, {hi}] {unit}")));
+            }
+        }
         Ok(())
+    }
+
+    /// Every value [`PHYSICAL_RANGES`] bounds: `(field path, range key, value)`.
+    fn ranged_values(&self) -> Vec<(String, &'static str, f64)> {
+        let mut out: Vec<(String, &'static str, f64)> = Vec::new();
+        let mut one = |field: String, key: &'static str, v: f64| out.push((field, key, v));
+        let p = &self.payload;
+        one("payload.mass".into(), "payload.mass", p.mass);
+        for (i, c) in p.com.iter().enumerate() {
+            one(format!("payload.com[{i}]"), "payload.com[]", *c);
+        }
+        for (i, pm) in p.point_masses.iter().enumerate() {
+            one(format!("payload.point_masses[{i}].mass"), "payload.point_masses[].mass", pm.mass);
+            for (j, x) in pm.position.iter().enumerate() {
+                one(format!("payload.point_masses[{i}].position[{j}]"), "payload.point_masses[].position[]", *x);
+            }
+            one(format!("payload.point_masses[{i}].radius"), "payload.point_masses[].radius", pm.radius);
+        }
+        match &p.shape {
+            ShapeSpec::Disk { radius } => one("payload.shape.radius".into(), "payload.shape.radius", *radius),
+            ShapeSpec::Rectangle { width, height } => {
+                one("payload.shape.width".into(), "payload.shape.width", *width);
+                one("payload.shape.height".into(), "payload.shape.height", *height);
+            }
+            ShapeSpec::Polygon { vertices } => {
+                for (i, v) in vertices.iter().enumerate() {
+                    for (j, x) in v.iter().enumerate() {
+                        one(format!("payload.shape.vertices[{i}][{j}]"), "payload.shape.vertices[][]", *x);
+                    }
+                }
+            }
+        }
+        let f = &self.floor;
+        one("floor.mu".into(), "floor.mu", f.mu);
+        one("floor.gravity".into(), "floor.gravity", f.gravity);
+        one("floor.mu_jitter".into(), "floor.mu_jitter", f.mu_jitter);
+        match &f.mu_field {
+            MuField::Uniform => {}
+            MuField::Linear { gradient } => {
+                for (j, g) in gradient.iter().enumerate() {
+                    one(format!("floor.mu_field.gradient[{j}]"), "floor.mu_field.gradient[]", *g);
+                }
+            }
+            MuField::Halves { ratio, .. } => one("floor.mu_field.ratio".into(), "floor.mu_field.ratio", *ratio),
+        }
+        if let SupportSpec::Points { points } = &f.support {
+            for (i, q) in points.iter().enumerate() {
+                for (j, x) in q.iter().enumerate() {
+                    one(format!("floor.support.points[{i}][{j}]"), "floor.support.points[][]", *x);
+                }
+            }
+        }
+        let u = &self.pusher;
+        for (key, v) in [
+            ("pusher.max_force", u.max_force),
+            ("pusher.speed", u.speed),
+            ("pusher.gain", u.gain),
+            ("pusher.integral_time", u.integral_time),
+            ("pusher.robot_mass", u.robot_mass),
+            ("pusher.wheel_mu", u.wheel_mu),
+            ("pusher.contact_mu", u.contact_mu),
+        ] {
+            one(key.into(), key, v);
+        }
+        match u.response {
+            PushResponse::None => {}
+            PushResponse::Lag { time_constant } => {
+                one("pusher.response.time_constant".into(), "pusher.response.time_constant", time_constant)
+            }
+            PushResponse::RateLimit { max_rate_deg } => {
+                one("pusher.response.max_rate_deg".into(), "pusher.response.max_rate_deg", max_rate_deg)
+            }
+        }
+        for (i, a) in self.attachments_deg.iter().enumerate() {
+            one(format!("attachments_deg[{i}]"), "attachments_deg[]", *a);
+        }
+        let k = &self.task;
+        for (key, v) in [
+            ("task.t_check", k.t_check),
+            ("task.theta_min_deg", k.theta_min_deg),
+            ("task.theta_max_deg", k.theta_max_deg),
+            ("task.heading_tol_deg", k.heading_tol_deg),
+            ("task.phase_time_limit", k.phase_time_limit),
+            ("task.settle_time_limit", k.settle_time_limit),
+            ("task.success_threshold_pct", k.success_threshold_pct),
+            ("reward.error_weight", self.reward.error_weight),
+            ("reward.time_weight", self.reward.time_weight),
+            ("sensing.yaw_noise_deg", self.sensing.yaw_noise_deg),
+            ("sensing.position_noise", self.sensing.position_noise),
+            ("sensing.yaw_quantum_deg", self.sensing.yaw_quantum_deg),
+            ("slip.rate", self.slip.rate),
+            ("slip.mean_duration", self.slip.mean_duration),
+            ("slip.heading_error_deg", self.slip.heading_error_deg),
+            ("attitude.linear_threshold_deg", self.attitude.linear_threshold_deg),
+            ("attitude.gain_a", self.attitude.gain_a),
+            ("attitude.gain_b", self.attitude.gain_b),
+            ("attitude.gain_c", self.attitude.gain_c),
+            ("attitude.max_rate_deg", self.attitude.max_rate_deg),
+        ] {
+            one(key.into(), key, v);
+        }
+        if let Some(limit) = k.rotation_observation_limit {
+            one("task.rotation_observation_limit".into(), "task.rotation_observation_limit", limit);
+        }
+        if let Some(o) = &self.sensing.occlusion {
+            one(
+                "sensing.occlusion.mean_time_between".into(),
+                "sensing.occlusion.mean_time_between",
+                o.mean_time_between,
+            );
+            one("sensing.occlusion.mean_duration".into(), "sensing.occlusion.mean_duration", o.mean_duration);
+        }
+        out
     }
 }
 

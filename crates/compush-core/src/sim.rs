@@ -193,8 +193,7 @@ impl Simulator {
             direction: self.attachment.direction(heading),
             force,
         };
-        self.advance(push, steps);
-        Ok(())
+        self.advance(push, steps)
     }
 
     /// Pushes along the commanded `heading` [rad] from the inward normal with the scenario's
@@ -214,6 +213,7 @@ impl Simulator {
         let pusher = self.pusher;
         let point = self.attachment.point - self.body.mass.com;
         let mut current: Option<(Push, Vec2)> = None;
+        let before = (self.state, self.time, self.pusher_state, self.substep);
         for _ in 0..steps {
             let (push, direction) = match current {
                 Some(pd) if self.substep != 0 => pd,
@@ -240,6 +240,10 @@ impl Simulator {
                 }
             }
         }
+        if !self.state.is_finite() {
+            (self.state, self.time, self.pusher_state, self.substep) = before;
+            return Err(SimError::Diverged { what: "the payload's pose or velocity" });
+        }
         Ok(())
     }
 
@@ -248,8 +252,7 @@ impl Simulator {
     pub fn free(&mut self, duration: f64) -> Result<(), SimError> {
         let steps = self.steps_for(duration)?;
         self.restart_pusher();
-        self.advance(Push::None, steps);
-        Ok(())
+        self.advance(Push::None, steps)
     }
 
     /// The pusher controller's state (PI integral, delivered heading).
@@ -285,12 +288,19 @@ impl Simulator {
         Ok(steps as usize)
     }
 
-    fn advance(&mut self, push: Push, steps: usize) {
+    /// `steps` physics steps with `push`; a non-finite result restores the state before them.
+    fn advance(&mut self, push: Push, steps: usize) -> Result<(), SimError> {
         let h = self.model.dt_physics();
+        let before = (self.state, self.time);
         for _ in 0..steps {
             dynamics::step(&mut self.state, &self.body, push, h);
             self.time += h;
         }
+        if !self.state.is_finite() {
+            (self.state, self.time) = before;
+            return Err(SimError::Diverged { what: "the payload's pose or velocity" });
+        }
+        Ok(())
     }
 
     /// The payload's state.

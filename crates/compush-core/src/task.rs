@@ -498,7 +498,12 @@ impl Episode {
             rotate_sc(attachment.inward_normal, self.heading_trig.sin_cos(delivered + perturbation.heading_offset));
         let push = pusher.push(&self.state.pusher, point, direction, perturbation.force_scale);
         let yaw_before = self.state.payload.yaw;
+        let payload_before = self.state.payload;
         self.physics(push, k.h, k.substeps);
+        if !self.state.payload.is_finite() {
+            self.state.payload = payload_before;
+            return Err(SimError::Diverged { what: "the payload's pose or velocity" });
+        }
         let pose = self.centroid_pose_cached();
         if pusher.has_integral() {
             // The robot's odometry: the point's true speed along the direction it pushed.

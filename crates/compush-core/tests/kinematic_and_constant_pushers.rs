@@ -63,7 +63,7 @@ fn kinematic_moves_the_point_at_the_target_speed_within_the_bound() {
 #[test]
 fn kinematic_does_not_slip() {
     // Every step slips (rate huge) and loses all force: the kinematic drive is unaffected.
-    let slip = json!({"slip": {"rate": 1e6, "force_loss": 1.0, "heading_error_deg": 20.0}});
+    let slip = json!({"slip": {"rate": 1e3, "force_loss": 1.0, "heading_error_deg": 20.0}});
     let mut a = episode(json!({"pusher": {"mode": "kinematic"}}));
     let mut patch = json!({"pusher": {"mode": "kinematic"}});
     common::merge(&mut patch, slip.clone());

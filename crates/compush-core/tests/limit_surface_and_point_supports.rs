@@ -283,7 +283,7 @@ mod point_pusher {
     fn a_sticking_contact_follows_the_pusher() {
         // With a very sticky pin the payload's contact point stays under the pusher: the
         // pusher's end position, seen in the payload frame, is the first contact point.
-        let p = square(50.0);
+        let p = square(10.0);
         let out = push(&p, -0.02, 0.01);
         let (end, mode) = *out.last().unwrap();
         assert_eq!(mode, ContactMode::Sticking);

@@ -84,7 +84,9 @@ fn sim_error(e: &SimError) -> PyErr {
             PyValueError::new_err(e.to_string())
         }
         SimError::Index { .. } => PyIndexError::new_err(e.to_string()),
-        SimError::EpisodeOver | SimError::Snapshot { .. } => SimulationError::new_err(e.to_string()),
+        SimError::EpisodeOver | SimError::Snapshot { .. } | SimError::Diverged { .. } => {
+            SimulationError::new_err(e.to_string())
+        }
     }
 }
 
