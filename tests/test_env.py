@@ -22,6 +22,7 @@ from gymnasium.utils.env_checker import check_env
 
 import compush
 from compush import ComPushEnv, ConfigError
+from compush.env import ResetNeeded
 
 IDS = ["ComPush-v1", "ComPushLab-v1", "ComPush-v0", "ComPushLab-v0"]
 # Short phases keep whole episodes under a second.
@@ -252,8 +253,22 @@ def test_reset_com_option() -> None:
     [
         ({"com": (0.2, 0.0)}, ConfigError, r"`com` = \[0.2, 0\]: the CoM must lie strictly inside the shape"),
         ({"com": (np.nan, 0.0)}, ConfigError, "com"),
-        ({"com": "middle"}, ConfigError, "reset option `com` must be two numbers"),
-        ({"com": (0.0, 0.0, 0.0)}, ConfigError, "reset option `com` must be two numbers"),
+        ({"com": (np.inf, 0.0)}, ConfigError, r"`com` must be two finite numbers .*got \(inf, 0.0\)"),
+        ({"com": (10**400, 0.0)}, ConfigError, "`com` must be two finite numbers"),
+        ({"com": (0.0, 0.0, 0.0)}, ConfigError, "reset option `com` must be two finite numbers .*got 3 values"),
+        ({"com": [0.0]}, ConfigError, "reset option `com` must be two finite numbers .*got 1 values"),
+        ({"com": np.zeros(3)}, ConfigError, r"`com` must be two finite numbers .*shape \(3,\)"),
+        # Not what the signature says: TypeError, naming the option and the value.
+        ({"com": "middle"}, TypeError, r"reset option `com` must be two finite numbers .*'middle' \(str\)"),
+        ({"com": "ab"}, TypeError, r"`com` .*'ab' \(str\)"),  # two characters are not two numbers
+        ({"com": {0.0, 0.01}}, TypeError, r"`com` .*as a tuple, a list or an array, got \{.*\} \(set\)"),
+        ({"com": {"x": 0.0, "y": 0.0}}, TypeError, r"`com` .*\(dict\)"),
+        ({"com": ("0.01", 0.0)}, TypeError, r"`com` .*the value '0.01' \(str\)"),
+        ({"com": (None, 0.0)}, TypeError, r"`com` .*the value None \(NoneType\)"),
+        ({"com": (True, 0.0)}, TypeError, r"`com` .*the value True \(bool\)"),
+        ({"com": np.array(["0", "0"])}, TypeError, r"`com` .*dtype <U1"),
+        ({"com": np.array([True, False])}, TypeError, r"`com` .*dtype bool"),
+        ({"com": iter([0.0, 0.0])}, TypeError, r"`com` .*\(list_iterator\)"),
         ({"centre": (0.0, 0.0)}, ValueError, r"unknown reset option\(s\) \['centre'\]"),
     ],
 )
@@ -261,6 +276,142 @@ def test_bad_reset_options(options: dict[str, Any], error: type[Exception], mess
     env = ComPushEnv()
     with pytest.raises(error, match=message):
         env.reset(seed=0, options=options)
+
+
+@pytest.mark.parametrize(
+    "com",
+    [
+        (0.01, -0.02),
+        [0.01, -0.02],
+        np.array([0.01, -0.02]),
+        np.array([0.01, -0.02], np.float32),
+        (np.float64(0.01), -0.02),
+    ],
+)
+def test_com_option_forms(com: Any) -> None:
+    env = ComPushEnv()
+    env.reset(seed=0, options={"com": com})
+    assert env._episode.scene()["com_true"] == pytest.approx((0.01, -0.02))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "error", "message"),
+    [
+        ({"seed": "abc"}, TypeError, r"seed must be an integer >= 0, got 'abc' \(str\)"),
+        ({"seed": 1.0}, TypeError, r"seed must be an integer >= 0, got 1.0 \(float\)"),
+        ({"seed": True}, TypeError, r"seed must be an integer >= 0, got True \(bool\)"),
+        ({"seed": [1]}, TypeError, "seed must be an integer"),
+        ({"seed": -1}, ValueError, "seed must be an integer >= 0, got -1"),
+        ({"options": ["com"]}, TypeError, r"options must be a dict or None, got \['com'\] \(list\)"),
+    ],
+)
+def test_bad_reset_arguments(kwargs: dict[str, Any], error: type[Exception], message: str) -> None:
+    env = ComPushEnv()
+    with pytest.raises(error, match=message):
+        env.reset(**kwargs)
+
+
+def test_numpy_integer_seed_is_the_int_seed() -> None:
+    a, b = ComPushEnv(), ComPushEnv()
+    assert a.reset(seed=np.int64(5))[0].tobytes() == b.reset(seed=5)[0].tobytes()
+    assert a._episode.snapshot() == b._episode.snapshot()
+
+
+@pytest.mark.parametrize(
+    ("action", "error", "message"),
+    [
+        ("0.5", TypeError, r"action must be a real number or a numeric array \(int or float\), got '0.5' \(str\)"),
+        (["0.1"], TypeError, r"action must be a real number .*got \['0.1'\] \(list\)"),
+        (None, TypeError, r"action must be a real number .*got None \(NoneType\)"),
+        (True, TypeError, r"action must be a real number .*got True \(bool\)"),
+        (np.bool_(True), TypeError, r"action must be a real number .*got np.True_ \(bool\)"),
+        (np.array([True]), TypeError, "action must be a real number .*got dtype bool"),
+        (np.array(["0.5"]), TypeError, "action must be a real number .*got dtype <U3"),
+        (np.array([None]), TypeError, "action must be a real number .*got dtype object"),
+        (np.array([0.5j]), TypeError, "action must be a real number .*got dtype complex128"),
+        (0.5 + 0j, TypeError, r"action must be a real number .*\(complex\)"),
+        ([0.1, None], TypeError, r"action must be a real number .*got \[0.1, None\] \(list\)"),
+        ({"heading": 0.1}, TypeError, r"action must be a real number .*\(dict\)"),
+        ([[0.1], [0.2, 0.3]], ValueError, "action must be a real number or an array of them"),
+        (np.zeros(2), ValueError, r"action must hold one value, shape \(1,\), got shape \(2,\)"),
+        ([], ValueError, r"action must hold one value, shape \(1,\), got shape \(0,\)"),
+        (np.nan, ValueError, r"action must be a finite number in \[-1, 1\], got nan"),
+        ([-np.inf], ValueError, r"action must be a finite number in \[-1, 1\], got -inf"),
+        (10**400, ValueError, r"action must be a finite number in \[-1, 1\], got inf"),
+    ],
+)
+def test_bad_actions_are_refused_naming_the_argument(action: Any, error: type[Exception], message: str) -> None:
+    env = ComPushEnv()
+    env.reset(seed=0)
+    with pytest.raises(error, match=message):
+        env.step(action)
+    # Refused before anything changed: the episode goes on.
+    assert env._episode.time == 0.0
+    env.step(np.zeros(1, np.float32))
+
+
+@pytest.mark.parametrize(
+    ("action", "value"),
+    [
+        (0.5, 0.5),
+        (np.float32(0.5), 0.5),
+        (np.float64(-0.5), -0.5),
+        (np.int64(1), 1.0),
+        (-3, -1.0),  # clipped
+        (10**30, 1.0),  # a Python int beyond int64 (an object array for NumPy), clipped
+        ([0.5], 0.5),
+        ((0.5,), 0.5),
+        (np.array(0.5), 0.5),
+        (np.array([1], np.int8), 1.0),
+        (np.array([0.5], np.float16), 0.5),
+        (np.array([0.5], object), 0.5),
+        (np.array([2**64 - 1], np.uint64), 1.0),
+        (1e308, 1.0),
+    ],
+)
+def test_real_number_actions_in_any_numeric_form(action: Any, value: float) -> None:
+    env = ComPushEnv()
+    env.reset(seed=0)
+    obs = env.step(action)[0]
+    assert obs[3] == np.float32(value * np.pi / 2)
+
+
+def test_step_before_reset_or_after_the_end_needs_a_reset() -> None:
+    # gymnasium.make's OrderEnforcing only guards the first reset; the raw env guards both.
+    env = ComPushEnv(time_limit_s=0.1)
+    with pytest.raises(ResetNeeded, match=r"step\(\) was called before reset\(\): call reset\(\)"):
+        env.step(np.zeros(1, np.float32))
+    env.reset(seed=0)
+    _, term, trunc, _ = run_to_end(env, 0.5)
+    assert trunc and not term
+    with pytest.raises(ResetNeeded, match="after the episode was truncated: call reset") as caught:
+        env.step(np.zeros(1, np.float32))
+    # Gymnasium's error for the order, and compush's (a RuntimeError) for a refused step.
+    assert isinstance(caught.value, gym.error.ResetNeeded)
+    assert isinstance(caught.value, compush.SimulationError) and isinstance(caught.value, RuntimeError)
+    env.reset()
+    env.step(np.zeros(1, np.float32))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "error", "message"),
+    [
+        ({"time_limit_s": "555"}, TypeError, r"time_limit_s must be a real number, got '555' \(str\)"),
+        ({"time_limit_s": True}, TypeError, r"time_limit_s must be a real number, got True \(bool\)"),
+        ({"time_limit_s": [5.0]}, TypeError, "time_limit_s must be a real number"),
+        ({"time_limit_s": 0}, ValueError, "time_limit_s must be a finite number of seconds > 0, got 0"),
+        ({"time_limit_s": np.nan}, ValueError, "time_limit_s must be a finite number of seconds > 0, got nan"),
+        ({"render_mode": "ascii"}, ValueError, "render_mode must be one of"),
+    ],
+)
+def test_bad_constructor_arguments(kwargs: dict[str, Any], error: type[Exception], message: str) -> None:
+    with pytest.raises(error, match=message):
+        ComPushEnv(**kwargs)
+
+
+def test_time_limit_accepts_numpy_and_int() -> None:
+    assert ComPushEnv(time_limit_s=np.float32(2.5)).time_limit_s == 2.5
+    assert ComPushEnv(time_limit_s=np.int64(3)).time_limit_s == 3.0
 
 
 def test_lab_com_is_the_composites() -> None:

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
+import numpy as np
 import pytest
 
 import compush
@@ -101,3 +103,37 @@ def test_bad_arguments_are_value_errors(call: object, message: str) -> None:
 def test_bad_scenario_names_the_field() -> None:
     with pytest.raises(ConfigError, match=r"pusher\.gain"):
         Simulator({"pusher": {"gain": 0.0}})
+
+
+@pytest.mark.parametrize(
+    ("call", "error", "message"),
+    [
+        (lambda s: s.push("0.1", 0.1, 1.0), TypeError, r"heading must be a real number, got '0.1' \(str\)"),
+        (lambda s: s.push(0.0, None, 1.0), TypeError, r"force must be a real number, got None \(NoneType\)"),
+        (lambda s: s.push(0.0, 0.1, True), TypeError, r"duration must be a real number, got True \(bool\)"),
+        (lambda s: s.free([1.0]), TypeError, r"duration must be a real number, got \[1.0\] \(list\)"),
+        (lambda s: s.set_velocity(0.0, "0", 0.0), TypeError, r"vy must be a real number, got '0' \(str\)"),
+        (lambda s: s.attach(np.array(90.0)), TypeError, r"angle_deg must be a real number, got .* \(ndarray\)"),
+        (lambda s: s.reset(com={0.0, 0.01}), TypeError, r"com must be two finite numbers .*\(set\)"),
+        (lambda s: s.reset(com=(np.nan, 0.0)), ConfigError, "com must be two finite numbers"),
+        (lambda s: Simulator(seed="3"), TypeError, r"seed must be an integer, got '3' \(str\)"),
+        (lambda s: Simulator(seed=3.0), TypeError, r"seed must be an integer, got 3.0 \(float\)"),
+        (lambda s: Simulator(seed=False), TypeError, r"seed must be an integer, got False \(bool\)"),
+    ],
+)
+def test_arguments_of_the_wrong_type_are_type_errors(call: Any, error: type[Exception], message: str) -> None:
+    sim = Simulator()
+    with pytest.raises(error, match=message):
+        call(sim)
+    assert sim.state()["t"] == 0.0
+
+
+def test_numpy_numbers_are_numbers() -> None:
+    a, b = Simulator(seed=np.int64(2)), Simulator(seed=2)
+    assert a.seed == 2 and type(a.seed) is int
+    a.push(np.float32(0.25), np.float64(0.4), np.int64(1))
+    b.push(float(np.float32(0.25)), 0.4, 1.0)
+    assert a.state() == b.state()
+    a.reset(com=np.array([0.01, 0.0]))
+    b.reset(com=[0.01, 0.0])
+    assert a.state() == b.state()

@@ -8,6 +8,7 @@ terminations, truncations and autoresets.
 
 from __future__ import annotations
 
+import copy
 import math
 from typing import Any
 
@@ -18,6 +19,7 @@ from gymnasium.vector import AutoresetMode, SyncVectorEnv
 
 import compush
 from compush import ComPushEnv
+from compush.env import ResetNeeded
 from compush.vector import ComPushVectorEnv
 
 #: Short phases, so that an episode ends within a few hundred steps; CoM drawn per episode.
@@ -177,8 +179,9 @@ def test_nan_action_raises_naming_it() -> None:
 
 
 def test_step_before_reset_raises() -> None:
-    with pytest.raises(RuntimeError, match="reset"):
+    with pytest.raises(ResetNeeded, match=r"step\(\) was called before reset\(\)") as caught:
         ComPushVectorEnv(2).step(np.zeros((2, 1), np.float32))
+    assert isinstance(caught.value, gym.error.ResetNeeded) and isinstance(caught.value, RuntimeError)
 
 
 def test_out_of_range_actions_are_clipped() -> None:
@@ -266,3 +269,204 @@ def test_works_under_gymnasium_vector_wrappers() -> None:
             np.testing.assert_allclose(info["episode"]["r"][ended], returns[ended], rtol=1e-6)
             return
     pytest.fail("no episode ended")
+
+
+# -- arguments: what is not what the signature says is refused, naming it ------------------------
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "error", "message"),
+    [
+        ({"num_envs": True}, TypeError, r"num_envs must be an integer >= 1, got True \(bool\)"),
+        ({"num_envs": 2.0}, TypeError, r"num_envs must be an integer >= 1, got 2.0 \(float\)"),
+        ({"num_envs": "2"}, TypeError, r"num_envs must be an integer >= 1, got '2' \(str\)"),
+        ({"num_envs": 0}, ValueError, "num_envs must be an integer >= 1, got 0"),
+        ({"max_episode_steps": True}, TypeError, r"max_episode_steps must be an integer >= 1, got True \(bool\)"),
+        ({"max_episode_steps": 5.0}, TypeError, r"max_episode_steps must be an integer >= 1, got 5.0 \(float\)"),
+        ({"max_episode_steps": 0}, ValueError, "max_episode_steps must be an integer >= 1, got 0"),
+        ({"time_limit_s": "555"}, TypeError, r"time_limit_s must be a number, a sequence of 3 or None, got '555'"),
+        ({"time_limit_s": b"555"}, TypeError, "time_limit_s must be a number, a sequence of 3 or None"),
+        ({"time_limit_s": {5.0, 6.0, 7.0}}, TypeError, r"time_limit_s must be .*\(set\)"),
+        ({"time_limit_s": True}, TypeError, r"time_limit_s must be .*got True \(bool\)"),
+        ({"time_limit_s": ["5", 5, 5]}, TypeError, r"time_limit_s\[0\] must be a real number, got '5' \(str\)"),
+        ({"time_limit_s": [5.0, None, 5.0]}, TypeError, r"time_limit_s\[1\] must be a real number, got None"),
+        (
+            {"time_limit_s": [5.0, 5.0]},
+            ValueError,
+            r"time_limit_s: a sequence needs one limit per sub-env \(3\), got 2",
+        ),
+        ({"time_limit_s": [5.0, -1.0, 5.0]}, ValueError, "time_limit_s must be a finite number of seconds > 0, got -1"),
+        ({"autoreset_mode": 1}, ValueError, "autoreset_mode must be an AutoresetMode or one of"),
+    ],
+)
+def test_bad_constructor_arguments(kwargs: dict[str, Any], error: type[Exception], message: str) -> None:
+    with pytest.raises(error, match=message):
+        ComPushVectorEnv(**{"num_envs": 3, **kwargs})
+
+
+def test_integer_arguments_accept_numpy_integers() -> None:
+    vec = ComPushVectorEnv(np.int64(3), max_episode_steps=np.int64(5), time_limit_s=np.array([5.0, 6, 7]))
+    assert (vec.num_envs, vec.max_episode_steps) == (3, 5)
+    assert type(vec.num_envs) is int and type(vec.max_episode_steps) is int
+    np.testing.assert_array_equal(vec.time_limit_s, [5.0, 6.0, 7.0])
+    vec.reset(seed=0)
+    for _ in range(5):
+        truncated = vec.step(np.zeros(3))[3]
+    assert truncated.all()
+    # Through make_vec too, which passes max_episode_steps on.
+    venv = gym.make_vec("ComPush-v0", num_envs=np.int64(2), max_episode_steps=np.int64(4))
+    assert venv.unwrapped.max_episode_steps == 4  # type: ignore[attr-defined]
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "error", "message"),
+    [
+        ({"seed": "abc"}, TypeError, r"seed must be an integer >= 0, got 'abc' \(str\)"),
+        ({"seed": b"abc"}, TypeError, "seed must be an integer >= 0"),
+        ({"seed": 1.5}, TypeError, r"seed must be an integer >= 0, got 1.5 \(float\)"),
+        ({"seed": True}, TypeError, r"seed must be an integer >= 0, got True \(bool\)"),
+        ({"seed": -1}, ValueError, "seed must be an integer >= 0, got -1"),
+        ({"seed": {1, 2, 3}}, TypeError, r"seed must be an integer >= 0, got \{1, 2, 3\} \(set\)"),
+        ({"seed": [1, "2", 3]}, TypeError, r"seed\[1\] must be an integer >= 0, got '2' \(str\)"),
+        ({"seed": [True, 1, 2]}, TypeError, r"seed\[0\] must be an integer >= 0, got True \(bool\)"),
+        ({"seed": [1, 2.0, 3]}, TypeError, r"seed\[1\] must be an integer >= 0, got 2.0 \(float\)"),
+        ({"seed": np.array([1.0, 2.0, 3.0])}, TypeError, r"seed\[0\] must be an integer >= 0, got np.float64\(1.0\)"),
+        ({"seed": [1, 2]}, ValueError, r"seed: a sequence needs one seed per sub-env \(3\), got 2"),
+        ({"options": [("com", None)]}, TypeError, r"options must be a dict or None, got .* \(list\)"),
+        (
+            {"options": {"reset_mask": ["no"] * 3}},
+            TypeError,
+            r"reset_mask must be a bool array of shape \(3,\), got dtype <U2",
+        ),
+        ({"options": {"reset_mask": [1, 0, 1]}}, TypeError, r"reset_mask must be a bool array .*got dtype int64"),
+        (
+            {"options": {"reset_mask": np.ones(3, np.uint8)}},
+            TypeError,
+            "reset_mask must be a bool array .*got dtype uint8",
+        ),
+        (
+            {"options": {"reset_mask": [True, None, False]}},
+            TypeError,
+            "reset_mask must be a bool array .*got dtype object",
+        ),
+        (
+            {"options": {"reset_mask": np.ones(2, bool)}},
+            ValueError,
+            r"reset_mask must be a bool array of shape \(3,\), got shape \(2,\)",
+        ),
+        (
+            {"options": {"reset_mask": True}},
+            ValueError,
+            r"reset_mask must be a bool array of shape \(3,\), got shape \(\)",
+        ),
+        (
+            {"options": {"reset_mask": [[True], [False, True]]}},
+            ValueError,
+            r"reset_mask must be a bool array of shape \(3,\)",
+        ),
+        ({"options": {"com": {0.0, 0.01}}}, TypeError, r"`com` must be one \(x, y\) or one per sub-env .*\(set\)"),
+        ({"options": {"com": {"x": 0.0, "y": 0.0}}}, TypeError, r"`com` must be one \(x, y\) .*\(dict\)"),
+        ({"options": {"com": "ab"}}, TypeError, r"`com` must be one \(x, y\) .*'ab' \(str\)"),
+        ({"options": {"com": [(0.0, 0.0)] * 2}}, ValueError, r"`com` must be one \(x, y\) .*got 2 entries"),
+        ({"options": {"com": [(0.0, 0.0), {0.0, 0.01}, None]}}, TypeError, r"`com\[1\]` must be two finite numbers"),
+        ({"options": {"com": [(0.0, 0.0), ("0", 0.0), None]}}, TypeError, r"`com\[1\]` .*the value '0' \(str\)"),
+        ({"options": {"com": np.zeros((3, 3))}}, ValueError, r"`com` must be one \(x, y\) .*shape \(3, 3\)"),
+        ({"options": {"com": np.array([np.nan, 0.0])}}, compush.ConfigError, "`com` must be two finite numbers"),
+    ],
+)
+def test_bad_reset_arguments(kwargs: dict[str, Any], error: type[Exception], message: str) -> None:
+    vec = ComPushVectorEnv(3, scenario=SHORT)
+    vec.reset(seed=4)
+    snapshots = [vec.snapshot(i) for i in range(3)]
+    with pytest.raises(error, match=message):
+        vec.reset(**kwargs)
+    # Refused before anything changed.
+    assert [vec.snapshot(i) for i in range(3)] == snapshots
+
+
+def test_seed_forms_agree() -> None:
+    ref = ComPushVectorEnv(3).reset(seed=7)[0]
+    for seed in (np.int64(7), [7, 8, 9], (7, np.int32(8), np.uint64(9)), np.array([7, 8, 9]), range(7, 10)):
+        np.testing.assert_array_equal(ComPushVectorEnv(3).reset(seed=seed)[0], ref)  # type: ignore[arg-type]
+
+
+def test_reset_mask_forms() -> None:
+    vec = ComPushVectorEnv(3, scenario=SHORT)
+    vec.reset(seed=0)
+    for _ in range(5):
+        vec.step(np.zeros(3))
+    for mask in ([True, False, True], (np.True_, np.False_, np.True_), np.array([True, False, True])):
+        _, info = vec.reset(options={"reset_mask": mask})
+        assert info["_phase"].tolist() == [True, False, True]
+        assert vec.scene(1)["time"] > 0.0 and vec.scene(0)["time"] == 0.0
+
+
+@pytest.mark.parametrize(
+    ("actions", "error", "message"),
+    [
+        (
+            np.full((3, 1), "0.5"),
+            TypeError,
+            r"actions must be a real number or a numeric array \(int or float\), got dtype <U3",
+        ),
+        ([["0.1"]] * 3, TypeError, r"actions must be a real number .*got \[\['0.1'\], \['0.1'\], \['0.1'\]\] \(list\)"),
+        (None, TypeError, r"actions must be a real number .*got None \(NoneType\)"),
+        ([None] * 3, TypeError, r"actions must be a real number .*got \[None, None, None\] \(list\)"),
+        (np.ones((3, 1), bool), TypeError, "actions must be a real number .*got dtype bool"),
+        ([True, False, True], TypeError, r"actions must be a real number .*\(list\)"),
+        (np.zeros((3, 1), complex), TypeError, "actions must be a real number .*got dtype complex128"),
+        (np.array([0.1, "x", 0.2], dtype=object), TypeError, "actions must be a real number .*got dtype object"),
+        ([[0.1], [0.2, 0.3], [0.4]], ValueError, "actions must be a real number or an array of them"),
+        (np.zeros((2, 1)), ValueError, r"actions must have shape \(3, 1\) or \(3,\), got shape \(2, 1\)"),
+        (0.5, ValueError, r"actions must have shape \(3, 1\) or \(3,\), got shape \(\)"),
+        ([0.1, np.nan, 0.2], ValueError, r"actions must be finite numbers in \[-1, 1\], got nan for sub-env 1"),
+        ([0.1, 0.2, 10**400], ValueError, r"actions must be finite numbers in \[-1, 1\], got inf for sub-env 2"),
+    ],
+)
+def test_bad_actions_are_refused_naming_the_argument(actions: Any, error: type[Exception], message: str) -> None:
+    vec = ComPushVectorEnv(3)
+    vec.reset(seed=0)
+    with pytest.raises(error, match=message):
+        vec.step(actions)
+    assert vec.scene(0)["time"] == 0.0  # nothing was stepped
+    vec.step(np.zeros((3, 1), np.float32))
+
+
+@pytest.mark.parametrize(
+    "actions",
+    [
+        np.array([[0.5], [-0.25], [1.0]], np.float32),
+        [0.5, -0.25, 1.0],
+        [[0.5], [-0.25], [1.0]],
+        np.array([0.5, -0.25, 1.0], np.float16),
+        np.array([0.5, -0.25, 1], object),
+        [0.5, -0.25, 10**30],  # clipped
+        np.array([0.5, -0.25, 3.0]),  # clipped
+    ],
+)
+def test_numeric_actions_in_any_form(actions: Any) -> None:
+    vec = ComPushVectorEnv(3)
+    vec.reset(seed=0)
+    obs = vec.step(actions)[0]
+    np.testing.assert_array_equal(obs[:, 3], (np.array([0.5, -0.25, 1.0]) * np.pi / 2).astype(np.float32))
+
+
+def test_integer_actions() -> None:
+    vec = ComPushVectorEnv(3)
+    vec.reset(seed=0)
+    obs = vec.step(np.array([[1], [0], [-1]], np.int64))[0]
+    np.testing.assert_array_equal(obs[:, 3], np.float32([np.pi / 2, 0.0, -np.pi / 2]))
+
+
+def test_returned_arrays_are_not_overwritten_by_later_calls() -> None:
+    # As SyncVectorEnv(copy=True): every array a call returns is the caller's to keep.
+    vec = ComPushVectorEnv(2, scenario=SHORT, autoreset_mode=AutoresetMode.SAME_STEP)
+    first = vec.reset(seed=0)
+    kept = copy.deepcopy(first)
+    out = vec.step(np.full(2, 0.3))
+    kept_step = copy.deepcopy(out)
+    for _ in range(3):
+        vec.step(np.full(2, -0.6))
+    vec.reset(seed=1)
+    assert_same(first, kept)
+    assert_same(out, kept_step)

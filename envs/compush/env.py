@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 import math
+import numbers
+import reprlib
 from collections.abc import Callable, Mapping
 from typing import Any, SupportsFloat
 
@@ -13,10 +15,10 @@ import numpy.typing as npt
 from gymnasium import spaces
 
 from compush import _core
-from compush._core import ConfigError
+from compush._core import ConfigError, SimulationError
 from compush.scenario import ScenarioLike, scenario_json
 
-__all__ = ["ComPushEnv", "default_time_limit", "final_info"]
+__all__ = ["ComPushEnv", "ResetNeeded", "default_time_limit", "final_info"]
 
 ObsArray = npt.NDArray[np.float32]
 ActArray = npt.NDArray[np.float32]
@@ -26,6 +28,82 @@ HEADING_SCALE = math.pi / 2
 
 #: The keys `reset(options=...)` understands.
 RESET_OPTIONS = frozenset({"com"})
+
+
+class ResetNeeded(gym.error.ResetNeeded, SimulationError):
+    """``step`` was called before ``reset``, or after the episode ended without a ``reset``.
+
+    Both Gymnasium's error for that order violation (what ``gymnasium.make``'s
+    ``OrderEnforcing`` raises) and a :class:`compush.SimulationError` (a ``RuntimeError``), which
+    is what stepping an ended core episode raised before this check: either ``except`` works.
+    """
+
+
+# Error messages show the offending value, but never a whole array or a huge string.
+_REPR = reprlib.Repr()
+_REPR.maxstring = _REPR.maxother = 60
+
+
+def describe(value: Any) -> str:
+    """``value`` for an error message: its (shortened) repr and its type."""
+    return f"{_REPR.repr(value)} ({type(value).__name__})"
+
+
+def is_real(value: Any) -> bool:
+    """A real number: int, float, NumPy int and float scalars; not a bool (``numbers.Real``
+    counts ``True`` as 1, which as an action, a limit or a coordinate is a bug, not a number)."""
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
+
+
+def to_float(value: Any) -> float:
+    """``float(value)``, an int too large for a float becoming +-inf (then refused as non-finite)."""
+    try:
+        return float(value)
+    except OverflowError:
+        return math.inf if value > 0 else -math.inf
+
+
+def real(value: Any, name: str) -> float:
+    """``value`` as a float if it is a real number (see :func:`is_real`), else ``TypeError``."""
+    if not is_real(value):
+        raise TypeError(f"{name} must be a real number, got {describe(value)}")
+    return to_float(value)
+
+
+def integer(value: Any, name: str, minimum: int | None = None) -> int:
+    """``value`` as an int if it is a ``numbers.Integral`` (NumPy ints too; not a bool, not a
+    float, however whole), at least ``minimum``."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        at_least = "" if minimum is None else f" >= {minimum}"
+        raise TypeError(f"{name} must be an integer{at_least}, got {describe(value)}")
+    v = int(value)
+    if minimum is not None and v < minimum:
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {v}")
+    return v
+
+
+def seed_value(seed: Any, name: str = "seed") -> int | None:
+    """A reset seed: None, or an integer >= 0 (Gymnasium's ``np_random`` refuses negatives)."""
+    return None if seed is None else integer(seed, name, 0)
+
+
+def numeric_array(value: Any, name: str) -> npt.NDArray[Any]:
+    """``value`` as an array of real numbers: a real number, or an array or (nested) sequence of
+    them. NumPy int, uint and float dtypes pass as they are; an object array passes (as
+    float64) only when every element is a real number. Bools, complex numbers, strings, None
+    and other objects raise ``TypeError`` naming ``name``; ragged sequences ``ValueError``."""
+    try:
+        arr = np.asarray(value)
+    except (TypeError, ValueError) as e:  # ragged nesting, or an object NumPy cannot take
+        raise ValueError(f"{name} must be a real number or an array of them, got {describe(value)}") from e
+    kind = arr.dtype.kind
+    if kind in "fiu":
+        return arr
+    if kind == "O" and arr.size and all(is_real(v) for v in arr.flat):
+        # Python ints beyond int64 (NumPy keeps them as objects) or mixed scalar types.
+        return np.array([to_float(v) for v in arr.flat], dtype=np.float64).reshape(arr.shape)
+    what = f"dtype {arr.dtype}" if isinstance(value, np.ndarray) else describe(value)
+    raise TypeError(f"{name} must be a real number or a numeric array (int or float), got {what}")
 
 
 def final_info(
@@ -58,12 +136,12 @@ def final_info(
 
 
 def _action_value(action: Any) -> float:
-    """The one value of an action that is not a shape-(1,) array: a scalar, a one-element
-    sequence or a 0-d array."""
-    shape = np.shape(action)
-    if shape not in ((), (1,)):
-        raise ValueError(f"action must hold one value, shape (1,), got shape {shape}")
-    return float(np.asarray(action, dtype=np.float64).reshape(-1)[0])
+    """The one value of an action that is not a numeric shape-(1,) array: a real number, a
+    one-element sequence or a 0-d array (see :func:`numeric_array` for what is refused)."""
+    arr = numeric_array(action, "action")
+    if arr.shape not in ((), (1,)):
+        raise ValueError(f"action must hold one value, shape (1,), got shape {arr.shape}")
+    return to_float(arr.reshape(-1)[0])
 
 
 def default_time_limit(scenario: Mapping[str, Any], n_phases: int) -> float:
@@ -119,7 +197,11 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
     ``Box(-1, 1, (1,), float32)``: the push heading, ``heading = action · π/2`` [rad], measured
     counter-clockwise from the inward normal at the current attachment point, in the payload's
     frame (0 pushes towards the centroid of a disk; ±1 pushes along the tangent). Values outside
-    [-1, 1] are clipped; NaN or infinite values raise ``ValueError`` naming the value.
+    [-1, 1] are clipped; NaN or infinite values raise ``ValueError`` naming the value. An action
+    is one real number: a float32 ``(1,)`` array as the space samples, or any NumPy int or float
+    array of one value, a one-element list or a plain number. What is not a number raises
+    ``TypeError`` naming ``action``: strings (``"0.5"``), None, complex numbers, object arrays
+    holding anything but numbers, and bools (a heading of ``True`` is a bug, not +1).
 
     ## Observation Space
 
@@ -218,6 +300,10 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
 
     The environment pickles and deep-copies mid-episode; the copy continues identically.
 
+    ``step`` before the first ``reset``, or after the episode terminated or was truncated, raises
+    ``compush.env.ResetNeeded`` (both a ``gymnasium.error.ResetNeeded`` and a
+    ``compush.SimulationError``).
+
     ## Version History
 
     - v1: the study's regime. The `cubature` friction tier (v0's `ellipsoid` turned 1.78× too
@@ -241,6 +327,8 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
+        if time_limit_s is not None:
+            time_limit_s = real(time_limit_s, "time_limit_s")
         text = scenario_json(scenario, **overrides)
         #: The validated scenario, every default filled in.
         self.scenario: dict[str, Any] = json.loads(text)
@@ -263,25 +351,46 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
         fps = 1.0 / self._episode.dt_control
         self.metadata = {**self.metadata, "render_fps": round(fps) if abs(fps - round(fps)) < 1e-9 else fps}
         self._window: Any = None
+        # Why `step` would refuse to run (None: it may): the raw env enforces the order that
+        # gymnasium.make's OrderEnforcing enforces, and also refuses to step past an episode's
+        # end (which no Gymnasium wrapper checks, and the core only checks for termination).
+        self._needs_reset: str | None = "before reset()"
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[ObsArray, dict[str, Any]]:
-        super().reset(seed=seed)
+        """Starts a new episode (see Starting State); ``seed`` an integer >= 0 or None,
+        ``options`` a dict or None."""
+        seed = seed_value(seed)
+        # Every argument is checked before anything changes: a refused reset leaves the env as
+        # it was.
         com = None
-        if options:
+        if options is not None:
+            if not isinstance(options, Mapping):
+                raise TypeError(f"options must be a dict or None, got {describe(options)}")
             unknown = set(options) - RESET_OPTIONS
             if unknown:
                 raise ValueError(f"unknown reset option(s) {sorted(unknown)}; known: {sorted(RESET_OPTIONS)}")
             com = _com_option(options.get("com"))
+        super().reset(seed=seed)
         core_seed = int(self.np_random.integers(2**63))
         obs = self._episode.reset(seed=core_seed, com=com)
+        self._needs_reset = None
         if self.render_mode == "human":
             self.render()
         return obs, {"phase": 0, "phase_ended": False, "time_s": 0.0}
 
     def step(self, action: ActArray) -> tuple[ObsArray, SupportsFloat, bool, bool, dict[str, Any]]:
-        if type(action) is np.ndarray and action.shape == (1,):
+        """One control step (see Action Space). The observation is a fresh array each call.
+
+        Raises:
+            ResetNeeded: before the first ``reset``, or once the episode terminated or was
+                truncated.
+            TypeError: ``action`` is not a real number or a numeric array (a string, None, a
+                bool, an object).
+            ValueError: ``action`` is not one value, or not finite.
+        """
+        if type(action) is np.ndarray and action.shape == (1,) and action.dtype.kind in "fiu":
             # What the action space samples and SB3 predicts: item() gives a Python float
             # directly (iterating the array would build a numpy scalar first, ~8x slower).
             a = float(action.item())
@@ -291,6 +400,8 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
             raise ValueError(f"action must be a finite number in [-1, 1], got {a}")
         # Out-of-range actions are clipped (documented in the Action Space section).
         a = -1.0 if a < -1.0 else 1.0 if a > 1.0 else a
+        if self._needs_reset is not None:
+            raise ResetNeeded(f"ComPushEnv.step() was called {self._needs_reset}: call reset() before step()")
         episode = self._episode
         obs, r_error, r_time, terminated, phase_ended = episode.step(a * HEADING_SCALE)
         time_s = episode.time
@@ -303,6 +414,7 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
         }
         if terminated or truncated:
             info.update(self._final_info())
+            self._needs_reset = "after the episode " + ("terminated" if terminated else "was truncated")
         if self.render_mode == "human":
             self.render()
         return obs, r_error + r_time, terminated, truncated, info
@@ -353,13 +465,30 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
         self.__dict__.update(state)
 
 
-def _com_option(com: Any) -> tuple[float, float] | None:
+def _com_option(com: Any, name: str = "reset option `com`") -> tuple[float, float] | None:
+    """A CoM option: None, or (x, y) as a tuple, a list or a shape-(2,) numeric array of finite
+    real numbers [m]. A set (no order) or a dict (whose keys would be read) is a TypeError."""
     if com is None:
         return None
-    try:
-        x, y = (float(v) for v in com)
-    except (TypeError, ValueError) as e:
-        raise ConfigError(f"reset option `com` must be two numbers (x, y) [m, payload frame], got {com!r}") from e
+    expected = f"{name} must be two finite numbers (x, y) [m, payload frame]"
+    if isinstance(com, np.ndarray):
+        if com.dtype.kind not in "fiu":
+            raise TypeError(f"{expected}, got an array of dtype {com.dtype}")
+        if com.shape != (2,):
+            raise ConfigError(f"{expected}, got an array of shape {com.shape}")
+        values: list[Any] = com.tolist()
+    elif isinstance(com, list | tuple):
+        if len(com) != 2:
+            raise ConfigError(f"{expected}, got {len(com)} values: {_REPR.repr(com)}")
+        values = list(com)
+        for v in values:
+            if not is_real(v):
+                raise TypeError(f"{expected}, got {_REPR.repr(com)} (the value {describe(v)})")
+    else:
+        raise TypeError(f"{expected} as a tuple, a list or an array, got {describe(com)}")
+    x, y = to_float(values[0]), to_float(values[1])
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise ConfigError(f"{expected}, got {_REPR.repr(com)}")
     return x, y
 
 

@@ -12,6 +12,7 @@ import json
 from typing import Any
 
 from compush import _core
+from compush.env import _com_option, integer, real
 from compush.scenario import ScenarioLike, scenario_json
 
 __all__ = ["Simulator"]
@@ -31,12 +32,16 @@ class Simulator:
     The payload starts at rest with its centroid at the world origin, attached at the scenario's
     first attachment point (``attachments_deg[0]``), with the body CoM ``payload.com``.
 
+    Every number argument is a real number (int or float, NumPy's too; not a bool or a string:
+    ``TypeError`` naming it).
+
     Raises:
         ConfigError: the scenario is invalid; the message names the field.
+        TypeError: ``seed`` is not an integer.
     """
 
     def __init__(self, scenario: ScenarioLike = None, seed: int = 0, **overrides: Any) -> None:
-        self.seed = int(seed)
+        self.seed = integer(seed, "seed")
         self._sim = _core.Simulator(scenario_json(scenario, **overrides))
 
     @property
@@ -50,8 +55,10 @@ class Simulator:
 
         Raises:
             ConfigError: ``com`` is not strictly inside the shape, or not finite.
+            TypeError: ``com`` is not a pair of real numbers (a set, a dict, a string).
         """
-        self._sim.reset(com)
+        xy = _com_option(com, "com")
+        self._sim.reset(xy)
 
     def set_velocity(self, vx: float, vy: float, omega: float) -> None:
         """Sets the CoM velocity [m/s, m/s] and the angular velocity [rad/s], world frame.
@@ -59,7 +66,8 @@ class Simulator:
         Raises:
             ValueError: a value is NaN or infinite.
         """
-        self._sim.set_velocity(vx, vy, omega)
+        v = real(vx, "vx"), real(vy, "vy"), real(omega, "omega")
+        self._sim.set_velocity(*v)
 
     def push(self, heading: float, force: float, duration: float) -> None:
         """Pushes with a constant ``force`` [N] (negative pulls) at the attachment point along
@@ -69,7 +77,8 @@ class Simulator:
         Raises:
             ValueError: a value is NaN or infinite, or ``duration`` is out of range.
         """
-        self._sim.push(heading, force, duration)
+        args = real(heading, "heading"), real(force, "force"), real(duration, "duration")
+        self._sim.push(*args)
 
     def free(self, duration: float) -> None:
         """Lets the payload slide freely for ``duration`` [s] (friction alone brings it to rest).
@@ -77,7 +86,8 @@ class Simulator:
         Raises:
             ValueError: ``duration`` is NaN, infinite or out of range.
         """
-        self._sim.free(duration)
+        d = real(duration, "duration")
+        self._sim.free(d)
 
     def attach(self, angle_deg: float) -> None:
         """Moves the robot to the boundary point at polar angle ``angle_deg`` [deg] seen from the
@@ -86,7 +96,8 @@ class Simulator:
         Raises:
             ValueError: ``angle_deg`` is not finite, or the shape has no boundary point there.
         """
-        self._sim.attach(angle_deg)
+        a = real(angle_deg, "angle_deg")
+        self._sim.attach(a)
 
     def state(self) -> dict[str, float]:
         """``x``, ``y`` [m], ``theta`` [rad], ``vx``, ``vy`` [m/s], ``omega`` [rad/s] of the CoM,

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any, cast
 
 import numpy as np
@@ -26,7 +26,20 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from compush import _core
-from compush.env import HEADING_SCALE, RESET_OPTIONS, _com_option, default_time_limit, final_info
+from compush.env import (
+    HEADING_SCALE,
+    RESET_OPTIONS,
+    ResetNeeded,
+    _com_option,
+    default_time_limit,
+    describe,
+    final_info,
+    integer,
+    is_real,
+    numeric_array,
+    real,
+    seed_value,
+)
 from compush.scenario import ScenarioLike, scenario_json
 
 __all__ = ["ComPushVectorEnv"]
@@ -43,7 +56,7 @@ def _autoreset_mode(mode: AutoresetMode | str) -> AutoresetMode:
     if isinstance(mode, AutoresetMode):
         return mode
     for m in AutoresetMode:
-        if mode in (m.value, m.name, m.name.lower()):
+        if isinstance(mode, str) and mode in (m.value, m.name, m.name.lower()):
             return m
     known = [m.value for m in AutoresetMode]
     raise ValueError(f"autoreset_mode must be an AutoresetMode or one of {known}, got {mode!r}")
@@ -93,9 +106,16 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
     ``is_success`` (in ``final_info`` with SAME_STEP).
 
     Seeding: ``reset(seed=s)`` seeds sub-env i with ``s + i``; ``reset(seed=[s0, s1, ...])``
-    seeds each (None leaves one's generator as it is). ``reset(options={"com": c})`` fixes the
-    CoM [m, payload frame]: one ``(x, y)`` for all sub-envs, or N of them (None for a sub-env
-    leaves its CoM drawn as usual).
+    seeds each (None leaves one's generator as it is); seeds are integers >= 0 (NumPy ints too,
+    not bools). ``reset(options={"com": c})`` fixes the CoM [m, payload frame]: one ``(x, y)``
+    for all sub-envs, or N of them (None for a sub-env leaves its CoM drawn as usual).
+    ``reset(options={"reset_mask": m})`` resets only where ``m``, a bool array ``(N,)``, holds.
+
+    Actions are real numbers: a NumPy int or float array (or nested list) of shape ``(N, 1)``
+    or ``(N,)``; strings, None, bools, complex numbers and object arrays holding anything but
+    numbers raise ``TypeError`` naming ``actions``.
+
+    Stepping before the first reset raises ``compush.env.ResetNeeded``.
     """
 
     metadata: dict[str, Any] = {  # noqa: RUF012  (VectorEnv declares it a plain attribute)
@@ -114,13 +134,11 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
         max_episode_steps: int | None = None,
         **overrides: Any,
     ) -> None:
-        if not (isinstance(num_envs, int | np.integer) and num_envs >= 1):
-            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
-        n = int(num_envs)
+        n = integer(num_envs, "num_envs", 1)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
-        if max_episode_steps is not None and not (isinstance(max_episode_steps, int) and max_episode_steps >= 1):
-            raise ValueError(f"max_episode_steps must be an integer >= 1 or None, got {max_episode_steps!r}")
+        if max_episode_steps is not None:
+            max_episode_steps = integer(max_episode_steps, "max_episode_steps", 1)
         self.num_envs = n
         self.render_mode = render_mode
         self.autoreset_mode = _autoreset_mode(autoreset_mode)
@@ -154,12 +172,15 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
         limits: list[float]
         if time_limit_s is None:
             limits = [k.default_time_limit for k in env_kinds]
-        elif isinstance(time_limit_s, int | float | np.number):
-            limits = [float(time_limit_s)] * n
-        else:
-            limits = [float(limit) for limit in time_limit_s]
+        elif is_real(time_limit_s):
+            limits = [real(time_limit_s, "time_limit_s")] * n
+        elif isinstance(time_limit_s, Sequence | np.ndarray) and not isinstance(time_limit_s, str | bytes):
+            # (A string is a sequence too: "555" must not become three limits of 5 s.)
+            limits = [real(limit, f"time_limit_s[{i}]") for i, limit in enumerate(time_limit_s)]
             if len(limits) != n:
                 raise ValueError(f"time_limit_s: a sequence needs one limit per sub-env ({n}), got {len(limits)}")
+        else:
+            raise TypeError(f"time_limit_s must be a number, a sequence of {n} or None, got {describe(time_limit_s)}")
         for limit in limits:
             if not (math.isfinite(limit) and limit > 0):
                 raise ValueError(f"time_limit_s must be a finite number of seconds > 0, got {limit!r}")
@@ -233,27 +254,33 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
         ``phase_ended``, ``time_s`` with their masks).
         """
         n = self.num_envs
+        # Every argument is checked before anything changes: a refused reset leaves the env as
+        # it was.
+        base_seed: int | None = None
         seeds: list[int | None]
         if seed is None:
             seeds = [None] * n
-        elif isinstance(seed, int | np.integer):
-            super().reset(seed=int(seed))
-            seeds = [int(seed) + i for i in range(n)]
-        else:
-            seeds = list(seed)
+        elif isinstance(seed, Sequence | np.ndarray) and not isinstance(seed, str | bytes):
+            # (A string is a sequence too: "abc" must not become three seeds.)
+            seeds = [seed_value(s, f"seed[{i}]") for i, s in enumerate(seed)]
             if len(seeds) != n:
                 raise ValueError(f"seed: a sequence needs one seed per sub-env ({n}), got {len(seeds)}")
+        else:
+            base_seed = integer(seed, "seed", 0)
+            seeds = [base_seed + i for i in range(n)]
+        if options is not None and not isinstance(options, Mapping):
+            raise TypeError(f"options must be a dict or None, got {describe(options)}")
         options = dict(options or {})
         unknown = set(options) - VECTOR_RESET_OPTIONS
         if unknown:
             raise ValueError(f"unknown reset option(s) {sorted(unknown)}; known: {sorted(VECTOR_RESET_OPTIONS)}")
         mask = self._all
         if options.get("reset_mask") is not None:
-            mask = np.asarray(options["reset_mask"], dtype=np.bool_)
-            if mask.shape != (n,):
-                raise ValueError(f"reset_mask must be a bool array of shape ({n},), got shape {mask.shape}")
+            mask = self._reset_mask(options["reset_mask"])
         coms = self._com_per_env(options.get("com"))
 
+        if base_seed is not None:
+            super().reset(seed=base_seed)
         for i in np.flatnonzero(mask):
             if seeds[i] is not None:
                 self._env_rngs[i], _ = seeding.np_random(seeds[i])
@@ -270,43 +297,76 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
         }
         return self._obs.copy(), info
 
+    def _reset_mask(self, raw: Any) -> npt.NDArray[np.bool_]:
+        """The ``reset_mask`` option as a fresh bool array ``(N,)``; anything but bools (ints,
+        strings: ``["no"]`` would be truthy) is a TypeError."""
+        n = self.num_envs
+        try:
+            mask = np.array(raw)
+        except (TypeError, ValueError) as e:  # ragged
+            raise ValueError(f"reset_mask must be a bool array of shape ({n},), got {describe(raw)}") from e
+        if mask.dtype != np.bool_:
+            raise TypeError(f"reset_mask must be a bool array of shape ({n},), got dtype {mask.dtype}: {describe(raw)}")
+        if mask.shape != (n,):
+            raise ValueError(f"reset_mask must be a bool array of shape ({n},), got shape {mask.shape}")
+        return mask
+
     def _com_per_env(self, com: Any) -> list[tuple[float, float] | None]:
         n = self.num_envs
         if com is None:
             return [None] * n
-        try:
-            arr = np.asarray(com, dtype=np.float64)
-        except (TypeError, ValueError):
-            arr = None  # ragged: per-env entries, some None
-        if arr is not None and arr.shape == (2,):
-            one = _com_option(arr)
-            return [one] * n
-        if arr is not None and arr.shape == (n, 2):
-            return [_com_option(row) for row in arr]
-        if isinstance(com, Sequence) and len(com) == n:
-            return [_com_option(c) for c in com]
-        raise ValueError(
-            f"reset option `com` must be one (x, y) or one per sub-env (shape ({n}, 2), entries may be None), "
-            f"got {com!r}"
-        )
+        expected = f"reset option `com` must be one (x, y) or one per sub-env (shape ({n}, 2), entries may be None)"
+        if isinstance(com, np.ndarray):
+            if com.shape == (2,):
+                return [_com_option(com)] * n
+            if com.shape == (n, 2):
+                return [_com_option(row, f"reset option `com[{i}]`") for i, row in enumerate(com)]
+            raise ValueError(f"{expected}, got an array of shape {com.shape}")
+        if isinstance(com, list | tuple):
+            # One (x, y) is two numbers; per-env entries are pairs or None (so N = 2 is not
+            # ambiguous).
+            if len(com) == 2 and all(is_real(v) for v in com):
+                return [_com_option(com)] * n
+            if len(com) == n:
+                return [_com_option(c, f"reset option `com[{i}]`") for i, c in enumerate(com)]
+            raise ValueError(f"{expected}, got {len(com)} entries: {describe(com)}")
+        raise TypeError(f"{expected} as a tuple, a list or an array, got {describe(com)}")
 
     # -- stepping ----------------------------------------------------------------------------
 
     def step(
         self, actions: ActArray
     ) -> tuple[ObsArray, npt.NDArray[np.float64], npt.NDArray[np.bool_], npt.NDArray[np.bool_], dict[str, Any]]:
-        """Steps every sub-env with its action in one call into the core."""
-        if not self._has_reset:
-            raise RuntimeError("call reset() before step()")
+        """Steps every sub-env with its action in one call into the core.
+
+        Raises:
+            ResetNeeded: before the first reset, or (``AutoresetMode.DISABLED``) while a
+                sub-env that ended has not been reset.
+            TypeError: ``actions`` is not numeric (strings, None, bools, objects).
+            ValueError: ``actions`` has the wrong shape, or a value is not finite.
+        """
         n = self.num_envs
-        a = np.asarray(actions, dtype=np.float64)
-        if a.shape not in ((n, 1), (n,)):
-            raise ValueError(f"actions must have shape ({n}, 1) or ({n},), got shape {a.shape}")
-        a = a.reshape(n)
+        raw: npt.NDArray[Any] = (
+            actions
+            if isinstance(actions, np.ndarray) and actions.dtype.kind in "fiu"
+            else numeric_array(actions, "actions")  # lists, object arrays of numbers; else raises
+        )
+        if raw.shape not in ((n, 1), (n,)):
+            raise ValueError(f"actions must have shape ({n}, 1) or ({n},), got shape {raw.shape}")
+        a = raw.reshape(n).astype(np.float64, copy=False)
         finite = np.isfinite(a)
         if not finite.all():
             bad = int(np.flatnonzero(~finite)[0])
             raise ValueError(f"actions must be finite numbers in [-1, 1], got {a[bad]} for sub-env {bad}")
+        return self._step(a)
+
+    def _step(
+        self, a: npt.NDArray[np.float64]
+    ) -> tuple[ObsArray, npt.NDArray[np.float64], npt.NDArray[np.bool_], npt.NDArray[np.bool_], dict[str, Any]]:
+        """`step` with its actions checked: float64 ``(N,)``, finite."""
+        if not self._has_reset:
+            raise ResetNeeded("ComPushVectorEnv.step() was called before reset(): call reset() first")
+        n = self.num_envs
         # As ComPushEnv.step: clip, then scale to a heading [rad].
         np.clip(a, -1.0, 1.0, out=self._headings)
         self._headings *= HEADING_SCALE
@@ -317,7 +377,7 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
             if mode == AutoresetMode.NEXT_STEP:
                 resetting = np.flatnonzero(self._ended)
             elif mode == AutoresetMode.DISABLED:
-                raise RuntimeError(
+                raise ResetNeeded(
                     f"sub-env(s) {np.flatnonzero(self._ended).tolist()} ended and autoreset_mode is DISABLED: "
                     "reset them with reset(options={'reset_mask': mask}) before stepping"
                 )
