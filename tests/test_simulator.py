@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import copy
 import math
+import pickle
 from typing import Any
 
 import numpy as np
@@ -103,6 +105,38 @@ def test_bad_arguments_are_value_errors(call: object, message: str) -> None:
 def test_bad_scenario_names_the_field() -> None:
     with pytest.raises(ConfigError, match=r"pusher\.gain"):
         Simulator({"pusher": {"gain": 0.0}})
+
+
+def drive(sim: Simulator, steps: int, seed: int) -> list[dict[str, float]]:
+    """Pushes, slides and re-attachments drawn from ``seed``; the state after each."""
+    rng = np.random.default_rng(seed)
+    states = []
+    for k in range(steps):
+        if k % 7 == 3:
+            sim.free(0.05)
+        elif k % 11 == 5:
+            sim.attach(float(rng.uniform(0.0, 360.0)))
+        else:
+            sim.push(float(rng.uniform(-1.0, 1.0)), float(rng.uniform(0.2, 0.6)), 0.02)
+        states.append(sim.state())
+    return states
+
+
+@pytest.mark.parametrize("deep", [False, True])
+def test_pickle_and_deepcopy_continue_bit_for_bit(deep: bool) -> None:
+    sim = Simulator("paper-lab", seed=4, floor={"mu": 0.2})
+    sim.reset(com=(0.01, -0.005))
+    sim.set_velocity(0.02, 0.0, 0.3)
+    drive(sim, 120, seed=1)
+    clone = copy.deepcopy(sim) if deep else pickle.loads(pickle.dumps(sim))
+    assert clone is not sim and clone.seed == 4 and clone.scenario == sim.scenario
+    assert clone.state() == sim.state()
+    # Exact equality of every state (dicts of floats: == is bit for bit but for -0.0).
+    assert drive(clone, 300, seed=2) == drive(sim, 300, seed=2)
+    # The copy is independent of the original.
+    before = sim.state()
+    clone.push(0.5, 0.5, 0.5)
+    assert sim.state() == before != clone.state()
 
 
 @pytest.mark.parametrize(

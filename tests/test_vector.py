@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import copy
 import math
+import pickle
 from typing import Any
 
 import gymnasium as gym
@@ -470,3 +471,61 @@ def test_returned_arrays_are_not_overwritten_by_later_calls() -> None:
     vec.reset(seed=1)
     assert_same(first, kept)
     assert_same(out, kept_step)
+
+
+# -- pickling: a copy continues bit for bit ------------------------------------------------------
+
+
+@pytest.mark.parametrize("deep", [False, True])
+@pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP, AutoresetMode.DISABLED])
+def test_pickle_and_deepcopy_mid_episode_continue_bit_for_bit(mode: AutoresetMode, deep: bool) -> None:
+    def make() -> ComPushVectorEnv:
+        return ComPushVectorEnv(
+            3, scenario=[SHORT, SHORT_MU, SHORT], time_limit_s=LIMITS, autoreset_mode=mode, max_episode_steps=320
+        )
+
+    env = make()
+    env.reset(seed=3)
+    rng = np.random.default_rng(5)
+    actions = rng.uniform(-0.1, 0.1, (700, 3, 1)).astype(np.float32)
+    ended_before = 0
+
+    def step(e: ComPushVectorEnv, a: np.ndarray) -> tuple[Any, Any]:
+        """The step's outputs, and in DISABLED mode those of the reset of the sub-envs that ended."""
+        out = e.step(a)
+        ended = out[2] | out[3]
+        if mode == AutoresetMode.DISABLED and ended.any():
+            # Unseeded: each sub-env's generator draws the next episode's seed.
+            return out, e.reset(options={"reset_mask": ended})
+        return out, None
+
+    for a in actions[:260]:
+        out, _ = step(env, a)
+        ended_before += int((out[2] | out[3]).sum())
+    clone = copy.deepcopy(env) if deep else pickle.loads(pickle.dumps(env))
+    assert isinstance(clone, ComPushVectorEnv) and clone is not env
+    ends = 0
+    for t, a in enumerate(actions[260:]):
+        expected, got = step(env, a), step(clone, a)
+        assert_same(expected, got, f"step {t}")
+        ends += int((expected[0][2] | expected[0][3]).sum())
+    assert ended_before >= 1 and ends >= 2, "no autoreset after the copy: lengthen the run"
+    # The generators travelled too: the next unseeded resets agree, and so do the snapshots.
+    assert_same(env.reset(), clone.reset())
+    assert [env.snapshot(i) for i in range(3)] == [clone.snapshot(i) for i in range(3)]
+    # And the copy is independent: stepping it leaves the original alone.
+    before = [env.snapshot(i) for i in range(3)]
+    clone.step(np.zeros(3))
+    assert [env.snapshot(i) for i in range(3)] == before
+
+
+def test_pickle_before_reset_and_through_make_vec() -> None:
+    fresh = pickle.loads(pickle.dumps(ComPushVectorEnv(2)))
+    with pytest.raises(ResetNeeded):
+        fresh.step(np.zeros(2))
+    venv = gym.make_vec("ComPush-v0", num_envs=2, task=SHORT["task"])
+    venv.reset(seed=1)
+    venv.step(np.full((2, 1), 0.2, np.float32))
+    clone = copy.deepcopy(venv)
+    a = np.full((2, 1), -0.1, np.float32)
+    assert_same(venv.step(a), clone.step(a))

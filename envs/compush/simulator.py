@@ -33,7 +33,7 @@ class Simulator:
     first attachment point (``attachments_deg[0]``), with the body CoM ``payload.com``.
 
     Every number argument is a real number (int or float, NumPy's too; not a bool or a string:
-    ``TypeError`` naming it).
+    ``TypeError`` naming it). It pickles and deep-copies; the copy continues bit for bit.
 
     Raises:
         ConfigError: the scenario is invalid; the message names the field.
@@ -103,6 +103,18 @@ class Simulator:
         """``x``, ``y`` [m], ``theta`` [rad], ``vx``, ``vy`` [m/s], ``omega`` [rad/s] of the CoM,
         world frame, and ``t``, the simulated time since reset [s]."""
         return self._sim.state()
+
+    def __getstate__(self) -> dict[str, Any]:
+        # The core simulator travels as its snapshot (scenario, body CoM, attachment, payload
+        # and pusher state), the rest (the seed, attributes a caller added) as it is.
+        state = self.__dict__.copy()
+        state["_sim"] = self._sim.snapshot()
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        state = dict(state)
+        state["_sim"] = _core.Simulator.restore(state["_sim"])
+        self.__dict__.update(state)
 
     def __repr__(self) -> str:
         return f"Simulator(scenario={self.scenario['name']!r}, seed={self.seed})"

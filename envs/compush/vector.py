@@ -115,7 +115,9 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
     or ``(N,)``; strings, None, bools, complex numbers and object arrays holding anything but
     numbers raise ``TypeError`` naming ``actions``.
 
-    Stepping before the first reset raises ``compush.env.ResetNeeded``.
+    Stepping before the first reset raises ``compush.env.ResetNeeded``. The env pickles and
+    deep-copies mid-episode; the copy continues bit for bit, autoresets and unseeded resets
+    included.
     """
 
     metadata: dict[str, Any] = {  # noqa: RUF012  (VectorEnv declares it a plain attribute)
@@ -505,6 +507,21 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
     def snapshot(self, index: int) -> str:
         """Sub-env ``index``'s core snapshot; ``compush._core.Episode.restore`` continues it."""
         return self._batch.snapshot(index)
+
+    # -- pickling ----------------------------------------------------------------------------
+
+    def __getstate__(self) -> dict[str, Any]:
+        # The batch travels as its episodes' snapshots (scenario, state and RNG streams);
+        # everything else (buffers, clocks, autoreset bookkeeping, the generators) pickles
+        # itself.
+        state = self.__dict__.copy()
+        state["_batch"] = [self._batch.snapshot(i) for i in range(self.num_envs)]
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        state = dict(state)
+        state["_batch"] = _core.Batch.restore(state["_batch"])
+        self.__dict__.update(state)
 
     def __repr__(self) -> str:
         name = self.spec.id if self.spec is not None else "ComPush"
