@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import copy
 import json
 import math
 import numbers
 import reprlib
+import threading
 from collections.abc import Callable, Mapping
 from typing import Any, SupportsFloat
 
@@ -302,7 +304,9 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
 
     ``step`` before the first ``reset``, or after the episode terminated or was truncated, raises
     ``compush.env.ResetNeeded`` (both a ``gymnasium.error.ResetNeeded`` and a
-    ``compush.SimulationError``).
+    ``compush.SimulationError``). Threads may share one environment: its calls are serialised
+    (each ``reset``, ``step`` and ``render`` runs whole, one at a time), and each returns fresh
+    arrays that no later call overwrites.
 
     ## Version History
 
@@ -355,6 +359,12 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
         # gymnasium.make's OrderEnforcing enforces, and also refuses to step past an episode's
         # end (which no Gymnasium wrapper checks, and the core only checks for termination).
         self._needs_reset: str | None = "before reset()"
+        # One call at a time: reset, step, render and pickling read and write the episode and
+        # the Python-side state (np_random, _needs_reset) together, and a thread interleaving
+        # with another would see half of the other's update. Calls are serialised rather than
+        # refused, so threads sharing an env just take turns. Re-entrant: step and reset
+        # render in human mode.
+        self._lock = threading.RLock()
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -372,13 +382,14 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
             if unknown:
                 raise ValueError(f"unknown reset option(s) {sorted(unknown)}; known: {sorted(RESET_OPTIONS)}")
             com = _com_option(options.get("com"))
-        super().reset(seed=seed)
-        core_seed = int(self.np_random.integers(2**63))
-        obs = self._episode.reset(seed=core_seed, com=com)
-        self._needs_reset = None
-        if self.render_mode == "human":
-            self.render()
-        return obs, {"phase": 0, "phase_ended": False, "time_s": 0.0}
+        with self._lock:
+            super().reset(seed=seed)
+            core_seed = int(self.np_random.integers(2**63))
+            obs = self._episode.reset(seed=core_seed, com=com)
+            self._needs_reset = None
+            if self.render_mode == "human":
+                self.render()
+            return obs, {"phase": 0, "phase_ended": False, "time_s": 0.0}
 
     def step(self, action: ActArray) -> tuple[ObsArray, SupportsFloat, bool, bool, dict[str, Any]]:
         """One control step (see Action Space). The observation is a fresh array each call.
@@ -400,24 +411,25 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
             raise ValueError(f"action must be a finite number in [-1, 1], got {a}")
         # Out-of-range actions are clipped (documented in the Action Space section).
         a = -1.0 if a < -1.0 else 1.0 if a > 1.0 else a
-        if self._needs_reset is not None:
-            raise ResetNeeded(f"ComPushEnv.step() was called {self._needs_reset}: call reset() before step()")
-        episode = self._episode
-        obs, r_error, r_time, terminated, phase_ended = episode.step(a * HEADING_SCALE)
-        time_s = episode.time
-        truncated = not terminated and time_s > self.time_limit_s
-        info: dict[str, Any] = {
-            "phase": episode.phase,
-            "phase_ended": phase_ended,
-            "time_s": time_s,
-            "reward_terms": {"error": r_error, "time": r_time},
-        }
-        if terminated or truncated:
-            info.update(self._final_info())
-            self._needs_reset = "after the episode " + ("terminated" if terminated else "was truncated")
-        if self.render_mode == "human":
-            self.render()
-        return obs, r_error + r_time, terminated, truncated, info
+        with self._lock:
+            if self._needs_reset is not None:
+                raise ResetNeeded(f"ComPushEnv.step() was called {self._needs_reset}: call reset() before step()")
+            episode = self._episode
+            obs, r_error, r_time, terminated, phase_ended = episode.step(a * HEADING_SCALE)
+            time_s = episode.time
+            truncated = not terminated and time_s > self.time_limit_s
+            info: dict[str, Any] = {
+                "phase": episode.phase,
+                "phase_ended": phase_ended,
+                "time_s": time_s,
+                "reward_terms": {"error": r_error, "time": r_time},
+            }
+            if terminated or truncated:
+                info.update(self._final_info())
+                self._needs_reset = "after the episode " + ("terminated" if terminated else "was truncated")
+            if self.render_mode == "human":
+                self.render()
+            return obs, r_error + r_time, terminated, truncated, info
 
     def _final_info(self) -> dict[str, Any]:
         """The end-of-episode entries of `info` (see Episode End)."""
@@ -436,7 +448,9 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
         # Imported here: rendering is optional and the step loop should not pay for it.
         from compush.render import render_scene
 
-        frame = render_scene(self._episode.scene(), bounds=self.agent_bounds)
+        with self._lock:
+            scene = self._episode.scene()
+        frame = render_scene(scene, bounds=self.agent_bounds)
         if self.render_mode == "rgb_array":
             return frame
         if self._window is None:
@@ -452,16 +466,22 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
             self._window = None
 
     def __getstate__(self) -> dict[str, Any]:
-        state = self.__dict__.copy()
-        # The core episode travels as its snapshot (scenario, state and RNG streams); the
-        # np_random generator pickles itself. A window does not travel.
-        state["_episode"] = self._episode.snapshot()
-        state["_window"] = None
+        with self._lock:
+            # The core episode travels as its snapshot (scenario, state and RNG streams); the
+            # rest is copied under the lock, so that a step in another thread cannot change
+            # np_random while pickle writes it. Neither the lock nor a window travels.
+            rest = {k: v for k, v in self.__dict__.items() if k not in ("_episode", "_lock", "_window")}
+            state = copy.deepcopy(rest)
+            state["_episode"] = self._episode.snapshot()
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         state = dict(state)
         state["_episode"] = _core.Episode.restore(state["_episode"])
+        state["_window"] = None
+        state["_lock"] = threading.RLock()
+        # A pickle from before the order check steps on as it did.
+        state.setdefault("_needs_reset", None)
         self.__dict__.update(state)
 
 

@@ -8,7 +8,9 @@ stick), so what is identified here holds there.
 
 from __future__ import annotations
 
+import copy
 import json
+import threading
 from typing import Any
 
 from compush import _core
@@ -33,7 +35,8 @@ class Simulator:
     first attachment point (``attachments_deg[0]``), with the body CoM ``payload.com``.
 
     Every number argument is a real number (int or float, NumPy's too; not a bool or a string:
-    ``TypeError`` naming it). It pickles and deep-copies; the copy continues bit for bit.
+    ``TypeError`` naming it). Threads may share a simulator: its calls are serialised. It
+    pickles and deep-copies; the copy continues bit for bit.
 
     Raises:
         ConfigError: the scenario is invalid; the message names the field.
@@ -43,11 +46,17 @@ class Simulator:
     def __init__(self, scenario: ScenarioLike = None, seed: int = 0, **overrides: Any) -> None:
         self.seed = integer(seed, "seed")
         self._sim = _core.Simulator(scenario_json(scenario, **overrides))
+        # One call at a time, so that a PyO3 "Already borrowed" (a call while another holds
+        # the core simulator) cannot reach the caller should a core call ever release the GIL,
+        # and so that a pickle sees one whole state. Calls are serialised, not refused.
+        self._lock = threading.Lock()
 
     @property
     def scenario(self) -> dict[str, Any]:
         """The validated scenario, every default filled in (a fresh dict each time)."""
-        return json.loads(self._sim.scenario_json)  # type: ignore[no-any-return]
+        with self._lock:
+            text = self._sim.scenario_json
+        return json.loads(text)  # type: ignore[no-any-return]
 
     def reset(self, com: tuple[float, float] | None = None) -> None:
         """Puts the payload at rest at the origin with the body CoM ``com`` [m, payload frame,
@@ -58,7 +67,8 @@ class Simulator:
             TypeError: ``com`` is not a pair of real numbers (a set, a dict, a string).
         """
         xy = _com_option(com, "com")
-        self._sim.reset(xy)
+        with self._lock:
+            self._sim.reset(xy)
 
     def set_velocity(self, vx: float, vy: float, omega: float) -> None:
         """Sets the CoM velocity [m/s, m/s] and the angular velocity [rad/s], world frame.
@@ -67,7 +77,8 @@ class Simulator:
             ValueError: a value is NaN or infinite.
         """
         v = real(vx, "vx"), real(vy, "vy"), real(omega, "omega")
-        self._sim.set_velocity(*v)
+        with self._lock:
+            self._sim.set_velocity(*v)
 
     def push(self, heading: float, force: float, duration: float) -> None:
         """Pushes with a constant ``force`` [N] (negative pulls) at the attachment point along
@@ -78,7 +89,8 @@ class Simulator:
             ValueError: a value is NaN or infinite, or ``duration`` is out of range.
         """
         args = real(heading, "heading"), real(force, "force"), real(duration, "duration")
-        self._sim.push(*args)
+        with self._lock:
+            self._sim.push(*args)
 
     def free(self, duration: float) -> None:
         """Lets the payload slide freely for ``duration`` [s] (friction alone brings it to rest).
@@ -87,7 +99,8 @@ class Simulator:
             ValueError: ``duration`` is NaN, infinite or out of range.
         """
         d = real(duration, "duration")
-        self._sim.free(d)
+        with self._lock:
+            self._sim.free(d)
 
     def attach(self, angle_deg: float) -> None:
         """Moves the robot to the boundary point at polar angle ``angle_deg`` [deg] seen from the
@@ -97,23 +110,28 @@ class Simulator:
             ValueError: ``angle_deg`` is not finite, or the shape has no boundary point there.
         """
         a = real(angle_deg, "angle_deg")
-        self._sim.attach(a)
+        with self._lock:
+            self._sim.attach(a)
 
     def state(self) -> dict[str, float]:
         """``x``, ``y`` [m], ``theta`` [rad], ``vx``, ``vy`` [m/s], ``omega`` [rad/s] of the CoM,
         world frame, and ``t``, the simulated time since reset [s]."""
-        return self._sim.state()
+        with self._lock:
+            return self._sim.state()
 
     def __getstate__(self) -> dict[str, Any]:
         # The core simulator travels as its snapshot (scenario, body CoM, attachment, payload
-        # and pusher state), the rest (the seed, attributes a caller added) as it is.
-        state = self.__dict__.copy()
-        state["_sim"] = self._sim.snapshot()
+        # and pusher state), the rest (the seed, attributes a caller added) as a copy; the lock
+        # does not travel.
+        with self._lock:
+            state = copy.deepcopy({k: v for k, v in self.__dict__.items() if k not in ("_sim", "_lock")})
+            state["_sim"] = self._sim.snapshot()
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         state = dict(state)
         state["_sim"] = _core.Simulator.restore(state["_sim"])
+        state["_lock"] = threading.Lock()
         self.__dict__.update(state)
 
     def __repr__(self) -> str:

@@ -13,8 +13,10 @@ seeded as the single env's ``np_random`` is, from which every reset draws the co
 
 from __future__ import annotations
 
+import copy
 import json
 import math
+import threading
 from collections.abc import Mapping, Sequence
 from typing import Any, cast
 
@@ -115,9 +117,11 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
     or ``(N,)``; strings, None, bools, complex numbers and object arrays holding anything but
     numbers raise ``TypeError`` naming ``actions``.
 
-    Stepping before the first reset raises ``compush.env.ResetNeeded``. The env pickles and
-    deep-copies mid-episode; the copy continues bit for bit, autoresets and unseeded resets
-    included.
+    Threads and copies: the calls are serialised (one lock; each ``reset``, ``step``,
+    ``render`` and snapshot runs whole, one at a time), and every returned array is a fresh
+    copy that no later call overwrites (as Gymnasium's ``SyncVectorEnv(copy=True)``). Stepping
+    before the first reset raises ``compush.env.ResetNeeded``. The env pickles and deep-copies
+    mid-episode; the copy continues bit for bit, autoresets and unseeded resets included.
     """
 
     metadata: dict[str, Any] = {  # noqa: RUF012  (VectorEnv declares it a plain attribute)
@@ -224,6 +228,13 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
         self._all = np.ones(n, dtype=np.bool_)
         self._env_rngs: list[np.random.Generator | None] = [None] * n
         self._has_reset = False
+        # One call at a time. The core steps with the GIL released, and every call reads and
+        # writes the buffers above: unserialised, a second thread's step either hit PyO3's
+        # "Already borrowed" or overwrote the first's observations before they were copied
+        # out. Calls are serialised rather than refused (threads sharing an env take turns);
+        # one acquire per call, not per sub-env. Not re-entrant: helpers called with it held
+        # use self._batch directly.
+        self._lock = threading.Lock()
 
     # -- seeding and resets ------------------------------------------------------------------
 
@@ -281,23 +292,24 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
             mask = self._reset_mask(options["reset_mask"])
         coms = self._com_per_env(options.get("com"))
 
-        if base_seed is not None:
-            super().reset(seed=base_seed)
-        for i in np.flatnonzero(mask):
-            if seeds[i] is not None:
-                self._env_rngs[i], _ = seeding.np_random(seeds[i])
-            self._reset_one(int(i), coms[i], self._obs)
-        self._ended[mask] = False
-        self._has_reset = True
-        info = {
-            "phase": np.where(mask, self._phases, 0),
-            "_phase": mask.copy(),
-            "phase_ended": np.zeros(n, dtype=np.bool_),
-            "_phase_ended": mask.copy(),
-            "time_s": np.where(mask, self._times, 0.0),
-            "_time_s": mask.copy(),
-        }
-        return self._obs.copy(), info
+        with self._lock:
+            if base_seed is not None:
+                super().reset(seed=base_seed)
+            for i in np.flatnonzero(mask):
+                if seeds[i] is not None:
+                    self._env_rngs[i], _ = seeding.np_random(seeds[i])
+                self._reset_one(int(i), coms[i], self._obs)
+            self._ended[mask] = False
+            self._has_reset = True
+            info = {
+                "phase": np.where(mask, self._phases, 0),
+                "_phase": mask.copy(),
+                "phase_ended": np.zeros(n, dtype=np.bool_),
+                "_phase_ended": mask.copy(),
+                "time_s": np.where(mask, self._times, 0.0),
+                "_time_s": mask.copy(),
+            }
+            return self._obs.copy(), info
 
     def _reset_mask(self, raw: Any) -> npt.NDArray[np.bool_]:
         """The ``reset_mask`` option as a fresh bool array ``(N,)``; anything but bools (ints,
@@ -360,12 +372,13 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
         if not finite.all():
             bad = int(np.flatnonzero(~finite)[0])
             raise ValueError(f"actions must be finite numbers in [-1, 1], got {a[bad]} for sub-env {bad}")
-        return self._step(a)
+        with self._lock:
+            return self._step(a)
 
     def _step(
         self, a: npt.NDArray[np.float64]
     ) -> tuple[ObsArray, npt.NDArray[np.float64], npt.NDArray[np.bool_], npt.NDArray[np.bool_], dict[str, Any]]:
-        """`step` with its actions checked: float64 ``(N,)``, finite."""
+        """`step` with the lock held, its actions checked: float64 ``(N,)``, finite."""
         if not self._has_reset:
             raise ResetNeeded("ComPushVectorEnv.step() was called before reset(): call reset() first")
         n = self.num_envs
@@ -492,35 +505,45 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
 
             logger.warn("render() was called without a render_mode; make the env with render_mode='rgb_array'")
             return None
-        return tuple(self.render_env(i) for i in range(self.num_envs))
+        from compush.render import render_scene
+
+        with self._lock:  # every frame from the same step
+            scenes = [self._batch.scene(i) for i in range(self.num_envs)]
+        return tuple(render_scene(scene, bounds=self.agent_bounds[i]) for i, scene in enumerate(scenes))
 
     def render_env(self, index: int = 0) -> Frame:
         """The frame of sub-env ``index``: a ``(400, 400, 3)`` uint8 array."""
         from compush.render import render_scene
 
-        return render_scene(self._batch.scene(index), bounds=self.agent_bounds[index])
+        return render_scene(self.scene(index), bounds=self.agent_bounds[index])
 
     def scene(self, index: int) -> dict[str, Any]:
         """Sub-env ``index``'s scene (see ``compush._core.Episode.scene``)."""
-        return self._batch.scene(index)
+        with self._lock:
+            return self._batch.scene(index)
 
     def snapshot(self, index: int) -> str:
         """Sub-env ``index``'s core snapshot; ``compush._core.Episode.restore`` continues it."""
-        return self._batch.snapshot(index)
+        with self._lock:
+            return self._batch.snapshot(index)
 
     # -- pickling ----------------------------------------------------------------------------
 
     def __getstate__(self) -> dict[str, Any]:
-        # The batch travels as its episodes' snapshots (scenario, state and RNG streams);
-        # everything else (buffers, clocks, autoreset bookkeeping, the generators) pickles
-        # itself.
-        state = self.__dict__.copy()
-        state["_batch"] = [self._batch.snapshot(i) for i in range(self.num_envs)]
+        with self._lock:
+            # The batch travels as its episodes' snapshots (scenario, state and RNG streams);
+            # everything else (buffers, clocks, autoreset bookkeeping, the generators) is
+            # copied under the lock, so that a step in another thread cannot change it while
+            # pickle writes it. The lock does not travel.
+            rest = {k: v for k, v in self.__dict__.items() if k not in ("_batch", "_lock")}
+            state = copy.deepcopy(rest)
+            state["_batch"] = [self._batch.snapshot(i) for i in range(self.num_envs)]
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         state = dict(state)
         state["_batch"] = _core.Batch.restore(state["_batch"])
+        state["_lock"] = threading.Lock()
         self.__dict__.update(state)
 
     def __repr__(self) -> str:
