@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
+import copy
 import math
+import pickle
+from typing import Any
 
+import numpy as np
 import pytest
 
 import compush
@@ -101,3 +105,69 @@ def test_bad_arguments_are_value_errors(call: object, message: str) -> None:
 def test_bad_scenario_names_the_field() -> None:
     with pytest.raises(ConfigError, match=r"pusher\.gain"):
         Simulator({"pusher": {"gain": 0.0}})
+
+
+def drive(sim: Simulator, steps: int, seed: int) -> list[dict[str, float]]:
+    """Pushes, slides and re-attachments drawn from ``seed``; the state after each."""
+    rng = np.random.default_rng(seed)
+    states = []
+    for k in range(steps):
+        if k % 7 == 3:
+            sim.free(0.05)
+        elif k % 11 == 5:
+            sim.attach(float(rng.uniform(0.0, 360.0)))
+        else:
+            sim.push(float(rng.uniform(-1.0, 1.0)), float(rng.uniform(0.2, 0.6)), 0.02)
+        states.append(sim.state())
+    return states
+
+
+@pytest.mark.parametrize("deep", [False, True])
+def test_pickle_and_deepcopy_continue_bit_for_bit(deep: bool) -> None:
+    sim = Simulator("paper-lab", seed=4, floor={"mu": 0.2})
+    sim.reset(com=(0.01, -0.005))
+    sim.set_velocity(0.02, 0.0, 0.3)
+    drive(sim, 120, seed=1)
+    clone = copy.deepcopy(sim) if deep else pickle.loads(pickle.dumps(sim))
+    assert clone is not sim and clone.seed == 4 and clone.scenario == sim.scenario
+    assert clone.state() == sim.state()
+    # Exact equality of every state (dicts of floats: == is bit for bit but for -0.0).
+    assert drive(clone, 300, seed=2) == drive(sim, 300, seed=2)
+    # The copy is independent of the original.
+    before = sim.state()
+    clone.push(0.5, 0.5, 0.5)
+    assert sim.state() == before != clone.state()
+
+
+@pytest.mark.parametrize(
+    ("call", "error", "message"),
+    [
+        (lambda s: s.push("0.1", 0.1, 1.0), TypeError, r"heading must be a real number, got '0.1' \(str\)"),
+        (lambda s: s.push(0.0, None, 1.0), TypeError, r"force must be a real number, got None \(NoneType\)"),
+        (lambda s: s.push(0.0, 0.1, True), TypeError, r"duration must be a real number, got True \(bool\)"),
+        (lambda s: s.free([1.0]), TypeError, r"duration must be a real number, got \[1.0\] \(list\)"),
+        (lambda s: s.set_velocity(0.0, "0", 0.0), TypeError, r"vy must be a real number, got '0' \(str\)"),
+        (lambda s: s.attach(np.array(90.0)), TypeError, r"angle_deg must be a real number, got .* \(ndarray\)"),
+        (lambda s: s.reset(com={0.0, 0.01}), TypeError, r"com must be two finite numbers .*\(set\)"),
+        (lambda s: s.reset(com=(np.nan, 0.0)), ConfigError, "com must be two finite numbers"),
+        (lambda s: Simulator(seed="3"), TypeError, r"seed must be an integer, got '3' \(str\)"),
+        (lambda s: Simulator(seed=3.0), TypeError, r"seed must be an integer, got 3.0 \(float\)"),
+        (lambda s: Simulator(seed=False), TypeError, r"seed must be an integer, got False \(bool\)"),
+    ],
+)
+def test_arguments_of_the_wrong_type_are_type_errors(call: Any, error: type[Exception], message: str) -> None:
+    sim = Simulator()
+    with pytest.raises(error, match=message):
+        call(sim)
+    assert sim.state()["t"] == 0.0
+
+
+def test_numpy_numbers_are_numbers() -> None:
+    a, b = Simulator(seed=np.int64(2)), Simulator(seed=2)
+    assert a.seed == 2 and type(a.seed) is int
+    a.push(np.float32(0.25), np.float64(0.4), np.int64(1))
+    b.push(float(np.float32(0.25)), 0.4, 1.0)
+    assert a.state() == b.state()
+    a.reset(com=np.array([0.01, 0.0]))
+    b.reset(com=[0.01, 0.0])
+    assert a.state() == b.state()
