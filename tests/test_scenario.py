@@ -150,9 +150,12 @@ def test_wrong_type() -> None:
         load_scenario(42)  # type: ignore[arg-type]
 
 
-def test_wrongly_typed_value_is_the_cores_parse_error() -> None:
-    with pytest.raises(ConfigError, match="scenario JSON"):
+def test_wrongly_typed_value_is_the_cores_parse_error_naming_the_field() -> None:
+    # It used to say "expected f64 at line 1 column 209" of JSON the user never wrote.
+    with pytest.raises(ConfigError, match=r"`floor\.mu`: invalid type") as caught:
         load_scenario({"floor": {"mu": "high"}})
+    assert caught.value.field == "floor.mu"
+    assert "column" not in str(caught.value)
 
 
 def test_inputs_are_not_modified() -> None:

@@ -28,7 +28,7 @@ from importlib.metadata import PackageNotFoundError, version
 import gymnasium
 
 from compush._core import ConfigError, SimulationError
-from compush.env import ComPushEnv
+from compush.env import ComPushEnv, ResetNeeded
 from compush.limit_surface import LimitSurface, PointPusher
 from compush.scenario import PRESETS, load_scenario
 from compush.simulator import Simulator
@@ -45,6 +45,7 @@ __all__ = [
     "ConfigError",
     "LimitSurface",
     "PointPusher",
+    "ResetNeeded",
     "SimulationError",
     "Simulator",
     "__version__",
