@@ -252,11 +252,16 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
 
     - ``terminated``: the last phase ended (its LoA accepted by the stop rule, or its
       ``task.phase_time_limit`` of simulated time, 120 s, spent). The final ``info`` then holds
-      ``com_true`` and ``com_estimate`` (float64 arrays [m], payload frame, from the centroid;
-      ``com_estimate`` is NaN when the LoAs are parallel), ``error_mm``, ``error_pct`` (of the
-      diameter; NaN when degenerate), ``elapsed_s``, ``lines`` (per phase: ``point``,
+      ``com_true`` and ``com_estimate`` (float64 arrays [m], payload frame, from the centroid),
+      ``error_mm``, ``error_pct`` (of the diameter), ``elapsed_s``, ``lines`` (per phase: ``point``,
       ``direction``, ``heading`` [rad], ``converged``, ``duration`` [s]) and ``is_success``
       (error below ``task.success_threshold_pct``, 5 % of the diameter by default).
+      **Unconverged phases do not count:** the estimate is the intersection of the lines the
+      stop rule accepted only (a phase that ran out of time ends on whatever heading the agent
+      last held, which says nothing about the CoM). With fewer than two accepted lines, or
+      accepted lines (nearly) parallel, ``com_estimate``, ``error_mm`` and ``error_pct`` are NaN,
+      ``is_success`` is False, the final reward carries the full error penalty
+      (``-reward.error_weight``), and the evaluator scores the episode as 100 % of the diameter.
     - ``truncated``: the simulated time exceeds ``time_limit_s`` on a step that did not
       terminate. The final ``info`` then holds the same keys, with NaN estimate and errors and
       ``is_success = False``.

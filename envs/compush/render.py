@@ -308,13 +308,13 @@ def render_scene(
     canvas.disk(com[0], com[1], marker + 1.5, COLORS["white"])
     canvas.disk(com[0], com[1], marker, COLORS["com_true"])
 
-    # The estimate once every phase has its line.
+    # The estimate once every phase has its line, from the accepted lines only (as the core).
     estimate: tuple[float, float] | None
     if "com_estimate" in scene:
         raw = scene["com_estimate"]
         estimate = None if raw is None else _pair(raw)
     elif len(lines) >= int(scene.get("n_phases", 2)):
-        estimate = estimate_from_lines(lines)
+        estimate = estimate_from_lines([line for line in lines if line.get("converged", True)])
     else:
         estimate = None
     if estimate is not None:

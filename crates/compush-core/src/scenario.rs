@@ -457,6 +457,24 @@ pub struct TaskSpec {
     /// agent differencing it went blind once a phase had turned the payload a full turn; their
     /// presets (`fast-push*`) set 2π to stay reproducible.
     pub rotation_observation_limit: Option<f64>,
+    /// Which lines of action the CoM estimate intersects: `"accepted"` (the phases the stop rule
+    /// ended; with fewer than two there is no estimate, the episode fails and takes the full
+    /// error penalty) or `"all"` (timed-out phases too, on whatever heading the agent last
+    /// held). Default `"accepted"`. `"all"` let a do-nothing policy score: holding ±90° on
+    /// `paper-sim-3pt` with a centred CoM left three tangents meeting at the centroid; the v0
+    /// presets (`fast-push*`) keep it so that their published numbers reproduce.
+    pub estimate_lines: EstimateLines,
+}
+
+/// `task.estimate_lines`: which phases' lines the CoM estimate uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EstimateLines {
+    /// Only the lines the stop rule accepted.
+    #[default]
+    Accepted,
+    /// Every phase's line, timed-out ones included (v0).
+    All,
 }
 
 impl Default for TaskSpec {
@@ -472,6 +490,7 @@ impl Default for TaskSpec {
             com_sampling: None,
             success_threshold_pct: 5.0,
             rotation_observation_limit: None,
+            estimate_lines: EstimateLines::Accepted,
         }
     }
 }

@@ -139,7 +139,9 @@ pub struct LineOfAction {
 pub struct EpisodeResult {
     /// True CoM, payload frame, from the centroid [m].
     pub com_true: Vec2,
-    /// Least-squares intersection of the lines; `None` when they are (nearly) parallel.
+    /// Least-squares intersection of the accepted lines (phases the stop rule ended; every
+    /// phase's with `task.estimate_lines = "all"`); `None` when fewer than two were accepted or
+    /// they are (nearly) parallel.
     pub com_estimate: Option<Vec2>,
     /// |estimate − true| [m]; `None` when degenerate.
     pub error: Option<f64>,
@@ -599,8 +601,15 @@ impl Episode {
         let model = &self.model;
         let st = &self.state;
         let com_true = self.body.mass.com;
-        let lines: Vec<(Vec2, Vec2)> = st.lines.iter().map(|l| (l.point, l.direction)).collect();
-        let com_estimate = intersect_lines(&lines);
+        // Only the lines the stop rule accepted carry information about the CoM: a phase that
+        // ran out of time ends on whatever heading the agent last held (a do-nothing policy
+        // holding ±90° leaves tangents, which meet at the centroid by symmetry, and scored a
+        // near-perfect estimate on a centred CoM). Fewer than two accepted lines: no estimate.
+        // The v0 presets count every line (`task.estimate_lines = "all"`).
+        let all = model.scenario.task.estimate_lines == crate::scenario::EstimateLines::All;
+        let lines: Vec<(Vec2, Vec2)> =
+            st.lines.iter().filter(|l| all || l.converged).map(|l| (l.point, l.direction)).collect();
+        let com_estimate = if lines.len() >= 2 { intersect_lines(&lines) } else { None };
         let error = com_estimate.map(|e| (e - com_true).norm());
         let error_pct = error.map(|e| 100.0 * e / model.diameter);
         let success = error_pct.is_some_and(|p| p < model.scenario.task.success_threshold_pct);
