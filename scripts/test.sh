@@ -4,7 +4,7 @@
 # a virtual environment is active), then lints and tests the Rust core, the bindings and the
 # Python package; then runs the Python tests again in two light virtual environments for the two
 # ends of the supported Gymnasium range: .venv-gym-newest (the newest 1.x pip resolves) and
-# .venv-gym11 (1.1.1), neither with anything optional.
+# .venv-gym11 (1.1.1), neither with anything optional (pytest and hypothesis only).
 #
 # Disk: torch with its CUDA libraries is ~5 GB installed, so it is installed once, into .venv, and
 # pip keeps no wheel cache (--no-cache-dir: the cache would hold another ~4 GB of wheels). An
@@ -71,12 +71,12 @@ extra_venv() {
 no_stubtest=(--deselect tests/test_bindings.py::test_stub_matches_the_extension)
 
 step "python: the newest Gymnasium (.venv-gym-newest: newest gymnasium 1.x, no optional dependencies)"
-extra_venv .venv-gym-newest . --upgrade "gymnasium<2" pytest
+extra_venv .venv-gym-newest . --upgrade "gymnasium<2" pytest hypothesis
 .venv-gym-newest/bin/python -c 'import gymnasium; print("gymnasium", gymnasium.__version__)'
 .venv-gym-newest/bin/python -m pytest -q "${no_stubtest[@]}"
 
 step "python: the oldest supported Gymnasium (.venv-gym11: gymnasium 1.1.1, no optional dependencies)"
-extra_venv .venv-gym11 . "gymnasium==1.1.1" pytest
+extra_venv .venv-gym11 . "gymnasium==1.1.1" pytest hypothesis
 .venv-gym11/bin/python -c 'import gymnasium, sys; print("gymnasium", gymnasium.__version__); sys.exit(gymnasium.__version__ != "1.1.1")'
 .venv-gym11/bin/python -m pytest -q "${no_stubtest[@]}"
 disk_free

@@ -17,8 +17,8 @@ import numpy.typing as npt
 from gymnasium import spaces
 
 from compush import _core
-from compush._core import ConfigError, SimulationError
-from compush.scenario import ScenarioLike, scenario_json
+from compush._core import SimulationError
+from compush.scenario import ScenarioLike, config_error, scenario_json
 
 __all__ = ["ComPushEnv", "ResetNeeded", "default_time_limit", "final_info"]
 
@@ -500,11 +500,11 @@ def _com_option(com: Any, name: str = "reset option `com`") -> tuple[float, floa
         if com.dtype.kind not in "fiu":
             raise TypeError(f"{expected}, got an array of dtype {com.dtype}")
         if com.shape != (2,):
-            raise ConfigError(f"{expected}, got an array of shape {com.shape}")
+            raise config_error(f"{expected}, got an array of shape {com.shape}", "com")
         values: list[Any] = com.tolist()
     elif isinstance(com, list | tuple):
         if len(com) != 2:
-            raise ConfigError(f"{expected}, got {len(com)} values: {_REPR.repr(com)}")
+            raise config_error(f"{expected}, got {len(com)} values: {_REPR.repr(com)}", "com")
         values = list(com)
         for v in values:
             if not is_real(v):
@@ -513,7 +513,7 @@ def _com_option(com: Any, name: str = "reset option `com`") -> tuple[float, floa
         raise TypeError(f"{expected} as a tuple, a list or an array, got {describe(com)}")
     x, y = to_float(values[0]), to_float(values[1])
     if not (math.isfinite(x) and math.isfinite(y)):
-        raise ConfigError(f"{expected}, got {_REPR.repr(com)}")
+        raise config_error(f"{expected}, got {_REPR.repr(com)}", "com")
     return x, y
 
 

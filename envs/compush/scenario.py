@@ -43,6 +43,7 @@ __all__ = [
     "MAX_SCENARIO_BYTES",
     "MAX_SCENARIO_DEPTH",
     "PRESETS",
+    "config_error",
     "load_scenario",
     "load_scenario_spec",
     "parse_json_object",
@@ -129,7 +130,7 @@ def _resolve(scenario: ScenarioLike) -> dict[str, Any]:
         return _over_preset(_read(Path(scenario)), str(scenario))
     if isinstance(scenario, str):
         _preset(scenario)  # raises the core's message, which lists the known presets
-    raise ConfigError(
+    raise config_error(
         f"scenario must be a preset name, a mapping or a path to a JSON file, got {type(scenario).__name__}"
     )
 
@@ -148,18 +149,18 @@ def read_json_object(path: Path, what: str, *, max_bytes: int = MAX_SCENARIO_BYT
     try:
         size = path.stat().st_size
         if size > max_bytes:
-            raise ConfigError(f"{what} is {size} bytes, more than the limit of {max_bytes}")
+            raise config_error(f"{what} is {size} bytes, more than the limit of {max_bytes}")
         with path.open("rb") as f:
             # One byte past the limit: a file that grew since the stat, or a pipe (size 0).
             data = f.read(max_bytes + 1)
     except OSError as e:
-        raise ConfigError(f"{what} cannot be read: {e.strerror or e}") from e
+        raise config_error(f"{what} cannot be read: {e.strerror or e}") from e
     if len(data) > max_bytes:
-        raise ConfigError(f"{what} is more than the limit of {max_bytes} bytes")
+        raise config_error(f"{what} is more than the limit of {max_bytes} bytes")
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as e:
-        raise ConfigError(f"{what} is not UTF-8 text: byte {data[e.start]:#04x} at offset {e.start}") from e
+        raise config_error(f"{what} is not UTF-8 text: byte {data[e.start]:#04x} at offset {e.start}") from e
     return parse_json_object(text, what, max_bytes=max_bytes)
 
 
@@ -170,24 +171,24 @@ def parse_json_object(text: str, what: str, *, max_bytes: int = MAX_SCENARIO_BYT
     finite numbers), so no input can make the parse slow or raise anything but ConfigError."""
     # Characters never outnumber UTF-8 bytes: a longer text is refused before it is encoded.
     if len(text) > max_bytes:
-        raise ConfigError(f"{what} is more than the limit of {max_bytes} bytes")
+        raise config_error(f"{what} is more than the limit of {max_bytes} bytes")
     try:
         size = len(text.encode("utf-8"))
     except UnicodeEncodeError as e:
         # A lone surrogate: a command-line argument that was not UTF-8 (Python's surrogateescape).
-        raise ConfigError(f"{what} is not UTF-8 text: undecodable character at offset {e.start}") from e
+        raise config_error(f"{what} is not UTF-8 text: undecodable character at offset {e.start}") from e
     if size > max_bytes:
-        raise ConfigError(f"{what} is {size} bytes, more than the limit of {max_bytes}")
+        raise config_error(f"{what} is {size} bytes, more than the limit of {max_bytes}")
     try:
         data = json.loads(text, parse_int=_parse_int)
     except json.JSONDecodeError as e:
-        raise ConfigError(f"{what} is not valid JSON: {e}") from e
+        raise config_error(f"{what} is not valid JSON: {e}") from e
     except _IntTooLong as e:
-        raise ConfigError(f"{what}: an integer of {e.digits} digits, more than the limit of {MAX_INT_DIGITS}") from e
+        raise config_error(f"{what}: an integer of {e.digits} digits, more than the limit of {MAX_INT_DIGITS}") from e
     except RecursionError as e:
-        raise ConfigError(f"{what} is nested more than {MAX_SCENARIO_DEPTH} levels deep") from e
+        raise config_error(f"{what} is nested more than {MAX_SCENARIO_DEPTH} levels deep") from e
     if not isinstance(data, dict):
-        raise ConfigError(f"{what} must hold a JSON object, got {type(data).__name__}")
+        raise config_error(f"{what} must hold a JSON object, got {type(data).__name__}")
     _check_values(data, what)
     return data
 
@@ -222,8 +223,16 @@ def _over_preset(mapping: Mapping[str, Any], what: str) -> dict[str, Any]:
     body = dict(mapping)
     base = body.pop(PRESET_KEY, PRESETS[0])
     if not isinstance(base, str):
-        raise ConfigError(f"{what}: `{PRESET_KEY}` must be a preset name, got {base!r}")
+        raise config_error(f"{what}: `{PRESET_KEY}` must be a preset name, got {base!r}")
     return _merge(_preset(base), body, "")
+
+
+def config_error(message: str, field: str = "scenario") -> ConfigError:
+    """A :class:`ConfigError` raised on the Python side, with ``.field`` set like the core's
+    (a dotted path, or ``scenario`` for the document as a whole)."""
+    error = ConfigError(message)
+    error.field = field
+    return error
 
 
 def _merge(base: dict[str, Any], override: Mapping[str, Any], prefix: str) -> dict[str, Any]:
@@ -234,7 +243,7 @@ def _merge(base: dict[str, Any], override: Mapping[str, Any], prefix: str) -> di
         path = f"{prefix}{key}"
         if key not in base:
             known = ", ".join(sorted(base))
-            raise ConfigError(f"scenario field `{path}`: unknown field; known fields here: {known}")
+            raise config_error(f"scenario field `{path}`: unknown field; known fields here: {known}", path)
         old = base[key]
         if (
             isinstance(value, Mapping)
@@ -263,14 +272,14 @@ def _check_values(value: Any, what: str, path: str = "", depth: int = 1) -> None
     """Every number finite and within a double's range, nesting at most MAX_SCENARIO_DEPTH deep:
     JSON has no NaN or infinity, so name the field rather than fail to serialise or parse."""
     if isinstance(value, float) and not math.isfinite(value):
-        raise ConfigError(f"{what} field `{path}` = {value}: must be a finite number")
+        raise config_error(f"{what} field `{path}` = {value}: must be a finite number", path)
     if isinstance(value, int) and not isinstance(value, bool) and abs(value) > sys.float_info.max:
         # Not formatted: str() of a long enough int raises (Python's int-string limit).
-        raise ConfigError(
-            f"{what} field `{path}`: an integer of {value.bit_length()} bits, past any number a field takes"
+        raise config_error(
+            f"{what} field `{path}`: an integer of {value.bit_length()} bits, past any number a field takes", path
         )
     if isinstance(value, Mapping | list | tuple) and depth > MAX_SCENARIO_DEPTH:
-        raise ConfigError(f"{what} is nested more than {MAX_SCENARIO_DEPTH} levels deep")
+        raise config_error(f"{what} is nested more than {MAX_SCENARIO_DEPTH} levels deep")
     if isinstance(value, Mapping):
         for k, v in value.items():
             _check_values(v, what, f"{path}.{k}" if path else str(k), depth + 1)
