@@ -16,7 +16,7 @@
 //! 2.5 mm/s against 3–5 N of friction), so only the path, not its timing, matters, and μ of the
 //! floor cancels.
 
-use crate::error::ConfigError;
+use crate::error::{ConfigError, SimError};
 use crate::geometry::Vec2;
 use crate::limit_surface::LimitSurface;
 use crate::model::{rotate, Model};
@@ -25,6 +25,10 @@ use crate::model::{rotate, Model};
 /// At 0.1 mm per step a 16 mm push takes 160 steps and the end pose is converged to well below
 /// the data's millimetre (halving it moves Zhou et al.'s replays by under 0.01 mm).
 pub const MAX_STEP: f64 = 1e-4;
+
+/// Most quasi-static steps one replay may take (a path of 1 km at [`MAX_STEP`]); keeps a call
+/// bounded whatever path it is given.
+pub const MAX_REPLAY_STEPS: f64 = 1e7;
 
 /// Most root-finding steps on the force angle inside the friction cone when the contact sticks.
 const CONE_BISECTIONS: usize = 100;
@@ -89,12 +93,29 @@ impl PointPusher {
 
     /// Moves the pusher along `path` (world positions [m]) from the payload at `start`, and
     /// returns the pose after each path point (the first is `start`, the pusher placed there)
-    /// and the contact mode of the segment that ended there (`Free` for the first).
-    pub fn replay(&self, start: Pose, path: &[Vec2]) -> Vec<(Pose, ContactMode)> {
+    /// and the contact mode of the segment that ended there (`Free` for the first). A path
+    /// needing more than [`MAX_REPLAY_STEPS`] steps, or with a non-finite point, is refused.
+    pub fn replay(&self, start: Pose, path: &[Vec2]) -> Result<Vec<(Pose, ContactMode)>, SimError> {
+        if path.iter().any(|p| !(p.x.is_finite() && p.y.is_finite()))
+            || !(start.x.is_finite() && start.y.is_finite() && start.yaw.is_finite())
+        {
+            return Err(SimError::NonFinite { what: "path or start", value: f64::NAN });
+        }
+        let steps: f64 = path.windows(2).map(|w| ((w[1] - w[0]).norm() / MAX_STEP).ceil().max(1.0)).sum();
+        if steps > MAX_REPLAY_STEPS {
+            return Err(SimError::OutOfRange {
+                what: "path length",
+                value: steps * MAX_STEP,
+                range: format!(
+                    "at most {} m ({MAX_REPLAY_STEPS:e} steps of {MAX_STEP} m)",
+                    MAX_REPLAY_STEPS * MAX_STEP
+                ),
+            });
+        }
         let mut out = Vec::with_capacity(path.len());
         let mut pose = start;
         if path.is_empty() {
-            return out;
+            return Ok(out);
         }
         out.push((pose, ContactMode::Free));
         for k in 1..path.len() {
@@ -115,7 +136,7 @@ impl PointPusher {
             }
             out.push((pose, mode));
         }
-        out
+        Ok(out)
     }
 
     /// One quasi-static step: the pusher moves from `from` to `to` (world [m]) against the

@@ -244,7 +244,7 @@ mod point_pusher {
     /// The pusher moves +x from 1 mm outside the left edge (x = −0.05) at height `y` for `travel`.
     fn push(p: &PointPusher, y: f64, travel: f64) -> Vec<(Pose, ContactMode)> {
         let path: Vec<Vec2> = (0..=100).map(|i| Vec2::new(-0.051 + (travel + 0.001) * i as f64 / 100.0, y)).collect();
-        p.replay(Pose { x: 0.0, y: 0.0, yaw: 0.0 }, &path)
+        p.replay(Pose { x: 0.0, y: 0.0, yaw: 0.0 }, &path).unwrap()
     }
 
     #[test]
@@ -277,6 +277,15 @@ mod point_pusher {
         let (y0, y3, y5, y50) = (yaw(0.0), yaw(0.3), yaw(0.5), yaw(5.0));
         assert!(y0 > y3 && y3 > y5, "{y0} {y3} {y5}");
         assert!((y5 - y50).abs() < 1e-8, "{y5} {y50}");
+    }
+
+    #[test]
+    fn an_endless_or_broken_path_is_refused_not_run() {
+        let p = square(0.5);
+        let start = Pose { x: 0.0, y: 0.0, yaw: 0.0 };
+        assert!(p.replay(start, &[Vec2::new(0.0, 0.0), Vec2::new(1e6, 0.0)]).is_err(), "a 1000 km path");
+        assert!(p.replay(start, &[Vec2::new(0.0, 0.0), Vec2::new(f64::NAN, 0.0)]).is_err());
+        assert_eq!(p.replay(start, &[]).unwrap().len(), 0);
     }
 
     #[test]

@@ -430,7 +430,7 @@ impl PointPusher {
         }
         let path: Vec<Vec2> = points.iter().map(|p| Vec2::new(p[0], p[1])).collect();
         let start = Pose { x: start.0, y: start.1, yaw: start.2 };
-        let out = py.detach(|| self.inner.replay(start, &path));
+        let out = core(py.detach(|| self.inner.replay(start, &path)))?;
         let poses: Vec<Vec<f64>> = out.iter().map(|(p, _)| vec![p.x, p.y, p.yaw]).collect();
         let modes: Vec<u8> = out
             .iter()
