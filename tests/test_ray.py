@@ -88,7 +88,10 @@ def test_the_trained_policy_is_scored_like_every_agent(trained: tuple[Any, Path]
     s = summarize(records)
     for v in (s.mean_error_pct, s.iqm_error_pct, s.mean_time_s, s.mean_return):
         assert math.isfinite(v)
-    assert records == run_suite(live, resolve_sweep_scenario(SHORT), episodes=2, seed=0), "deterministic, same as live"
+    again = run_suite(live, resolve_sweep_scenario(SHORT), episodes=2, seed=0)
+    # Compared as JSON rows: phases this short do not converge, so the estimate and error are
+    # NaN, and NaN != NaN would fail a direct comparison of equal records.
+    assert [r.as_dict() for r in records] == [r.as_dict() for r in again], "deterministic, same as live"
 
 
 def test_the_ray_sweep_table_equals_the_local_one_bit_for_bit(
