@@ -86,6 +86,12 @@ impl Contact {
         let cof = points.iter().zip(&bounds).map(|(r, b)| r * *b).sum::<Vec2>() / f_max;
         Contact::Grid { points, bounds, f_max, m_max_about_com, cof }
     }
+
+    /// [`Contact::grid`] of a friction measure: points from the centroid with their bounds [N],
+    /// re-centred on the CoM `com`.
+    fn from_measure(measure: &[(Vec2, f64)], com: Vec2) -> Contact {
+        Contact::grid(measure.iter().map(|(r, _)| r - com).collect(), measure.iter().map(|(_, b)| *b).collect())
+    }
 }
 
 /// The payload's physics for one CoM: mass properties, friction contact, centre of friction.
@@ -319,7 +325,7 @@ impl Body {
             FrictionTier::Decoupled => Contact::Decoupled { f_max: sum_bound, m_spin: moment_about(com) },
             // A measure of few atoms (feet) is its own exact rule.
             FrictionTier::Cubature if measure.len() <= crate::cubature::moment_count(CUBATURE_DEGREE) => {
-                Contact::grid(measure.iter().map(|(r, _)| r - com).collect(), measure.iter().map(|(_, b)| *b).collect())
+                Contact::from_measure(&measure, com)
             }
             FrictionTier::Cubature => {
                 // Point supports that reproduce the friction measure's moments up to degree 6
@@ -348,7 +354,7 @@ impl Body {
                         m
                     }
                 };
-                Contact::grid(support.iter().map(|(r, _)| r - com).collect(), support.iter().map(|(_, b)| *b).collect())
+                Contact::from_measure(&support, com)
             }
         };
         Ok(Body { mass: mass_props, cof, contact })

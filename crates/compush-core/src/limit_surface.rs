@@ -92,9 +92,7 @@ impl LimitSurface {
         match &self.contact {
             Contact::Ellipsoid { q, .. } => xi.dot(&(q * xi)).max(0.0).sqrt(),
             Contact::Decoupled { f_max, m_spin } => f_max * xi.x.hypot(xi.y) + m_spin * xi.z.abs(),
-            Contact::Grid { points, bounds, .. } => {
-                points.iter().zip(bounds).map(|(r, b)| b * speed(xi.x - xi.z * r.y, xi.y + xi.z * r.x)).sum()
-            }
+            Contact::Grid { points, bounds, .. } => grid_dissipation(points, bounds, &xi),
         }
     }
 
@@ -121,7 +119,7 @@ impl LimitSurface {
                 let m = if xi.z != 0.0 { m_spin * xi.z.signum() } else { 0.0 };
                 Vector3::new(fx, fy, m)
             }
-            Contact::Grid { points, bounds, .. } => grid_derivatives(points, bounds, &xi).1,
+            Contact::Grid { points, bounds, .. } => grid_derivatives(points, bounds, &xi, None).1,
         };
         [w.x, w.y, w.z]
     }
@@ -166,10 +164,7 @@ impl LimitSurface {
         // Scaled coordinates: ξ_s = (v_x, v_y, ω·l), w_s = (f_x, f_y, m/l); wᵀξ is unchanged.
         let ws = Vector3::new(w.x, w.y, w.z / l);
         let unscale = |z: Vector3<f64>| Vector3::new(z.x, z.y, z.z / l);
-        let d_of = |xs: &Vector3<f64>| -> f64 {
-            let xi = unscale(*xs);
-            points.iter().zip(bounds).map(|(r, b)| b * speed(xi.x - xi.z * r.y, xi.y + xi.z * r.x)).sum()
-        };
+        let d_of = |xs: &Vector3<f64>| -> f64 { grid_dissipation(points, bounds, &unscale(*xs)) };
         let mut best: Option<(f64, Vector3<f64>, bool)> = None;
         let consider = |xs: Vector3<f64>, pivot: bool, best: &mut Option<(f64, Vector3<f64>, bool)>| {
             let d = d_of(&xs);
@@ -190,12 +185,9 @@ impl LimitSurface {
         // 3×3 linear system in (s, λ). Then no descent is needed.
         if let Some((_, xs, true)) = &best {
             let xi = unscale(*xs);
-            if let Some(j) = points.iter().position(|r| {
-                speed(xi.x - xi.z * r.y, xi.y + xi.z * r.x) == 0.0
-                    || (speed(xi.x - xi.z * r.y, xi.y + xi.z * r.x)
-                        <= 1e-13 * (xi.x.abs() + xi.y.abs() + (xi.z * l).abs()))
-            }) {
-                let (_, g_rest, _) = grid_derivatives_except(points, bounds, &xi, j);
+            let at_rest = 1e-13 * (xi.x.abs() + xi.y.abs() + (xi.z * l).abs());
+            if let Some(j) = points.iter().position(|r| contact_speed(&xi, r) <= at_rest) {
+                let (_, g_rest, _) = grid_derivatives(points, bounds, &xi, Some(j));
                 let r = points[j];
                 let bj = bounds[j];
                 let a = Matrix3::new(bj, 0.0, -w.x, 0.0, bj, -w.y, -r.y * bj, r.x * bj, -w.z);
@@ -224,7 +216,7 @@ impl LimitSurface {
             let mut f = d_of(&from_plane(&z));
             for _ in 0..MAX_NEWTON {
                 let xs = from_plane(&z);
-                let (_, g3, h3) = grid_derivatives(points, bounds, &unscale(xs));
+                let (_, g3, h3) = grid_derivatives(points, bounds, &unscale(xs), None);
                 // Chain rule through the scaling ξ = S ξ_s, S = diag(1, 1, 1/l).
                 let gs = Vector3::new(g3.x, g3.y, g3.z / l);
                 let s = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, 1.0 / l));
@@ -275,25 +267,33 @@ fn speed(x: f64, y: f64) -> f64 {
     (x * x + y * y).sqrt()
 }
 
-/// [`grid_derivatives`] without contact `skip`.
-fn grid_derivatives_except(
-    points: &[Vec2],
-    bounds: &[f64],
-    xi: &Vector3<f64>,
-    skip: usize,
-) -> (f64, Vector3<f64>, Matrix3<f64>) {
-    let mut bounds = bounds.to_vec();
-    bounds[skip] = 0.0;
-    grid_derivatives(points, &bounds, xi)
+/// Speed of the contact point `r` (from the CoM) under the body twist `xi`: `|u + ω ẑ × r|`.
+#[inline]
+fn contact_speed(xi: &Vector3<f64>, r: &Vec2) -> f64 {
+    speed(xi.x - xi.z * r.y, xi.y + xi.z * r.x)
+}
+
+/// `D(ξ) = Σ b_i·|v_i(ξ)|` for point contacts at `points` (from the CoM) with bounds `bounds`.
+fn grid_dissipation(points: &[Vec2], bounds: &[f64], xi: &Vector3<f64>) -> f64 {
+    points.iter().zip(bounds).map(|(r, b)| b * contact_speed(xi, r)).sum()
 }
 
 /// `D`, `∇D` and `∇²D` for point contacts at `points` (from the CoM) with bounds `bounds`, at
-/// twist `xi`; a contact at rest contributes nothing to the derivatives.
-fn grid_derivatives(points: &[Vec2], bounds: &[f64], xi: &Vector3<f64>) -> (f64, Vector3<f64>, Matrix3<f64>) {
+/// twist `xi`, without contact `skip` if given; a contact at rest contributes nothing to the
+/// derivatives.
+fn grid_derivatives(
+    points: &[Vec2],
+    bounds: &[f64],
+    xi: &Vector3<f64>,
+    skip: Option<usize>,
+) -> (f64, Vector3<f64>, Matrix3<f64>) {
     let mut d = 0.0;
     let mut g = Vector3::zeros();
     let mut h = Matrix3::zeros();
-    for (r, b) in points.iter().zip(bounds) {
+    for (i, (r, b)) in points.iter().zip(bounds).enumerate() {
+        if Some(i) == skip {
+            continue;
+        }
         let (vx, vy) = (xi.x - xi.z * r.y, xi.y + xi.z * r.x);
         let s = speed(vx, vy);
         d += b * s;
