@@ -47,7 +47,9 @@ fn physics_substep(c: &mut Criterion) {
         let push = Push::Regulated {
             point: attachment.point - body.mass.com,
             direction: attachment.direction(0.1),
-            speed: model.scenario.pusher.speed,
+            // The preset's P gain alone (without the PI integral that an episode adds) cannot
+            // overcome friction at its identified 3.5 mm/s: ask for 20 mm/s.
+            speed: 0.02,
             gain: model.scenario.pusher.gain,
             max_force: model.force_limit,
         };
@@ -175,6 +177,31 @@ fn grid_resolution(c: &mut Criterion) {
     group.finish();
 }
 
+/// The grid tier at rest near breakaway against the same tier sliding (issue 10, item 9): at
+/// `floor.mu` 0.3 a push 0.3·π/2 off the normal cannot break the payload loose, one 0.6 off
+/// slides it. Each step of the first used to cost ~150× one of the second.
+fn near_breakaway(c: &mut Criterion) {
+    let mut group = c.benchmark_group("grid_near_breakaway");
+    group.throughput(Throughput::Elements(1));
+    for (name, action) in [("at_rest", 0.3), ("sliding", 0.6)] {
+        let mut s = scenario(FrictionTier::Grid, 16, 0.01);
+        s.floor.mu = 0.3;
+        let mut episode = Episode::new(Arc::new(Model::new(s).expect("valid")), 0).expect("the episode starts");
+        let heading = action * std::f64::consts::FRAC_PI_2;
+        for _ in 0..50 {
+            episode.step(heading).expect("the episode is running");
+        }
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                if episode.step(black_box(heading)).expect("the episode is running").terminated {
+                    episode.reset(None, None).expect("reset works");
+                }
+            })
+        });
+    }
+    group.finish();
+}
+
 /// Cost growth of the env step with the number of substeps (`dt_physics` at `dt_control` 0.02).
 fn substeps(c: &mut Criterion) {
     let mut group = c.benchmark_group("substeps");
@@ -199,6 +226,6 @@ fn config() -> Criterion {
 criterion_group! {
     name = benches;
     config = config();
-    targets = physics_substep, env_step, batch_step, grid_resolution, substeps
+    targets = physics_substep, env_step, batch_step, grid_resolution, near_breakaway, substeps
 }
 criterion_main!(benches);

@@ -109,6 +109,14 @@ const MAX_NEWTON: usize = 50;
 /// search could not tell progress anyway.
 const STEP_TOLERANCE: f64 = 1e-10;
 
+/// Newton also stops when its step moves every point of the payload by less than this speed
+/// [m/s] (mass norm). Without an absolute floor, iterates that approach a minimiser at rest
+/// (the kink of the dissipation at ξ = 0, near breakaway where `sticks()` cannot decide)
+/// shrink linearly and never meet the relative test, so every such step ran the iteration
+/// cap, each iteration halving its line search some 80 times. 1e-16 m/s moves the payload
+/// 1e-18 m in a 10 ms step; set so low that no trajectory of a published preset changes.
+const REST_SPEED: f64 = 1e-16;
+
 struct Problem<'a> {
     m: Vector3<f64>,
     xi0: Vector3<f64>,
@@ -366,7 +374,31 @@ impl Problem<'_> {
             }
         }
     }
+
+    /// [`Problem::sticks`], deciding the grid tier's undecided band by the load factor of the
+    /// limit surface (`limit_surface::grid_load_factor`). Near breakaway the minimiser is the
+    /// kink at ξ = 0, which Newton only approaches with ever shorter steps: without this test
+    /// every such step ran Newton's cap and the smoothed fallback, ~1600 passes over the grid
+    /// (issue 10, item 9: 3 ms per step against 20 µs while sliding). The gauge is computed to
+    /// the solver's accuracy, so only a clear margin below 1 counts as sticking; the rest stays
+    /// undecided and goes to Newton as before.
+    fn sticks_exactly(&self) -> Option<bool> {
+        let decided = self.sticks();
+        match (decided, self.contact) {
+            // Only from rest, where breakaway is the whole question: while sliding, the band
+            // is crossed in a step or two and the test would cost more than it saves.
+            (None, Contact::Grid { points, bounds, f_max, .. }) if self.xi0 == Vector3::zeros() => {
+                let w = self.push.wrench_at_rest();
+                (crate::limit_surface::grid_load_factor(points, bounds, *f_max, &w) < 1.0 - STICK_MARGIN)
+                    .then_some(true)
+            }
+            _ => decided,
+        }
+    }
 }
+
+/// Relative margin below a load factor of 1 at which the exact stick test trusts its gauge.
+const STICK_MARGIN: f64 = 1e-9;
 
 /// Symmetric 3×3 matrix by its upper triangle: the ellipsoid solve's matrices, without the
 /// generic matrix code's overhead in this innermost kernel.
@@ -689,7 +721,7 @@ fn solve_decoupled(
 pub fn solve_twist(body: &Body, xi0: Vector3<f64>, push: Push, h: f64) -> Vector3<f64> {
     let m = Vector3::new(body.mass.mass, body.mass.mass, body.mass.inertia);
     let problem = Problem { m, xi0, h, contact: &body.contact, push: push_term(push), smoothing: 0.0 };
-    if problem.sticks() == Some(true) {
+    if problem.sticks_exactly() == Some(true) {
         return Vector3::zeros();
     }
     if let Contact::Decoupled { f_max, m_spin } = body.contact {
@@ -759,7 +791,8 @@ fn newton(problem: &Problem<'_>, start: Vector3<f64>) -> (Vector3<f64>, f64, boo
         };
         let step_norm = step.component_mul(&m).dot(&step);
         let size = xi.component_mul(&m).dot(&xi).max(f64::MIN_POSITIVE);
-        if step_norm <= STEP_TOLERANCE * STEP_TOLERANCE * size {
+        let rest = m.x * REST_SPEED * REST_SPEED;
+        if step_norm <= (STEP_TOLERANCE * STEP_TOLERANCE * size).max(rest) {
             let trial = xi + step;
             let ft = problem.objective(&trial);
             if ft <= f {
@@ -771,7 +804,7 @@ fn newton(problem: &Problem<'_>, start: Vector3<f64>) -> (Vector3<f64>, f64, boo
         let slope = grad.dot(&step);
         let mut t = 1.0;
         let mut accepted = false;
-        let relative_step = (step_norm / size).sqrt();
+        let relative_step = (step_norm / size.max(rest / (STEP_TOLERANCE * STEP_TOLERANCE))).sqrt();
         while t * relative_step > STEP_TOLERANCE {
             let trial = xi + step * t;
             let (ft, trial_derivs) = match (t == 1.0).then(|| problem.eval_grid_exact(&trial)).flatten() {

@@ -57,9 +57,7 @@ impl LimitSurface {
     /// The surface of `body`'s friction contact.
     pub fn new(body: &Body) -> LimitSurface {
         let length = match &body.contact {
-            Contact::Grid { points, bounds, f_max, .. } => {
-                (points.iter().zip(bounds).map(|(r, b)| b * r.norm_squared()).sum::<f64>() / f_max).sqrt()
-            }
+            Contact::Grid { points, bounds, f_max, .. } => gyration_length(points, bounds, *f_max),
             Contact::Ellipsoid { f_max, m_max, .. } => m_max / f_max,
             Contact::Decoupled { f_max, m_spin } => m_spin / f_max,
         };
@@ -147,116 +145,140 @@ impl LimitSurface {
                     (slide + spin, false)
                 }
             }
-            Contact::Grid { points, bounds, .. } => self.grid_twist(points, bounds, &w),
+            Contact::Grid { points, bounds, .. } => grid_twist(points, bounds, self.length, &w),
         };
         let d = self.dissipation([xi.x, xi.y, xi.z]);
         let wx = w.dot(&xi);
         let (twist, load_factor) = if d > 0.0 && wx > 0.0 { (xi / d, wx / d) } else { (Vector3::zeros(), 0.0) };
         Motion { twist: [twist.x, twist.y, twist.z], load_factor, sticks: load_factor < 1.0, pivots }
     }
+}
 
-    /// `argmin D(ξ)` on the plane `wᵀξ = 1` for point contacts: the best of every pivot (each
-    /// contact point as the centre of rotation) and of a damped Newton descent on the smooth
-    /// part started from the best pivot and from the ellipsoidal guess. `D` is convex, so the
-    /// minimum is either a smooth stationary point or a pivot.
-    fn grid_twist(&self, points: &[Vec2], bounds: &[f64], w: &Vector3<f64>) -> (Vector3<f64>, bool) {
-        let l = self.length;
-        // Scaled coordinates: ξ_s = (v_x, v_y, ω·l), w_s = (f_x, f_y, m/l); wᵀξ is unchanged.
-        let ws = Vector3::new(w.x, w.y, w.z / l);
-        let unscale = |z: Vector3<f64>| Vector3::new(z.x, z.y, z.z / l);
-        let d_of = |xs: &Vector3<f64>| -> f64 { grid_dissipation(points, bounds, &unscale(*xs)) };
-        let mut best: Option<(f64, Vector3<f64>, bool)> = None;
-        let consider = |xs: Vector3<f64>, pivot: bool, best: &mut Option<(f64, Vector3<f64>, bool)>| {
-            let d = d_of(&xs);
-            if d.is_finite() && best.as_ref().is_none_or(|(bd, _, _)| d < *bd) {
-                *best = Some((d, xs, pivot));
-            }
-        };
-        for r in points {
-            // Rotation about r: ξ = ω·(r_y, −r_x, 1), scaled (ω r_y, −ω r_x, ω l).
-            let dir = Vector3::new(r.y, -r.x, l);
-            let den = ws.dot(&dir);
-            if den.abs() > 1e-12 * ws.norm() * dir.norm() {
-                consider(dir / den, true, &mut best);
-            }
+/// `argmin D(ξ)` on the plane `wᵀξ = 1` for point contacts (`length`: the scale of moments, see
+/// [`LimitSurface::length`]): the best of every pivot (each
+/// contact point as the centre of rotation) and of a damped Newton descent on the smooth
+/// part started from the best pivot and from the ellipsoidal guess. `D` is convex, so the
+/// minimum is either a smooth stationary point or a pivot.
+fn grid_twist(points: &[Vec2], bounds: &[f64], length: f64, w: &Vector3<f64>) -> (Vector3<f64>, bool) {
+    let l = length;
+    // Scaled coordinates: ξ_s = (v_x, v_y, ω·l), w_s = (f_x, f_y, m/l); wᵀξ is unchanged.
+    let ws = Vector3::new(w.x, w.y, w.z / l);
+    let unscale = |z: Vector3<f64>| Vector3::new(z.x, z.y, z.z / l);
+    let d_of = |xs: &Vector3<f64>| -> f64 { grid_dissipation(points, bounds, &unscale(*xs)) };
+    let mut best: Option<(f64, Vector3<f64>, bool)> = None;
+    let consider = |xs: Vector3<f64>, pivot: bool, best: &mut Option<(f64, Vector3<f64>, bool)>| {
+        let d = d_of(&xs);
+        if d.is_finite() && best.as_ref().is_none_or(|(bd, _, _)| d < *bd) {
+            *best = Some((d, xs, pivot));
         }
-        // The best pivot is the minimiser exactly when a subgradient there is parallel to w:
-        // ∇D_rest(ξ_j) + b_j·J_jᵀ s = λ·w for some |s| ≤ 1 (J_jᵀ s = (s_x, s_y, r_j × s)), a
-        // 3×3 linear system in (s, λ). Then no descent is needed.
-        if let Some((_, xs, true)) = &best {
-            let xi = unscale(*xs);
-            let at_rest = 1e-13 * (xi.x.abs() + xi.y.abs() + (xi.z * l).abs());
-            if let Some(j) = points.iter().position(|r| contact_speed(&xi, r) <= at_rest) {
-                let (_, g_rest, _) = grid_derivatives(points, bounds, &xi, Some(j));
-                let r = points[j];
-                let bj = bounds[j];
-                let a = Matrix3::new(bj, 0.0, -w.x, 0.0, bj, -w.y, -r.y * bj, r.x * bj, -w.z);
-                if let Some(sol) = a.lu().solve(&(-g_rest)) {
-                    if sol.x.hypot(sol.y) <= 1.0 + 1e-9 {
-                        return (xi, true);
-                    }
+    };
+    for r in points {
+        // Rotation about r: ξ = ω·(r_y, −r_x, 1), scaled (ω r_y, −ω r_x, ω l).
+        let dir = Vector3::new(r.y, -r.x, l);
+        let den = ws.dot(&dir);
+        if den.abs() > 1e-12 * ws.norm() * dir.norm() {
+            consider(dir / den, true, &mut best);
+        }
+    }
+    // The best pivot is the minimiser exactly when a subgradient there is parallel to w:
+    // ∇D_rest(ξ_j) + b_j·J_jᵀ s = λ·w for some |s| ≤ 1 (J_jᵀ s = (s_x, s_y, r_j × s)), a
+    // 3×3 linear system in (s, λ). Then no descent is needed.
+    if let Some((_, xs, true)) = &best {
+        let xi = unscale(*xs);
+        let at_rest = 1e-13 * (xi.x.abs() + xi.y.abs() + (xi.z * l).abs());
+        if let Some(j) = points.iter().position(|r| contact_speed(&xi, r) <= at_rest) {
+            let (_, g_rest, _) = grid_derivatives(points, bounds, &xi, Some(j));
+            let r = points[j];
+            let bj = bounds[j];
+            let a = Matrix3::new(bj, 0.0, -w.x, 0.0, bj, -w.y, -r.y * bj, r.x * bj, -w.z);
+            if let Some(sol) = a.lu().solve(&(-g_rest)) {
+                if sol.x.hypot(sol.y) <= 1.0 + 1e-9 {
+                    return (xi, true);
                 }
             }
         }
-        // The plane wᵀξ = 1 as ξ = p + B·z with p the point nearest the origin, B orthonormal.
-        let p = ws / ws.norm_squared();
-        let n = ws.normalize();
-        let seed = if n.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
-        let b1 = (seed - n * n.dot(&seed)).normalize();
-        let b2 = n.cross(&b1);
-        let to_plane = |xs: &Vector3<f64>| Vector2::new(b1.dot(&(xs - p)), b2.dot(&(xs - p)));
-        let from_plane = |z: &Vector2<f64>| p + b1 * z.x + b2 * z.y;
-        let mut starts = vec![Vector2::zeros()];
-        if let Some((_, xs, _)) = &best {
-            starts.push(to_plane(xs) * 0.999);
-        }
-        let f_scale: f64 = bounds.iter().sum();
-        for z0 in starts {
-            let mut z = z0;
-            let mut f = d_of(&from_plane(&z));
-            for _ in 0..MAX_NEWTON {
-                let xs = from_plane(&z);
-                let (_, g3, h3) = grid_derivatives(points, bounds, &unscale(xs), None);
-                // Chain rule through the scaling ξ = S ξ_s, S = diag(1, 1, 1/l).
-                let gs = Vector3::new(g3.x, g3.y, g3.z / l);
-                let s = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, 1.0 / l));
-                let hs = s * h3 * s;
-                let g = Vector2::new(b1.dot(&gs), b2.dot(&gs));
-                if g.norm() <= 1e-13 * f_scale {
+    }
+    // The plane wᵀξ = 1 as ξ = p + B·z with p the point nearest the origin, B orthonormal.
+    let p = ws / ws.norm_squared();
+    let n = ws.normalize();
+    let seed = if n.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
+    let b1 = (seed - n * n.dot(&seed)).normalize();
+    let b2 = n.cross(&b1);
+    let to_plane = |xs: &Vector3<f64>| Vector2::new(b1.dot(&(xs - p)), b2.dot(&(xs - p)));
+    let from_plane = |z: &Vector2<f64>| p + b1 * z.x + b2 * z.y;
+    let mut starts = vec![Vector2::zeros()];
+    if let Some((_, xs, _)) = &best {
+        starts.push(to_plane(xs) * 0.999);
+    }
+    let f_scale: f64 = bounds.iter().sum();
+    for z0 in starts {
+        let mut z = z0;
+        let mut f = d_of(&from_plane(&z));
+        for _ in 0..MAX_NEWTON {
+            let xs = from_plane(&z);
+            let (_, g3, h3) = grid_derivatives(points, bounds, &unscale(xs), None);
+            // Chain rule through the scaling ξ = S ξ_s, S = diag(1, 1, 1/l).
+            let gs = Vector3::new(g3.x, g3.y, g3.z / l);
+            let s = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, 1.0 / l));
+            let hs = s * h3 * s;
+            let g = Vector2::new(b1.dot(&gs), b2.dot(&gs));
+            if g.norm() <= 1e-13 * f_scale {
+                break;
+            }
+            let hb = Matrix2::new(b1.dot(&(hs * b1)), b1.dot(&(hs * b2)), b2.dot(&(hs * b1)), b2.dot(&(hs * b2)));
+            let step = match (hb + Matrix2::identity() * (1e-14 * hb.trace().abs().max(1e-300))).try_inverse() {
+                Some(inv) => -(inv * g),
+                None => -g,
+            };
+            // Converged when the Newton decrement is below rounding of D.
+            if -g.dot(&step) <= 1e-15 * f {
+                break;
+            }
+            let mut t = 1.0;
+            let mut moved = false;
+            while t > 1e-10 {
+                let trial = z + step * t;
+                let ft = d_of(&from_plane(&trial));
+                if ft < f {
+                    z = trial;
+                    f = ft;
+                    moved = true;
                     break;
                 }
-                let hb = Matrix2::new(b1.dot(&(hs * b1)), b1.dot(&(hs * b2)), b2.dot(&(hs * b1)), b2.dot(&(hs * b2)));
-                let step = match (hb + Matrix2::identity() * (1e-14 * hb.trace().abs().max(1e-300))).try_inverse() {
-                    Some(inv) => -(inv * g),
-                    None => -g,
-                };
-                // Converged when the Newton decrement is below rounding of D.
-                if -g.dot(&step) <= 1e-15 * f {
-                    break;
-                }
-                let mut t = 1.0;
-                let mut moved = false;
-                while t > 1e-10 {
-                    let trial = z + step * t;
-                    let ft = d_of(&from_plane(&trial));
-                    if ft < f {
-                        z = trial;
-                        f = ft;
-                        moved = true;
-                        break;
-                    }
-                    t *= 0.5;
-                }
-                if !moved || (step * t).norm() <= 1e-13 * (1.0 + z.norm()) {
-                    break;
-                }
+                t *= 0.5;
             }
-            consider(from_plane(&z), false, &mut best);
+            if !moved || (step * t).norm() <= 1e-13 * (1.0 + z.norm()) {
+                break;
+            }
         }
-        match best {
-            Some((_, xs, pivot)) => (unscale(xs), pivot),
-            None => (Vector3::zeros(), false),
-        }
+        consider(from_plane(&z), false, &mut best);
+    }
+    match best {
+        Some((_, xs, pivot)) => (unscale(xs), pivot),
+        None => (Vector3::zeros(), false),
+    }
+}
+
+/// Radius of gyration [m] of point contacts' friction bounds about the CoM.
+fn gyration_length(points: &[Vec2], bounds: &[f64], f_max: f64) -> f64 {
+    (points.iter().zip(bounds).map(|(r, b)| b * r.norm_squared()).sum::<f64>() / f_max).sqrt()
+}
+
+/// Load factor of the load `w` (force [N], moment about the CoM [N·m]) on point contacts:
+/// `wᵀξ / D(ξ)` at the twist [`LimitSurface::twist`] finds, the largest such ratio to the
+/// solver's accuracy (a lower bound on the gauge in any case). For the implicit step's stick
+/// test where its cheap inner and outer bounds cannot decide.
+pub(crate) fn grid_load_factor(points: &[Vec2], bounds: &[f64], f_max: f64, w: &Vector3<f64>) -> f64 {
+    if !w.iter().all(|x| x.is_finite()) || *w == Vector3::zeros() {
+        return 0.0;
+    }
+    let (xi, _) = grid_twist(points, bounds, gyration_length(points, bounds, f_max).max(1e-9), w);
+    let d = grid_dissipation(points, bounds, &xi);
+    let wx = w.dot(&xi);
+    if d > 0.0 && wx > 0.0 {
+        wx / d
+    } else {
+        0.0
     }
 }
 
