@@ -3,6 +3,8 @@ bad input named, and the environments run on feet."""
 
 from __future__ import annotations
 
+import signal
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -75,6 +77,30 @@ def test_a_pin_pushing_through_the_com_translates_the_payload() -> None:
     np.testing.assert_allclose(replay.poses[-1], [0.01, 0.0, 0.0], atol=1e-7)
     assert compush.limit_surface.CONTACT_MODES[replay.modes[1]] == "free"
     assert compush.limit_surface.CONTACT_MODES[replay.modes[-1]] == "sticking"
+
+
+class _Alarm(Exception):
+    """What the test's SIGALRM handler raises."""
+
+
+@pytest.mark.skipif(not hasattr(signal, "setitimer"), reason="needs POSIX interval timers")
+def test_a_signal_stops_a_long_replay() -> None:
+    # Regression (issue 10): a replay of up to 1e7 steps ran to its end whatever signal came.
+    # Now it asks for pending signals every 4096 steps and raises the handler's exception.
+    pusher = PointPusher(payload={"shape": {"kind": "rectangle", "width": 0.1, "height": 0.1}})
+    path = [[-0.052, 0.0], [900.0, 0.0]]  # 9e6 steps of 0.1 mm: minutes of work
+
+    def alarm(signum: int, frame: object) -> None:
+        raise _Alarm
+
+    previous = signal.signal(signal.SIGALRM, alarm)
+    signal.setitimer(signal.ITIMER_REAL, 0.2)
+    try:
+        with pytest.raises(_Alarm):
+            pusher.replay((0.0, 0.0, 0.0), path)
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
 
 
 @pytest.mark.parametrize("tier", ["cubature", "grid", "decoupled"])

@@ -118,6 +118,10 @@ pub enum SimError {
         /// What became non-finite.
         what: &'static str,
     },
+    /// The interrupt check of [`crate::Simulator::set_interrupt`] (or of
+    /// [`crate::point_pusher::PointPusher::replay_interruptible`]) stopped a long call; the
+    /// state is left as it was before the call.
+    Interrupted,
     /// Buffer lengths of a batch call disagree with the batch size.
     BufferLength {
         /// Which buffer.
@@ -149,6 +153,7 @@ impl fmt::Display for SimError {
                 write!(f, "{what} = {value} is outside {range}")
             }
             SimError::EpisodeOver => write!(f, "the episode has ended: call reset() before step()"),
+            SimError::Interrupted => write!(f, "interrupted (the state is left as it was before this call)"),
             SimError::Diverged { what } => write!(
                 f,
                 "the simulation diverged: {what} became non-finite (the state is left as it was before this call; the scenario's values are too extreme to integrate)"

@@ -96,6 +96,18 @@ impl PointPusher {
     /// and the contact mode of the segment that ended there (`Free` for the first). A path
     /// needing more than [`MAX_REPLAY_STEPS`] steps, or with a non-finite point, is refused.
     pub fn replay(&self, start: Pose, path: &[Vec2]) -> Result<Vec<(Pose, ContactMode)>, SimError> {
+        self.replay_interruptible(start, path, &mut || false)
+    }
+
+    /// [`PointPusher::replay`], asking `interrupt` every 4096 steps whether to stop (a replay
+    /// may take 1e7 steps, seconds of work): when it returns true the replay ends with
+    /// [`SimError::Interrupted`].
+    pub fn replay_interruptible(
+        &self,
+        start: Pose,
+        path: &[Vec2],
+        interrupt: &mut dyn FnMut() -> bool,
+    ) -> Result<Vec<(Pose, ContactMode)>, SimError> {
         if path.iter().any(|p| !(p.x.is_finite() && p.y.is_finite()))
             || !(start.x.is_finite() && start.y.is_finite() && start.yaw.is_finite())
         {
@@ -118,11 +130,16 @@ impl PointPusher {
             return Ok(out);
         }
         out.push((pose, ContactMode::Free));
+        let mut taken = 0usize;
         for k in 1..path.len() {
             let (a, b) = (path[k - 1], path[k]);
             let n = ((b - a).norm() / MAX_STEP).ceil().max(1.0) as usize;
             let mut mode = ContactMode::Free;
             for i in 0..n {
+                taken += 1;
+                if taken % 4096 == 0 && interrupt() {
+                    return Err(SimError::Interrupted);
+                }
                 let from = a + (b - a) * (i as f64 / n as f64);
                 let to = a + (b - a) * ((i + 1) as f64 / n as f64);
                 let (next, m) = self.step(pose, from, to);

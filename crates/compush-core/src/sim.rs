@@ -29,7 +29,14 @@ pub struct Simulator {
     body_com: Vec2,
     /// Polar angle of the attachment point [deg], as last given to [`Simulator::attach`].
     attachment_deg: f64,
+    /// Asked every [`INTERRUPT_STEPS`] physics steps of a call whether to stop it (see
+    /// [`Simulator::set_interrupt`]); not part of a snapshot.
+    interrupt: Option<fn() -> bool>,
 }
+
+/// Physics steps between two calls of the interrupt check of [`Simulator::set_interrupt`]:
+/// well under a millisecond of work on every tier, and the check is far cheaper than that.
+pub const INTERRUPT_STEPS: usize = 4096;
 
 /// Format version of [`Simulator::snapshot`]; bumped when its layout changes.
 pub const SIM_SNAPSHOT_VERSION: u32 = 1;
@@ -68,7 +75,8 @@ pub struct SimState {
 
 /// Longest single call, to keep one call bounded [s].
 const MAX_DURATION: f64 = 3600.0;
-/// Most physics steps one call may take (about a second of CPU on the grid tier).
+/// Most physics steps one call may take (about a second of CPU on the ellipsoid tier, a few
+/// minutes on the grid tier: see [`Simulator::set_interrupt`]).
 const MAX_STEPS_PER_CALL: f64 = 1e7;
 
 impl Simulator {
@@ -92,7 +100,23 @@ impl Simulator {
             substep: 0,
             body_com,
             attachment_deg,
+            interrupt: None,
         }
+    }
+
+    /// Installs (or with `None` removes) a check that a long [`Simulator::push`],
+    /// [`Simulator::push_regulated`] or [`Simulator::free`] asks every [`INTERRUPT_STEPS`]
+    /// physics steps whether to stop: a call may take up to 1e7 steps, minutes on the grid
+    /// tier. When the check returns true the call stops, leaves the state as it was before the
+    /// call, and returns [`SimError::Interrupted`]. (The Python binding installs one that sees
+    /// pending signals, so Ctrl-C stops a long push.)
+    pub fn set_interrupt(&mut self, check: Option<fn() -> bool>) {
+        self.interrupt = check;
+    }
+
+    /// Whether the interrupt check, asked at physics step `k` of a call, wants it stopped.
+    fn interrupted(&self, k: usize) -> bool {
+        k % INTERRUPT_STEPS == INTERRUPT_STEPS - 1 && self.interrupt.is_some_and(|check| check())
     }
 
     /// The simulator as JSON text (scenario, body CoM, attachment, payload and pusher state);
@@ -187,13 +211,12 @@ impl Simulator {
         finite("heading", heading)?;
         finite("force", force)?;
         let steps = self.steps_for(duration)?;
-        self.restart_pusher();
         let push = Push::Constant {
             point: self.attachment.point - self.body.mass.com,
             direction: self.attachment.direction(heading),
             force,
         };
-        self.advance(push, steps)
+        self.restart_and_advance(push, steps)
     }
 
     /// Pushes along the commanded `heading` [rad] from the inward normal with the scenario's
@@ -214,7 +237,11 @@ impl Simulator {
         let point = self.attachment.point - self.body.mass.com;
         let mut current: Option<(Push, Vec2)> = None;
         let before = (self.state, self.time, self.pusher_state, self.substep);
-        for _ in 0..steps {
+        for k in 0..steps {
+            if self.interrupted(k) {
+                (self.state, self.time, self.pusher_state, self.substep) = before;
+                return Err(SimError::Interrupted);
+            }
             let (push, direction) = match current {
                 Some(pd) if self.substep != 0 => pd,
                 _ => {
@@ -251,8 +278,7 @@ impl Simulator {
     /// restarts afterwards.
     pub fn free(&mut self, duration: f64) -> Result<(), SimError> {
         let steps = self.steps_for(duration)?;
-        self.restart_pusher();
-        self.advance(Push::None, steps)
+        self.restart_and_advance(Push::None, steps)
     }
 
     /// The pusher controller's state (PI integral, delivered heading).
@@ -288,11 +314,28 @@ impl Simulator {
         Ok(steps as usize)
     }
 
-    /// `steps` physics steps with `push`; a non-finite result restores the state before them.
+    /// Restarts the pusher controller, then [`Simulator::advance`]; an error restores the
+    /// controller too, so a refused call changes nothing.
+    fn restart_and_advance(&mut self, push: Push, steps: usize) -> Result<(), SimError> {
+        let before = (self.pusher_state, self.substep);
+        self.restart_pusher();
+        let out = self.advance(push, steps);
+        if out.is_err() {
+            (self.pusher_state, self.substep) = before;
+        }
+        out
+    }
+
+    /// `steps` physics steps with `push`; a non-finite result or an interrupt restores the
+    /// state before them.
     fn advance(&mut self, push: Push, steps: usize) -> Result<(), SimError> {
         let h = self.model.dt_physics();
         let before = (self.state, self.time);
-        for _ in 0..steps {
+        for k in 0..steps {
+            if self.interrupted(k) {
+                (self.state, self.time) = before;
+                return Err(SimError::Interrupted);
+            }
             dynamics::step(&mut self.state, &self.body, push, h);
             self.time += h;
         }

@@ -84,10 +84,33 @@ fn sim_error(e: &SimError) -> PyErr {
             PyValueError::new_err(e.to_string())
         }
         SimError::Index { .. } => PyIndexError::new_err(e.to_string()),
+        // The check that stopped the call saw a signal whose handler raised: re-raise that
+        // exception (KeyboardInterrupt for Ctrl-C).
+        SimError::Interrupted => PENDING_SIGNAL
+            .with(|pending| pending.borrow_mut().take())
+            .unwrap_or_else(|| pyo3::exceptions::PyKeyboardInterrupt::new_err(e.to_string())),
         SimError::EpisodeOver | SimError::Snapshot { .. } | SimError::Diverged { .. } => {
             SimulationError::new_err(e.to_string())
         }
     }
+}
+
+thread_local! {
+    /// The exception a signal handler raised inside [`signal_pending`], until the interrupted
+    /// call returns and re-raises it.
+    static PENDING_SIGNAL: std::cell::RefCell<Option<PyErr>> = const { std::cell::RefCell::new(None) };
+}
+
+/// The interrupt check of long core calls: runs Python's pending signal handlers (taking the
+/// GIL if the call released it) and says whether one raised.
+pub fn signal_pending() -> bool {
+    pyo3::Python::attach(|py| match py.check_signals() {
+        Ok(()) => false,
+        Err(err) => {
+            PENDING_SIGNAL.with(|pending| *pending.borrow_mut() = Some(err));
+            true
+        }
+    })
 }
 
 /// Shorthand for `Result<T, CoreError>` converted at the boundary.

@@ -275,12 +275,20 @@ struct Simulator {
     inner: CoreSimulator,
 }
 
+impl Simulator {
+    /// Wraps a core simulator whose long calls stop on a pending signal (Ctrl-C).
+    fn interruptible(mut inner: CoreSimulator) -> Simulator {
+        inner.set_interrupt(Some(errors::signal_pending));
+        Simulator { inner }
+    }
+}
+
 #[pymethods]
 impl Simulator {
     #[new]
     fn new(scenario_json: &str) -> PyResult<Self> {
         let model = core(Model::from_json(scenario_json))?;
-        Ok(Simulator { inner: CoreSimulator::new(Arc::new(model)) })
+        Ok(Simulator::interruptible(CoreSimulator::new(Arc::new(model))))
     }
 
     #[pyo3(signature = (com=None))]
@@ -328,7 +336,7 @@ impl Simulator {
 
     #[staticmethod]
     fn restore(snapshot: &str) -> PyResult<Simulator> {
-        Ok(Simulator { inner: core(CoreSimulator::restore(snapshot))? })
+        Ok(Simulator::interruptible(core(CoreSimulator::restore(snapshot))?))
     }
 }
 
@@ -430,7 +438,7 @@ impl PointPusher {
         }
         let path: Vec<Vec2> = points.iter().map(|p| Vec2::new(p[0], p[1])).collect();
         let start = Pose { x: start.0, y: start.1, yaw: start.2 };
-        let out = core(py.detach(|| self.inner.replay(start, &path)))?;
+        let out = core(py.detach(|| self.inner.replay_interruptible(start, &path, &mut errors::signal_pending)))?;
         let poses: Vec<Vec<f64>> = out.iter().map(|(p, _)| vec![p.x, p.y, p.yaw]).collect();
         let modes: Vec<u8> = out
             .iter()
