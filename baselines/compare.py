@@ -16,7 +16,7 @@ import json
 from pathlib import Path
 
 from compush import ENV_IDS
-from compush.cli import main as compush
+from compush.cli.commands import main as compush
 
 BUILT_IN = ("random", "binary-search", "rest", "multipoint")
 #: The three-attachment preset of each suite's version, for the multipoint agent.

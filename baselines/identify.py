@@ -40,8 +40,8 @@ from typing import Any
 import numpy as np
 
 import compush
-from compush.baselines import BinarySearchAgent
-from compush.evaluate import PAPER_POSITIONS_MM, EpisodeRecord, run_suite
+from compush.agents.scripted import BinarySearchAgent
+from compush.bench.suite import PAPER_POSITIONS_MM, EpisodeRecord, run_suite
 
 #: The payload's diameter [mm] (the study's 172 mm disk).
 DIAMETER_MM = 172.0

@@ -31,7 +31,7 @@ from pathlib import Path
 from typing import Any
 
 import compush
-from compush.evaluate import run_suite, summarize
+from compush.bench.suite import run_suite, summarize
 
 
 @dataclass
@@ -191,7 +191,7 @@ RATE = 2
 
 class NormalizedAgent:
     """A trained model behind the training's VecNormalize observation statistics, as an agent
-    with SB3's ``predict`` for :func:`compush.evaluate.run_suite` (which steps a raw env)."""
+    with SB3's ``predict`` for :func:`compush.bench.suite.run_suite` (which steps a raw env)."""
 
     def __init__(self, model: Any, vecnormalize: Any) -> None:
         self.model = model
@@ -250,7 +250,7 @@ def make_model(args: Args, venv: Any) -> Any:
 def main(argv: list[str] | None = None) -> Path:
     """Trains, saves and evaluates; returns the run directory."""
     args = parse_args(argv)
-    from compush.sb3 import ComPushVecEnv
+    from compush.integrations.sb3 import ComPushVecEnv
 
     stamp = time.strftime("%Y%m%d-%H%M%S")
     run = Path(args.run_dir) / f"{args.env_id}__{args.algo}__{args.seed}__{stamp}"

@@ -37,8 +37,8 @@ import numpy as np
 from gymnasium.envs.classic_control.cartpole import CartPoleVectorEnv
 
 import compush
-from compush.env import HEADING_SCALE
-from compush.vector import ComPushVectorEnv
+from compush.env.single import HEADING_SCALE
+from compush.env.vector import ComPushVectorEnv
 
 
 @dataclass
@@ -246,7 +246,7 @@ def main() -> None:
 
     t_vproxy, t_batch = split(vector_workload(make_timed_vector, vactions_c, args.seed, zero(timed_batch)), timed_batch)
     # A reset rebuilds the episode's body (mass properties, friction field) from its CoM.
-    probe = compush._core.Episode(compush.scenario.scenario_json(compush.ENV_IDS["ComPush-v0"]), args.seed)
+    probe = compush._core.Episode(compush.sim.scenario.scenario_json(compush.ENV_IDS["ComPush-v0"]), args.seed)
     resets = 20 if args.quick else 200
     t = time.perf_counter()
     for _ in range(resets):

@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from compush.baselines import BinarySearchAgent, RandomAgent, RestingBinarySearchAgent, make_agent
-from compush.evaluate import PAPER_POSITIONS_MM, interquartile_mean, run_suite, summarize
+from compush.agents.scripted import BinarySearchAgent, RandomAgent, RestingBinarySearchAgent, make_agent
+from compush.bench.suite import PAPER_POSITIONS_MM, interquartile_mean, run_suite, summarize
 
 
 class FakePayload:

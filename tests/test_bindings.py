@@ -16,7 +16,7 @@ import pytest
 
 from compush import _core
 from compush._core import ConfigError, SimulationError
-from compush.scenario import scenario_json
+from compush.sim.scenario import scenario_json
 
 # A CoM off the centroid makes a constant heading turn the payload, so episodes run long
 # enough to compare; a short phase limit keeps every test well under a second.

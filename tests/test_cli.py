@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 
 import compush
-from compush.baselines import BinarySearchAgent
-from compush.cli import BASELINE_KEYS, main, write_png
-from compush.evaluate import run_suite
+from compush.agents.scripted import BinarySearchAgent
+from compush.bench.suite import run_suite
+from compush.cli.commands import BASELINE_KEYS, main, write_png
 
 
 def test_baseline_prints_the_study_table_and_writes_documented_json(
@@ -125,15 +125,15 @@ def test_write_png_round_trips_through_a_decoder(tmp_path: Path) -> None:
 # -- user errors: exit 2, one line naming the flag and the path, before any work -------------
 def _no_work(monkeypatch: pytest.MonkeyPatch) -> None:
     """Makes running an episode, a suite or a sweep fail the test: the errors below must be found first."""
-    import compush.cli
-    import compush.sweep
+    import compush.bench.sweep
+    import compush.cli.commands
 
     def ran(*args: object, **kwargs: object) -> None:
         raise AssertionError("the work started before the user error was found")
 
-    monkeypatch.setattr(compush.cli, "run_suite", ran)
-    monkeypatch.setattr(compush.cli, "_run_episode", ran)
-    monkeypatch.setattr(compush.sweep, "run_sweep", ran)
+    monkeypatch.setattr(compush.cli.commands, "run_suite", ran)
+    monkeypatch.setattr(compush.cli.commands, "_run_episode", ran)
+    monkeypatch.setattr(compush.bench.sweep, "run_sweep", ran)
 
 
 def _one_line_error(capsys: pytest.CaptureFixture[str], command: str, *named: str) -> str:
@@ -150,7 +150,7 @@ def _one_line_error(capsys: pytest.CaptureFixture[str], command: str, *named: st
 
 def _run_doc(episodes: int = 2) -> dict[str, object]:
     """A valid `compush eval --json` document, made without running an episode."""
-    from compush.evaluate import EpisodeRecord, summarize
+    from compush.bench.suite import EpisodeRecord, summarize
 
     records = [
         EpisodeRecord(
@@ -247,7 +247,7 @@ def test_a_directory_that_is_not_writable_is_named(
 
 
 def test_a_write_that_fails_after_the_checks_is_still_a_named_error(tmp_path: Path) -> None:
-    from compush.cli import CliError, writing
+    from compush.cli.commands import CliError, writing
 
     with pytest.raises(CliError, match=r"--json '.*x\.json': cannot write it: No space left on device"):
         with writing("--json", tmp_path / "x.json"):
@@ -293,7 +293,7 @@ def test_a_bad_seed_is_refused_by_the_parser(
 
 
 def test_the_largest_seed_is_accepted() -> None:
-    from compush.cli import SEED_LIMIT, build_parser
+    from compush.cli.commands import SEED_LIMIT, build_parser
 
     args = build_parser().parse_args(["eval", "--agent", "random", "--seed", str(SEED_LIMIT - 1)])
     assert args.seed == 2**63 - 1
@@ -303,7 +303,7 @@ def test_the_largest_seed_is_accepted() -> None:
 def test_a_bad_scenario_file_is_one_line_naming_it_before_any_work(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    from compush.scenario import MAX_SCENARIO_BYTES
+    from compush.sim.scenario import MAX_SCENARIO_BYTES
 
     _no_work(monkeypatch)
     cases = {
@@ -342,7 +342,7 @@ def test_overrides_are_bounded_like_scenario_files(
 def test_unexpected_os_and_json_errors_are_one_line_but_bugs_still_raise(
     monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    import compush.cli
+    import compush.cli.commands
 
     def raising(error: BaseException) -> Any:
         def command(args: object) -> int:
@@ -350,13 +350,15 @@ def test_unexpected_os_and_json_errors_are_one_line_but_bugs_still_raise(
 
         return command
 
-    monkeypatch.setattr(compush.cli, "cmd_compare", raising(PermissionError(13, "Permission denied", "/x/run.json")))
+    monkeypatch.setattr(
+        compush.cli.commands, "cmd_compare", raising(PermissionError(13, "Permission denied", "/x/run.json"))
+    )
     assert main(["compare", "run.json"]) == 2
     _one_line_error(capsys, "compare", "'/x/run.json'", "Permission denied")
-    monkeypatch.setattr(compush.cli, "cmd_compare", raising(json.JSONDecodeError("Expecting value", "{", 1)))
+    monkeypatch.setattr(compush.cli.commands, "cmd_compare", raising(json.JSONDecodeError("Expecting value", "{", 1)))
     assert main(["compare", "run.json"]) == 2
     _one_line_error(capsys, "compare", "not valid JSON", "Expecting value")
-    monkeypatch.setattr(compush.cli, "cmd_compare", raising(KeyError("summary")))
+    monkeypatch.setattr(compush.cli.commands, "cmd_compare", raising(KeyError("summary")))
     with pytest.raises(KeyError):
         main(["compare", "run.json"])
 

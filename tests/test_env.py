@@ -22,7 +22,7 @@ from gymnasium.utils.env_checker import check_env
 
 import compush
 from compush import ComPushEnv, ConfigError
-from compush.env import ResetNeeded
+from compush.env.single import ResetNeeded
 
 IDS = ["ComPush-v1", "ComPushLab-v1", "ComPush-v0", "ComPushLab-v0"]
 # Short phases keep whole episodes under a second.
@@ -72,8 +72,8 @@ def test_sb3_check_env_without_warnings(env_id: str) -> None:
 @pytest.mark.parametrize("env_id", IDS)
 def test_registered_ids(env_id: str) -> None:
     spec = gym.spec(env_id)
-    assert spec.entry_point == "compush.env:ComPushEnv"
-    assert spec.vector_entry_point == "compush.vector:ComPushVectorEnv"
+    assert spec.entry_point == "compush.env.single:ComPushEnv"
+    assert spec.vector_entry_point == "compush.env.vector:ComPushVectorEnv"
     env = gym.make(env_id).unwrapped
     assert isinstance(env, ComPushEnv)
     assert env.scenario["task"]["com_sampling"] == {"radius": pytest.approx(0.086 / 3)}
@@ -529,7 +529,7 @@ def test_bad_render_mode() -> None:
 
 
 def test_rgb_array_render() -> None:
-    pytest.importorskip("compush.render")
+    pytest.importorskip("compush.env.render")
     env = gym.make("ComPush-v0", render_mode="rgb_array")
     env.reset(seed=0)
     env.step(np.array([0.3], np.float32))

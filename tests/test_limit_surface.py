@@ -75,8 +75,8 @@ def test_a_pin_pushing_through_the_com_translates_the_payload() -> None:
     replay = pusher.replay((0.0, 0.0, 0.0), path)
     assert replay.poses.shape == (25, 3) and replay.modes.shape == (25,)
     np.testing.assert_allclose(replay.poses[-1], [0.01, 0.0, 0.0], atol=1e-7)
-    assert compush.limit_surface.CONTACT_MODES[replay.modes[1]] == "free"
-    assert compush.limit_surface.CONTACT_MODES[replay.modes[-1]] == "sticking"
+    assert compush.sim.limit_surface.CONTACT_MODES[replay.modes[1]] == "free"
+    assert compush.sim.limit_surface.CONTACT_MODES[replay.modes[-1]] == "sticking"
 
 
 class _Alarm(Exception):

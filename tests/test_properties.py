@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
 from compush import ComPushEnv
-from compush.vector import ComPushVectorEnv
+from compush.env.vector import ComPushVectorEnv
 
 #: Scalars of every kind a caller might pass: finite, NaN, inf, huge, ints beyond int64, bools,
 #: None, strings, complex.

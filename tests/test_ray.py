@@ -14,9 +14,9 @@ import pytest
 
 ray = pytest.importorskip("ray")
 
-from compush.cli import main  # noqa: E402
-from compush.evaluate import run_suite, summarize  # noqa: E402
-from compush.sweep import resolve_sweep_scenario  # noqa: E402
+from compush.bench.suite import run_suite, summarize  # noqa: E402
+from compush.bench.sweep import resolve_sweep_scenario  # noqa: E402
+from compush.cli.commands import main  # noqa: E402
 
 pytestmark = [pytest.mark.ray, pytest.mark.slow]
 
@@ -34,7 +34,7 @@ def cluster() -> Iterator[None]:
 
 @pytest.fixture(scope="module")
 def trained(cluster: None, tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[Any, Path]]:
-    from compush.rllib import train_ppo
+    from compush.integrations.rllib import train_ppo
 
     checkpoint = tmp_path_factory.mktemp("rllib") / "ppo"
     algo = train_ppo(
@@ -75,7 +75,7 @@ def test_ppo_trains_on_the_native_vector_env_in_a_remote_env_runner(trained: tup
 
 
 def test_the_trained_policy_is_scored_like_every_agent(trained: tuple[Any, Path]) -> None:
-    from compush.rllib import RLlibAgent
+    from compush.integrations.rllib import RLlibAgent
 
     algo, checkpoint = trained
     live, loaded = RLlibAgent(algo), RLlibAgent(checkpoint)
@@ -124,7 +124,7 @@ def test_the_ray_sweep_table_equals_the_local_one_bit_for_bit(
 
 def test_ppo_trains_on_the_lab_env_too(cluster: None) -> None:
     """The documented path covers ComPushLab-v0 (noise, occlusion, slip): one short iteration."""
-    from compush.rllib import train_ppo
+    from compush.integrations.rllib import train_ppo
 
     algo = train_ppo(
         "ComPushLab-v0",

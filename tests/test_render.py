@@ -14,8 +14,8 @@ import pytest
 from gymnasium.vector import AutoresetMode
 
 import compush  # noqa: F401  (registers the ids)
-from compush.render import COLORS, VIEW_DIAMETERS, HumanWindow, estimate_from_lines, render_scene
-from compush.vector import ComPushVectorEnv
+from compush.env.render import COLORS, VIEW_DIAMETERS, HumanWindow, estimate_from_lines, render_scene
+from compush.env.vector import ComPushVectorEnv
 
 SHORT: dict[str, Any] = {"task": {"phase_time_limit": 4.0, "t_check": 1.0}}
 

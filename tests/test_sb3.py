@@ -13,8 +13,8 @@ pytest.importorskip("stable_baselines3")
 
 from stable_baselines3.common.vec_env import VecCheckNan
 
-from compush.sb3 import ComPushVecEnv
-from compush.vector import ComPushVectorEnv
+from compush.env.vector import ComPushVectorEnv
+from compush.integrations.sb3 import ComPushVecEnv
 
 SHORT: dict[str, Any] = {"phase_time_limit": 4.0, "t_check": 1.0}
 

@@ -166,7 +166,7 @@ def test_inputs_are_not_modified() -> None:
 
 def test_spec_names_an_env_id_a_preset_a_file_or_inline_json(tmp_path: Path) -> None:
     # One resolver serves every command-line --scenario/--scenarios: each form gives its scenario.
-    from compush.scenario import load_scenario_spec
+    from compush.sim.scenario import load_scenario_spec
 
     assert load_scenario_spec("ComPush-v0") == load_scenario(compush.ENV_IDS["ComPush-v0"])
     assert load_scenario_spec("paper-lab") == load_scenario("paper-lab")
@@ -186,7 +186,7 @@ def test_spec_names_an_env_id_a_preset_a_file_or_inline_json(tmp_path: Path) -> 
     ],
 )
 def test_bad_spec_is_a_config_error_naming_it(spec: str, message: str) -> None:
-    from compush.scenario import load_scenario_spec
+    from compush.sim.scenario import load_scenario_spec
 
     with pytest.raises(ConfigError, match=message):
         load_scenario_spec(spec)
@@ -194,7 +194,7 @@ def test_bad_spec_is_a_config_error_naming_it(spec: str, message: str) -> None:
 
 # -- bounded input: every oversized, over-deep or undecodable scenario is a ConfigError ------
 def test_a_file_over_the_size_cap_is_refused_before_it_is_read(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    from compush.scenario import MAX_SCENARIO_BYTES
+    from compush.sim.scenario import MAX_SCENARIO_BYTES
 
     assert MAX_SCENARIO_BYTES == 1 << 20
     path = tmp_path / "huge.json"
@@ -212,7 +212,7 @@ def test_a_file_over_the_size_cap_is_refused_before_it_is_read(tmp_path: Path, m
 
 
 def test_the_size_cap_is_inclusive(tmp_path: Path) -> None:
-    from compush.scenario import MAX_SCENARIO_BYTES
+    from compush.sim.scenario import MAX_SCENARIO_BYTES
 
     body = json.dumps({"preset": "paper-lab", "floor": {"mu": 0.11}})
     path = tmp_path / "padded.json"
@@ -224,7 +224,7 @@ def test_the_size_cap_is_inclusive(tmp_path: Path) -> None:
 
 
 def test_inline_json_over_the_size_cap_is_refused() -> None:
-    from compush.scenario import MAX_SCENARIO_BYTES, load_scenario_spec
+    from compush.sim.scenario import MAX_SCENARIO_BYTES, load_scenario_spec
 
     # Counted in UTF-8 bytes: 600 000 two-byte characters are over 1 MiB though fewer characters.
     text = '{"name": "' + "é" * 600_000 + '"}'
@@ -242,7 +242,7 @@ def test_a_file_that_is_not_utf8_names_the_file_and_the_byte(tmp_path: Path) -> 
 
 
 def test_inline_json_that_was_not_utf8_on_the_command_line_is_named() -> None:
-    from compush.scenario import load_scenario_spec
+    from compush.sim.scenario import load_scenario_spec
 
     # How Python hands over an argv byte that is not UTF-8: a lone surrogate (surrogateescape).
     text = b'{"name": "caf\xe9"}'.decode("utf-8", "surrogateescape")
@@ -252,7 +252,7 @@ def test_inline_json_that_was_not_utf8_on_the_command_line_is_named() -> None:
 
 @pytest.mark.parametrize("depth", [65, 200, 10_000])
 def test_nesting_past_the_limit_is_a_config_error(tmp_path: Path, depth: int) -> None:
-    from compush.scenario import load_scenario_spec
+    from compush.sim.scenario import load_scenario_spec
 
     text = '{"name": ' + "[" * (depth - 1) + "]" * (depth - 1) + "}"
     path = tmp_path / "deep.json"
@@ -284,7 +284,7 @@ def test_a_deep_mapping_is_a_config_error_not_a_recursion_error() -> None:
 
 
 def test_a_huge_integer_is_a_config_error_naming_the_file(tmp_path: Path) -> None:
-    from compush.scenario import MAX_INT_DIGITS, load_scenario_spec
+    from compush.sim.scenario import MAX_INT_DIGITS, load_scenario_spec
 
     path = tmp_path / "digits.json"
     path.write_text('{"floor": {"mu": ' + "9" * 5000 + "}}")

@@ -10,8 +10,8 @@ from pathlib import Path
 
 import pytest
 
-from compush.cli import main
-from compush.sweep import TABLE_COLUMNS
+from compush.bench.sweep import TABLE_COLUMNS
+from compush.cli.commands import main
 
 #: A scenario variation short enough for tests: 5 s phases, so a random agent's episode is 10 s.
 SHORT = '{"preset": "paper-sim", "task": {"phase_time_limit": 5}, "floor": {"mu": 0.2}}'
@@ -68,7 +68,7 @@ FAULTY = textwrap.dedent(
     """
     from pathlib import Path
 
-    from compush.baselines import BinarySearchAgent
+    from compush.agents.scripted import BinarySearchAgent
 
     FLAKY_MARK = Path(__file__).with_name("flaky.started")
 
@@ -150,7 +150,7 @@ def test_importing_compush_does_not_import_ray() -> None:
     import subprocess
     import sys
 
-    code = "import sys, compush, compush.sweep, compush.rllib, compush.cli; print('ray' in sys.modules)"
+    code = "import sys, compush, compush.bench.sweep, compush.rllib, compush.cli; print('ray' in sys.modules)"
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert proc.stdout.strip() == "False"
 
@@ -158,8 +158,8 @@ def test_importing_compush_does_not_import_ray() -> None:
 # -- --out and --force -------------------------------------------------------------------------
 def _fake_result(agent: str) -> object:
     """A finished one-task sweep, without running it."""
-    from compush.evaluate import EpisodeRecord, summarize
-    from compush.sweep import SweepResult
+    from compush.bench.suite import EpisodeRecord, summarize
+    from compush.bench.sweep import SweepResult
 
     rec = EpisodeRecord(0, 0, (1.0, 2.0), (1.5, 2.0), 0.5, 0.29, 20.0, 2, 2, True, -1.0, [10.0, 10.0])
     row = {
@@ -180,7 +180,7 @@ def _fake_result(agent: str) -> object:
 def test_out_holding_a_sweep_needs_force_and_force_replaces_all_of_it(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    import compush.sweep
+    import compush.bench.sweep
 
     out = tmp_path / "out"
     (out / "runs").mkdir(parents=True)
@@ -193,7 +193,7 @@ def test_out_holding_a_sweep_needs_force_and_force_replaces_all_of_it(
     def must_not_run(*args: object, **kwargs: object) -> None:
         raise AssertionError("the sweep ran over an earlier one without --force")
 
-    monkeypatch.setattr(compush.sweep, "run_sweep", must_not_run)
+    monkeypatch.setattr(compush.bench.sweep, "run_sweep", must_not_run)
     argv = ["sweep", "--agents", "random", "--episodes", "1", "--out", str(out), "--no-plot"]
     assert main(argv) == 2
     err = capsys.readouterr().err.splitlines()
@@ -202,7 +202,7 @@ def test_out_holding_a_sweep_needs_force_and_force_replaces_all_of_it(
     ]
     assert (out / "sweep.json").read_text() == '{"rows": []}\n', "the earlier sweep is untouched"
 
-    monkeypatch.setattr(compush.sweep, "run_sweep", lambda *a, **k: _fake_result("random"))
+    monkeypatch.setattr(compush.bench.sweep, "run_sweep", lambda *a, **k: _fake_result("random"))
     assert main([*argv, "--force"]) == 0
     assert [r["agent"] for r in json.loads((out / "sweep.json").read_text())["rows"]] == ["random"]
     assert [p.name for p in (out / "runs").glob("*.json")] == ["000-random-ComPush-v1.json"]
@@ -214,10 +214,10 @@ def test_out_holding_a_sweep_needs_force_and_force_replaces_all_of_it(
 def test_out_that_is_an_empty_or_unrelated_directory_is_used_as_it_is(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    import compush.sweep
+    import compush.bench.sweep
 
     (tmp_path / "other.txt").write_text("x")
-    monkeypatch.setattr(compush.sweep, "run_sweep", lambda *a, **k: _fake_result("random"))
+    monkeypatch.setattr(compush.bench.sweep, "run_sweep", lambda *a, **k: _fake_result("random"))
     assert main(["sweep", "--agents", "random", "--episodes", "1", "--out", str(tmp_path), "--no-plot"]) == 0
     assert (tmp_path / "sweep.json").exists() and (tmp_path / "other.txt").read_text() == "x"
 
@@ -229,7 +229,7 @@ def test_force_is_in_the_help(capsys: pytest.CaptureFixture[str]) -> None:
 
 
 def test_make_tasks_refuses_a_seed_the_core_cannot_take() -> None:
-    from compush.sweep import make_tasks
+    from compush.bench.sweep import make_tasks
 
     with pytest.raises(ValueError, match="seed must be >= 0"):
         make_tasks(["random"], ["ComPush-v1"], seeds=1, episodes=1, seed=-1)

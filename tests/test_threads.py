@@ -16,8 +16,8 @@ import pytest
 import compush
 from compush import ComPushEnv, Simulator
 from compush._core import OBS_NAMES
-from compush.env import HEADING_SCALE
-from compush.vector import ComPushVectorEnv
+from compush.env.single import HEADING_SCALE
+from compush.env.vector import ComPushVectorEnv
 
 N_THREADS = 8
 #: Steps per thread. The CoM sits at the centroid and every heading is off the line through it,

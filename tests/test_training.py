@@ -47,7 +47,7 @@ def test_train_sb3_smoke(algo: str, tmp_path: Path) -> None:
     assert evaluation["summary"]["episodes"] == 2 and len(evaluation["records"]) == 2
     # The trained model is an agent the CLI can score and compare: `compush eval` with the run's
     # env_kwargs as --overrides scores it exactly as the script did.
-    from compush.cli import main
+    from compush.cli.commands import main
 
     assert main(["compare", str(run / "eval.json")]) == 0
     again = tmp_path / "again.json"
@@ -79,12 +79,12 @@ def test_decision_period_reaches_training_and_evaluation(tmp_path: Path, monkeyp
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecNormalize
 
-    import compush.sb3
+    import compush.integrations.sb3
 
     train = _train_module()
     seen: dict[str, object] = {}
 
-    class SpyVecEnv(compush.sb3.ComPushVecEnv):  # type: ignore[misc]
+    class SpyVecEnv(compush.integrations.sb3.ComPushVecEnv):  # type: ignore[misc]
         def __init__(self, *a: object, **kw: object) -> None:
             super().__init__(*a, **kw)
             seen["train_dt"] = self.get_attr("scenarios", [0])[0]["timing"]["dt_control"]
@@ -96,7 +96,7 @@ def test_decision_period_reaches_training_and_evaluation(tmp_path: Path, monkeyp
         seen["agent"] = agent
         return real_suite(agent, scenario, **kw)
 
-    monkeypatch.setattr(compush.sb3, "ComPushVecEnv", SpyVecEnv)
+    monkeypatch.setattr(compush.integrations.sb3, "ComPushVecEnv", SpyVecEnv)
     monkeypatch.setattr(train, "run_suite", spy_suite)
     run = train.main([
         "--total-timesteps", "256", "--num-envs", "2", "--n-steps", "64", "--batch-size", "64", "--eval-episodes", "2",
@@ -114,7 +114,9 @@ def test_decision_period_reaches_training_and_evaluation(tmp_path: Path, monkeyp
     assert run.name.startswith("ComPush-v1__ppo__3__") and evaluation["seed"] == 10_000
     # The evaluated agent is the model behind the saved (frozen) observation statistics.
     assert isinstance(seen["agent"], train.NormalizedAgent)
-    stats = VecNormalize.load(str(run / "vecnormalize.pkl"), compush.sb3.ComPushVecEnv("ComPush-v1", **eval_kwargs))
+    stats = VecNormalize.load(
+        str(run / "vecnormalize.pkl"), compush.integrations.sb3.ComPushVecEnv("ComPush-v1", **eval_kwargs)
+    )
     agent = train.NormalizedAgent(PPO.load(run / "model.zip", device="cpu"), stats)
 
     again = real_suite(agent, dict(compush.ENV_IDS["ComPush-v1"]), episodes=2, seed=10_000, env_kwargs=eval_kwargs)
@@ -137,7 +139,7 @@ def test_penalties_charge_each_steps_rotation_and_heading_change() -> None:
     pytest.importorskip("stable_baselines3")
     import numpy as np
 
-    from compush.sb3 import ComPushVecEnv
+    from compush.integrations.sb3 import ComPushVecEnv
 
     train = _train_module()
     plain = ComPushVecEnv("ComPush-v0", num_envs=2, timing={"dt_control": 0.5})

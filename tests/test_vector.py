@@ -20,8 +20,8 @@ from gymnasium.vector import AutoresetMode, SyncVectorEnv
 
 import compush
 from compush import ComPushEnv
-from compush.env import ResetNeeded
-from compush.vector import ComPushVectorEnv
+from compush.env.single import ResetNeeded
+from compush.env.vector import ComPushVectorEnv
 
 #: Short phases, so that an episode ends within a few hundred steps; CoM drawn per episode.
 SHORT: dict[str, Any] = {

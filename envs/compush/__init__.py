@@ -25,13 +25,12 @@ from __future__ import annotations
 
 from importlib.metadata import PackageNotFoundError, version
 
-import gymnasium
-
 from compush._core import ConfigError, SimulationError
-from compush.env import ComPushEnv, ResetNeeded
-from compush.limit_surface import LimitSurface, PointPusher
-from compush.scenario import PRESETS, load_scenario
-from compush.simulator import Simulator
+from compush.env.registry import register_envs
+from compush.env.single import ComPushEnv, ResetNeeded
+from compush.sim.limit_surface import LimitSurface, PointPusher
+from compush.sim.scenario import ENV_IDS, PRESETS, load_scenario
+from compush.sim.simulator import Simulator
 
 try:
     __version__ = version("compush")
@@ -52,24 +51,4 @@ __all__ = [
     "load_scenario",
 ]
 
-#: Radius of the study's disk [m]; the registered ids draw the CoM within a third of it.
-_DISK_RADIUS = 0.086
-_COM_SAMPLING = {"com_sampling": {"radius": _DISK_RADIUS / 3}}
-
-#: The registered ids and the scenario each runs (a mapping merged over its preset).
-ENV_IDS: dict[str, dict[str, object]] = {
-    "ComPush-v1": {"preset": "paper-sim", "task": _COM_SAMPLING},
-    "ComPushLab-v1": {"preset": "paper-lab", "task": _COM_SAMPLING},
-    "ComPush-v0": {"preset": "fast-push", "task": _COM_SAMPLING},
-    "ComPushLab-v0": {"preset": "fast-push-lab", "task": _COM_SAMPLING},
-}
-
-for _id, _scenario in ENV_IDS.items():
-    # Guarded: re-importing (importlib.reload, a second import path) must not re-register.
-    if _id not in gymnasium.registry:
-        gymnasium.register(
-            id=_id,
-            entry_point="compush.env:ComPushEnv",
-            vector_entry_point="compush.vector:ComPushVectorEnv",
-            kwargs={"scenario": _scenario},
-        )
+register_envs()

@@ -2,6 +2,6 @@
 
 import sys
 
-from compush.cli import main
+from compush.cli.commands import main
 
 sys.exit(main())

@@ -5,8 +5,6 @@ from __future__ import annotations
 import copy
 import json
 import math
-import numbers
-import reprlib
 import threading
 from collections.abc import Callable, Mapping
 from typing import Any, SupportsFloat
@@ -18,7 +16,8 @@ from gymnasium import spaces
 
 from compush import _core
 from compush._core import SimulationError
-from compush.scenario import ScenarioLike, config_error, scenario_json
+from compush.sim.args import com_option, describe, numeric_array, real, seed_value, to_float
+from compush.sim.scenario import ScenarioLike, scenario_json
 
 __all__ = ["ComPushEnv", "ResetNeeded", "default_time_limit", "final_info"]
 
@@ -39,73 +38,6 @@ class ResetNeeded(gym.error.ResetNeeded, SimulationError):
     ``OrderEnforcing`` raises) and a :class:`compush.SimulationError` (a ``RuntimeError``), which
     is what stepping an ended core episode raised before this check: either ``except`` works.
     """
-
-
-# Error messages show the offending value, but never a whole array or a huge string.
-_REPR = reprlib.Repr()
-_REPR.maxstring = _REPR.maxother = 60
-
-
-def describe(value: Any) -> str:
-    """``value`` for an error message: its (shortened) repr and its type."""
-    return f"{_REPR.repr(value)} ({type(value).__name__})"
-
-
-def is_real(value: Any) -> bool:
-    """A real number: int, float, NumPy int and float scalars; not a bool (``numbers.Real``
-    counts ``True`` as 1, which as an action, a limit or a coordinate is a bug, not a number)."""
-    return isinstance(value, numbers.Real) and not isinstance(value, bool)
-
-
-def to_float(value: Any) -> float:
-    """``float(value)``, an int too large for a float becoming +-inf (then refused as non-finite)."""
-    try:
-        return float(value)
-    except OverflowError:
-        return math.inf if value > 0 else -math.inf
-
-
-def real(value: Any, name: str) -> float:
-    """``value`` as a float if it is a real number (see :func:`is_real`), else ``TypeError``."""
-    if not is_real(value):
-        raise TypeError(f"{name} must be a real number, got {describe(value)}")
-    return to_float(value)
-
-
-def integer(value: Any, name: str, minimum: int | None = None) -> int:
-    """``value`` as an int if it is a ``numbers.Integral`` (NumPy ints too; not a bool, not a
-    float, however whole), at least ``minimum``."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        at_least = "" if minimum is None else f" >= {minimum}"
-        raise TypeError(f"{name} must be an integer{at_least}, got {describe(value)}")
-    v = int(value)
-    if minimum is not None and v < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {v}")
-    return v
-
-
-def seed_value(seed: Any, name: str = "seed") -> int | None:
-    """A reset seed: None, or an integer >= 0 (Gymnasium's ``np_random`` refuses negatives)."""
-    return None if seed is None else integer(seed, name, 0)
-
-
-def numeric_array(value: Any, name: str) -> npt.NDArray[Any]:
-    """``value`` as an array of real numbers: a real number, or an array or (nested) sequence of
-    them. NumPy int, uint and float dtypes pass as they are; an object array passes (as
-    float64) only when every element is a real number. Bools, complex numbers, strings, None
-    and other objects raise ``TypeError`` naming ``name``; ragged sequences ``ValueError``."""
-    try:
-        arr = np.asarray(value)
-    except (TypeError, ValueError) as e:  # ragged nesting, or an object NumPy cannot take
-        raise ValueError(f"{name} must be a real number or an array of them, got {describe(value)}") from e
-    kind = arr.dtype.kind
-    if kind in "fiu":
-        return arr
-    if kind == "O" and arr.size and all(is_real(v) for v in arr.flat):
-        # Python ints beyond int64 (NumPy keeps them as objects) or mixed scalar types.
-        return np.array([to_float(v) for v in arr.flat], dtype=np.float64).reshape(arr.shape)
-    what = f"dtype {arr.dtype}" if isinstance(value, np.ndarray) else describe(value)
-    raise TypeError(f"{name} must be a real number or a numeric array (int or float), got {what}")
 
 
 def final_info(
@@ -285,7 +217,7 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
 
     - ``scenario``: a preset name (``paper-sim``, ``paper-lab``, ``paper-sim-3pt``), a mapping
       deep-merged over the preset named by its ``"preset"`` key (``paper-sim`` by default), or a
-      path to a JSON file holding such a mapping; see :mod:`compush.scenario`. It *replaces* the
+      path to a JSON file holding such a mapping; see :mod:`compush.sim.scenario`. It *replaces* the
       id's scenario, per-episode CoM sampling included.
     - ``render_mode``: ``None``, ``"rgb_array"`` (a deterministic ``(400, 400, 3)`` uint8 frame:
       payload, true CoM, attachment point, pusher and heading, ``agent_bounds``, the LoAs found,
@@ -308,7 +240,7 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
     The environment pickles and deep-copies mid-episode; the copy continues identically.
 
     ``step`` before the first ``reset``, or after the episode terminated or was truncated, raises
-    ``compush.env.ResetNeeded`` (both a ``gymnasium.error.ResetNeeded`` and a
+    ``compush.env.single.ResetNeeded`` (both a ``gymnasium.error.ResetNeeded`` and a
     ``compush.SimulationError``). Threads may share one environment: its calls are serialised
     (each ``reset``, ``step`` and ``render`` runs whole, one at a time), and each returns fresh
     arrays that no later call overwrites.
@@ -386,7 +318,7 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
             unknown = set(options) - RESET_OPTIONS
             if unknown:
                 raise ValueError(f"unknown reset option(s) {sorted(unknown)}; known: {sorted(RESET_OPTIONS)}")
-            com = _com_option(options.get("com"))
+            com = com_option(options.get("com"))
         with self._lock:
             super().reset(seed=seed)
             core_seed = int(self.np_random.integers(2**63))
@@ -451,7 +383,7 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
             )
             return None
         # Imported here: rendering is optional and the step loop should not pay for it.
-        from compush.render import render_scene
+        from compush.env.render import render_scene
 
         with self._lock:
             scene = self._episode.scene()
@@ -459,7 +391,7 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
         if self.render_mode == "rgb_array":
             return frame
         if self._window is None:
-            from compush.render import HumanWindow
+            from compush.env.render import HumanWindow
 
             self._window = HumanWindow(fps=float(self.metadata["render_fps"]))
         self._window.show(frame)
@@ -488,33 +420,6 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
         # A pickle from before the order check steps on as it did.
         state.setdefault("_needs_reset", None)
         self.__dict__.update(state)
-
-
-def _com_option(com: Any, name: str = "reset option `com`") -> tuple[float, float] | None:
-    """A CoM option: None, or (x, y) as a tuple, a list or a shape-(2,) numeric array of finite
-    real numbers [m]. A set (no order) or a dict (whose keys would be read) is a TypeError."""
-    if com is None:
-        return None
-    expected = f"{name} must be two finite numbers (x, y) [m, payload frame]"
-    if isinstance(com, np.ndarray):
-        if com.dtype.kind not in "fiu":
-            raise TypeError(f"{expected}, got an array of dtype {com.dtype}")
-        if com.shape != (2,):
-            raise config_error(f"{expected}, got an array of shape {com.shape}", "com")
-        values: list[Any] = com.tolist()
-    elif isinstance(com, list | tuple):
-        if len(com) != 2:
-            raise config_error(f"{expected}, got {len(com)} values: {_REPR.repr(com)}", "com")
-        values = list(com)
-        for v in values:
-            if not is_real(v):
-                raise TypeError(f"{expected}, got {_REPR.repr(com)} (the value {describe(v)})")
-    else:
-        raise TypeError(f"{expected} as a tuple, a list or an array, got {describe(com)}")
-    x, y = to_float(values[0]), to_float(values[1])
-    if not (math.isfinite(x) and math.isfinite(y)):
-        raise config_error(f"{expected}, got {_REPR.repr(com)}", "com")
-    return x, y
 
 
 def _lines(lines: list[Mapping[str, Any]]) -> list[dict[str, Any]]:

@@ -16,7 +16,7 @@ import numpy as np
 import numpy.typing as npt
 
 from compush import _core
-from compush.scenario import ScenarioLike, scenario_json
+from compush.sim.scenario import ScenarioLike, scenario_json
 
 __all__ = ["CONTACT_MODES", "LimitSurface", "Motion", "PointPusher", "Replay"]
 
@@ -52,7 +52,7 @@ class LimitSurface:
 
     Args:
         scenario: a preset name, a mapping deep-merged over a preset, or a JSON path (see
-            :mod:`compush.scenario`); ``None`` is ``"paper-sim"``. ``floor.tier`` chooses the
+            :mod:`compush.sim.scenario`); ``None`` is ``"paper-sim"``. ``floor.tier`` chooses the
             friction model, ``floor.support`` the normal forces, ``floor.mu`` and
             ``floor.mu_field`` the friction.
         com: the body CoM [m, payload frame, from the centroid]; ``payload.com`` when ``None``.

@@ -28,21 +28,9 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from compush import _core
-from compush.env import (
-    HEADING_SCALE,
-    RESET_OPTIONS,
-    ResetNeeded,
-    _com_option,
-    default_time_limit,
-    describe,
-    final_info,
-    integer,
-    is_real,
-    numeric_array,
-    real,
-    seed_value,
-)
-from compush.scenario import ScenarioLike, scenario_json
+from compush.env.single import HEADING_SCALE, RESET_OPTIONS, ResetNeeded, default_time_limit, final_info
+from compush.sim.args import com_option, describe, integer, is_real, numeric_array, real, seed_value
+from compush.sim.scenario import ScenarioLike, scenario_json
 
 __all__ = ["ComPushVectorEnv"]
 
@@ -120,7 +108,7 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
     Threads and copies: the calls are serialised (one lock; each ``reset``, ``step``,
     ``render`` and snapshot runs whole, one at a time), and every returned array is a fresh
     copy that no later call overwrites (as Gymnasium's ``SyncVectorEnv(copy=True)``). Stepping
-    before the first reset raises ``compush.env.ResetNeeded``. The env pickles and deep-copies
+    before the first reset raises ``compush.env.single.ResetNeeded``. The env pickles and deep-copies
     mid-episode; the copy continues bit for bit, autoresets and unseeded resets included.
     """
 
@@ -332,17 +320,17 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
         expected = f"reset option `com` must be one (x, y) or one per sub-env (shape ({n}, 2), entries may be None)"
         if isinstance(com, np.ndarray):
             if com.shape == (2,):
-                return [_com_option(com)] * n
+                return [com_option(com)] * n
             if com.shape == (n, 2):
-                return [_com_option(row, f"reset option `com[{i}]`") for i, row in enumerate(com)]
+                return [com_option(row, f"reset option `com[{i}]`") for i, row in enumerate(com)]
             raise ValueError(f"{expected}, got an array of shape {com.shape}")
         if isinstance(com, list | tuple):
             # One (x, y) is two numbers; per-env entries are pairs or None (so N = 2 is not
             # ambiguous).
             if len(com) == 2 and all(is_real(v) for v in com):
-                return [_com_option(com)] * n
+                return [com_option(com)] * n
             if len(com) == n:
-                return [_com_option(c, f"reset option `com[{i}]`") for i, c in enumerate(com)]
+                return [com_option(c, f"reset option `com[{i}]`") for i, c in enumerate(com)]
             raise ValueError(f"{expected}, got {len(com)} entries: {describe(com)}")
         raise TypeError(f"{expected} as a tuple, a list or an array, got {describe(com)}")
 
@@ -505,7 +493,7 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
 
             logger.warn("render() was called without a render_mode; make the env with render_mode='rgb_array'")
             return None
-        from compush.render import render_scene
+        from compush.env.render import render_scene
 
         with self._lock:  # every frame from the same step
             scenes = [self._batch.scene(i) for i in range(self.num_envs)]
@@ -513,7 +501,7 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
 
     def render_env(self, index: int = 0) -> Frame:
         """The frame of sub-env ``index``: a ``(400, 400, 3)`` uint8 array."""
-        from compush.render import render_scene
+        from compush.env.render import render_scene
 
         return render_scene(self.scene(index), bounds=self.agent_bounds[index])
 

@@ -28,6 +28,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import sys
 from collections.abc import Mapping
 from pathlib import Path
@@ -96,13 +97,17 @@ def load_scenario_spec(spec: str) -> dict[str, Any]:
     JSON (text starting with ``{``) is a mapping merged over a preset, as a scenario file holds:
     ``'{"preset": "paper-sim", "floor": {"mu": 0.2}}'``; a preset or a file is exactly what it says.
     """
-    from compush import ENV_IDS  # the ids are registered by the package, which imports this module
-
     text = spec.strip()
     if text.startswith("{"):
         return load_scenario(parse_json_object(text, f"scenario {quote(spec)}"))
     if text in ENV_IDS:
         return load_scenario(ENV_IDS[text])
+    if _ENV_ID.fullmatch(text) and text not in PRESETS and not Path(text).exists():
+        raise config_error(
+            f"scenario {quote(spec)}: no such env id; the registered ids are {', '.join(ENV_IDS)} "
+            f"and the presets {', '.join(PRESETS)}",
+            PRESET_KEY,
+        )
     return load_scenario(text)
 
 
@@ -286,3 +291,23 @@ def _check_values(value: Any, what: str, path: str = "", depth: int = 1) -> None
     elif isinstance(value, list | tuple):
         for i, v in enumerate(value):
             _check_values(v, what, f"{path}[{i}]", depth + 1)
+
+
+def _study_com_sampling() -> dict[str, Any]:
+    """The registered ids' CoM draw: uniform in the disk of a third of the study's payload radius
+    (read from the ``paper-sim`` preset, so that the preset stays the one place it is given)."""
+    radius = float(_preset("paper-sim")["payload"]["shape"]["radius"])
+    return {"com_sampling": {"radius": radius / 3}}
+
+
+#: The registered env ids (:mod:`compush.env.registry` registers them with Gymnasium) and the
+#: scenario each runs: a mapping merged over its preset.
+ENV_IDS: dict[str, dict[str, Any]] = {
+    "ComPush-v1": {"preset": "paper-sim", "task": _study_com_sampling()},
+    "ComPushLab-v1": {"preset": "paper-lab", "task": _study_com_sampling()},
+    "ComPush-v0": {"preset": "fast-push", "task": _study_com_sampling()},
+    "ComPushLab-v0": {"preset": "fast-push-lab", "task": _study_com_sampling()},
+}
+
+#: What a scenario spec that means an env id looks like (`Name-v3`).
+_ENV_ID = re.compile(r"[A-Za-z][\w:]*-v\d+")

@@ -24,17 +24,26 @@ from typing import Any
 
 import numpy as np
 
-from compush.baselines import AGENTS, Agent, make_agent
-from compush.evaluate import (
+from compush.agents.loading import load_agent
+from compush.agents.scripted import AGENTS, Agent
+from compush.bench.leaderboard import (
+    baseline_table,
+    leaderboard,
+    plot_runs,
+    pyplot,
+    read_run,
+    summary_table,
+)
+from compush.bench.suite import (
     PAPER_POSITIONS_MM,
     EpisodeRecord,
-    Summary,
     random_positions,
     run_suite,
     summarize,
     text_progress,
 )
-from compush.scenario import load_scenario, load_scenario_spec, parse_json_object, quote, read_json_object
+from compush.sim.args import UsageError
+from compush.sim.scenario import ENV_IDS, load_scenario, load_scenario_spec, parse_json_object, quote
 
 __all__ = ["main"]
 
@@ -44,18 +53,16 @@ _DEFAULT_SCENARIO = {"multipoint": "paper-sim-3pt"}
 
 def resolve_scenario(spec: str | None, agent: str, *, sampled: bool) -> dict[str, Any]:
     """``--scenario``: a registered env id (its scenario), a preset name, a JSON path or inline
-    JSON (:func:`compush.scenario.load_scenario_spec`).
+    JSON (:func:`compush.sim.scenario.load_scenario_spec`).
 
     Without one, the agent's default preset; ``sampled`` adds the registered ids' per-episode
     CoM draw (uniform in R/3), which ``eval`` wants and ``baseline`` (fixed positions) does not.
     """
-    from compush import ENV_IDS
-
     if spec is not None:
         return load_scenario_spec(spec)
     preset = _DEFAULT_SCENARIO.get(agent, "paper-sim")
     if sampled:
-        return load_scenario({"preset": preset, "task": ENV_IDS["ComPush-v0"]["task"]})
+        return load_scenario({"preset": preset, "task": ENV_IDS["ComPush-v1"]["task"]})
     return load_scenario(preset)
 
 
@@ -76,17 +83,13 @@ BASELINE_KEYS = (
 )
 
 
-class CliError(Exception):
-    """A user error: printed without a traceback, exit status 2."""
+class CliError(UsageError):
+    """A user error of the command line: printed without a traceback, exit status 2."""
 
 
 #: Seeds are below 2**63: the core takes u64 seeds, and episode k of a run is reset with
 #: seed + k, which must stay below 2**64 for any number of episodes a run could have.
 SEED_LIMIT = 2**63
-
-#: Largest `compush eval --json` run file `compush compare` reads [bytes]: ~100 000 episodes'
-#: records (a real run has at most a few thousand); a bigger file is refused before it is read.
-MAX_RUN_BYTES = 256 << 20
 
 #: What `compush render --out` can write, by suffix.
 RENDER_SUFFIXES = (".png", ".gif", ".mp4")
@@ -123,7 +126,7 @@ def check_plot_file(flag: str, path: str | None) -> Path | None:
     importable: both checked before the work, not after it."""
     if path is None:
         return None
-    _pyplot()
+    pyplot()
     from matplotlib.backend_bases import FigureCanvasBase
 
     formats = {f".{ext}" for ext in FigureCanvasBase.get_supported_filetypes()}
@@ -161,39 +164,6 @@ def writing(flag: str, path: Path) -> Iterator[None]:
         raise CliError(f"{flag} {str(path)!r}: cannot write it: {e.strerror or e}") from e
 
 
-# -- agents ----------------------------------------------------------------------------------
-def load_agent(spec: str, scenario: dict[str, Any], seed: int = 0) -> Agent:
-    """A built-in agent by name, or a stable-baselines3 model from a ``.zip`` path."""
-    if spec in AGENTS:
-        return make_agent(
-            spec,
-            theta_max_deg=float(scenario["task"]["theta_max_deg"]),
-            dt_control=float(scenario["timing"]["dt_control"]),
-            seed=seed,
-        )
-    path = Path(spec)
-    if not path.exists():
-        raise CliError(f"agent {spec!r} is neither a built-in agent ({', '.join(AGENTS)}) nor an existing file")
-    try:
-        import stable_baselines3 as sb3
-    except ImportError as e:  # pragma: no cover - depends on the environment
-        raise CliError("loading a trained agent needs stable-baselines3: pip install 'compush[sb3]'") from e
-    classes: list[Any] = [sb3.PPO, sb3.SAC, sb3.TD3, sb3.A2C, sb3.DDPG]
-    try:
-        import sb3_contrib
-
-        classes.insert(1, sb3_contrib.RecurrentPPO)
-    except ImportError:
-        pass
-    errors = []
-    for cls in classes:
-        try:
-            return cls.load(str(path), device="cpu")  # type: ignore[no-any-return]
-        except Exception as e:
-            errors.append(f"{cls.__name__}: {e}")
-    raise CliError(f"{path} is not a model any SB3 algorithm can load:\n  " + "\n  ".join(errors))
-
-
 def _positions(spec: str, scenario: dict[str, Any], seed: int) -> list[tuple[float, float]]:
     if spec == "paper":
         return [(x / 1e3, y / 1e3) for x, y in PAPER_POSITIONS_MM]
@@ -210,61 +180,6 @@ def _positions(spec: str, scenario: dict[str, Any], seed: int) -> list[tuple[flo
     raise CliError(f"--positions must be 'paper' or 'random:N', got {spec!r}")
 
 
-# -- tables ----------------------------------------------------------------------------------
-def _fmt_pair(p: Sequence[float]) -> str:
-    return "(" + ", ".join("   nan" if math.isnan(v) else f"{v:6.2f}" for v in p) + ")"
-
-
-def baseline_table(records: Sequence[EpisodeRecord]) -> str:
-    """The study's table: one row per episode and the mean row."""
-    head = (
-        f"{'pos':>3} {'seed':>4}  {'true CoM (mm)':>17}  {'estimate (mm)':>17}  {'error (mm)':>10}  "
-        f"{'error (%D)':>10}  {'time (s)':>8}  {'LoAs':>4}"
-    )
-    lines = [head, "-" * len(head)]
-    for r in records:
-        lines.append(
-            f"{r.position:>3} {r.seed:>4}  {_fmt_pair(r.com_true_mm):>17}  {_fmt_pair(r.com_estimate_mm):>17}  "
-            f"{r.error_mm:>10.2f}  {r.error_pct:>10.2f}  {r.time_s:>8.1f}  {r.phases_converged:>2}/{r.phases}"
-        )
-    lines.append("-" * len(head))
-    err = [r.error_mm for r in records]
-    pct = [r.error_pct for r in records]
-    t = [r.time_s for r in records]
-    lines.append(
-        f"{'mean':>8}  {'':>17}  {'':>17}  {np.nanmean(err):>10.2f}  {np.nanmean(pct):>10.2f}  {np.mean(t):>8.1f}"
-    )
-    # The study averages errors over the off-centre positions only (the centred one is its
-    # control) and times over all of them.
-    off = [r for r in records if any(abs(c) > 1e-9 for c in r.com_true_mm)]
-    if off and len(off) < len(records):
-        lines.append(
-            f"{'off-centre mean (the study reports this)':<44}  "
-            f"{np.nanmean([r.error_mm for r in off]):>10.2f}  {np.nanmean([r.error_pct for r in off]):>10.2f}  "
-            f"{np.mean(t):>8.1f}"
-        )
-    return "\n".join(lines)
-
-
-def summary_table(name: str, s: Summary) -> str:
-    """The evaluator's figures with their 95 % CIs."""
-
-    def ci(v: float, c: tuple[float, float], fmt: str = ".2f") -> str:
-        return f"{v:{fmt}} [{c[0]:{fmt}}, {c[1]:{fmt}}]"
-
-    return "\n".join(
-        [
-            f"agent: {name}   episodes: {s.episodes}   (95 % bootstrap CIs)",
-            f"  mean error   {ci(s.mean_error_pct, s.mean_error_pct_ci)} % of diameter",
-            f"  IQM error    {ci(s.iqm_error_pct, s.iqm_error_pct_ci)} % of diameter",
-            f"  success      {ci(s.success_rate, s.success_rate_ci)}",
-            f"  mean time    {ci(s.mean_time_s, s.mean_time_s_ci, '.1f')} s",
-            f"  mean return  {s.mean_return:.4f}   degenerate: {s.degenerate}   "
-            f"LoAs accepted: {s.phases_converged_rate:.0%}",
-        ]
-    )
-
-
 # -- pictures --------------------------------------------------------------------------------
 def write_png(path: Path, rgb: np.ndarray) -> None:
     """Writes an (H, W, 3) uint8 image as PNG with the standard library only."""
@@ -279,20 +194,9 @@ def write_png(path: Path, rgb: np.ndarray) -> None:
     path.write_bytes(png)
 
 
-def _pyplot() -> Any:
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError as e:
-        raise CliError("plots need matplotlib: pip install 'compush[plot]'") from e
-    return plt
-
-
 def plot_baseline(records: Sequence[EpisodeRecord], scenario: dict[str, Any], path: Path) -> None:
     """True CoM and estimate per episode on the payload, with the LoA error."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(5, 5))
     _draw_outline(ax, scenario)
     for r in records:
@@ -401,117 +305,6 @@ def _overrides(text: str) -> dict[str, Any]:
     return parse_json_object(text, f"--overrides {quote(text)}")
 
 
-def leaderboard(runs: Sequence[dict[str, Any]]) -> str:
-    """A markdown table of evaluation runs (``compush eval --json`` outputs)."""
-    lines = [
-        "| agent | scenario | episodes | mean error (% D) | IQM error (% D) | success | mean time (s) |",
-        "|---|---|---|---|---|---|---|",
-    ]
-    for run in sorted(runs, key=lambda r: r["summary"]["iqm_error_pct"]):
-        s = run["summary"]
-
-        def ci(key: str, fmt: str = ".2f", s: dict[str, Any] = s) -> str:
-            lo, hi = s[f"{key}_ci"]
-            return f"{s[key]:{fmt}} [{lo:{fmt}}, {hi:{fmt}}]"
-
-        lines.append(
-            f"| {run['agent']} | {run['scenario']} | {s['episodes']} | {ci('mean_error_pct')} | "
-            f"{ci('iqm_error_pct')} | {ci('success_rate')} | {ci('mean_time_s', '.1f')} |"
-        )
-    return "\n".join(lines)
-
-
-#: The summary figures the leaderboard prints, each with its ``*_ci`` pair.
-_BOARD_FIGURES = ("mean_error_pct", "iqm_error_pct", "success_rate", "mean_time_s")
-
-
-def check_run(run: dict[str, Any], where: str, *, records: bool) -> None:
-    """Raises a CliError naming ``where`` and the key unless ``run`` has what `compush compare`
-    reads of a `compush eval --json` output: ``agent`` and ``scenario`` (strings), ``summary``
-    with ``episodes`` and the leaderboard's figures and their CIs, and, for the plot
-    (``records``), a non-empty ``records`` list of episodes with ``time_s`` and ``error_pct``."""
-
-    def fail(key: str, why: str) -> CliError:
-        return CliError(f"{where}: `{key}` {why}; not a `compush eval --json` output")
-
-    def number(value: Any) -> bool:
-        return isinstance(value, int | float) and not isinstance(value, bool)
-
-    def kind(value: Any) -> str:
-        return "null" if value is None else type(value).__name__
-
-    for key in ("agent", "scenario", "summary"):
-        if key not in run:
-            raise fail(key, "is missing")
-    for key in ("agent", "scenario"):
-        if not isinstance(run[key], str):
-            raise fail(key, f"must be a string, got {kind(run[key])}")
-    s = run["summary"]
-    if not isinstance(s, dict):
-        raise fail("summary", f"must be an object, got {kind(s)}")
-    wanted = ["episodes", *(k for f in _BOARD_FIGURES for k in (f, f"{f}_ci"))]
-    for key in wanted:
-        if key not in s:
-            raise fail(f"summary.{key}", "is missing")
-        v = s[key]
-        if key == "episodes":
-            if not isinstance(v, int) or isinstance(v, bool) or v < 0:
-                raise fail(f"summary.{key}", f"must be a whole number >= 0, got {kind(v)} {v!r}")
-        elif key.endswith("_ci"):
-            if not (isinstance(v, list) and len(v) == 2 and all(number(x) for x in v)):
-                raise fail(f"summary.{key}", f"must be a pair of numbers [lo, hi], got {quote(json.dumps(v))}")
-        elif not number(v):
-            raise fail(f"summary.{key}", f"must be a number, got {kind(v)}")
-    if not records:
-        return
-    recs = run.get("records")
-    if not isinstance(recs, list) or not recs:
-        raise fail("records", "must be a non-empty list of episodes (the plot draws them)")
-    for i, r in enumerate(recs):
-        if not isinstance(r, dict):
-            raise fail(f"records[{i}]", f"must be an object, got {kind(r)}")
-        for key, nullable in (("time_s", False), ("error_pct", True)):
-            if key not in r:
-                raise fail(f"records[{i}].{key}", "is missing")
-            if not (number(r[key]) or (nullable and r[key] is None)):
-                raise fail(
-                    f"records[{i}].{key}", f"must be a number{' or null' if nullable else ''}, got {kind(r[key])}"
-                )
-
-
-def read_run(path: str, *, records: bool) -> dict[str, Any]:
-    """A `compush eval --json` output, read and checked (:func:`check_run`); a CliError or
-    ConfigError naming the file when it is not one."""
-    where = f"run file {path!r}"
-    run = read_json_object(Path(path), where, max_bytes=MAX_RUN_BYTES)
-    check_run(run, where, records=records)
-    return run
-
-
-def plot_runs(runs: Sequence[dict[str, Any]], path: Path) -> None:
-    """Error against time budget of each run (checked with ``records``), as a figure at ``path``."""
-    plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(7, 4.5))
-    for run in runs:
-        recs = run["records"]
-        times = np.array([r["time_s"] for r in recs])
-        errs = np.array([100.0 if r["error_pct"] is None else r["error_pct"] for r in recs])
-        budget = np.linspace(0, max(times.max(), 1.0), 100)
-        # Error against time budget: an episode not finished within the budget scores 100 %.
-        curve = [np.mean(np.where(times <= b, errs, 100.0)) for b in budget]
-        ax.plot(budget, curve, label=run["agent"])
-    ax.set(
-        xlabel="time budget (s)",
-        ylabel="mean error (% of diameter)",
-        yscale="log",
-        title="error against time budget",
-    )
-    # Below the axes: a leaderboard has many long labels, which inside would hide the curves.
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.15), ncol=2, fontsize=7, frameon=False)
-    fig.savefig(path, dpi=120, bbox_inches="tight")
-    plt.close(fig)
-
-
 def cmd_compare(args: argparse.Namespace) -> int:
     markdown_out = check_output_file("--markdown", args.markdown)
     plot_out = check_plot_file("--plot", args.plot)
@@ -529,8 +322,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
-    """agents × scenarios × seed blocks on a process pool or Ray; see :mod:`compush.sweep`."""
-    from compush import sweep
+    """agents × scenarios × seed blocks on a process pool or Ray; see :mod:`compush.bench.sweep`."""
+    from compush.bench import sweep
 
     out = check_output_dir("--out", args.out, force=args.force)
     positions = None
@@ -573,8 +366,8 @@ def _run_episode(
     agent: Agent, scenario: dict[str, Any], com: tuple[float, float] | None, seed: int, frame_step: int = 0
 ) -> Any:
     """One episode; keeps every ``frame_step``-th frame (none when 0) and always the last one."""
-    from compush.env import ComPushEnv
-    from compush.evaluate import _scenario_for_position
+    from compush.bench.suite import _scenario_for_position
+    from compush.env.single import ComPushEnv
 
     spec, reset_com = _scenario_for_position(scenario, com)
     env = ComPushEnv(scenario=spec, render_mode="rgb_array")
@@ -622,7 +415,7 @@ def cmd_render(args: argparse.Namespace) -> int:
         raise CliError(f"--out {args.out!r}: --trials {args.trials} draws one figure, so it must end in .png")
     clip_class = _image_sequence_clip() if video else None
     if args.trials > 1 or (not video and args.style == "figure"):
-        _pyplot()
+        pyplot()
     scenario = resolve_scenario(args.scenario, args.agent, sampled=False)
     com = (args.com[0] / 1e3, args.com[1] / 1e3)
     if args.trials > 1:
@@ -648,7 +441,7 @@ def _plot_search(
     info: dict[str, Any], bounds: list[list[tuple[float, float]]], scenario: dict[str, Any], out: Path
 ) -> None:
     """The study's figure: payload, the bounds after each update, the LoAs, true CoM, estimate."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(5, 5))
     _draw_outline(ax, scenario)
     length = 2.2 * float(scenario["payload"]["shape"].get("radius", 0.1)) * 1e3
@@ -693,12 +486,12 @@ def _save_scene_plot(fig: Any, ax: Any, title: str, out: Path) -> None:
     ax.legend(loc="lower left", fontsize=7)
     fig.tight_layout()
     fig.savefig(out, dpi=120)
-    _pyplot().close(fig)
+    pyplot().close(fig)
 
 
 def _render_trials(args: argparse.Namespace, scenario: dict[str, Any], com: tuple[float, float], out: Path) -> int:
     """Several trials of one CoM position: the LoA pairs, like the study's experimental figure."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(5, 5))
     _draw_outline(ax, scenario)
     length = 2.2 * float(scenario["payload"]["shape"].get("radius", 0.1)) * 1e3
@@ -871,7 +664,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     try:
         return int(args.func(args))
-    except (CliError, ConfigError) as e:
+    except (UsageError, ConfigError) as e:
         message = str(e)
     except json.JSONDecodeError as e:
         message = f"not valid JSON: {e}"

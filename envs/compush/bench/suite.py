@@ -1,6 +1,6 @@
 """The evaluator: scores any agent on a fixed suite of seeds and CoM positions, in the study's units.
 
-Every agent (a built-in one from :mod:`compush.baselines` or a trained SB3 model) is run on the
+Every agent (a built-in one from :mod:`compush.agents.scripted` or a trained SB3 model) is run on the
 same episodes: episode k of a suite is reset with ``seed + k`` and, when the suite has fixed
 positions, the CoM of position ``k mod len(positions)``. Positions are the *true* CoM
 [m, payload frame, from the centroid]: on a scenario with a point mass (``paper-lab``) the
@@ -18,9 +18,9 @@ from typing import Any
 
 import numpy as np
 
-from compush.baselines import Agent
-from compush.env import ComPushEnv
-from compush.scenario import ScenarioLike, load_scenario
+from compush.agents.scripted import Agent
+from compush.env.single import ComPushEnv
+from compush.sim.scenario import ScenarioLike, load_scenario
 
 __all__ = [
     "PAPER_POSITIONS_MM",
@@ -136,7 +136,7 @@ def run_suite(
         seed: episode k is reset with ``seed + k``.
         deterministic: passed to ``predict``.
         progress: called with (done, total) after each episode.
-        env_kwargs: extra keyword arguments of :class:`~compush.env.ComPushEnv`.
+        env_kwargs: extra keyword arguments of :class:`~compush.env.single.ComPushEnv`.
     """
     base = load_scenario(scenario)
     total = episodes if episodes is not None else (len(positions) if positions else 10)

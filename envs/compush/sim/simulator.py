@@ -14,8 +14,8 @@ import threading
 from typing import Any
 
 from compush import _core
-from compush.env import _com_option, integer, real
-from compush.scenario import ScenarioLike, scenario_json
+from compush.sim.args import com_option, integer, real
+from compush.sim.scenario import ScenarioLike, scenario_json
 
 __all__ = ["Simulator"]
 
@@ -25,7 +25,7 @@ class Simulator:
 
     Args:
         scenario: a preset name, a mapping deep-merged over a preset, or a path to a JSON file
-            (see :mod:`compush.scenario`); ``None`` is ``"paper-sim"``.
+            (see :mod:`compush.sim.scenario`); ``None`` is ``"paper-sim"``.
         seed: kept with the simulator for the caller's bookkeeping. The low-level physics draws
             no random numbers (no sensing noise, no slip, no per-episode friction jitter: those
             belong to the task), so the seed changes nothing here.
@@ -66,7 +66,7 @@ class Simulator:
             ConfigError: ``com`` is not strictly inside the shape, or not finite.
             TypeError: ``com`` is not a pair of real numbers (a set, a dict, a string).
         """
-        xy = _com_option(com, "com")
+        xy = com_option(com, "com")
         with self._lock:
             self._sim.reset(xy)
 

@@ -1,6 +1,6 @@
 """Evaluation sweeps: agents × scenarios × seed blocks, on a local process pool or a Ray cluster.
 
-One *task* is :func:`compush.evaluate.run_suite` of one agent on one scenario with one seed block:
+One *task* is :func:`compush.bench.suite.run_suite` of one agent on one scenario with one seed block:
 block ``j`` of a sweep with first seed ``S`` and ``E`` episodes per block runs episodes
 ``S + j·E … S + (j+1)·E − 1``, so the blocks of an agent and scenario together are exactly the
 episodes ``compush eval --episodes N·E --seed S`` runs. A task depends on nothing but its own
@@ -33,7 +33,6 @@ import math
 import multiprocessing
 import os
 import platform
-import tempfile
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
@@ -41,6 +40,9 @@ from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
+
+from compush.agents.loading import agent_payload, load_agent
+from compush.sim.args import UsageError
 
 __all__ = [
     "SUMMARY_COLUMNS",
@@ -111,8 +113,8 @@ class Task:
 
 def resolve_sweep_scenario(spec: str) -> dict[str, Any]:
     """A ``--scenarios`` entry: a registered env id, a preset name, a JSON path, or inline JSON
-    (see :func:`compush.scenario.load_scenario_spec`)."""
-    from compush.scenario import load_scenario_spec
+    (see :func:`compush.sim.scenario.load_scenario_spec`)."""
+    from compush.sim.scenario import load_scenario_spec
 
     return load_scenario_spec(spec)
 
@@ -133,7 +135,7 @@ def make_tasks(
         # The core's seeds are u64: the last episode's, seed + seeds*episodes - 1, must be one.
         raise ValueError(f"seed must be >= 0 and leave seed + seeds*episodes <= 2**64, got {seed}")
     specs = {s: resolve_sweep_scenario(s) for s in dict.fromkeys(scenarios)}
-    blobs = {a: _agent_blob(a) for a in dict.fromkeys(agents)}
+    blobs = {a: agent_payload(a) for a in dict.fromkeys(agents)}
     pos = tuple((float(x), float(y)) for x, y in positions) if positions else None
     tasks: list[Task] = []
     for agent in dict.fromkeys(agents):
@@ -155,68 +157,15 @@ def make_tasks(
     return tasks
 
 
-def _agent_blob(agent: str) -> bytes | None:
-    """An SB3 ``.zip``'s bytes (the only agent that is a file a task would otherwise have to
-    find on its own machine); raises a clear error for a spec that is nothing known."""
-    from compush.baselines import AGENTS
-
-    if agent in AGENTS or agent.startswith("rllib:"):
-        return None
-    from compush.cli import CliError
-
-    path = Path(agent)
-    if path.is_file():
-        try:
-            return path.read_bytes()
-        except OSError as e:
-            raise CliError(f"agent {agent!r} cannot be read: {e.strerror or e}") from e
-    if _is_factory(agent):
-        return None
-
-    raise CliError(
-        f"agent {agent!r} is neither a built-in agent ({', '.join(AGENTS)}), an SB3 .zip, "
-        "rllib:CHECKPOINT_DIR nor module:factory"
-    )
-
-
-def _is_factory(agent: str) -> bool:
-    module, sep, attr = agent.partition(":")
-    return bool(sep) and all(part.isidentifier() for part in module.split(".")) and attr.isidentifier()
-
-
-def load_sweep_agent(task: Task) -> Any:
-    """The task's agent, made where the task runs."""
-    from compush.baselines import AGENTS
-    from compush.cli import load_agent
-
-    spec = dict(task.spec)
-    if task.agent in AGENTS:
-        return load_agent(task.agent, spec, task.seed)
-    if task.agent.startswith("rllib:"):
-        from compush.rllib import RLlibAgent
-
-        return RLlibAgent(task.agent.removeprefix("rllib:"))
-    if task.agent_blob is not None:
-        with tempfile.TemporaryDirectory() as tmp:
-            path = Path(tmp) / "agent.zip"
-            path.write_bytes(task.agent_blob)
-            return load_agent(str(path), spec, task.seed)
-    import importlib
-
-    module, _, attr = task.agent.partition(":")
-    factory = getattr(importlib.import_module(module), attr)
-    return factory(scenario=spec, seed=task.seed)
-
-
 def run_task(task: Task) -> dict[str, Any]:
     """Runs one task; returns its row (``status`` ``"ok"``, the summary and the records).
 
     Raises whatever the agent or the env raises: retrying is the backend's business.
     """
-    from compush.evaluate import run_suite, summarize
+    from compush.bench.suite import run_suite, summarize
 
     cpu0, wall0 = time.process_time(), time.perf_counter()
-    agent = load_sweep_agent(task)
+    agent = load_agent(task.agent, task.spec, task.seed, payload=task.agent_blob)
     positions = None
     if task.positions:
         # Rotated so that the block's episode k gets the pooled run's CoM for episode offset + k.
@@ -319,9 +268,7 @@ def _run_ray(
     try:
         import ray
     except ImportError as e:
-        from compush.cli import CliError
-
-        raise CliError("--backend ray needs Ray: pip install 'compush[ray]' (or use --backend local)") from e
+        raise UsageError("--backend ray needs Ray: pip install 'compush[ray]' (or use --backend local)") from e
     started = False
     if not ray.is_initialized():
         target = ray_address(address)
@@ -477,7 +424,7 @@ def write_table(rows: Sequence[Mapping[str, Any]], out: Path) -> None:
 def pooled_runs(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
     """Per agent and scenario, the records of every seed block pooled into one ``compush eval
     --json`` run (what ``compush compare`` reads), in the table's order."""
-    from compush.evaluate import EpisodeRecord, summarize
+    from compush.bench.suite import EpisodeRecord, summarize
 
     groups: dict[tuple[str, str], list[Mapping[str, Any]]] = {}
     for r in rows:
@@ -505,7 +452,7 @@ def pooled_runs(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
 
 
 def _record_from_dict(rec: Mapping[str, Any], cls: Any) -> Any:
-    """An :class:`~compush.evaluate.EpisodeRecord` back from its JSON form (None was NaN)."""
+    """An :class:`~compush.bench.suite.EpisodeRecord` back from its JSON form (None was NaN)."""
 
     def num(v: Any) -> float:
         return math.nan if v is None else float(v)
@@ -537,7 +484,7 @@ def write_outputs(result: SweepResult, out: Path, *, plot: bool = True) -> dict[
     Over an earlier sweep in ``out`` (``compush sweep --force``), what it wrote and this one
     does not is removed: run files of other agents or scenarios in ``runs/``, and the plot when
     this sweep draws none, so every file in ``out`` describes this sweep."""
-    from compush.cli import leaderboard, plot_runs
+    from compush.bench.leaderboard import leaderboard, plot_runs
 
     write_table(result.rows, out)
     written = {"json": out / "sweep.json", "csv": out / "sweep.csv"}
