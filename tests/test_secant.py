@@ -55,8 +55,8 @@ def test_a_batch_acts_row_by_row_as_single_agents_do() -> None:
     state = None
     for _ in range(200):
         actions, state = batch.predict(obs, state)
-        for i, env in enumerate(envs):
-            alone, _ = singles[i].predict(obs[i])
+        for i, single in enumerate(singles):
+            alone, _ = single.predict(obs[i])
             assert np.array_equal(alone, actions[i])
         obs = np.stack([env.step(actions[i])[0] for i, env in enumerate(envs)])
 
