@@ -22,7 +22,6 @@ from __future__ import annotations
 import argparse
 import copy
 import dataclasses
-import itertools
 import json
 import sys
 import time
@@ -34,99 +33,136 @@ import compush
 from compush.bench.suite import run_suite, summarize
 
 
+def _arg(default: Any, *, help: str) -> Any:
+    """A field of :class:`Args`: its default and its --help text."""
+    return field(default=default, metadata={"help": help})
+
+
 @dataclass
 class Args:
-    """Command-line arguments; each field's docstring is its --help text."""
+    """Command-line arguments: one flag per field (``--total-timesteps`` for ``total_timesteps``),
+    each with its help text."""
 
-    env_id: str = "ComPush-v1"
-    """registered env id (ComPush-v1, ComPushLab-v1; the v0 ids reproduce the v0 leaderboard)"""
-    algo: str = "ppo"
-    """ppo, sac, or recurrent-ppo (needs sb3-contrib; the task needs memory)"""
-    total_timesteps: int = 200_000
-    """environment steps to train for"""
-    seed: int = 0
-    """seed of the training envs, the networks and the scores' bootstrap CIs"""
-    num_envs: int = 8
-    """parallel environments (the native vector env)"""
-    eval_episodes: int = 50
-    """episodes of the final evaluation"""
-    eval_seed: int = 10_000
-    """first seed of the evaluation suite (episode k is reset with eval_seed + k): the same for
-    every training seed, so that all runs are scored on the CoMs compare.py scores the
-    built-in agents on; training resets are seeded from --seed, far below it"""
-    run_dir: str = "runs"
-    """where run directories are created"""
-    learning_rate: float = 3e-4
-    """optimizer step size"""
-    anneal_lr: bool = True
-    """decay the step size linearly to 0 over the run (the final policy must hold a heading
-    to within 0.5 deg, which late large updates keep undoing)"""
-    device: str = "cpu"
-    """torch device; the policies are small, cpu is usually fastest"""
-    env_kwargs: dict[str, Any] = field(default_factory=dict)
-    """extra env keyword arguments as JSON, e.g. '{"task": {"phase_time_limit": 30}}'"""
-    dt_control: float = 0.25
-    """decision period [s] of training and evaluation (the scenario's timing.dt_control: a whole
-    multiple of its dt_physics, 0.01 s, at most 1 s; the physics step is unchanged). At the
-    default 0.02 s an episode is up to 12 000 decisions and the final reward is out of reach;
-    0 keeps the scenario's (or --env-kwargs') value"""
-    gamma: float = 0.995
-    """discount factor (an episode at 0.25 s is up to 960 decisions)"""
-    gae_lambda: float = 0.95
-    """GAE lambda (ppo, recurrent-ppo)"""
-    n_steps: int = 512
-    """rollout length per env per update (ppo, recurrent-ppo)"""
-    batch_size: int = 512
-    """minibatch size (ppo, recurrent-ppo, sac)"""
-    n_epochs: int = 10
-    """optimisation epochs per rollout (ppo, recurrent-ppo)"""
-    ent_coef: float = 0.0
-    """entropy bonus (ppo, recurrent-ppo)"""
-    use_sde: bool = True
-    """state-dependent exploration (gSDE): the exploration noise is a function of the state,
-    redrawn every sde_sample_freq steps, so a converged heading holds still, as the stop rule
-    needs (0.5 deg over 3 s); independent Gaussian noise on every step never lets a phase end"""
-    sde_sample_freq: int = -1
-    """steps between gSDE noise redraws; -1 redraws only at the start of each rollout"""
-    log_std_init: float = -5.0
-    """initial log standard deviation of the exploration noise (per latent feature with gSDE).
-    Small on purpose: the stop rule accepts a line only when the heading holds within 0.5 deg
-    for 3 s, and with -2 or -3 the noise moved the heading by degrees, no phase ended during
-    training, and PPO never learned to end one; the rotation penalty's signal is smooth in
-    the heading, so little noise suffices"""
-    rotation_penalty: float = 0.1
-    """weight of a training-only reward term, -w per radian the payload turns (-w*|rotation
-    rate|*dt_control each decision, from observation entry 2): the env's reward says only at
-    the end whether the lines were good, this one at every decision whether the heading is
-    nearer the line of action, where the payload stops turning and the stop rule ends the
-    phase. 0 trains on the env's reward alone; the evaluation always scores the env's own
-    error, time and reward"""
-    heading_change_penalty: float = 0.0
-    """weight of a second training-only term, -w per radian the heading changes between
-    decisions: the stop rule also needs the heading held within 0.5 deg for 3 s"""
-    norm_obs: bool = False
-    """VecNormalize the observations (the evaluation then uses the training's statistics, saved
-    in vecnormalize.pkl beside model.zip). Off by default: the entries are already of order
-    one, and the held-heading fraction, which rarely grows during noisy training, gets a tiny
-    variance that blows up exactly when a deterministic policy holds a heading"""
-    norm_reward: bool = True
-    """VecNormalize the rewards during training (the evaluation scores the env's reward)"""
+    env_id: str = _arg(
+        "ComPush-v1",
+        help=("registered env id (ComPush-v1, ComPushLab-v1; the v0 ids reproduce the v0 leaderboard)"),
+    )
+    algo: str = _arg("ppo", help="ppo, sac, or recurrent-ppo (needs sb3-contrib; the task needs memory)")
+    total_timesteps: int = _arg(200_000, help="environment steps to train for")
+    seed: int = _arg(0, help="seed of the training envs, the networks and the scores' bootstrap CIs")
+    num_envs: int = _arg(8, help="parallel environments (the native vector env)")
+    eval_episodes: int = _arg(50, help="episodes of the final evaluation")
+    eval_seed: int = _arg(
+        10_000,
+        help=(
+            "first seed of the evaluation suite (episode k is reset with eval_seed + k): the same for every "
+            "training seed, so that all runs are scored on the CoMs compare.py scores the built-in agents on; "
+            "training resets are seeded from --seed, far below it"
+        ),
+    )
+    run_dir: str = _arg("runs", help="where run directories are created")
+    learning_rate: float = _arg(3e-4, help="optimizer step size")
+    anneal_lr: bool = _arg(
+        True,
+        help=(
+            "decay the step size linearly to 0 over the run (the final policy must hold a heading to within "
+            "0.5 deg, which late large updates keep undoing)"
+        ),
+    )
+    device: str = _arg("cpu", help="torch device; the policies are small, cpu is usually fastest")
+    env_kwargs: dict[str, Any] = field(
+        default_factory=dict,
+        metadata={"help": 'extra env keyword arguments as JSON, e.g. \'{"task": {"phase_time_limit": 30}}\''},
+    )
+    dt_control: float = _arg(
+        0.25,
+        help=(
+            "decision period [s] of training and evaluation (the scenario's timing.dt_control: a whole "
+            "multiple of its dt_physics, 0.01 s, at most 1 s; the physics step is unchanged). At the default "
+            "0.02 s an episode is up to 12 000 decisions and the final reward is out of reach; 0 keeps the "
+            "scenario's (or --env-kwargs') value"
+        ),
+    )
+    gamma: float = _arg(0.995, help="discount factor (an episode at 0.25 s is up to 960 decisions)")
+    gae_lambda: float = _arg(0.95, help="GAE lambda (ppo, recurrent-ppo)")
+    n_steps: int = _arg(512, help="rollout length per env per update (ppo, recurrent-ppo)")
+    batch_size: int = _arg(512, help="minibatch size (ppo, recurrent-ppo, sac)")
+    n_epochs: int = _arg(10, help="optimisation epochs per rollout (ppo, recurrent-ppo)")
+    ent_coef: float = _arg(0.0, help="entropy bonus (ppo, recurrent-ppo)")
+    use_sde: bool = _arg(
+        True,
+        help=(
+            "state-dependent exploration (gSDE): the exploration noise is a function of the state, redrawn "
+            "every sde_sample_freq steps, so a converged heading holds still, as the stop rule needs (0.5 deg "
+            "over 3 s); independent Gaussian noise on every step never lets a phase end"
+        ),
+    )
+    sde_sample_freq: int = _arg(
+        -1,
+        help=("steps between gSDE noise redraws; -1 redraws only at the start of each rollout"),
+    )
+    log_std_init: float = _arg(
+        -5.0,
+        help=(
+            "initial log standard deviation of the exploration noise (per latent feature with gSDE). Small on "
+            "purpose: the stop rule accepts a line only when the heading holds within 0.5 deg for 3 s, and "
+            "with -2 or -3 the noise moved the heading by degrees, no phase ended during training, and PPO "
+            "never learned to end one; the rotation penalty's signal is smooth in the heading, so little "
+            "noise suffices"
+        ),
+    )
+    rotation_penalty: float = _arg(
+        0.1,
+        help=(
+            "weight of a training-only reward term, -w per radian the payload turns (-w*|rotation "
+            "rate|*dt_control each decision, from observation entry 2): the env's reward says only at the end "
+            "whether the lines were good, this one at every decision whether the heading is nearer the line "
+            "of action, where the payload stops turning and the stop rule ends the phase. 0 trains on the "
+            "env's reward alone; the evaluation always scores the env's own error, time and reward"
+        ),
+    )
+    heading_change_penalty: float = _arg(
+        0.0,
+        help=(
+            "weight of a second training-only term, -w per radian the heading changes between decisions: the "
+            "stop rule also needs the heading held within 0.5 deg for 3 s"
+        ),
+    )
+    norm_obs: bool = _arg(
+        False,
+        help=(
+            "VecNormalize the observations (the evaluation then uses the training's statistics, saved in "
+            "vecnormalize.pkl beside model.zip). Off by default: the entries are already of order one, and "
+            "the held-heading fraction, which rarely grows during noisy training, gets a tiny variance that "
+            "blows up exactly when a deterministic policy holds a heading"
+        ),
+    )
+    norm_reward: bool = _arg(
+        True,
+        help=("VecNormalize the rewards during training (the evaluation scores the env's reward)"),
+    )
 
 
 def parse_args(argv: list[str] | None = None) -> Args:
-    """Args from the command line, one flag per dataclass field (docstrings as help)."""
-    doc = _field_docs()
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    """Args from the command line, one flag per dataclass field, with its help and default."""
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     for f in fields(Args):
         flag = "--" + f.name.replace("_", "-")
         default = f.default if f.default is not dataclasses.MISSING else f.default_factory()  # type: ignore[misc]
         if f.name == "env_kwargs":
-            parser.add_argument(flag, type=json.loads, default=default, help=doc.get(f.name))
+            parser.add_argument(flag, type=json.loads, default=default, help=_help(f))
         elif isinstance(default, bool):
-            parser.add_argument(flag, type=_boolean, default=default, metavar="BOOL", help=doc.get(f.name))
+            parser.add_argument(flag, type=_boolean, default=default, metavar="BOOL", help=_help(f))
         else:
-            parser.add_argument(flag, type=type(default), default=default, help=doc.get(f.name))
+            parser.add_argument(flag, type=type(default), default=default, help=_help(f))
     return Args(**vars(parser.parse_args(argv)))
+
+
+def _help(f: dataclasses.Field[Any]) -> str:
+    """A field's help text with its default, as --help prints it."""
+    default = f.default if f.default is not dataclasses.MISSING else f.default_factory()  # type: ignore[misc]
+    shown = json.dumps(default) if isinstance(default, dict) else default
+    return f"{f.metadata['help']} (default: {shown})".replace("%", "%%")
 
 
 def _boolean(text: str) -> bool:
@@ -204,19 +240,6 @@ class NormalizedAgent:
         return self.model.predict(obs, state=state, episode_start=episode_start, deterministic=deterministic)
 
 
-def _field_docs() -> dict[str, str]:
-    import ast
-    import inspect
-
-    tree = ast.parse(inspect.getsource(Args))
-    docs: dict[str, str] = {}
-    body = tree.body[0].body  # type: ignore[attr-defined]
-    for node, nxt in itertools.pairwise(body):
-        if isinstance(node, ast.AnnAssign) and isinstance(nxt, ast.Expr) and isinstance(nxt.value, ast.Constant):
-            docs[node.target.id] = str(nxt.value.value)  # type: ignore[union-attr]
-    return docs
-
-
 def make_model(args: Args, venv: Any) -> Any:
     """The SB3 model for ``args.algo``."""
     import stable_baselines3 as sb3
@@ -250,6 +273,7 @@ def make_model(args: Args, venv: Any) -> Any:
 def main(argv: list[str] | None = None) -> Path:
     """Trains, saves and evaluates; returns the run directory."""
     args = parse_args(argv)
+    # Raises an ImportError naming `pip install 'compush[sb3]'` where stable-baselines3 is missing.
     from compush.integrations.sb3 import ComPushVecEnv
 
     stamp = time.strftime("%Y%m%d-%H%M%S")

@@ -14,7 +14,7 @@ import pytest
 import compush
 from compush.agents.scripted import BinarySearchAgent
 from compush.bench.suite import run_suite
-from compush.cli.commands import BASELINE_KEYS, main, write_png
+from compush.cli.commands import BASELINE_KEYS, main
 
 
 def test_baseline_prints_the_study_table_and_writes_documented_json(
@@ -107,19 +107,13 @@ def test_render_writes_a_png(tmp_path: Path) -> None:
     assert main(["render", "--style", "frame", "--com", "10", "-5", "--out", str(out)]) == 0
     data = out.read_bytes()
     assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 1000
+    # The frame itself, pixel for pixel: the episode's last frame.
+    plt = pytest.importorskip("matplotlib.pyplot")
+    from compush.agents.scripted import BinarySearchAgent as Agent
+    from compush.bench.episode import run_episode
 
-
-def test_write_png_round_trips_through_a_decoder(tmp_path: Path) -> None:
-    import zlib
-
-    rgb = (np.arange(4 * 5 * 3) % 256).astype(np.uint8).reshape(4, 5, 3)
-    path = tmp_path / "x.png"
-    write_png(path, rgb)
-    data = path.read_bytes()
-    idat = data[data.index(b"IDAT") + 4 : data.index(b"IEND") - 8]
-    raw = zlib.decompress(idat)
-    rows = [raw[i * 16 + 1 : (i + 1) * 16] for i in range(4)]
-    assert np.array_equal(np.frombuffer(b"".join(rows), np.uint8).reshape(4, 5, 3), rgb)
+    frame = run_episode(Agent(), "paper-sim", com=(0.010, -0.005), seed=0).frames[-1]
+    assert np.array_equal((plt.imread(out)[..., :3] * 255).round().astype(np.uint8), frame)
 
 
 # -- user errors: exit 2, one line naming the flag and the path, before any work -------------
@@ -132,7 +126,7 @@ def _no_work(monkeypatch: pytest.MonkeyPatch) -> None:
         raise AssertionError("the work started before the user error was found")
 
     monkeypatch.setattr(compush.cli.commands, "run_suite", ran)
-    monkeypatch.setattr(compush.cli.commands, "_run_episode", ran)
+    monkeypatch.setattr(compush.cli.commands, "run_episode", ran)
     monkeypatch.setattr(compush.bench.sweep, "run_sweep", ran)
 
 
@@ -247,7 +241,7 @@ def test_a_directory_that_is_not_writable_is_named(
 
 
 def test_a_write_that_fails_after_the_checks_is_still_a_named_error(tmp_path: Path) -> None:
-    from compush.cli.commands import CliError, writing
+    from compush.cli.files import CliError, writing
 
     with pytest.raises(CliError, match=r"--json '.*x\.json': cannot write it: No space left on device"):
         with writing("--json", tmp_path / "x.json"):
@@ -293,7 +287,7 @@ def test_a_bad_seed_is_refused_by_the_parser(
 
 
 def test_the_largest_seed_is_accepted() -> None:
-    from compush.cli.commands import SEED_LIMIT, build_parser
+    from compush.cli.parser import SEED_LIMIT, build_parser
 
     args = build_parser().parse_args(["eval", "--agent", "random", "--seed", str(SEED_LIMIT - 1)])
     assert args.seed == 2**63 - 1

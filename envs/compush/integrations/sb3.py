@@ -27,7 +27,13 @@ import gymnasium as gym
 import numpy as np
 import numpy.typing as npt
 from gymnasium.vector import AutoresetMode
-from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvObs, VecEnvStepReturn
+
+try:
+    from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvObs, VecEnvStepReturn
+except ImportError as e:  # the one optional dependency of this module
+    raise ImportError(
+        f"compush's SB3 adapter needs stable-baselines3: pip install 'compush[sb3]' ({e})", name=e.name
+    ) from e
 
 from compush.env.vector import ComPushVectorEnv
 
