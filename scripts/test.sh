@@ -1,10 +1,14 @@
 #!/usr/bin/env bash
 # Runs every check CI runs, the same way, on a fresh machine or a working copy: installs the
-# Python package and all its test dependencies (SB3, RL Zoo, Ray/RLlib, torch) into .venv (unless
-# a virtual environment is active), then lints and tests the Rust core, the bindings and the
-# Python package; then runs the Python tests again in two light virtual environments for the two
-# ends of the supported Gymnasium range: .venv-gym-newest (the newest 1.x pip resolves) and
-# .venv-gym11 (1.1.1), neither with anything optional (pytest and hypothesis only).
+# Python package and all its test dependencies (SB3, RL Zoo, Ray/RLlib, torch) into this
+# checkout's own .venv, then lints and tests the Rust core, the bindings and the Python package;
+# then runs the Python tests again in two light virtual environments for the two ends of the
+# supported Gymnasium range: .venv-gym-newest (the newest 1.x pip resolves) and .venv-gym11
+# (1.1.1), neither with anything optional (pytest and hypothesis only).
+#
+# It never installs into the virtual environment active in your shell (it would put ~6.6 GB of
+# torch, Ray and the rest there): it always uses .venv here, made when missing. To run in the
+# active one instead, opt in with COMPUSH_TEST_ACTIVE_VENV=1.
 #
 # Disk: torch with its CUDA libraries is ~5 GB installed, so it is installed once, into .venv, and
 # pip keeps no wheel cache (--no-cache-dir: the cache would hold another ~4 GB of wheels). An
@@ -12,9 +16,27 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-step() { printf '\n== %s\n' "$*"; }
+started=$SECONDS
+step() { printf '\n== [%dm%02ds] %s\n' $(((SECONDS - started) / 60)) $(((SECONDS - started) % 60)) "$*"; }
 
-if [ -z "${VIRTUAL_ENV:-}" ]; then
+cat <<'EOF_TIME'
+scripts/test.sh: every check CI runs. On a 2-core machine the whole run takes about 25 minutes
+(CI's takes ~23): the first install of torch, Ray and the rest into .venv ~5 min (later runs
+reuse .venv and take seconds there), the Rust build and tests a few minutes, the Python suite
+~4 min in each of the three venvs. Each step below prints when it starts.
+EOF_TIME
+
+if [ -n "${VIRTUAL_ENV:-}" ] && [ "${COMPUSH_TEST_ACTIVE_VENV:-0}" = 1 ]; then
+  echo "using the active virtual environment $VIRTUAL_ENV (COMPUSH_TEST_ACTIVE_VENV=1)"
+else
+  if [ -n "${VIRTUAL_ENV:-}" ]; then
+    echo "not touching the active virtual environment $VIRTUAL_ENV: using $(pwd)/.venv" \
+      "(COMPUSH_TEST_ACTIVE_VENV=1 uses the active one)"
+    # The base interpreter makes .venv, not the active venv's (a script does not inherit the
+    # shell's `deactivate`, so the venv's bin leaves PATH here).
+    PATH=$(printf '%s' "$PATH" | tr ':' '\n' | grep -vxF "$VIRTUAL_ENV/bin" | paste -sd: -)
+    unset VIRTUAL_ENV PYTHONHOME
+  fi
   if [ ! -x .venv/bin/python ]; then
     step "create .venv"
     python3 -m venv .venv
@@ -24,12 +46,16 @@ if [ -z "${VIRTUAL_ENV:-}" ]; then
 fi
 export PYO3_PYTHON="$(command -v python)"
 
-pip_install() { "$1" -m pip install --quiet --no-cache-dir "${@:2}"; }
+# pip prints a line per package it collects, downloads, builds and installs (the downloads of
+# torch and its CUDA wheels are the long ones); --progress-bar off keeps a log readable.
+pip_install() { "$1" -m pip install --no-cache-dir --progress-bar off --no-color "${@:2}"; }
+pip_quiet() { "$1" -m pip install --quiet --no-cache-dir "${@:2}"; }
 disk_free() { df -h . | awk 'NR == 2 { print "disk free here:", $4, "of", $2 }'; }
 disk_free
 
-step "install the package and its test dependencies"
-pip_install python --upgrade pip
+step "install the package and its test dependencies into $(dirname "$(dirname "$PYO3_PYTHON")")"
+echo "(first time: ~2.5 GB to download, ~5 min; the Rust extension builds as 'Building wheel for compush')"
+pip_quiet python --upgrade pip
 # Ray pins its own Gymnasium (ray[rllib] 2.60: 1.2.2), so this venv runs that one; the newest 1.x
 # gets its own light venv below.
 pip_install python ".[dev,ray]"
@@ -65,7 +91,7 @@ extra_venv() {
     python3 -m venv "$dir"
     echo '*' >"$dir/.gitignore" # keep the venv out of git status (Python < 3.13 does not)
   fi
-  pip_install "$dir/bin/python" --upgrade pip
+  pip_quiet "$dir/bin/python" --upgrade pip
   PYO3_PYTHON="$dir/bin/python" pip_install "$dir/bin/python" "$@"
 }
 no_stubtest=(--deselect tests/test_bindings.py::test_stub_matches_the_extension)
@@ -80,3 +106,4 @@ extra_venv .venv-gym11 . "gymnasium==1.1.1" pytest hypothesis
 .venv-gym11/bin/python -c 'import gymnasium, sys; print("gymnasium", gymnasium.__version__); sys.exit(gymnasium.__version__ != "1.1.1")'
 .venv-gym11/bin/python -m pytest -q "${no_stubtest[@]}"
 disk_free
+step "done: every check passed"
