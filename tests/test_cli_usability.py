@@ -255,3 +255,23 @@ def test_baseline_says_what_it_wrote_on_stderr(tmp_path: Path, capsys: pytest.Ca
         f"compush baseline: wrote {plot} (the figure)",
     ]
     assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_ray_without_ray_names_the_extra_before_any_work(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import compush.bench.sweep
+
+    _no_work(monkeypatch)
+    monkeypatch.setattr(compush.bench.sweep, "run_sweep", lambda *a, **k: pytest.fail("the sweep started"))
+    monkeypatch.setitem(sys.modules, "ray", None)
+    out = tmp_path / "s"
+    for argv, command in [
+        (["sweep", "--backend", "ray", "--agents", "random", "--out", str(out)], "sweep"),
+        (["sweep", "--agents", "rllib:ckpt", "--out", str(out)], "sweep"),
+        (["eval", "--agent", "rllib:ckpt"], "eval"),
+        (["render", "--agent", "rllib:ckpt", "--style", "frame", "--out", str(tmp_path / "x.png")], "render"),
+    ]:
+        assert main(argv) == 2, argv
+        assert "pip install 'compush[ray]'" in _error_line(capsys, command)
+    assert not out.exists()

@@ -9,6 +9,7 @@ is a file there); :func:`load_agent` makes the agent where it runs.
 from __future__ import annotations
 
 import importlib
+import importlib.util
 import tempfile
 from collections.abc import Mapping
 from pathlib import Path
@@ -36,7 +37,10 @@ def agent_payload(spec: str) -> bytes | None:
     """Checks ``spec`` and returns the bytes of the SB3 ``.zip`` it names (``None`` for the other
     forms, which every process can resolve on its own); a :class:`UsageError` when it names
     nothing loadable."""
-    if spec in AGENTS or spec.startswith(RLLIB_PREFIX):
+    if spec.startswith(RLLIB_PREFIX):
+        _require_ray(spec)
+        return None
+    if spec in AGENTS:
         return None
     path = Path(spec)
     if path.is_file():
@@ -61,6 +65,7 @@ def load_agent(spec: str, scenario: Mapping[str, Any], seed: int = 0, *, payload
             seed=seed,
         )
     if spec.startswith(RLLIB_PREFIX):
+        _require_ray(spec)
         from compush.integrations.rllib import RLlibAgent
 
         return RLlibAgent(spec.removeprefix(RLLIB_PREFIX))
@@ -77,6 +82,12 @@ def load_agent(spec: str, scenario: Mapping[str, Any], seed: int = 0, *, payload
         factory = getattr(importlib.import_module(module), attr)
         return factory(scenario=dict(scenario), seed=seed)  # type: ignore[no-any-return]
     raise UsageError(f"agent {spec!r} is neither {_FORMS} (no such file)")
+
+
+def _require_ray(spec: str) -> None:
+    """A UsageError naming the extra when an RLlib checkpoint is asked for without Ray."""
+    if importlib.util.find_spec("ray") is None:
+        raise UsageError(f"agent {spec!r} needs Ray (RLlib): pip install 'compush[ray]'")
 
 
 def _load_sb3(path: Path) -> Agent:

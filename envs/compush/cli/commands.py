@@ -9,6 +9,7 @@ stderr what it wrote. The flags are in :mod:`compush.cli.parser`, the checks in
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import math
 import sys
@@ -167,6 +168,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from compush.bench import sweep
 
     out = check_output_dir("--out", args.out, force=args.force)
+    if args.backend == "ray" and importlib.util.find_spec("ray") is None:
+        raise CliError("--backend ray needs Ray: pip install 'compush[ray]' (or use --backend local)")
     fixed = None
     if args.positions:
         first = sweep.resolve_sweep_scenario(args.scenarios[0])
