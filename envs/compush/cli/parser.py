@@ -92,11 +92,16 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument(
         "--positions",
         default="paper",
+        metavar="SPEC",
         help="'paper' (the study's five) or 'random:N' (N drawn in the scenario's task.com_sampling "
         "radius, else a third of the shape's inscribed radius) (default: paper)",
     )
     b.add_argument(
-        "--seeds", type=positive_int, default=1, help="episodes per position, seeds seed..seed+K-1 (default 1)"
+        "--seeds",
+        type=positive_int,
+        default=1,
+        metavar="K",
+        help="episodes per position, seeds seed..seed+K-1 (default 1)",
     )
     b.add_argument("--seed", type=seed, default=0, help="first seed, 0 <= seed < 2**63 (default 0)")
     b.add_argument("--json", metavar="PATH", help="write the rows as JSON to this file (its directory must exist)")
@@ -120,11 +125,15 @@ def build_parser() -> argparse.ArgumentParser:
         help="scenario sections as JSON, merged over --scenario; a trained run's env_kwargs (its eval.json), "
         """e.g. '{"timing": {"dt_control": 0.25}}' for the decision period train_sb3.py trains at""",
     )
-    e.add_argument("--episodes", type=positive_int, default=50, help="episodes (default 50)")
+    e.add_argument("--episodes", type=positive_int, default=50, metavar="N", help="episodes (default 50)")
     e.add_argument(
         "--seed", type=seed, default=0, help="episode k is reset with seed + k, 0 <= seed < 2**63 (default 0)"
     )
-    e.add_argument("--positions", help="'paper' or 'random:N' to fix the CoM positions (default: drawn per episode)")
+    e.add_argument(
+        "--positions",
+        metavar="SPEC",
+        help="'paper' or 'random:N' to fix the CoM positions (default: drawn per episode)",
+    )
     e.add_argument("--json", metavar="PATH", help="write summary and records as JSON (what `compush compare` reads)")
     e.add_argument("--name", help="the agent's label in tables and the leaderboard (default: --agent)")
 
@@ -153,15 +162,23 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="SCENARIO",
         help=f'{_SCENARIO}, e.g. \'{{"preset": "paper-sim", "floor": {{"mu": 0.2}}}}\' (default ComPush-v1)',
     )
-    w.add_argument("--seeds", type=positive_int, default=1, help="seed blocks per agent and scenario (default 1)")
-    w.add_argument("--episodes", type=positive_int, default=10, help="episodes per seed block (default 10)")
+    w.add_argument(
+        "--seeds", type=positive_int, default=1, metavar="K", help="seed blocks per agent and scenario (default 1)"
+    )
+    w.add_argument(
+        "--episodes", type=positive_int, default=10, metavar="N", help="episodes per seed block (default 10)"
+    )
     w.add_argument(
         "--seed",
         type=seed,
         default=0,
         help="block j runs seeds seed + j*episodes onwards, 0 <= seed < 2**63 (default 0)",
     )
-    w.add_argument("--positions", help="'paper' or 'random:N' to fix the CoM positions (default: drawn per episode)")
+    w.add_argument(
+        "--positions",
+        metavar="SPEC",
+        help="'paper' or 'random:N' to fix the CoM positions (default: drawn per episode)",
+    )
     w.add_argument(
         "--out",
         required=True,
@@ -180,7 +197,12 @@ def build_parser() -> argparse.ArgumentParser:
         default="local",
         help="process pool or Ray tasks (compush[ray]) (default local)",
     )
-    w.add_argument("--workers", type=positive_int, help="processes (local) or tasks in flight (ray); default: all CPUs")
+    w.add_argument(
+        "--workers",
+        type=positive_int,
+        metavar="N",
+        help="processes (local) or tasks in flight (ray); default: all CPUs",
+    )
     w.add_argument("--address", help="Ray cluster address (default $RAY_ADDRESS, else start a local cluster)")
     w.add_argument("--no-plot", action="store_true", help="skip the error-against-time-budget plot")
 
@@ -218,11 +240,14 @@ def build_parser() -> argparse.ArgumentParser:
         default="figure",
         help="PNG style: the study-style figure or the env's last rgb frame (default figure)",
     )
-    r.add_argument("--trials", type=positive_int, default=1, help="N > 1: overlay the LoAs of N seeded trials (.png)")
+    r.add_argument(
+        "--trials", type=positive_int, default=1, metavar="N", help="N > 1: overlay the LoAs of N seeded trials (.png)"
+    )
     r.add_argument(
         "--frame-step",
         type=positive_int,
         default=5,
+        metavar="K",
         help="video: keep every k-th control step's frame, played at the simulated speed (default 5)",
     )
     return p
