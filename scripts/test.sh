@@ -23,7 +23,7 @@ cat <<'EOF_TIME'
 scripts/test.sh: every check CI runs. On a 2-core machine the whole run takes about 25 minutes
 (CI's takes ~23): the first install of torch, Ray and the rest into .venv ~5 min (later runs
 reuse .venv and take seconds there), the Rust build and tests a few minutes, the Python suite
-~4 min in each of the three venvs. Each step below prints when it starts.
+~5 min in each of the three venvs. Each step below prints when it started.
 EOF_TIME
 
 if [ -n "${VIRTUAL_ENV:-}" ] && [ "${COMPUSH_TEST_ACTIVE_VENV:-0}" = 1 ]; then
