@@ -183,6 +183,39 @@ impl Batch {
     }
 }
 
+/// Where each episode of a batch stands, written by [`Batch::write_clocks`]: what a vector env
+/// reports and truncates on, read from the episodes rather than mirrored beside them.
+pub struct BatchClocks<'a> {
+    /// Simulated time since the episode began [s], settling included ([`Episode::time`]).
+    pub time: &'a mut [f64],
+    /// Index of the current phase ([`Episode::phase`]).
+    pub phase: &'a mut [i64],
+    /// Control steps since the episode began ([`Episode::steps`]).
+    pub steps: &'a mut [i64],
+}
+
+impl Batch {
+    /// Writes every episode's time, phase and step count (or only row `only`) into `clocks`.
+    pub fn write_clocks(&self, clocks: BatchClocks<'_>, only: Option<usize>) -> Result<(), SimError> {
+        let n = self.episodes.len();
+        check_len("time", clocks.time.len(), n)?;
+        check_len("phase", clocks.phase.len(), n)?;
+        check_len("steps", clocks.steps.len(), n)?;
+        let range = match only {
+            Some(i) if i >= n => return Err(SimError::Index { index: i, len: n }),
+            Some(i) => i..i + 1,
+            None => 0..n,
+        };
+        for i in range {
+            let e = &self.episodes[i];
+            clocks.time[i] = e.time();
+            clocks.phase[i] = e.phase() as i64;
+            clocks.steps[i] = e.steps() as i64;
+        }
+        Ok(())
+    }
+}
+
 /// One episode's scalar outputs: total reward, its error and time terms, terminated, phase ended.
 type Outputs<'a> = (&'a mut f64, &'a mut f64, &'a mut f64, &'a mut bool, &'a mut bool);
 

@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 use crate::cubature::{compress, CUBATURE_DEGREE};
 use crate::error::ConfigError;
 use crate::geometry::{max_entropy_weights, Cell, GeometryError, Shape, Vec2};
-use crate::scenario::{FrictionTier, MuField, Scenario};
+use crate::scenario::{FrictionTier, MuField, PayloadSpec, Scenario};
 use crate::support::{spring_normal_forces, SupportError, SupportSpec};
 
 /// Mass properties of the whole payload (body plus point masses), payload frame.
@@ -103,6 +103,31 @@ pub struct Body {
     pub cof: Vec2,
     /// Friction model for the solver.
     pub contact: Contact,
+}
+
+/// Eq. 1 of the study: the total mass [kg] and CoM (from the centroid [m]) of the payload's
+/// body, of CoM `body_com`, with its point masses: `CoM = Σ m_k p_k / Σ m_k`.
+pub fn composite_com(payload: &PayloadSpec, body_com: Vec2) -> (f64, Vec2) {
+    let mut mass = payload.mass;
+    let mut first = body_com * payload.mass;
+    for pm in &payload.point_masses {
+        mass += pm.mass;
+        first += Vec2::new(pm.position[0], pm.position[1]) * pm.mass;
+    }
+    (mass, first / mass)
+}
+
+/// Eq. 1 solved for the first point mass: where to put `payload.point_masses[0]` so that
+/// [`composite_com`] with the body's own CoM `body_com` is `target` (from the centroid [m]),
+/// the other masses staying where they are. `None` without point masses. The position is not
+/// checked against the shape: building a model of the moved payload does that.
+pub fn first_point_mass_for_com(payload: &PayloadSpec, body_com: Vec2, target: Vec2) -> Option<Vec2> {
+    let first = payload.point_masses.first()?;
+    let total = payload.mass + payload.point_masses.iter().map(|m| m.mass).fold(0.0, |a, m| a + m);
+    let rest = payload.point_masses[1..]
+        .iter()
+        .fold(Vec2::zeros(), |acc, m| acc + Vec2::new(m.position[0], m.position[1]) * m.mass);
+    Some((target * total - body_com * payload.mass - rest) / first.mass)
 }
 
 /// The integration grids of one shape, computed once per scenario.
@@ -241,8 +266,6 @@ impl Body {
         // Body: maximum-entropy areal density with mean `body_com`.
         let (density, _) =
             max_entropy_weights(&grids.integration, body_com).map_err(|e| field_error(field, body_com, e))?;
-        let mut mass = p.mass;
-        let mut first = body_com * p.mass;
         for (i, pm) in p.point_masses.iter().enumerate() {
             let at = Vec2::new(pm.position[0], pm.position[1]);
             if !shape.contains(at) {
@@ -252,11 +275,8 @@ impl Body {
                     "a point mass must lie strictly inside the shape",
                 ));
             }
-            mass += pm.mass;
-            first += at * pm.mass;
         }
-        // Eq. 1 of the study: CoM = Σ m_k p_k / Σ m_k.
-        let com = first / mass;
+        let (mass, com) = composite_com(p, body_com);
         let mut inertia = 0.0;
         for (c, w) in grids.integration.iter().zip(&density) {
             // Each cell's own second moment, scaled by the cell's share of the mass, plus the

@@ -39,7 +39,7 @@ pub mod support;
 pub mod task;
 pub mod window;
 
-pub use batch::{Batch, BatchError, BatchOutput};
+pub use batch::{Batch, BatchClocks, BatchError, BatchOutput};
 pub use error::{ConfigError, SimError};
 pub use geometry::Vec2;
 pub use limit_surface::{LimitSurface, Motion};
@@ -48,5 +48,6 @@ pub use pusher::{Pusher, PusherState, KINEMATIC_STIFFNESS};
 pub use scenario::{PushResponse, PusherMode, PusherSpec, Scenario};
 pub use sim::{SimState, Simulator};
 pub use task::{
-    Episode, EpisodeResult, LineOfAction, Observation, RewardTerms, StepOutcome, OBS_HIGH, OBS_LOW, OBS_NAMES, OBS_SIZE,
+    Episode, EpisodeResult, LineOfAction, Observation, RewardTerms, StepOutcome, HEADING_LIMIT, OBS_HIGH, OBS_LOW,
+    OBS_NAMES, OBS_SIZE,
 };

@@ -1,11 +1,11 @@
 //! A validated scenario with everything derived from it that does not depend on the episode.
 
-use crate::body::{Body, Grids};
+use crate::body::{first_point_mass_for_com, Body, Grids};
 use crate::error::ConfigError;
 use crate::geometry::{Shape, Vec2};
 use crate::perturbation::traction_limit;
 use crate::scenario::Scenario;
-use crate::task::{OBS_HIGH, OBS_LOW, OBS_SIZE};
+use crate::task::{LineOfAction, OBS_HIGH, OBS_LOW, OBS_SIZE};
 
 /// An attachment point on the payload's edge.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -208,5 +208,31 @@ impl Model {
     /// Physics step [s].
     pub fn dt_physics(&self) -> f64 {
         self.scenario.timing.dt_control / self.substeps as f64
+    }
+
+    /// Whether the CoM estimate uses `line`: every line with `task.estimate_lines = "all"`,
+    /// else only those the stop rule accepted.
+    pub fn line_in_estimate(&self, line: &LineOfAction) -> bool {
+        line.converged || self.scenario.task.estimate_lines == crate::scenario::EstimateLines::All
+    }
+}
+
+/// The scenario and the reset CoM that realise the true (composite) CoM `com` [m, payload
+/// frame, from the centroid], as the study's experiment did: without point masses, `scenario`
+/// itself with the body's CoM `com` given at reset; with them, the first point mass moved to
+/// where Eq. 1 puts the composite CoM at `com` ([`first_point_mass_for_com`], the body's own
+/// CoM at `payload.com`), per-episode CoM sampling off, and no reset CoM. The result is not
+/// validated: [`Model::new`] does that (a weight placed outside the shape names its field).
+pub fn scenario_for_com(scenario: &Scenario, com: Vec2) -> (Scenario, Option<Vec2>) {
+    let payload = &scenario.payload;
+    let body_com = Vec2::new(payload.com[0], payload.com[1]);
+    match first_point_mass_for_com(payload, body_com, com) {
+        None => (scenario.clone(), Some(com)),
+        Some(at) => {
+            let mut moved = scenario.clone();
+            moved.payload.point_masses[0].position = [at.x, at.y];
+            moved.task.com_sampling = None;
+            (moved, None)
+        }
     }
 }

@@ -4,7 +4,7 @@
 //! converges when, over the trailing `t_check` seconds, the *measured* rotation of the payload
 //! stayed below `theta_min` while the heading stayed within `heading_tol` of the one in force:
 //! that heading is the line of action (LoA) through the attachment point, on which the centre
-//! of friction lies (the study's stop rule made independent of the agent; see method.md). After
+//! of friction lies (the study's stop rule made independent of the agent; see docs/method.md). After
 //! the last phase the CoM estimate is the least-squares intersection of the LoAs.
 
 use std::sync::Arc;
@@ -49,6 +49,10 @@ pub fn stream(seed: u64, id: u64) -> ChaCha8Rng {
     rng.set_stream(id);
     rng
 }
+
+/// Largest heading magnitude [rad]: headings are clipped to ±π/2 from the inward normal (a
+/// push along the tangent); the environments scale the action ±1 to it.
+pub const HEADING_LIMIT: f64 = std::f64::consts::FRAC_PI_2;
 
 /// Number of entries of [`Observation::to_array`].
 pub const OBS_SIZE: usize = 8;
@@ -235,6 +239,9 @@ struct State {
     rng_physics: ChaCha8Rng,
     lines: Vec<LineOfAction>,
     result: Option<EpisodeResult>,
+    /// Control steps since the episode began (0 in a snapshot from before it was kept).
+    #[serde(default)]
+    steps: u64,
     /// The floor's μ map, its stream and the last refresh pose; `None` while `floor.mu_map` is
     /// off, and then left out of the snapshot (which stays as it was without the map).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -371,6 +378,7 @@ impl Episode {
             rng_physics: stream(seed, streams::PHYSICS),
             lines: Vec::new(),
             result: None,
+            steps: 0,
             floor: None,
         }
     }
@@ -478,7 +486,7 @@ impl Episode {
         }
         let k = self.consts;
         let dt = k.dt;
-        let heading = heading.clamp(-std::f64::consts::FRAC_PI_2, std::f64::consts::FRAC_PI_2);
+        let heading = heading.clamp(-HEADING_LIMIT, HEADING_LIMIT);
         let tol = k.heading_tol;
         {
             let st = &mut self.state;
@@ -515,6 +523,7 @@ impl Episode {
         }
         let st = &mut self.state;
         st.time += dt;
+        st.steps += 1;
         let previous_yaw = st.measurement.pose.yaw;
         st.measurement = st.mocap.measure(pose, dt);
         st.rate = if st.measurement.valid { (st.measurement.pose.yaw - previous_yaw) / dt } else { 0.0 };
@@ -606,9 +615,8 @@ impl Episode {
         // holding ±90° leaves tangents, which meet at the centroid by symmetry, and scored a
         // near-perfect estimate on a centred CoM). Fewer than two accepted lines: no estimate.
         // The v0 presets count every line (`task.estimate_lines = "all"`).
-        let all = model.scenario.task.estimate_lines == crate::scenario::EstimateLines::All;
         let lines: Vec<(Vec2, Vec2)> =
-            st.lines.iter().filter(|l| all || l.converged).map(|l| (l.point, l.direction)).collect();
+            st.lines.iter().filter(|l| model.line_in_estimate(l)).map(|l| (l.point, l.direction)).collect();
         let com_estimate = if lines.len() >= 2 { intersect_lines(&lines) } else { None };
         let error = com_estimate.map(|e| (e - com_true).norm());
         let error_pct = error.map(|e| 100.0 * e / model.diameter);
@@ -692,6 +700,11 @@ impl Episode {
     /// Simulated time since the episode began [s].
     pub fn time(&self) -> f64 {
         self.state.time
+    }
+
+    /// Control steps since the episode began ([`Episode::step`] calls that stepped).
+    pub fn steps(&self) -> u64 {
+        self.state.steps
     }
 
     /// The lines found so far.
