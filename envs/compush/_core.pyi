@@ -13,13 +13,15 @@ non-finite or out-of-range argument or a wrongly typed buffer, naming the argume
 that does not decode). No Rust panic reaches Python.
 """
 
-from typing import Any, final
+from collections.abc import Sequence
+from typing import final
 
 import numpy as np
 import numpy.typing as npt
 from typing_extensions import Self
 
 __all__ = [
+    "HEADING_LIMIT",
     "OBS_HIGH",
     "OBS_LOW",
     "OBS_NAMES",
@@ -27,11 +29,17 @@ __all__ = [
     "Batch",
     "ConfigError",
     "Episode",
+    "EpisodeResult",
     "LimitSurface",
+    "LineOfAction",
+    "Model",
     "PointPusher",
+    "Scene",
     "SimulationError",
     "Simulator",
+    "intersect_lines",
     "preset_json",
+    "scenario_for_com",
     "validate_scenario",
 ]
 
@@ -66,6 +74,10 @@ scenario's bounds."""
 OBS_HIGH: npt.NDArray[np.float32]
 """Upper bounds of the observation entries, float32 ``(8,)`` (entry 0: see :data:`OBS_LOW`)."""
 
+HEADING_LIMIT: float
+"""Largest heading magnitude [rad], π/2: headings are clipped to ±π/2 from the inward normal, and
+the environments scale the action ±1 to it (``compush.env.single.HEADING_SCALE``)."""
+
 def preset_json(name: str) -> str:
     """The JSON text of the shipped preset ``name``, every default filled in.
 
@@ -76,6 +88,190 @@ def validate_scenario(scenario_json: str) -> str:
     """Validates a scenario as the simulator does and returns it re-serialised with every
     default filled in. Raises :class:`ConfigError` naming the first bad field."""
 
+def intersect_lines(lines: Sequence[tuple[tuple[float, float], tuple[float, float]]]) -> tuple[float, float] | None:
+    """The least-squares intersection of lines ``(point, direction)`` (directions need not be
+    unit): the point minimising the summed squared distances to them, as an episode's CoM
+    estimate is computed. ``None`` when the lines are (nearly) parallel (the normal matrix's
+    smallest eigenvalue below 1e-6 of its trace, about 0.1° apart), or fewer than two.
+    Non-finite numbers raise ``ValueError``."""
+
+def scenario_for_com(scenario_json: str, com: tuple[float, float]) -> tuple[str, tuple[float, float] | None]:
+    """The scenario (JSON text, not validated) and the reset CoM that realise the true CoM
+    ``com`` [m, payload frame, from the centroid], as the study's experiment did: without point
+    masses, the scenario itself and ``com`` (give it to ``reset``); with them, the first point
+    mass moved to where the study's Eq. 1 puts the composite CoM at ``com`` (the body's own CoM
+    at ``payload.com``), ``task.com_sampling`` off, and ``None``. Raises :class:`ConfigError`
+    for text that does not parse, ``ValueError`` for a non-finite ``com``."""
+
+@final
+class Model:
+    """A validated scenario and what is derived from it (shape, grids, attachment points, the
+    nominal body). Built once; :class:`Episode`, :class:`Batch`, :class:`Simulator`,
+    :class:`LimitSurface` and :class:`PointPusher` take one and share it without validating
+    again. Immutable; pickles (as its scenario, validated again on load)."""
+
+    def __new__(cls, scenario_json: str) -> Self:
+        """Validates ``scenario_json``; raises :class:`ConfigError` naming the first bad field."""
+
+    @property
+    def scenario_json(self) -> str:
+        """The validated scenario, every default filled in, as JSON text."""
+
+    @property
+    def n_phases(self) -> int:
+        """Number of phases: one per attachment point."""
+
+    @property
+    def dt_control(self) -> float:
+        """The control period: simulated time of one :meth:`Episode.step` [s]."""
+
+    @property
+    def diameter(self) -> float:
+        """The payload's diameter [m]."""
+
+    def observation_bounds(self) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]]:
+        """This scenario's observation bounds ``(low, high)``, float32 ``(8,)`` each:
+        :data:`OBS_LOW` and :data:`OBS_HIGH` with entry 0 bounded by
+        ``task.rotation_observation_limit`` [rad] where it is set (by default 2π rad/s over a
+        whole ``task.phase_time_limit``)."""
+
+@final
+class LineOfAction:
+    """The line of action one phase ended on, payload frame, from the centroid. Immutable;
+    compares by value."""
+
+    @property
+    def point(self) -> tuple[float, float]:
+        """The attachment point [m]."""
+
+    @property
+    def direction(self) -> tuple[float, float]:
+        """Unit direction of the heading in force when the phase ended."""
+
+    @property
+    def heading(self) -> float:
+        """That heading [rad from the inward normal]."""
+
+    @property
+    def converged(self) -> bool:
+        """Whether the stop rule accepted it (False: the phase hit its time limit)."""
+
+    @property
+    def in_estimate(self) -> bool:
+        """Whether the CoM estimate uses it: ``converged``, or every line with
+        ``task.estimate_lines = "all"``."""
+
+    @property
+    def duration(self) -> float:
+        """Simulated time the phase took [s]."""
+
+@final
+class EpisodeResult:
+    """A finished episode's result; positions in the payload frame, from the centroid.
+    Immutable; compares by value."""
+
+    @property
+    def com_true(self) -> tuple[float, float]:
+        """The true (composite) CoM [m]."""
+
+    @property
+    def com_estimate(self) -> tuple[float, float] | None:
+        """The least-squares intersection (:func:`intersect_lines`) of the lines ``in_estimate``
+        [m]; ``None`` when fewer than two or they are (nearly) parallel."""
+
+    @property
+    def error_m(self) -> float | None:
+        """``|estimate − true|`` [m]; ``None`` without an estimate."""
+
+    @property
+    def error_pct(self) -> float | None:
+        """The error as a percentage of the payload's diameter; ``None`` without an estimate."""
+
+    @property
+    def elapsed_s(self) -> float:
+        """Simulated time of the whole episode, settling included [s]."""
+
+    @property
+    def phases_converged(self) -> int:
+        """Number of phases the stop rule accepted."""
+
+    @property
+    def success(self) -> bool:
+        """Whether the error is below ``task.success_threshold_pct``."""
+
+    @property
+    def lines(self) -> list[LineOfAction]:
+        """One line per phase, in order."""
+
+@final
+class Scene:
+    """What a renderer draws of an episode at one moment. Immutable; compares by value."""
+
+    @property
+    def centroid(self) -> tuple[float, float]:
+        """The payload's centroid [m, world frame]."""
+
+    @property
+    def yaw(self) -> float:
+        """The payload's yaw [rad]."""
+
+    @property
+    def outline(self) -> list[tuple[float, float]]:
+        """The contact face's outline [m, payload frame] (a disk as a 256-gon)."""
+
+    @property
+    def radius(self) -> float | None:
+        """A disk's radius [m]; ``None`` for other shapes."""
+
+    @property
+    def com_true(self) -> tuple[float, float]:
+        """The true CoM [m, payload frame]."""
+
+    @property
+    def com_estimate(self) -> tuple[float, float] | None:
+        """The result's estimate once the episode has ended (:attr:`EpisodeResult.com_estimate`),
+        else ``None``."""
+
+    @property
+    def attachment_point(self) -> tuple[float, float]:
+        """The current attachment point [m, payload frame]."""
+
+    @property
+    def attachment_normal(self) -> tuple[float, float]:
+        """The unit inward normal there (payload frame)."""
+
+    @property
+    def heading(self) -> float:
+        """The heading in force [rad from the inward normal]."""
+
+    @property
+    def lines(self) -> list[LineOfAction]:
+        """The lines found so far."""
+
+    @property
+    def phase(self) -> int:
+        """Index of the current phase."""
+
+    @property
+    def n_phases(self) -> int:
+        """Number of phases."""
+
+    @property
+    def time(self) -> float:
+        """Simulated time since the episode began [s]."""
+
+    @property
+    def done(self) -> bool:
+        """Whether the episode has ended."""
+
+    @property
+    def measured_valid(self) -> bool:
+        """Whether the payload is tracked (False while occluded)."""
+
+    @property
+    def diameter(self) -> float:
+        """The payload's diameter [m]."""
+
 @final
 class Episode:
     """One CoM-search episode: the phases, stop rule and LoA intersection of the core's task.
@@ -83,9 +279,9 @@ class Episode:
     Deterministic: the same scenario, seed and headings give the same trajectory bit for bit.
     """
 
-    def __new__(cls, scenario_json: str, seed: int) -> Self:
-        """Validates ``scenario_json`` and starts an episode seeded with ``seed`` (0 ≤ seed < 2**64),
-        already reset and ready to step."""
+    def __new__(cls, scenario: Model | str, seed: int) -> Self:
+        """Starts an episode of ``scenario`` (a :class:`Model`, shared; or JSON text, validated
+        now) seeded with ``seed`` (0 ≤ seed < 2**64), already reset and ready to step."""
 
     def reset(self, seed: int | None = None, com: tuple[float, float] | None = None) -> npt.NDArray[np.float32]:
         """Starts a new episode and returns its first observation, float32 ``(8,)``.
@@ -105,15 +301,8 @@ class Episode:
         :class:`SimulationError`.
         """
 
-    def result(self) -> dict[str, Any] | None:
-        """The episode's result once it has ended, else ``None``.
-
-        Keys: ``com_true`` (x, y) [m], ``com_estimate`` (x, y) [m] or ``None`` when the lines are
-        (nearly) parallel, ``error_m`` [m] or ``None``, ``error_pct`` [% of the diameter] or
-        ``None``, ``elapsed_s`` [s], ``phases_converged`` (int), ``success`` (bool), ``lines``
-        (one dict per phase: ``point`` (x, y) [m], ``direction`` (unit x, y), ``heading`` [rad],
-        ``converged`` (bool), ``duration`` [s]). Positions are in the payload frame.
-        """
+    def result(self) -> EpisodeResult | None:
+        """The episode's result once it has ended, else ``None``."""
 
     def snapshot(self) -> str:
         """The full state, scenario and random streams included, as JSON text."""
@@ -123,20 +312,20 @@ class Episode:
         """An episode that continues a :meth:`snapshot` bit for bit. Raises
         :class:`SimulationError` when the text does not decode."""
 
-    def scene(self) -> dict[str, Any]:
-        """What a renderer draws.
+    def scene(self) -> Scene:
+        """What a renderer draws now."""
 
-        Keys: ``centroid`` (x, y) [m, world], ``yaw`` [rad], ``outline`` (list of (x, y) [m,
-        payload frame]; a disk as a 256-gon, with ``radius`` [m] too), ``com_true`` (x, y) [m,
-        payload frame], ``attachment_point`` and ``attachment_normal`` (payload frame; the unit
-        inward normal), ``heading`` [rad], ``lines`` (as in :meth:`result`), ``phase``,
-        ``n_phases``, ``time`` [s], ``measured_valid`` (bool, False while occluded),
-        ``diameter`` [m].
-        """
+    @property
+    def model(self) -> Model:
+        """The model this episode runs (shared, not copied)."""
 
     @property
     def phase(self) -> int:
         """Index of the current phase (the last one once the episode has ended)."""
+
+    @property
+    def steps(self) -> int:
+        """Control steps since the episode began."""
 
     @property
     def n_phases(self) -> int:
@@ -171,13 +360,13 @@ class Episode:
 class Batch:
     """N independent episodes stepped in one call; each may have its own scenario.
 
-    Episodes with identical scenario texts share one model. Results do not depend on the
-    parallel threshold or the thread count.
+    Episodes given one :class:`Model` share it; episodes given identical scenario texts share
+    one model too. Results do not depend on the parallel threshold or the thread count.
     """
 
-    def __new__(cls, scenario_jsons: list[str], seeds: list[int]) -> Self:
-        """Episode i runs ``scenario_jsons[i]`` seeded with ``seeds[i]``; the lists must have
-        the same length."""
+    def __new__(cls, scenarios: Sequence[Model | str], seeds: Sequence[int]) -> Self:
+        """Episode i runs ``scenarios[i]`` (a :class:`Model` or JSON text) seeded with
+        ``seeds[i]``; the sequences must have the same length."""
 
     @staticmethod
     def restore(snapshots: list[str]) -> Batch:
@@ -193,9 +382,14 @@ class Batch:
         seed: int | None,
         com: tuple[float, float] | None,
         observations: npt.NDArray[np.float32],
+        *,
+        time: npt.NDArray[np.float64] | None = None,
+        phase: npt.NDArray[np.int64] | None = None,
+        steps: npt.NDArray[np.int64] | None = None,
     ) -> None:
         """Resets episode ``index`` (as :meth:`Episode.reset`) and writes its observation into
-        row ``index`` of ``observations``, a C-contiguous float32 ``(N, 8)`` array."""
+        row ``index`` of ``observations``, a C-contiguous float32 ``(N, 8)`` array, and its
+        clock into row ``index`` of ``time``, ``phase`` and ``steps`` (as :meth:`step`)."""
 
     def step(
         self,
@@ -207,9 +401,18 @@ class Batch:
         terminated: npt.NDArray[np.bool_],
         phase_ended: npt.NDArray[np.bool_],
         active: npt.NDArray[np.bool_] | None = None,
+        *,
+        time: npt.NDArray[np.float64] | None = None,
+        phase: npt.NDArray[np.int64] | None = None,
+        steps: npt.NDArray[np.int64] | None = None,
     ) -> None:
         """Steps every episode (or those where ``active``, bool ``(N,)``, holds) with its heading
         [rad] in one call with the GIL released.
+
+        ``time`` (float64), ``phase`` and ``steps`` (int64), all ``(N,)`` and given together or
+        not at all, receive every episode's clock after the step: simulated time [s] (settling
+        included), the current phase's index and the control steps since reset (inactive
+        episodes' rows too, which are their unchanged clocks).
 
         ``headings`` is float64 ``(N,)``; the outputs are written in place: ``observations``
         float32 ``(N, 8)``, ``rewards``, ``reward_error``, ``reward_time`` float64 ``(N,)``,
@@ -220,11 +423,14 @@ class Batch:
         and an ended active episode :class:`SimulationError`, both before any episode is stepped.
         """
 
-    def result(self, index: int) -> dict[str, Any] | None:
+    def result(self, index: int) -> EpisodeResult | None:
         """Episode ``index``'s result (as :meth:`Episode.result`)."""
 
-    def scene(self, index: int) -> dict[str, Any]:
+    def scene(self, index: int) -> Scene:
         """Episode ``index``'s scene (as :meth:`Episode.scene`)."""
+
+    def model(self, index: int) -> Model:
+        """Episode ``index``'s model (shared, not copied)."""
 
     def snapshot(self, index: int) -> str:
         """Episode ``index``'s snapshot; :meth:`Episode.restore` continues it."""
@@ -234,39 +440,33 @@ class Batch:
 
 @final
 class Simulator:
-    """The push physics without the task: a payload on the floor and a robot attached at one
-    edge point. World frame, CoM state. Starts at rest, centroid at the origin, attached at
-    the scenario's first attachment point."""
+    """The push physics without the task. Documented in ``compush.sim.simulator.Simulator``,
+    the facade users import; each method here is that one's, without the argument checks."""
 
-    def __new__(cls, scenario_json: str) -> Self:
-        """Validates ``scenario_json`` (raises :class:`ConfigError` naming the field)."""
+    def __new__(cls, scenario: Model | str) -> Self:
+        """A simulator of ``scenario`` (a :class:`Model`, shared; or JSON text, validated now)."""
 
     def reset(self, com: tuple[float, float] | None = None) -> None:
-        """Puts the payload at rest at the origin with the body CoM ``com`` [m, payload frame,
-        from the centroid], or ``payload.com`` when ``None``; time restarts at 0."""
+        """See ``compush.sim.simulator.Simulator.reset``."""
 
     def set_velocity(self, vx: float, vy: float, omega: float) -> None:
-        """Sets the CoM velocity [m/s, m/s, rad/s], world frame."""
+        """See ``compush.sim.simulator.Simulator.set_velocity``."""
 
     def push(self, heading: float, force: float, duration: float) -> None:
-        """Pushes with a constant ``force`` [N] (negative pulls) at the attachment point along
-        ``heading`` [rad] from its inward normal, for ``duration`` [s] (0 to 3600, rounded to
-        whole physics steps)."""
+        """See ``compush.sim.simulator.Simulator.push``."""
 
     def free(self, duration: float) -> None:
-        """Lets the payload slide freely for ``duration`` [s]."""
+        """See ``compush.sim.simulator.Simulator.free``."""
 
     def attach(self, angle_deg: float) -> None:
-        """Moves the robot to the boundary point at polar angle ``angle_deg`` [deg] from the
-        centroid, counter-clockwise from the payload's +x axis."""
+        """See ``compush.sim.simulator.Simulator.attach``."""
 
     def state(self) -> dict[str, float]:
-        """``x``, ``y`` [m], ``theta`` [rad], ``vx``, ``vy`` [m/s], ``omega`` [rad/s] of the CoM,
-        world frame, and ``t`` [s] since reset."""
+        """See ``compush.sim.simulator.Simulator.state``."""
 
     def snapshot(self) -> str:
-        """The simulator as JSON text (scenario, body CoM, attachment, payload and pusher
-        state); :meth:`restore` continues it bit for bit."""
+        """The simulator as JSON text; :meth:`restore` continues it bit for bit (the facade
+        pickles with it)."""
 
     @staticmethod
     def restore(snapshot: str) -> Simulator:
@@ -286,9 +486,10 @@ class LimitSurface:
     N·m, moment about the CoM, payload frame]; the floor's friction wrench is the load's
     negative."""
 
-    def __new__(cls, scenario_json: str, com: tuple[float, float] | None = None) -> Self:
-        """Validates ``scenario_json``; ``com`` is the body CoM [m, payload frame, from the
-        centroid], ``payload.com`` when ``None``. Raises :class:`ConfigError`."""
+    def __new__(cls, scenario: Model | str, com: tuple[float, float] | None = None) -> Self:
+        """The surface of ``scenario`` (a :class:`Model`, or JSON text, validated now); ``com``
+        is the body CoM [m, payload frame, from the centroid], ``payload.com`` when ``None``.
+        Raises :class:`ConfigError`."""
 
     def wrench(self, twists: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
         """The load on the surface for each twist, float64 ``(n, 3)`` to ``(n, 3)``."""
@@ -320,8 +521,9 @@ class PointPusher:
     """A point pusher against a scenario's payload (nominal CoM), replayed quasi-statically,
     sliding along the edge with Coulomb friction ``pusher.contact_mu``."""
 
-    def __new__(cls, scenario_json: str) -> Self:
-        """Validates ``scenario_json``; raises :class:`ConfigError`."""
+    def __new__(cls, scenario: Model | str) -> Self:
+        """A pusher against ``scenario`` (a :class:`Model`, or JSON text, validated now);
+        raises :class:`ConfigError`."""
 
     def replay(
         self, start: tuple[float, float, float], path: npt.NDArray[np.float64]

@@ -1,18 +1,18 @@
-//! Conversions between the core's types and Python objects (tuples, dicts, numpy arrays).
+//! Conversions between the core's types and Python objects (tuples, typed result objects,
+//! numpy arrays).
 //!
 //! Only re-expression happens here: frames are changed with the core's own `rotate`, and no
 //! quantity is computed that the core does not already hold.
 
 use compush_core::geometry::Shape;
 use compush_core::model::rotate;
-use compush_core::{Episode, EpisodeResult, LineOfAction, Vec2, OBS_SIZE};
+use compush_core::{Episode, EpisodeResult, LineOfAction, Model, Vec2, OBS_SIZE};
 use numpy::{
     Element, PyArray1, PyArray2, PyArrayMethods, PyReadwriteArray1, PyReadwriteArray2, PyUntypedArray,
     PyUntypedArrayMethods,
 };
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
 
 /// `(x, y)` from a vector.
 pub fn pair(v: Vec2) -> (f64, f64) {
@@ -24,39 +24,174 @@ pub fn vec2(p: Option<(f64, f64)>) -> Option<Vec2> {
     p.map(|(x, y)| Vec2::new(x, y))
 }
 
-/// A line of action as a dict: `point`, `direction`, `heading` [rad], `converged`, `duration` [s].
-pub fn line_dict<'py>(py: Python<'py>, l: &LineOfAction) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    d.set_item("point", pair(l.point))?;
-    d.set_item("direction", pair(l.direction))?;
-    d.set_item("heading", l.heading)?;
-    d.set_item("converged", l.converged)?;
-    d.set_item("duration", l.duration)?;
-    Ok(d)
+/// A line of action (`compush_core::LineOfAction`), payload frame, from the centroid.
+#[pyclass(frozen, eq, module = "compush._core", name = "LineOfAction")]
+#[derive(Debug, Clone, PartialEq)]
+pub struct Line {
+    #[pyo3(get)]
+    point: (f64, f64),
+    #[pyo3(get)]
+    direction: (f64, f64),
+    #[pyo3(get)]
+    heading: f64,
+    #[pyo3(get)]
+    converged: bool,
+    #[pyo3(get)]
+    in_estimate: bool,
+    #[pyo3(get)]
+    duration: f64,
 }
 
-/// The lines as a list of dicts.
-pub fn lines_list<'py>(py: Python<'py>, lines: &[LineOfAction]) -> PyResult<Bound<'py, PyList>> {
-    let items = lines.iter().map(|l| line_dict(py, l)).collect::<PyResult<Vec<_>>>()?;
-    PyList::new(py, items)
+#[pymethods]
+impl Line {
+    fn __repr__(&self) -> String {
+        format!(
+            "LineOfAction(point={:?}, direction={:?}, heading={:?}, converged={}, in_estimate={}, duration={:?})",
+            self.point,
+            self.direction,
+            self.heading,
+            py_bool(self.converged),
+            py_bool(self.in_estimate),
+            self.duration
+        )
+    }
 }
 
-/// An episode result as a dict (see `_core.pyi`).
-pub fn result_dict<'py>(py: Python<'py>, r: &EpisodeResult) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    d.set_item("com_true", pair(r.com_true))?;
-    d.set_item("com_estimate", r.com_estimate.map(pair))?;
-    d.set_item("error_m", r.error)?;
-    d.set_item("error_pct", r.error_pct)?;
-    d.set_item("elapsed_s", r.elapsed)?;
-    d.set_item("phases_converged", r.phases_converged)?;
-    d.set_item("success", r.success)?;
-    d.set_item("lines", lines_list(py, &r.lines)?)?;
-    Ok(d)
+/// `repr` of an optional value as Python writes it (`None`, or the value).
+fn py_opt<T: std::fmt::Debug>(v: &Option<T>) -> String {
+    v.as_ref().map_or_else(|| "None".to_string(), |x| format!("{x:?}"))
+}
+
+fn py_bool(b: bool) -> &'static str {
+    if b {
+        "True"
+    } else {
+        "False"
+    }
+}
+
+/// The lines of an episode of `model`, each marked with whether the estimate uses it.
+pub fn lines(model: &Model, lines: &[LineOfAction]) -> Vec<Line> {
+    lines
+        .iter()
+        .map(|l| Line {
+            point: pair(l.point),
+            direction: pair(l.direction),
+            heading: l.heading,
+            converged: l.converged,
+            in_estimate: model.line_in_estimate(l),
+            duration: l.duration,
+        })
+        .collect()
+}
+
+/// A finished episode's result (`compush_core::EpisodeResult`; see `_core.pyi`).
+#[pyclass(frozen, eq, module = "compush._core", name = "EpisodeResult")]
+#[derive(Debug, Clone, PartialEq)]
+pub struct Outcome {
+    #[pyo3(get)]
+    com_true: (f64, f64),
+    #[pyo3(get)]
+    com_estimate: Option<(f64, f64)>,
+    #[pyo3(get)]
+    error_m: Option<f64>,
+    #[pyo3(get)]
+    error_pct: Option<f64>,
+    #[pyo3(get)]
+    elapsed_s: f64,
+    #[pyo3(get)]
+    phases_converged: usize,
+    #[pyo3(get)]
+    success: bool,
+    #[pyo3(get)]
+    lines: Vec<Line>,
+}
+
+#[pymethods]
+impl Outcome {
+    fn __repr__(&self) -> String {
+        format!(
+            "EpisodeResult(com_true={:?}, com_estimate={}, error_pct={}, elapsed_s={:?}, phases_converged={}, success={})",
+            self.com_true,
+            py_opt(&self.com_estimate),
+            py_opt(&self.error_pct),
+            self.elapsed_s,
+            self.phases_converged,
+            py_bool(self.success)
+        )
+    }
+}
+
+/// An episode's result as a typed object.
+pub fn result(model: &Model, r: &EpisodeResult) -> Outcome {
+    Outcome {
+        com_true: pair(r.com_true),
+        com_estimate: r.com_estimate.map(pair),
+        error_m: r.error,
+        error_pct: r.error_pct,
+        elapsed_s: r.elapsed,
+        phases_converged: r.phases_converged,
+        success: r.success,
+        lines: lines(model, &r.lines),
+    }
 }
 
 /// What a renderer needs to draw an episode (see `_core.pyi`).
-pub fn scene_dict<'py>(py: Python<'py>, e: &Episode) -> PyResult<Bound<'py, PyDict>> {
+#[pyclass(frozen, eq, module = "compush._core", name = "Scene")]
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scene {
+    #[pyo3(get)]
+    centroid: (f64, f64),
+    #[pyo3(get)]
+    yaw: f64,
+    #[pyo3(get)]
+    outline: Vec<(f64, f64)>,
+    #[pyo3(get)]
+    radius: Option<f64>,
+    #[pyo3(get)]
+    com_true: (f64, f64),
+    #[pyo3(get)]
+    com_estimate: Option<(f64, f64)>,
+    #[pyo3(get)]
+    attachment_point: (f64, f64),
+    #[pyo3(get)]
+    attachment_normal: (f64, f64),
+    #[pyo3(get)]
+    heading: f64,
+    #[pyo3(get)]
+    lines: Vec<Line>,
+    #[pyo3(get)]
+    phase: usize,
+    #[pyo3(get)]
+    n_phases: usize,
+    #[pyo3(get)]
+    time: f64,
+    #[pyo3(get)]
+    done: bool,
+    #[pyo3(get)]
+    measured_valid: bool,
+    #[pyo3(get)]
+    diameter: f64,
+}
+
+#[pymethods]
+impl Scene {
+    fn __repr__(&self) -> String {
+        format!(
+            "Scene(centroid={:?}, yaw={:?}, phase={}/{}, time={:?}, done={}, lines={})",
+            self.centroid,
+            self.yaw,
+            self.phase,
+            self.n_phases,
+            self.time,
+            py_bool(self.done),
+            self.lines.len()
+        )
+    }
+}
+
+/// The scene of an episode.
+pub fn scene(e: &Episode) -> Scene {
     let model = e.model();
     let payload = e.payload();
     let com = e.body().mass.com;
@@ -64,25 +199,28 @@ pub fn scene_dict<'py>(py: Python<'py>, e: &Episode) -> PyResult<Bound<'py, PyDi
     let centroid = payload.position - rotate(com, payload.yaw);
     let n_phases = model.attachments.len();
     let attachment = model.attachments[e.phase().min(n_phases - 1)];
-    let d = PyDict::new(py);
-    d.set_item("centroid", pair(centroid))?;
-    d.set_item("yaw", payload.yaw)?;
-    let outline: Vec<(f64, f64)> = model.shape.outline().vertices().iter().map(|v| pair(*v)).collect();
-    d.set_item("outline", outline)?;
-    if let Shape::Disk { radius } = model.shape {
-        d.set_item("radius", radius)?;
+    let radius = match model.shape {
+        Shape::Disk { radius } => Some(radius),
+        _ => None,
+    };
+    Scene {
+        centroid: pair(centroid),
+        yaw: payload.yaw,
+        outline: model.shape.outline().vertices().iter().map(|v| pair(*v)).collect(),
+        radius,
+        com_true: pair(com),
+        com_estimate: e.result().and_then(|r| r.com_estimate).map(pair),
+        attachment_point: pair(attachment.point),
+        attachment_normal: pair(attachment.inward_normal),
+        heading: e.observation().heading,
+        lines: lines(model, e.lines()),
+        phase: e.phase(),
+        n_phases,
+        time: e.time(),
+        done: e.is_done(),
+        measured_valid: e.measurement().valid,
+        diameter: model.diameter,
     }
-    d.set_item("com_true", pair(com))?;
-    d.set_item("attachment_point", pair(attachment.point))?;
-    d.set_item("attachment_normal", pair(attachment.inward_normal))?;
-    d.set_item("heading", e.observation().heading)?;
-    d.set_item("lines", lines_list(py, e.lines())?)?;
-    d.set_item("phase", e.phase())?;
-    d.set_item("n_phases", n_phases)?;
-    d.set_item("time", e.time())?;
-    d.set_item("measured_valid", e.measurement().valid)?;
-    d.set_item("diameter", model.diameter)?;
-    Ok(d)
 }
 
 /// The current observation as a float32 `(8,)` array.

@@ -14,17 +14,81 @@ use std::sync::Arc;
 use compush_core::point_pusher::{ContactMode, PointPusher as CorePointPusher, Pose};
 use compush_core::scenario::PRESETS as CORE_PRESETS;
 use compush_core::{
-    Batch as CoreBatch, BatchOutput, Episode as CoreEpisode, LimitSurface as CoreLimitSurface, Model, Scenario,
-    Simulator as CoreSimulator, OBS_HIGH, OBS_LOW, OBS_NAMES,
+    Batch as CoreBatch, BatchClocks, BatchOutput, Episode as CoreEpisode, LimitSurface as CoreLimitSurface,
+    Model as CoreModel, Scenario, Simulator as CoreSimulator, HEADING_LIMIT, OBS_HIGH, OBS_LOW, OBS_NAMES,
 };
 use numpy::PyArray1;
-use pyo3::exceptions::PyIndexError;
+use pyo3::exceptions::{PyIndexError, PyTypeError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use compush_core::Vec2;
 use convert::vec2;
 use errors::py as core;
+
+/// A validated scenario and what is derived from it (`compush_core::Model`): built once, shared
+/// by every episode, batch, simulator, limit surface and point pusher made from it.
+#[pyclass(frozen, module = "compush._core")]
+struct Model {
+    inner: Arc<CoreModel>,
+}
+
+#[pymethods]
+impl Model {
+    #[new]
+    fn new(py: Python<'_>, scenario_json: &str) -> PyResult<Self> {
+        let model = core(py.detach(|| CoreModel::from_json(scenario_json)))?;
+        Ok(Model { inner: Arc::new(model) })
+    }
+
+    #[getter]
+    fn scenario_json(&self) -> String {
+        self.inner.scenario.to_json()
+    }
+
+    #[getter]
+    fn n_phases(&self) -> usize {
+        self.inner.attachments.len()
+    }
+
+    #[getter]
+    fn dt_control(&self) -> f64 {
+        self.inner.scenario.timing.dt_control
+    }
+
+    #[getter]
+    fn diameter(&self) -> f64 {
+        self.inner.diameter
+    }
+
+    #[allow(clippy::type_complexity)]
+    fn observation_bounds<'py>(&self, py: Python<'py>) -> (Bound<'py, PyArray1<f32>>, Bound<'py, PyArray1<f32>>) {
+        let (low, high) = self.inner.observation_bounds();
+        (PyArray1::from_slice(py, &low), PyArray1::from_slice(py, &high))
+    }
+
+    fn __reduce__(&self, py: Python<'_>) -> PyResult<(Py<PyAny>, (String,))> {
+        Ok((py.get_type::<Model>().into_any().unbind(), (self.scenario_json(),)))
+    }
+
+    fn __repr__(&self) -> String {
+        format!("Model({:?}, n_phases={})", self.inner.scenario.name, self.n_phases())
+    }
+}
+
+/// The model of a scenario argument: a `Model` (shared as it is) or JSON text (validated now).
+fn model_of(scenario: &Bound<'_, PyAny>) -> PyResult<Arc<CoreModel>> {
+    if let Ok(m) = scenario.cast::<Model>() {
+        return Ok(Arc::clone(&m.get().inner));
+    }
+    if let Ok(text) = scenario.extract::<&str>() {
+        return Ok(Arc::new(core(CoreModel::from_json(text))?));
+    }
+    Err(PyTypeError::new_err(format!(
+        "scenario must be a compush._core.Model or scenario JSON text, got {}",
+        scenario.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "?".into())
+    )))
+}
 
 /// One CoM-search episode (`compush_core::Episode`).
 #[pyclass(module = "compush._core")]
@@ -35,9 +99,8 @@ struct Episode {
 #[pymethods]
 impl Episode {
     #[new]
-    fn new(scenario_json: &str, seed: u64) -> PyResult<Self> {
-        let model = core(Model::from_json(scenario_json))?;
-        let inner = core(CoreEpisode::new(Arc::new(model), seed))?;
+    fn new(scenario: &Bound<'_, PyAny>, seed: u64) -> PyResult<Self> {
+        let inner = core(CoreEpisode::new(model_of(scenario)?, seed))?;
         Ok(Episode { inner })
     }
 
@@ -68,8 +131,8 @@ impl Episode {
         ))
     }
 
-    fn result<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
-        self.inner.result().map(|r| convert::result_dict(py, r)).transpose()
+    fn result(&self) -> Option<convert::Outcome> {
+        self.inner.result().map(|r| convert::result(self.inner.model(), r))
     }
 
     fn snapshot(&self) -> String {
@@ -82,13 +145,23 @@ impl Episode {
         Ok(Episode { inner })
     }
 
-    fn scene<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        convert::scene_dict(py, &self.inner)
+    fn scene(&self) -> convert::Scene {
+        convert::scene(&self.inner)
+    }
+
+    #[getter]
+    fn model(&self) -> Model {
+        Model { inner: Arc::clone(self.inner.model()) }
     }
 
     #[getter]
     fn phase(&self) -> usize {
         self.inner.phase()
+    }
+
+    #[getter]
+    fn steps(&self) -> u64 {
+        self.inner.steps()
     }
 
     #[getter]
@@ -149,20 +222,74 @@ impl Batch {
     }
 }
 
+/// The borrowed clock buffers of `Batch.step` and `Batch.reset`: all three or none.
+type Clocks<'py> =
+    (numpy::PyReadwriteArray1<'py, f64>, numpy::PyReadwriteArray1<'py, i64>, numpy::PyReadwriteArray1<'py, i64>);
+
+impl Batch {
+    fn clock_buffers<'py>(
+        &self,
+        time: Option<&Bound<'py, PyAny>>,
+        phase: Option<&Bound<'py, PyAny>>,
+        steps: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Option<Clocks<'py>>> {
+        let n = self.inner.len();
+        match (time, phase, steps) {
+            (None, None, None) => Ok(None),
+            (Some(t), Some(p), Some(s)) => Ok(Some((
+                convert::writeable_1d::<f64>(t, "time", "float64", n)?,
+                convert::writeable_1d::<i64>(p, "phase", "int64", n)?,
+                convert::writeable_1d::<i64>(s, "steps", "int64", n)?,
+            ))),
+            _ => Err(pyo3::exceptions::PyValueError::new_err("time, phase and steps must be given together")),
+        }
+    }
+
+    /// Writes the episodes' clocks (all, or row `only`) into the buffers, when given.
+    fn write_clocks(
+        &self,
+        time: Option<&Bound<'_, PyAny>>,
+        phase: Option<&Bound<'_, PyAny>>,
+        steps: Option<&Bound<'_, PyAny>>,
+        only: Option<usize>,
+    ) -> PyResult<()> {
+        let Some((mut t, mut p, mut s)) = self.clock_buffers(time, phase, steps)? else {
+            return Ok(());
+        };
+        let contiguous =
+            |what: &str, e: numpy::AsSliceError| pyo3::exceptions::PyValueError::new_err(format!("{what}: {e}"));
+        let clocks = BatchClocks {
+            time: t.as_slice_mut().map_err(|e| contiguous("time", e))?,
+            phase: p.as_slice_mut().map_err(|e| contiguous("phase", e))?,
+            steps: s.as_slice_mut().map_err(|e| contiguous("steps", e))?,
+        };
+        core(self.inner.write_clocks(clocks, only))
+    }
+}
+
 #[pymethods]
 impl Batch {
     #[new]
-    fn new(scenario_jsons: Vec<String>, seeds: Vec<u64>) -> PyResult<Self> {
-        // Identical scenarios share one model: a 16384-env batch of one scenario builds it once.
-        let mut cache: HashMap<String, Arc<Model>> = HashMap::new();
-        let mut models = Vec::with_capacity(scenario_jsons.len());
-        for text in scenario_jsons {
-            let model = match cache.get(&text) {
-                Some(m) => Arc::clone(m),
-                None => {
-                    let m = Arc::new(core(Model::from_json(&text))?);
-                    cache.insert(text, Arc::clone(&m));
-                    m
+    fn new(scenarios: Vec<Bound<'_, PyAny>>, seeds: Vec<u64>) -> PyResult<Self> {
+        // A Model is shared as it is; identical scenario texts share one model too: a
+        // 16384-env batch of one scenario builds it once.
+        let mut cache: HashMap<String, Arc<CoreModel>> = HashMap::new();
+        let mut models = Vec::with_capacity(scenarios.len());
+        for scenario in &scenarios {
+            let model = match scenario.cast::<Model>() {
+                Ok(m) => Arc::clone(&m.get().inner),
+                Err(_) => {
+                    let text: String = scenario.extract().map_err(|_| {
+                        PyTypeError::new_err("scenarios must hold compush._core.Model objects or scenario JSON text")
+                    })?;
+                    match cache.get(&text) {
+                        Some(m) => Arc::clone(m),
+                        None => {
+                            let m = model_of(scenario)?;
+                            cache.insert(text, Arc::clone(&m));
+                            m
+                        }
+                    }
                 }
             };
             models.push(model);
@@ -176,7 +303,7 @@ impl Batch {
     #[staticmethod]
     fn restore(py: Python<'_>, snapshots: Vec<String>) -> PyResult<Batch> {
         let episodes = py.detach(|| {
-            let mut models: Vec<Arc<Model>> = Vec::new();
+            let mut models: Vec<Arc<CoreModel>> = Vec::new();
             let mut episodes = Vec::with_capacity(snapshots.len());
             for text in &snapshots {
                 let shared = models.iter().find_map(|m| CoreEpisode::restore_with_model(Arc::clone(m), text).ok());
@@ -199,22 +326,31 @@ impl Batch {
         self.inner.len()
     }
 
+    #[pyo3(signature = (index, seed, com, observations, *, time=None, phase=None, steps=None))]
+    #[allow(clippy::too_many_arguments)]
     fn reset(
         &mut self,
         index: isize,
         seed: Option<u64>,
         com: Option<(f64, f64)>,
         observations: &Bound<'_, PyAny>,
+        time: Option<&Bound<'_, PyAny>>,
+        phase: Option<&Bound<'_, PyAny>>,
+        steps: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<()> {
         let i = self.index(index)?;
         let mut obs = convert::observations_2d(observations, "observations", self.inner.len())?;
         let slice =
             obs.as_slice_mut().map_err(|e| pyo3::exceptions::PyValueError::new_err(format!("observations: {e}")))?;
-        core(self.inner.reset(i, seed, vec2(com), slice))
+        core(self.inner.reset(i, seed, vec2(com), slice))?;
+        self.write_clocks(time, phase, steps, Some(i))
     }
 
     #[allow(clippy::too_many_arguments)]
-    #[pyo3(signature = (headings, observations, rewards, reward_error, reward_time, terminated, phase_ended, active=None))]
+    #[pyo3(signature = (
+        headings, observations, rewards, reward_error, reward_time, terminated, phase_ended, active=None,
+        *, time=None, phase=None, steps=None
+    ))]
     fn step(
         &mut self,
         py: Python<'_>,
@@ -226,8 +362,13 @@ impl Batch {
         terminated: &Bound<'_, PyAny>,
         phase_ended: &Bound<'_, PyAny>,
         active: Option<&Bound<'_, PyAny>>,
+        time: Option<&Bound<'_, PyAny>>,
+        phase: Option<&Bound<'_, PyAny>>,
+        steps: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<()> {
         let n = self.inner.len();
+        // The clock buffers are checked before anything is stepped.
+        self.clock_buffers(time, phase, steps)?;
         let headings = convert::readonly_1d::<f64>(headings, "headings", "float64", n)?;
         let active = active.map(|a| convert::readonly_1d::<bool>(a, "active", "bool", n)).transpose()?;
         let mut obs = convert::observations_2d(observations, "observations", n)?;
@@ -235,7 +376,7 @@ impl Batch {
         let mut r_err = convert::writeable_1d::<f64>(reward_error, "reward_error", "float64", n)?;
         let mut r_time = convert::writeable_1d::<f64>(reward_time, "reward_time", "float64", n)?;
         let mut term = convert::writeable_1d::<bool>(terminated, "terminated", "bool", n)?;
-        let mut phase = convert::writeable_1d::<bool>(phase_ended, "phase_ended", "bool", n)?;
+        let mut ended = convert::writeable_1d::<bool>(phase_ended, "phase_ended", "bool", n)?;
         let contiguous =
             |what: &str, e: numpy::AsSliceError| pyo3::exceptions::PyValueError::new_err(format!("{what}: {e}"));
         let headings = headings.as_slice().map_err(|e| contiguous("headings", e))?;
@@ -246,18 +387,24 @@ impl Batch {
             reward_error: r_err.as_slice_mut().map_err(|e| contiguous("reward_error", e))?,
             reward_time: r_time.as_slice_mut().map_err(|e| contiguous("reward_time", e))?,
             terminated: term.as_slice_mut().map_err(|e| contiguous("terminated", e))?,
-            phase_ended: phase.as_slice_mut().map_err(|e| contiguous("phase_ended", e))?,
+            phase_ended: ended.as_slice_mut().map_err(|e| contiguous("phase_ended", e))?,
         };
         let batch = &mut self.inner;
-        core(py.detach(move || batch.step_where(headings, active, out)))
+        core(py.detach(move || batch.step_where(headings, active, out)))?;
+        self.write_clocks(time, phase, steps, None)
     }
 
-    fn result<'py>(&self, py: Python<'py>, index: isize) -> PyResult<Option<Bound<'py, PyDict>>> {
-        self.episode(index)?.result().map(|r| convert::result_dict(py, r)).transpose()
+    fn result(&self, index: isize) -> PyResult<Option<convert::Outcome>> {
+        let e = self.episode(index)?;
+        Ok(e.result().map(|r| convert::result(e.model(), r)))
     }
 
-    fn scene<'py>(&self, py: Python<'py>, index: isize) -> PyResult<Bound<'py, PyDict>> {
-        convert::scene_dict(py, self.episode(index)?)
+    fn scene(&self, index: isize) -> PyResult<convert::Scene> {
+        Ok(convert::scene(self.episode(index)?))
+    }
+
+    fn model(&self, index: isize) -> PyResult<Model> {
+        Ok(Model { inner: Arc::clone(self.episode(index)?.model()) })
     }
 
     fn snapshot(&self, index: isize) -> PyResult<String> {
@@ -286,9 +433,8 @@ impl Simulator {
 #[pymethods]
 impl Simulator {
     #[new]
-    fn new(scenario_json: &str) -> PyResult<Self> {
-        let model = core(Model::from_json(scenario_json))?;
-        Ok(Simulator::interruptible(CoreSimulator::new(Arc::new(model))))
+    fn new(scenario: &Bound<'_, PyAny>) -> PyResult<Self> {
+        Ok(Simulator::interruptible(CoreSimulator::new(model_of(scenario)?)))
     }
 
     #[pyo3(signature = (com=None))]
@@ -349,9 +495,9 @@ struct LimitSurface {
 #[pymethods]
 impl LimitSurface {
     #[new]
-    #[pyo3(signature = (scenario_json, com=None))]
-    fn new(scenario_json: &str, com: Option<(f64, f64)>) -> PyResult<Self> {
-        let model = core(Model::from_json(scenario_json))?;
+    #[pyo3(signature = (scenario, com=None))]
+    fn new(scenario: &Bound<'_, PyAny>, com: Option<(f64, f64)>) -> PyResult<Self> {
+        let model = model_of(scenario)?;
         let body = match vec2(com) {
             Some(c) => core(model.body(c, "com"))?,
             None => model.nominal_body.clone(),
@@ -418,9 +564,8 @@ struct PointPusher {
 #[pymethods]
 impl PointPusher {
     #[new]
-    fn new(scenario_json: &str) -> PyResult<Self> {
-        let model = core(Model::from_json(scenario_json))?;
-        Ok(PointPusher { inner: CorePointPusher::new(&model) })
+    fn new(scenario: &Bound<'_, PyAny>) -> PyResult<Self> {
+        Ok(PointPusher { inner: CorePointPusher::new(&*model_of(scenario)?) })
     }
 
     #[allow(clippy::type_complexity)]
@@ -466,8 +611,32 @@ fn preset_json(name: &str) -> PyResult<String> {
 /// Validates a scenario (as `Model::new` does) and returns it re-serialised with every default.
 #[pyfunction]
 fn validate_scenario(scenario_json: &str) -> PyResult<String> {
-    let model = core(Model::from_json(scenario_json))?;
+    let model = core(CoreModel::from_json(scenario_json))?;
     Ok(model.scenario.to_json())
+}
+
+/// The least-squares intersection of lines (`compush_core::task::intersect_lines`): what the
+/// episode's estimate is.
+#[pyfunction]
+fn intersect_lines(lines: Vec<((f64, f64), (f64, f64))>) -> PyResult<Option<(f64, f64)>> {
+    if lines.iter().any(|((px, py), (dx, dy))| ![px, py, dx, dy].iter().all(|v| v.is_finite())) {
+        return Err(pyo3::exceptions::PyValueError::new_err("lines must hold finite numbers"));
+    }
+    let lines: Vec<(Vec2, Vec2)> =
+        lines.iter().map(|((px, py), (dx, dy))| (Vec2::new(*px, *py), Vec2::new(*dx, *dy))).collect();
+    Ok(compush_core::task::intersect_lines(&lines).map(convert::pair))
+}
+
+/// The scenario (JSON text) and reset CoM that realise the true CoM `com`
+/// (`compush_core::model::scenario_for_com`).
+#[pyfunction]
+fn scenario_for_com(scenario_json: &str, com: (f64, f64)) -> PyResult<(String, Option<(f64, f64)>)> {
+    if !(com.0.is_finite() && com.1.is_finite()) {
+        return Err(pyo3::exceptions::PyValueError::new_err(format!("com must be two finite numbers, got {com:?}")));
+    }
+    let scenario = core(Scenario::from_json(scenario_json))?;
+    let (moved, reset) = compush_core::model::scenario_for_com(&scenario, Vec2::new(com.0, com.1));
+    Ok((moved.to_json(), reset.map(convert::pair)))
 }
 
 #[pymodule]
@@ -483,8 +652,15 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("OBS_NAMES", OBS_NAMES.to_vec())?;
     m.add("OBS_LOW", PyArray1::from_slice(py, &OBS_LOW))?;
     m.add("OBS_HIGH", PyArray1::from_slice(py, &OBS_HIGH))?;
+    m.add("HEADING_LIMIT", HEADING_LIMIT)?;
     m.add_function(wrap_pyfunction!(preset_json, m)?)?;
     m.add_function(wrap_pyfunction!(validate_scenario, m)?)?;
+    m.add_function(wrap_pyfunction!(intersect_lines, m)?)?;
+    m.add_function(wrap_pyfunction!(scenario_for_com, m)?)?;
+    m.add_class::<Model>()?;
+    m.add_class::<convert::Line>()?;
+    m.add_class::<convert::Outcome>()?;
+    m.add_class::<convert::Scene>()?;
     m.add_class::<Episode>()?;
     m.add_class::<Batch>()?;
     m.add_class::<Simulator>()?;
