@@ -32,6 +32,7 @@ from typing import Any
 
 import compush
 from compush.bench.suite import run_suite, summarize
+from compush.env.single import HEADING_SCALE
 
 
 @dataclass
@@ -155,8 +156,6 @@ def with_penalties(venv: Any, rotation: float, heading_change: float = 0.0) -> A
     |rotation rate| * dt_control`` (the rate the step's own observation reports) and
     ``heading_change * |heading - previous heading|`` [rad] (the clipped actions, 0 on an
     episode's first step). The env's own reward is kept in ``info["env_reward"]``."""
-    import math
-
     import numpy as np
     from stable_baselines3.common.vec_env import VecEnvWrapper
 
@@ -175,7 +174,7 @@ def with_penalties(venv: Any, rotation: float, heading_change: float = 0.0) -> A
             obs, rewards, dones, infos = self.venv.step_wait()
             rate = np.array([info["terminal_observation"][RATE] if done else o[RATE]
                              for o, done, info in zip(obs, dones, infos, strict=True)])  # fmt: skip
-            turn = np.nan_to_num(np.abs(self.heading - self.previous)) * (math.pi / 2)
+            turn = np.nan_to_num(np.abs(self.heading - self.previous)) * HEADING_SCALE
             self.previous = np.where(dones, np.nan, self.heading)
             for i, info in enumerate(infos):
                 info["env_reward"] = float(rewards[i])

@@ -7,6 +7,7 @@ Everything here talks to the extension directly, so a failure points at the bind
 from __future__ import annotations
 
 import json
+import pickle
 import subprocess
 import sys
 from pathlib import Path
@@ -91,22 +92,91 @@ def test_episode_runs_to_a_result() -> None:
     steps = rollout(ep, [0.2] * 2000)
     assert ep.done and steps[-1][3]
     result = ep.result()
-    assert result is not None
-    assert set(result) == {
-        "com_true",
-        "com_estimate",
-        "error_m",
-        "error_pct",
-        "elapsed_s",
-        "phases_converged",
-        "success",
-        "lines",
-    }
-    assert len(result["lines"]) == 2
-    assert set(result["lines"][0]) == {"point", "direction", "heading", "converged", "duration"}
-    assert result["lines"][0]["point"] == pytest.approx((0.086, 0.0))
+    assert isinstance(result, _core.EpisodeResult)
+    assert len(result.lines) == 2
+    line = result.lines[0]
+    assert isinstance(line, _core.LineOfAction)
+    assert line.point == pytest.approx((0.086, 0.0))
+    assert np.hypot(*line.direction) == pytest.approx(1.0)
+    assert result.phases_converged == sum(line.converged for line in result.lines)
+    assert result.elapsed_s == ep.time
+    # The estimate is the intersection of the lines it uses, by the core's one implementation.
+    used = [(line.point, line.direction) for line in result.lines if line.in_estimate]
+    assert result.com_estimate == (_core.intersect_lines(used) if len(used) >= 2 else None)
+    with pytest.raises(AttributeError):
+        result.success = True  # type: ignore[misc]  # results are immutable
     with pytest.raises(SimulationError, match="episode has ended"):
         ep.step(0.0)
+
+
+def test_lines_in_the_estimate_follow_task_estimate_lines() -> None:
+    # A heading held at the tangent never converges: the phases run out of time.
+    for mode, counted in (("accepted", False), ("all", True)):
+        ep = _core.Episode(scenario_json({"task": {"phase_time_limit": 4.0, "estimate_lines": mode}}), 0)
+        rollout(ep, [1.5] * 2000)
+        result = ep.result()
+        assert result is not None
+        assert [line.converged for line in result.lines] == [False, False]
+        assert [line.in_estimate for line in result.lines] == [counted, counted]
+        assert (result.com_estimate is not None) == counted
+        assert ep.scene().com_estimate == result.com_estimate
+
+
+def test_model_is_validated_once_and_shared() -> None:
+    model = _core.Model(SHORT)
+    assert model.scenario_json == SHORT
+    assert model.n_phases == 2 and model.dt_control == 0.02 and model.diameter == pytest.approx(0.172)
+    low, high = model.observation_bounds()
+    assert low.dtype == np.float32 and np.all(low < high)
+    with pytest.raises(ConfigError, match=r"`floor\.mu` = 0"):
+        _core.Model('{"floor": {"mu": 0}}')
+    with pytest.raises(TypeError, match="Model or scenario JSON text"):
+        _core.Episode(3, 0)  # type: ignore[arg-type]
+    # What is built on a model runs it, and the same as on its text.
+    ep = _core.Episode(model, 4)
+    assert rollout(ep, [0.2] * 300) == rollout(_core.Episode(SHORT, 4), [0.2] * 300)
+    assert ep.model.scenario_json == SHORT
+    batch = _core.Batch([model, SHORT], [0, 1])
+    assert batch.model(0).scenario_json == batch.model(1).scenario_json == SHORT
+    _core.Simulator(model).push(0.0, 0.05, 0.1)
+    assert _core.LimitSurface(model).max_force == _core.LimitSurface(SHORT).max_force
+    _core.PointPusher(model)
+    restored = pickle.loads(pickle.dumps(model))
+    assert restored.scenario_json == model.scenario_json
+
+
+def test_intersect_lines_is_the_estimate() -> None:
+    lines = [((1.0, 0.0), (-1.0, 0.2)), ((0.0, 1.0), (0.1, -1.0))]
+    x, y = _core.intersect_lines(lines) or (np.nan, np.nan)
+    # The intersection of the two lines, solved by hand.
+    t = np.linalg.solve(np.array([[-1.0, -0.1], [0.2, 1.0]]), np.array([-1.0, 1.0]))
+    assert (x, y) == pytest.approx((1.0 - t[0], 0.2 * t[0]))
+    assert _core.intersect_lines([((1.0, 0.0), (0.0, 1.0)), ((-1.0, 0.0), (0.0, 1.0))]) is None  # parallel
+    assert _core.intersect_lines(lines[:1]) is None
+    with pytest.raises(ValueError, match="finite"):
+        _core.intersect_lines([((np.nan, 0.0), (1.0, 0.0)), ((0.0, 0.0), (0.0, 1.0))])
+
+
+def test_scenario_for_com_solves_eq_1() -> None:
+    lab = _core.preset_json("paper-lab")
+    text, reset = _core.scenario_for_com(lab, (0.012, -0.007))
+    assert reset is None
+    scenario = json.loads(text)
+    assert scenario["task"]["com_sampling"] is None
+    # Eq. 1 forward, with the weight where the core put it, gives the target.
+    payload = scenario["payload"]
+    masses = [(payload["mass"], payload["com"])] + [(p["mass"], p["position"]) for p in payload["point_masses"]]
+    total = sum(m for m, _ in masses)
+    com = sum(np.asarray(p) * m for m, p in masses) / total
+    assert com == pytest.approx((0.012, -0.007), abs=1e-15)
+    # The episode's true CoM is the composite's.
+    ep = _core.Episode(text, 0)
+    assert ep.scene().com_true == pytest.approx((0.012, -0.007), abs=1e-12)
+    # Without point masses the CoM is the reset's.
+    sim = _core.preset_json("paper-sim")
+    assert _core.scenario_for_com(sim, (0.01, 0.0)) == (sim, (0.01, 0.0))
+    with pytest.raises(ValueError, match="finite"):
+        _core.scenario_for_com(lab, (np.inf, 0.0))
 
 
 @pytest.mark.parametrize("bad", [float("nan"), float("inf"), -float("inf")])
@@ -159,26 +229,27 @@ def test_scene() -> None:
     ep = _core.Episode(SHORT, 2)
     rollout(ep, [0.3] * 50)
     scene = ep.scene()
-    assert scene["radius"] == pytest.approx(0.086)
-    assert len(scene["outline"]) == 256
-    assert scene["attachment_point"] == pytest.approx((0.086, 0.0))
-    assert scene["attachment_normal"] == pytest.approx((-1.0, 0.0))
-    assert scene["heading"] == pytest.approx(0.3)
-    assert scene["phase"] == 0 and scene["n_phases"] == 2
-    assert scene["measured_valid"] is True
-    assert scene["time"] == pytest.approx(ep.time)
-    assert scene["diameter"] == pytest.approx(0.172)
+    assert scene.radius == pytest.approx(0.086)
+    assert len(scene.outline) == 256
+    assert scene.attachment_point == pytest.approx((0.086, 0.0))
+    assert scene.attachment_normal == pytest.approx((-1.0, 0.0))
+    assert scene.heading == pytest.approx(0.3)
+    assert scene.phase == 0 and scene.n_phases == 2
+    assert scene.measured_valid is True
+    assert scene.time == ep.time and scene.done is False and scene.com_estimate is None
+    assert scene.diameter == pytest.approx(0.172)
     # The payload moved away from the origin, the CoM is the sampled one.
-    assert scene["centroid"] != (0.0, 0.0)
-    assert scene["yaw"] != 0.0
-    assert np.hypot(*scene["com_true"]) <= 0.02
+    assert scene.centroid != (0.0, 0.0)
+    assert scene.yaw != 0.0
+    assert np.hypot(*scene.com_true) <= 0.02
+    assert scene == ep.scene() and scene != _core.Episode(SHORT, 2).scene()
 
 
 def test_scene_of_a_polygon_has_no_radius() -> None:
     text = scenario_json({"payload": {"shape": {"kind": "rectangle", "width": 0.2, "height": 0.1}}})
     scene = _core.Episode(text, 0).scene()
-    assert "radius" not in scene
-    assert len(scene["outline"]) == 4
+    assert scene.radius is None
+    assert len(scene.outline) == 4
 
 
 class Buffers:
@@ -203,15 +274,20 @@ def test_batch_equals_single_episodes() -> None:
     singles = [_core.Episode(t, s) for t, s in zip(texts, seeds, strict=True)]
     assert len(batch) == n
     buf = Buffers(n)
+    time, phase, steps = np.full(n, -1.0), np.full(n, -1, np.int64), np.full(n, -1, np.int64)
     rng = np.random.default_rng(0)
-    for _ in range(150):
+    # 6 s: past the first phase's 4 s limit and its settling, short of the episode's end.
+    for _ in range(300):
         h = rng.uniform(-1.5, 1.5, n)
-        batch.step(h, *buf.args())
+        batch.step(h, *buf.args(), time=time, phase=phase, steps=steps)
         for i, ep in enumerate(singles):
-            obs, r_err, r_time, term, phase = ep.step(h[i])
+            obs, r_err, r_time, term, phase_ended = ep.step(h[i])
             assert buf.obs[i].tobytes() == obs.tobytes()
-            assert (buf.r_err[i], buf.r_time[i], buf.term[i], buf.phase[i]) == (r_err, r_time, term, phase)
+            assert (buf.r_err[i], buf.r_time[i], buf.term[i], buf.phase[i]) == (r_err, r_time, term, phase_ended)
             assert buf.rew[i] == r_err + r_time
+            # The clock the core writes is the episode's own, settling included.
+            assert (time[i], phase[i], steps[i]) == (ep.time, ep.phase, ep.steps)
+    assert np.all(phase == 1)  # every episode reached its second phase
     for i, ep in enumerate(singles):
         assert batch.snapshot(i) == ep.snapshot()
         assert batch.scene(i) == ep.scene()
@@ -231,6 +307,22 @@ def test_batch_reset_writes_its_row() -> None:
         batch.reset(3, None, None, buf.obs)
     with pytest.raises(IndexError, match="index -1"):
         batch.result(-1)
+
+
+def test_batch_reset_writes_the_clock_row_and_clocks_go_together() -> None:
+    batch = _core.Batch([SHORT] * 2, [0, 1])
+    buf = Buffers(2)
+    time, phase, steps = np.zeros(2), np.zeros(2, np.int64), np.zeros(2, np.int64)
+    for _ in range(3):
+        batch.step(np.zeros(2), *buf.args(), time=time, phase=phase, steps=steps)
+    assert list(steps) == [3, 3] and time[0] == batch.scene(0).time > 0.0
+    batch.reset(1, 5, None, buf.obs, time=time, phase=phase, steps=steps)
+    assert (time[1], phase[1], steps[1]) == (0.0, 0, 0) and steps[0] == 3
+    with pytest.raises(ValueError, match="time, phase and steps must be given together"):
+        batch.step(np.zeros(2), *buf.args(), time=time)
+    with pytest.raises(ValueError, match=r"phase must be a C-contiguous, writeable numpy array of dtype int64"):
+        batch.step(np.zeros(2), *buf.args(), time=time, phase=np.zeros(2), steps=steps)
+    assert steps[0] == 3  # a refused call steps nothing
 
 
 def test_batch_result_independent_of_parallel_threshold() -> None:

@@ -123,7 +123,7 @@ def test_seeded_reset_draws_the_com_from_np_random() -> None:
     coms = set()
     for seed in range(5):
         env.reset(seed=seed)
-        coms.add(env.unwrapped._episode.scene()["com_true"])  # type: ignore[attr-defined]
+        coms.add(env.unwrapped._episode.scene().com_true)  # type: ignore[attr-defined]
     assert len(coms) == 5
     for com in coms:
         assert np.hypot(*com) <= 0.086 / 3
@@ -243,9 +243,9 @@ def test_out_of_range_actions_are_clipped() -> None:
 def test_reset_com_option() -> None:
     env = ComPushEnv()
     env.reset(seed=0, options={"com": (0.01, -0.02)})
-    assert env._episode.scene()["com_true"] == pytest.approx((0.01, -0.02))
+    assert env._episode.scene().com_true == pytest.approx((0.01, -0.02))
     env.reset(seed=0, options={"com": np.array([0.0, 0.0])})
-    assert env._episode.scene()["com_true"] == (0.0, 0.0)
+    assert env._episode.scene().com_true == (0.0, 0.0)
 
 
 @pytest.mark.parametrize(
@@ -291,7 +291,7 @@ def test_bad_reset_options(options: dict[str, Any], error: type[Exception], mess
 def test_com_option_forms(com: Any) -> None:
     env = ComPushEnv()
     env.reset(seed=0, options={"com": com})
-    assert env._episode.scene()["com_true"] == pytest.approx((0.01, -0.02))
+    assert env._episode.scene().com_true == pytest.approx((0.01, -0.02))
 
 
 @pytest.mark.parametrize(
@@ -419,7 +419,7 @@ def test_lab_com_is_the_composites() -> None:
     env.reset(seed=0, options={"com": (0.0, 0.0)})
     # Eq. 1: (m1 p1 + m2 p2) / (m1 + m2) with the 100 g weight at (60, -40) mm on the 165 g disk.
     expected = (0.1 * np.array([0.06, -0.04])) / 0.265
-    assert env._episode.scene()["com_true"] == pytest.approx(tuple(expected))  # type: ignore[attr-defined]
+    assert env._episode.scene().com_true == pytest.approx(tuple(expected))  # type: ignore[attr-defined]
 
 
 def run_to_end(env: gym.Env[Any, Any], action: float, limit: int = 100_000) -> tuple[float, bool, bool, dict[str, Any]]:

@@ -6,6 +6,7 @@ import hashlib
 import math
 import sys
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Any
 
 import gymnasium as gym
@@ -14,7 +15,8 @@ import pytest
 from gymnasium.vector import AutoresetMode
 
 import compush  # noqa: F401  (registers the ids)
-from compush.env.render import COLORS, VIEW_DIAMETERS, HumanWindow, estimate_from_lines, render_scene
+from compush import _core
+from compush.env.render import COLORS, LEGEND, VIEW_DIAMETERS, HumanWindow, render_scene
 from compush.env.vector import ComPushVectorEnv
 
 SHORT: dict[str, Any] = {"task": {"phase_time_limit": 4.0, "t_check": 1.0}}
@@ -24,17 +26,39 @@ def digest(frame: np.ndarray) -> str:
     return hashlib.sha256(frame.tobytes()).hexdigest()
 
 
-def pixel_of(scene: dict[str, Any], p: tuple[float, float], size: int = 400) -> tuple[int, int]:
+#: The attributes of a scene that render_scene reads.
+SCENE_FIELDS = (
+    "centroid",
+    "yaw",
+    "outline",
+    "radius",
+    "com_true",
+    "com_estimate",
+    "attachment_point",
+    "attachment_normal",
+    "heading",
+    "lines",
+    "measured_valid",
+    "diameter",
+)
+
+
+def changed(scene: Any, **changes: Any) -> SimpleNamespace:
+    """A synthetic scene: ``scene``'s attributes with ``changes`` (core scenes are immutable)."""
+    return SimpleNamespace(**{**{name: getattr(scene, name) for name in SCENE_FIELDS}, **changes})
+
+
+def pixel_of(scene: Any, p: tuple[float, float], size: int = 400) -> tuple[int, int]:
     """(row, column) of the pixel holding payload-frame point `p`, as render_scene maps it."""
-    cx, cy = scene["centroid"]
-    yaw = scene["yaw"]
+    cx, cy = scene.centroid
+    yaw = scene.yaw
     x = cx + math.cos(yaw) * p[0] - math.sin(yaw) * p[1]
     y = cy + math.sin(yaw) * p[0] + math.cos(yaw) * p[1]
-    scale = size / (VIEW_DIAMETERS * scene["diameter"])
+    scale = size / (VIEW_DIAMETERS * scene.diameter)
     return int(size / 2 - (y - cy) * scale), int(size / 2 + (x - cx) * scale)
 
 
-def finished_scene() -> dict[str, Any]:
+def finished_scene() -> _core.Scene:
     """The scene of an episode that has just ended (every phase has its line)."""
     # A time limit past both phases and the settling between them: the episode terminates.
     vec = ComPushVectorEnv(1, scenario=SHORT, time_limit_s=60.0)
@@ -43,7 +67,7 @@ def finished_scene() -> dict[str, Any]:
         _, _, terminated, _, _ = vec.step(np.zeros((1, 1), np.float32))
         if terminated[0]:
             scene = vec.scene(0)
-            assert scene["com_true"] == pytest.approx((0.012, -0.018))
+            assert scene.com_true == pytest.approx((0.012, -0.018))
             return scene
     pytest.fail("the episode did not end")
 
@@ -72,15 +96,18 @@ def test_frame_shows_payload_com_pusher_and_heading() -> None:
     for name in ("floor", "payload", "payload_edge", "com_true", "pusher", "heading", "attachment"):
         assert COLORS[name] in colors, name
     scene = env.unwrapped._episode.scene()
-    r, c = pixel_of(scene, tuple(scene["com_true"]))
+    r, c = pixel_of(scene, scene.com_true)
     assert tuple(frame[r, c]) == COLORS["com_true"]
     assert COLORS["estimate"] not in colors  # not before the episode ends
 
 
 def test_finished_episode_draws_the_estimate() -> None:
     scene = finished_scene()
-    estimate = estimate_from_lines(scene["lines"])
-    assert estimate is not None
+    # The scene carries the result's estimate: the core's intersection of the lines it uses.
+    estimate = scene.com_estimate
+    assert estimate is not None and scene.done
+    used = [(line.point, line.direction) for line in scene.lines if line.in_estimate]
+    assert estimate == _core.intersect_lines(used)
     frame = render_scene(scene)
     r, c = pixel_of(scene, estimate)
     assert tuple(frame[r, c]) == COLORS["estimate"]
@@ -89,14 +116,18 @@ def test_finished_episode_draws_the_estimate() -> None:
     assert COLORS["line"] in colors or COLORS["line_unconverged"] in colors
 
 
-def test_com_estimate_key_overrides_the_lines() -> None:
-    scene = finished_scene()
-    scene["com_estimate"] = (-0.03, 0.03)
+def test_the_estimate_drawn_is_the_scenes() -> None:
+    scene = changed(finished_scene(), com_estimate=(-0.03, 0.03))
     frame = render_scene(scene)
     r, c = pixel_of(scene, (-0.03, 0.03))
     assert tuple(frame[r, c]) == COLORS["estimate"]
-    scene["com_estimate"] = None  # degenerate: nothing drawn
+    scene.com_estimate = None  # degenerate: nothing drawn
     assert COLORS["estimate"] not in {tuple(int(v) for v in px) for px in render_scene(scene).reshape(-1, 3)}
+
+
+def test_the_legend_names_every_color() -> None:
+    assert set(LEGEND) == set(COLORS)
+    assert "agent_bounds" in LEGEND["bounds"]
 
 
 def test_bounds_and_occlusion_are_drawn() -> None:
@@ -107,24 +138,25 @@ def test_bounds_and_occlusion_are_drawn() -> None:
     with_bounds = render_scene(scene, bounds=(-0.6, 0.6))
     assert COLORS["bounds"] in {tuple(int(v) for v in px) for px in with_bounds.reshape(-1, 3)}
     assert COLORS["bounds"] not in {tuple(int(v) for v in px) for px in plain.reshape(-1, 3)}
-    occluded = render_scene({**scene, "measured_valid": False})
+    occluded = render_scene(changed(scene, measured_valid=False))
     assert COLORS["occluded"] in {tuple(int(v) for v in px) for px in occluded.reshape(-1, 3)}
 
 
 def test_polygon_payload_and_size() -> None:
-    scene = {
-        "centroid": (0.1, -0.05),
-        "yaw": 0.4,
-        "outline": [(-0.08, -0.05), (0.08, -0.05), (0.08, 0.05), (-0.08, 0.05)],
-        "com_true": (0.01, 0.0),
-        "attachment_point": (0.0, 0.05),
-        "attachment_normal": (0.0, -1.0),
-        "heading": 0.1,
-        "lines": [],
-        "n_phases": 2,
-        "measured_valid": True,
-        "diameter": 2 * math.hypot(0.08, 0.05),
-    }
+    scene = SimpleNamespace(
+        centroid=(0.1, -0.05),
+        yaw=0.4,
+        outline=[(-0.08, -0.05), (0.08, -0.05), (0.08, 0.05), (-0.08, 0.05)],
+        radius=None,
+        com_true=(0.01, 0.0),
+        com_estimate=None,
+        attachment_point=(0.0, 0.05),
+        attachment_normal=(0.0, -1.0),
+        heading=0.1,
+        lines=[],
+        measured_valid=True,
+        diameter=2 * math.hypot(0.08, 0.05),
+    )
     frame = render_scene(scene, size=128)
     assert frame.shape == (128, 128, 3)
     r, c = pixel_of(scene, (-0.06, -0.03), size=128)
@@ -133,18 +165,15 @@ def test_polygon_payload_and_size() -> None:
         render_scene(scene, size=4)
 
 
-def test_estimate_from_lines_matches_the_core() -> None:
-    lines = [
-        {"point": (1.0, 0.0), "direction": (-1.0, 0.2)},
-        {"point": (0.0, 1.0), "direction": (0.1, -1.0)},
-    ]
-    x, y = estimate_from_lines(lines) or (math.nan, math.nan)
-    # The intersection of the two lines, solved by hand.
-    t = np.linalg.solve(np.array([[-1.0, -0.1], [0.2, 1.0]]), np.array([-1.0, 1.0]))
-    assert (x, y) == pytest.approx((1.0 - t[0], 0.2 * t[0]))
-    parallel = [{"point": (1.0, 0.0), "direction": (0.0, 1.0)}, {"point": (-1.0, 0.0), "direction": (0.0, 1.0)}]
-    assert estimate_from_lines(parallel) is None
-    assert estimate_from_lines(lines[:1]) is None
+def test_render_reads_a_core_scene_of_a_polygon() -> None:
+    env = gym.make("ComPush-v0", render_mode="rgb_array", payload={"shape": {"kind": "rectangle", "width": 0.2, "height": 0.1}})
+    env.reset(seed=0)
+    scene = env.unwrapped._episode.scene()
+    assert scene.radius is None
+    frame = env.render()
+    assert isinstance(frame, np.ndarray)
+    r, c = pixel_of(scene, (-0.08, -0.04))
+    assert tuple(frame[r, c]) == COLORS["payload"]
 
 
 def test_record_video_writes_a_file(tmp_path: Path) -> None:

@@ -16,9 +16,9 @@ from compush import ConfigError, Simulator
 
 
 def test_public_simulator_takes_every_scenario_form() -> None:
-    sim = Simulator("paper-lab", seed=3)
+    sim = Simulator("paper-lab")
     assert sim.scenario["name"] == "paper-lab"
-    assert sim.seed == 3
+    assert sim.seed is None
     sim = Simulator({"floor": {"mu": 0.2}}, floor={"gravity": 9.8})
     assert sim.scenario["floor"]["mu"] == 0.2 and sim.scenario["floor"]["gravity"] == 9.8
     assert Simulator().scenario == compush.load_scenario()
@@ -125,12 +125,12 @@ def drive(sim: Simulator, steps: int, seed: int) -> list[dict[str, float]]:
 
 @pytest.mark.parametrize("deep", [False, True])
 def test_pickle_and_deepcopy_continue_bit_for_bit(deep: bool) -> None:
-    sim = Simulator("paper-lab", seed=4, floor={"mu": 0.2})
+    sim = Simulator("paper-lab", floor={"mu": 0.2})
     sim.reset(com=(0.01, -0.005))
     sim.set_velocity(0.02, 0.0, 0.3)
     drive(sim, 120, seed=1)
     clone = copy.deepcopy(sim) if deep else pickle.loads(pickle.dumps(sim))
-    assert clone is not sim and clone.seed == 4 and clone.scenario == sim.scenario
+    assert clone is not sim and clone.scenario == sim.scenario
     assert clone.state() == sim.state()
     # Exact equality of every state (dicts of floats: == is bit for bit but for -0.0).
     assert drive(clone, 300, seed=2) == drive(sim, 300, seed=2)
@@ -163,9 +163,18 @@ def test_arguments_of_the_wrong_type_are_type_errors(call: Any, error: type[Exce
     assert sim.state()["t"] == 0.0
 
 
+def test_seed_is_deprecated_and_changes_nothing() -> None:
+    with pytest.warns(DeprecationWarning, match=r"seed=\.\.\.\) is deprecated and ignored"):
+        seeded = Simulator(seed=np.int64(2))
+    assert seeded.seed == 2 and type(seeded.seed) is int  # kept for callers that read it back
+    plain = Simulator()
+    for sim in (seeded, plain):
+        sim.push(0.3, 0.4, 1.0)
+    assert seeded.state() == plain.state()
+
+
 def test_numpy_numbers_are_numbers() -> None:
-    a, b = Simulator(seed=np.int64(2)), Simulator(seed=2)
-    assert a.seed == 2 and type(a.seed) is int
+    a, b = Simulator(), Simulator()
     a.push(np.float32(0.25), np.float64(0.4), np.int64(1))
     b.push(float(np.float32(0.25)), 0.4, 1.0)
     assert a.state() == b.state()

@@ -97,7 +97,7 @@ def test_threads_stepping_one_vector_env_each_get_their_own_observations() -> No
         for obs, rewards in outputs:
             np.testing.assert_array_equal(obs[:, HEADING], expected)
             assert np.all(np.isfinite(rewards))
-    assert vec.unwrapped.scene(0)["time"] == pytest.approx(N_THREADS * STEPS * 0.02)  # type: ignore[attr-defined]
+    assert vec.unwrapped.scene(0).time == pytest.approx(N_THREADS * STEPS * 0.02)  # type: ignore[attr-defined]
 
 
 def test_threads_stepping_resetting_rendering_and_pickling_one_vector_env() -> None:
@@ -134,7 +134,7 @@ def test_threads_stepping_resetting_rendering_and_pickling_one_vector_env() -> N
     assert len(copies) == 15
     for clone in copies:
         for i in range(n):
-            assert clone._times[i] == clone.scene(i)["time"]
+            assert clone._time[i] == clone.scene(i).time
         clone.step(np.zeros(n, np.float32))
 
 

@@ -196,13 +196,13 @@ def test_reset_com_option_single_and_per_env() -> None:
     vec = ComPushVectorEnv(3)
     vec.reset(seed=0, options={"com": (0.01, -0.02)})
     for i in range(3):
-        assert vec.scene(i)["com_true"] == pytest.approx((0.01, -0.02))
+        assert vec.scene(i).com_true == pytest.approx((0.01, -0.02))
     coms = [(0.0, 0.01), None, (-0.015, 0.0)]
     vec.reset(seed=0, options={"com": coms})
-    assert vec.scene(0)["com_true"] == pytest.approx(coms[0])
-    assert vec.scene(2)["com_true"] == pytest.approx(coms[2])
+    assert vec.scene(0).com_true == pytest.approx(coms[0])
+    assert vec.scene(2).com_true == pytest.approx(coms[2])
     vec.reset(seed=0, options={"com": np.array([[0.0, 0.0], [0.01, 0.0], [0.0, 0.01]])})
-    assert vec.scene(1)["com_true"] == pytest.approx((0.01, 0.0))
+    assert vec.scene(1).com_true == pytest.approx((0.01, 0.0))
     with pytest.raises(ValueError, match="com"):
         vec.reset(options={"com": [(0.0, 0.0)] * 2})
     with pytest.raises(compush.ConfigError):
@@ -217,7 +217,7 @@ def test_seed_list_and_seed_int_agree() -> None:
     obs_b, _ = b.reset(seed=[7, 8, 9])
     np.testing.assert_array_equal(obs_a, obs_b)
     for i in range(3):
-        assert a.scene(i)["com_true"] == b.scene(i)["com_true"]
+        assert a.scene(i).com_true == b.scene(i).com_true
     with pytest.raises(ValueError, match="one seed per sub-env"):
         a.reset(seed=[1, 2])
 
@@ -399,7 +399,7 @@ def test_reset_mask_forms() -> None:
     for mask in ([True, False, True], (np.True_, np.False_, np.True_), np.array([True, False, True])):
         _, info = vec.reset(options={"reset_mask": mask})
         assert info["_phase"].tolist() == [True, False, True]
-        assert vec.scene(1)["time"] > 0.0 and vec.scene(0)["time"] == 0.0
+        assert vec.scene(1).time > 0.0 and vec.scene(0).time == 0.0
 
 
 @pytest.mark.parametrize(
@@ -429,7 +429,7 @@ def test_bad_actions_are_refused_naming_the_argument(actions: Any, error: type[E
     vec.reset(seed=0)
     with pytest.raises(error, match=message):
         vec.step(actions)
-    assert vec.scene(0)["time"] == 0.0  # nothing was stepped
+    assert vec.scene(0).time == 0.0  # nothing was stepped
     vec.step(np.zeros((3, 1), np.float32))
 
 

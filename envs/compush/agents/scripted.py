@@ -7,21 +7,28 @@ for one observation ``(8,)`` or a batch ``(n, 8)``, so SB3's ``evaluate_policy``
 ``state`` (one row per environment, as SB3's recurrent policies do); an agent called without a
 state keeps it itself, so plain loops work too.
 
-Observation entries used (see the env card): 0 rotation since the phase began [rad], 5 the
-phase's place in the episode (a change means a new attachment point).
+Observation entries used (see the env card; found by name in ``compush._core.OBS_NAMES``):
+``rotation_since_phase_start`` [rad], and ``phase_fraction``, the phase's place in the episode
+(a change means a new attachment point).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any, Protocol
 
 import numpy as np
 import numpy.typing as npt
 
+from compush._core import HEADING_LIMIT, OBS_NAMES
+
 __all__ = [
     "AGENTS",
     "Agent",
+    "AgentEntry",
+    "AgentFactory",
     "BinarySearchAgent",
     "RandomAgent",
     "RestingBinarySearchAgent",
@@ -30,12 +37,12 @@ __all__ = [
 
 FloatArray = npt.NDArray[np.float64]
 
-#: Observation indices (the env card's table).
-_ROTATION = 0
-_PHASE = 5
+#: Observation indices, by the core's names for the entries.
+_ROTATION = OBS_NAMES.index("rotation_since_phase_start")
+_PHASE = OBS_NAMES.index("phase_fraction")
 
-#: Heading [rad] of the action +1.
-_HEADING_SCALE = math.pi / 2
+#: Heading [rad] of the action +1: the core's largest heading (``compush.env.single.HEADING_SCALE``).
+_HEADING_SCALE: float = HEADING_LIMIT
 
 
 class Agent(Protocol):
@@ -56,7 +63,7 @@ _STATE_WIDTH = 6
 
 
 class BinarySearchAgent:
-    """The study's search for one line of action (method.md, Algorithms 1 and 2), exactly.
+    """The study's search for one line of action (docs/method.md, Algorithms 1 and 2), exactly.
 
     At each attachment point: bounds at ±90° from the inward normal; the first heading is the
     tie-break along −r (towards the centroid; ``initial_heading``, 0 on a disk, where −r is the
@@ -226,21 +233,45 @@ class RandomAgent:
         return (actions[0] if obs.ndim == 1 else actions), state
 
 
-#: The built-in agents by CLI name: (factory, scenario preset it is meant for or None).
-AGENTS: dict[str, str] = {
-    "binary-search": "the study's binary search (Algorithms 1 and 2)",
-    "rest": "binary search that holds each new heading 1 s before measuring",
-    "multipoint": "binary search over three attachment points (paper-sim-3pt), least squares",
-    "random": "a random heading every step (the floor)",
+#: A built-in agent's factory: ``factory(theta_max_deg, dt_control, seed)``.
+AgentFactory = Callable[[float, float, int], Agent]
+
+
+@dataclass(frozen=True)
+class AgentEntry:
+    """A built-in agent: what it is and how to make it; ``str()`` is its description."""
+
+    #: One line for help texts and the docs.
+    description: str
+    #: Makes the agent: ``factory(theta_max_deg, dt_control, seed)``.
+    factory: AgentFactory
+
+    def __str__(self) -> str:
+        return self.description
+
+
+#: The built-in agents by CLI name: their one-line description and their factory
+#: (:func:`make_agent` calls it).
+AGENTS: dict[str, AgentEntry] = {
+    "binary-search": AgentEntry(
+        "the study's binary search (Algorithms 1 and 2)",
+        lambda theta, dt, seed: BinarySearchAgent(theta),
+    ),
+    "rest": AgentEntry(
+        "binary search that holds each new heading 1 s before measuring",
+        lambda theta, dt, seed: RestingBinarySearchAgent(theta, dt_control=dt),
+    ),
+    "multipoint": AgentEntry(
+        "binary search over three attachment points (paper-sim-3pt), least squares",
+        lambda theta, dt, seed: BinarySearchAgent(theta),
+    ),
+    "random": AgentEntry("a random heading every step (the floor)", lambda theta, dt, seed: RandomAgent(seed)),
 }
 
 
 def make_agent(name: str, *, theta_max_deg: float = 10.0, dt_control: float = 0.02, seed: int = 0) -> Agent:
     """A built-in agent by name (see :data:`AGENTS`)."""
-    if name in ("binary-search", "multipoint"):
-        return BinarySearchAgent(theta_max_deg)
-    if name == "rest":
-        return RestingBinarySearchAgent(theta_max_deg, dt_control=dt_control)
-    if name == "random":
-        return RandomAgent(seed)
-    raise ValueError(f"unknown agent {name!r}; built-in agents: {', '.join(AGENTS)}")
+    entry = AGENTS.get(name)
+    if entry is None:
+        raise ValueError(f"unknown agent {name!r}; built-in agents: {', '.join(AGENTS)}")
+    return entry.factory(theta_max_deg, dt_control, seed)

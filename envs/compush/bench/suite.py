@@ -5,11 +5,12 @@ same episodes: episode k of a suite is reset with ``seed + k`` and, when the sui
 positions, the CoM of position ``k mod len(positions)``. Positions are the *true* CoM
 [m, payload frame, from the centroid]: on a scenario with a point mass (``paper-lab``) the
 weight is placed so that the composite's CoM is there (Eq. 1 solved for the weight's position),
-as the study's experiment did.
+as the study's experiment did (the core computes where).
 """
 
 from __future__ import annotations
 
+import json
 import math
 import sys
 from collections.abc import Callable, Iterable, Mapping, Sequence
@@ -18,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from compush import _core
 from compush.agents.scripted import Agent
 from compush.env.single import ComPushEnv
 from compush.sim.scenario import ScenarioLike, load_scenario
@@ -30,6 +32,7 @@ __all__ = [
     "interquartile_mean",
     "random_positions",
     "run_suite",
+    "scenario_for_com",
     "summarize",
 ]
 
@@ -93,26 +96,25 @@ def random_positions(n: int, radius: float, seed: int) -> list[tuple[float, floa
     return [(float(x), float(y)) for x, y in zip(r * np.cos(a), r * np.sin(a), strict=True)]
 
 
-def _scenario_for_position(base: Mapping[str, Any], com: tuple[float, float] | None) -> tuple[dict[str, Any], Any]:
-    """The scenario and reset ``com`` option that realise the true CoM ``com``."""
-    scenario = dict(base)
+def scenario_for_com(
+    base: Mapping[str, Any], com: tuple[float, float] | None
+) -> tuple[dict[str, Any], tuple[float, float] | None]:
+    """The scenario and reset ``com`` option that realise the true CoM ``com`` [m, payload
+    frame, from the centroid] on the complete scenario ``base``.
+
+    Without point masses: ``base`` and ``com`` as the reset option. With them: the first point
+    mass moved to where the study's Eq. 1 puts the composite CoM at ``com`` (the core's
+    ``scenario_for_com``), per-episode CoM sampling off, and no reset option. ``com=None``
+    gives ``base`` and ``None``.
+    """
     if com is None:
-        return scenario, None
-    payload = dict(scenario["payload"])
-    points = [dict(p) for p in payload.get("point_masses", [])]
-    if not points:
-        return scenario, com
-    # Eq. 1 solved for the first weight: p = (M·c − m_body·c_body − Σ_other m_k p_k) / m_weight.
-    total = float(payload["mass"]) + sum(float(p["mass"]) for p in points)
-    body = np.asarray(payload.get("com", [0.0, 0.0]), dtype=float)
-    rest = sum((float(p["mass"]) * np.asarray(p["position"], dtype=float) for p in points[1:]), np.zeros(2))
-    position = (total * np.asarray(com) - float(payload["mass"]) * body - rest) / float(points[0]["mass"])
-    points[0]["position"] = [float(position[0]), float(position[1])]
-    payload["point_masses"] = points
-    task = dict(scenario.get("task", {}))
-    task["com_sampling"] = None
-    scenario.update(payload=payload, task=task)
-    return scenario, None
+        return dict(base), None
+    text, reset_com = _core.scenario_for_com(json.dumps(base), (float(com[0]), float(com[1])))
+    return json.loads(text), reset_com
+
+
+#: The name the CLI used before :func:`scenario_for_com` was public.
+_scenario_for_position = scenario_for_com
 
 
 def run_suite(
@@ -148,7 +150,7 @@ def run_suite(
         key = index if positions else -1
         if key not in envs:
             com = (float(positions[index][0]), float(positions[index][1])) if positions else None
-            spec, reset_com = _scenario_for_position(base, com)
+            spec, reset_com = scenario_for_com(base, com)
             envs[key] = (ComPushEnv(scenario=spec, **(env_kwargs or {})), reset_com)
         env, reset_com = envs[key]
         options = {"com": reset_com} if reset_com is not None else None

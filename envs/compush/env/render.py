@@ -14,16 +14,17 @@ from __future__ import annotations
 import math
 import os
 import sys
-from collections.abc import Mapping, Sequence
-from typing import Any
+from collections.abc import Sequence
+from typing import Any, Protocol
 
 import numpy as np
 import numpy.typing as npt
 
 __all__ = [
     "COLORS",
+    "LEGEND",
     "HumanWindow",
-    "estimate_from_lines",
+    "SceneLike",
     "render_scene",
 ]
 
@@ -47,6 +48,27 @@ COLORS: dict[str, Color] = {
     "white": (255, 255, 255),
 }
 
+#: What each colour of :data:`COLORS` shows in a frame: the legend of a rendered scene.
+LEGEND: dict[str, str] = {
+    "floor": "the floor",
+    "grid": "the floor grid, fixed in the world (its motion shows the payload's)",
+    "payload": "the payload's contact face",
+    "payload_edge": "the payload's edge",
+    "com_true": "the true CoM (a dot ringed in white)",
+    "estimate": "the CoM estimate (a cross), once the episode has ended with one",
+    "attachment": "the attachment point",
+    "pusher": "the robot, behind the attachment point",
+    "heading": "the push heading (an arrow from the attachment point)",
+    "bounds": (
+        "the agent's heading bounds (agent_bounds): two grey rays from the attachment point "
+        "between which the agent searches for the line of action"
+    ),
+    "line": "a line of action the stop rule accepted",
+    "line_unconverged": "a line of action whose phase ran out of time",
+    "occluded": "the payload is occluded (a red square, top right)",
+    "white": "the ring around the true CoM and the cross of the occlusion square",
+}
+
 #: Width of the view in payload diameters: room for the pusher and the rays around the payload.
 VIEW_DIAMETERS = 2.4
 #: Spacing of the floor grid [m].
@@ -56,33 +78,45 @@ FloatArray = npt.NDArray[np.float64]
 Image = npt.NDArray[np.uint8]
 
 
-def estimate_from_lines(
-    lines: Sequence[Mapping[str, Any]],
-) -> tuple[float, float] | None:
-    """Least-squares intersection of lines of action (payload frame [m]), or None.
+class LineLike(Protocol):
+    """A line of action as a scene holds it (``compush._core.LineOfAction``)."""
 
-    Minimises the summed squared distances to the lines, as the core does, and returns None
-    when fewer than two lines are given or they are (nearly) parallel (smallest eigenvalue of
-    the normal matrix below 1e-6 of its trace).
-    """
-    if len(lines) < 2:
-        return None
-    a = np.zeros((2, 2))
-    b = np.zeros(2)
-    for line in lines:
-        p = np.asarray(line["point"], dtype=np.float64)
-        d = np.asarray(line["direction"], dtype=np.float64)
-        d = d / np.linalg.norm(d)
-        proj = np.eye(2) - np.outer(d, d)
-        a += proj
-        b += proj @ p
-    trace = float(np.trace(a))
-    det = float(np.linalg.det(a))
-    smallest = 0.5 * trace - math.sqrt(max(0.25 * trace * trace - det, 0.0))
-    if not math.isfinite(trace) or trace <= 0.0 or smallest < 1e-6 * trace:
-        return None
-    x = np.linalg.solve(a, b)
-    return float(x[0]), float(x[1])
+    @property
+    def point(self) -> tuple[float, float]: ...
+    @property
+    def direction(self) -> tuple[float, float]: ...
+    @property
+    def converged(self) -> bool: ...
+
+
+class SceneLike(Protocol):
+    """What :func:`render_scene` draws: ``compush._core.Scene`` (see its attributes there), or
+    any object with the same attributes (a test's synthetic scene)."""
+
+    @property
+    def centroid(self) -> tuple[float, float]: ...
+    @property
+    def yaw(self) -> float: ...
+    @property
+    def outline(self) -> Sequence[tuple[float, float]]: ...
+    @property
+    def radius(self) -> float | None: ...
+    @property
+    def com_true(self) -> tuple[float, float]: ...
+    @property
+    def com_estimate(self) -> tuple[float, float] | None: ...
+    @property
+    def attachment_point(self) -> tuple[float, float]: ...
+    @property
+    def attachment_normal(self) -> tuple[float, float]: ...
+    @property
+    def heading(self) -> float: ...
+    @property
+    def lines(self) -> Sequence[LineLike]: ...
+    @property
+    def measured_valid(self) -> bool: ...
+    @property
+    def diameter(self) -> float: ...
 
 
 class _Canvas:
@@ -190,32 +224,34 @@ def _pair(value: Any) -> tuple[float, float]:
 
 
 def render_scene(
-    scene: Mapping[str, Any],
+    scene: SceneLike,
     bounds: tuple[float, float] | None = None,
     size: int = 400,
 ) -> Image:
-    """Draws one scene (the dict of ``Episode.scene()``) as a ``(size, size, 3)`` uint8 array.
+    """Draws one scene (``Episode.scene()``, a ``compush._core.Scene``) as a ``(size, size, 3)``
+    uint8 array.
 
     Args:
-        scene: ``centroid`` (world [m]), ``yaw`` [rad], ``outline`` (payload frame [m]; disks
-            also carry ``radius``), ``com_true``, ``attachment_point``, ``attachment_normal``
-            (payload frame), ``heading`` [rad from the inward normal], ``lines`` (dicts with
-            ``point``, ``direction``, ``converged``), ``n_phases``, ``measured_valid``,
-            ``diameter`` [m]; optionally ``com_estimate`` (payload frame [m] or None).
+        scene: the scene: ``centroid`` (world [m]), ``yaw`` [rad], ``outline`` (payload frame
+            [m]) or, for a disk, ``radius``, ``com_true``, ``attachment_point``,
+            ``attachment_normal`` (payload frame), ``heading`` [rad from the inward normal],
+            ``lines`` (``point``, ``direction``, ``converged``), ``com_estimate`` (the core's
+            estimate once the episode has ended, else None), ``measured_valid``, ``diameter``.
         bounds: the agent's current heading bounds [rad from the inward normal], drawn as two
-            rays from the attachment point; None draws none.
+            grey rays from the attachment point; None draws none.
         size: width and height of the image [px].
 
     Returns:
-        The frame. Drawn in this order, later on top: floor and grid, payload, lines of
-        action, bounds, heading arrow, pusher, attachment point, true CoM, the estimate (once
-        every phase has its line), the occlusion indicator (while ``measured_valid`` is false).
+        The frame (:data:`LEGEND` says what each colour shows). Drawn in this order, later on
+        top: floor and grid, payload, lines of action, bounds, heading arrow, pusher,
+        attachment point, true CoM, the estimate, the occlusion indicator (while
+        ``measured_valid`` is false).
     """
     if size < 16:
         raise ValueError(f"size must be at least 16 pixels, got {size}")
-    diameter = float(scene["diameter"])
-    cx, cy = _pair(scene["centroid"])
-    yaw = float(scene["yaw"])
+    diameter = float(scene.diameter)
+    cx, cy = _pair(scene.centroid)
+    yaw = float(scene.yaw)
     scale = size / (VIEW_DIAMETERS * diameter)
     canvas = _Canvas(size, (cx, cy), scale)
     px_per_m = scale
@@ -238,12 +274,12 @@ def render_scene(
 
     # The payload at its pose.
     edge_w = max(1.5, size / 200.0)
-    if "radius" in scene:
-        r_px = float(scene["radius"]) * px_per_m
+    if scene.radius is not None:
+        r_px = float(scene.radius) * px_per_m
         canvas.disk(cx, cy, r_px, COLORS["payload_edge"])
         canvas.disk(cx, cy, r_px - edge_w, COLORS["payload"])
     else:
-        outline = [world(_pair(p)) for p in scene["outline"]]
+        outline = [world(_pair(p)) for p in scene.outline]
         canvas.polygon(outline, COLORS["payload"])
         for a, b in zip(outline, outline[1:] + outline[:1], strict=True):
             canvas.segment(a, b, edge_w, COLORS["payload_edge"])
@@ -251,13 +287,12 @@ def render_scene(
     # Lines of action found so far, long enough to cross the whole view.
     line_w = max(2.0, size / 200.0)
     reach = 2.0 * VIEW_DIAMETERS * diameter
-    lines = list(scene.get("lines", []))
-    for line in lines:
-        p = world(_pair(line["point"]))
-        d = _rot(_pair(line["direction"]), yaw)
+    for line in scene.lines:
+        p = world(_pair(line.point))
+        d = _rot(_pair(line.direction), yaw)
         n = math.hypot(*d) or 1.0
         d = (d[0] / n, d[1] / n)
-        color = COLORS["line"] if line.get("converged", True) else COLORS["line_unconverged"]
+        color = COLORS["line"] if line.converged else COLORS["line_unconverged"]
         canvas.segment(
             (p[0] - reach * d[0], p[1] - reach * d[1]),
             (p[0] + reach * d[0], p[1] + reach * d[1]),
@@ -265,8 +300,8 @@ def render_scene(
             color,
         )
 
-    attach = _pair(scene["attachment_point"])
-    normal = _pair(scene["attachment_normal"])
+    attach = _pair(scene.attachment_point)
+    normal = _pair(scene.attachment_normal)
     attach_w = world(attach)
 
     def direction(heading: float) -> tuple[float, float]:
@@ -280,7 +315,7 @@ def render_scene(
             canvas.segment(attach_w, tip, line_w, COLORS["bounds"])
 
     # Heading arrow: shaft and head along the push direction.
-    heading = float(scene["heading"])
+    heading = float(scene.heading)
     d = direction(heading)
     arrow = 0.45 * diameter
     tip = (attach_w[0] + arrow * d[0], attach_w[1] + arrow * d[1])
@@ -304,19 +339,12 @@ def render_scene(
     canvas.disk(attach_w[0], attach_w[1], 0.8 * marker, COLORS["attachment"])
 
     # True CoM: a ringed dot.
-    com = world(_pair(scene["com_true"]))
+    com = world(_pair(scene.com_true))
     canvas.disk(com[0], com[1], marker + 1.5, COLORS["white"])
     canvas.disk(com[0], com[1], marker, COLORS["com_true"])
 
-    # The estimate once every phase has its line, from the accepted lines only (as the core).
-    estimate: tuple[float, float] | None
-    if "com_estimate" in scene:
-        raw = scene["com_estimate"]
-        estimate = None if raw is None else _pair(raw)
-    elif len(lines) >= int(scene.get("n_phases", 2)):
-        estimate = estimate_from_lines([line for line in lines if line.get("converged", True)])
-    else:
-        estimate = None
+    # The core's estimate, once the episode has ended with one.
+    estimate = None if scene.com_estimate is None else _pair(scene.com_estimate)
     if estimate is not None:
         e = world(estimate)
         canvas.segment(
@@ -333,7 +361,7 @@ def render_scene(
         )
 
     # Occlusion indicator: a red square with a white cross, top right.
-    if not bool(scene.get("measured_valid", True)):
+    if not scene.measured_valid:
         s = max(8, size // 20)
         r0, c1 = s // 2, size - s // 2
         img = canvas.img

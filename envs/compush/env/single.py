@@ -6,8 +6,8 @@ import copy
 import json
 import math
 import threading
-from collections.abc import Callable, Mapping
-from typing import Any, SupportsFloat
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any, SupportsFloat, TypedDict
 
 import gymnasium as gym
 import numpy as np
@@ -17,15 +17,16 @@ from gymnasium import spaces
 from compush import _core
 from compush._core import SimulationError
 from compush.sim.args import com_option, describe, numeric_array, real, seed_value, to_float
-from compush.sim.scenario import ScenarioLike, scenario_json
+from compush.sim.scenario import ScenarioLike, load_model
 
-__all__ = ["ComPushEnv", "ResetNeeded", "default_time_limit", "final_info"]
+__all__ = ["HEADING_SCALE", "ComPushEnv", "FinalInfo", "LineInfo", "ResetNeeded", "default_time_limit", "final_info"]
 
 ObsArray = npt.NDArray[np.float32]
 ActArray = npt.NDArray[np.float32]
 
-#: Heading [rad] of the action +1: a quarter turn from the inward normal.
-HEADING_SCALE = math.pi / 2
+#: Heading [rad] of the action +1: a quarter turn from the inward normal, the core's largest
+#: heading (``compush._core.HEADING_LIMIT``; the core clips headings to it).
+HEADING_SCALE: float = _core.HEADING_LIMIT
 
 #: The keys `reset(options=...)` understands.
 RESET_OPTIONS = frozenset({"com"})
@@ -40,32 +41,52 @@ class ResetNeeded(gym.error.ResetNeeded, SimulationError):
     """
 
 
-def final_info(
-    result: Mapping[str, Any] | None, scene: Callable[[], Mapping[str, Any]], time_s: float
-) -> dict[str, Any]:
+class LineInfo(TypedDict):
+    """One phase's line of action in the final ``info`` (payload frame, from the centroid)."""
+
+    point: npt.NDArray[np.float64]
+    direction: npt.NDArray[np.float64]
+    heading: float
+    converged: bool
+    duration: float
+
+
+class FinalInfo(TypedDict):
+    """The end-of-episode entries of ``info`` (see the env card's Episode End)."""
+
+    com_true: npt.NDArray[np.float64]
+    com_estimate: npt.NDArray[np.float64]
+    error_mm: float
+    error_pct: float
+    elapsed_s: float
+    lines: list[LineInfo]
+    is_success: bool
+
+
+def final_info(result: _core.EpisodeResult | None, scene: Callable[[], _core.Scene], time_s: float) -> FinalInfo:
     """The end-of-episode entries of `info` from the core's result (``None`` when the episode was
     truncated: no estimate, NaN errors; ``scene`` then gives the true CoM and the lines so far)."""
     nan2 = np.full(2, np.nan)
     if result is None:
         current = scene()
         return {
-            "com_true": np.array(current["com_true"], dtype=np.float64),
+            "com_true": np.array(current.com_true, dtype=np.float64),
             "com_estimate": nan2,
             "error_mm": math.nan,
             "error_pct": math.nan,
             "elapsed_s": float(time_s),
-            "lines": _lines(current["lines"]),
+            "lines": _lines(current.lines),
             "is_success": False,
         }
-    estimate, error_m, error_pct = result["com_estimate"], result["error_m"], result["error_pct"]
+    estimate, error_m, error_pct = result.com_estimate, result.error_m, result.error_pct
     return {
-        "com_true": np.array(result["com_true"], dtype=np.float64),
+        "com_true": np.array(result.com_true, dtype=np.float64),
         "com_estimate": nan2 if estimate is None else np.array(estimate, dtype=np.float64),
         "error_mm": math.nan if error_m is None else 1000.0 * error_m,
         "error_pct": math.nan if error_pct is None else error_pct,
-        "elapsed_s": result["elapsed_s"],
-        "lines": _lines(result["lines"]),
-        "is_success": bool(result["success"]),
+        "elapsed_s": result.elapsed_s,
+        "lines": _lines(result.lines),
+        "is_success": result.success,
     }
 
 
@@ -270,11 +291,12 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
         if time_limit_s is not None:
             time_limit_s = real(time_limit_s, "time_limit_s")
-        text = scenario_json(scenario, **overrides)
+        # Validated once, here: the episode is built on the model and validates nothing again.
+        model = load_model(scenario, **overrides)
         #: The validated scenario, every default filled in.
-        self.scenario: dict[str, Any] = json.loads(text)
-        self._episode = _core.Episode(text, 0)
-        n_phases = self._episode.n_phases
+        self.scenario: dict[str, Any] = json.loads(model.scenario_json)
+        self._episode = _core.Episode(model, 0)
+        n_phases = model.n_phases
         if time_limit_s is None:
             time_limit_s = default_time_limit(self.scenario, n_phases)
         limit = float(time_limit_s)
@@ -286,10 +308,10 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
         #: The agent's current heading bounds [rad from the inward normal], drawn by `render`.
         self.agent_bounds: tuple[float, float] | None = None
         self.action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
-        low, high = self._episode.observation_bounds()
+        low, high = model.observation_bounds()
         self.observation_space = spaces.Box(low, high, dtype=np.float32)
         # One frame per control step.
-        fps = 1.0 / self._episode.dt_control
+        fps = 1.0 / model.dt_control
         self.metadata = {**self.metadata, "render_fps": round(fps) if abs(fps - round(fps)) < 1e-9 else fps}
         self._window: Any = None
         # Why `step` would refuse to run (None: it may): the raw env enforces the order that
@@ -368,7 +390,7 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
                 self.render()
             return obs, r_error + r_time, terminated, truncated, info
 
-    def _final_info(self) -> dict[str, Any]:
+    def _final_info(self) -> FinalInfo:
         """The end-of-episode entries of `info` (see Episode End)."""
         return final_info(self._episode.result(), self._episode.scene, self._episode.time)
 
@@ -422,14 +444,14 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
         self.__dict__.update(state)
 
 
-def _lines(lines: list[Mapping[str, Any]]) -> list[dict[str, Any]]:
+def _lines(lines: Sequence[_core.LineOfAction]) -> list[LineInfo]:
     return [
         {
-            "point": np.array(line["point"], dtype=np.float64),
-            "direction": np.array(line["direction"], dtype=np.float64),
-            "heading": line["heading"],
-            "converged": line["converged"],
-            "duration": line["duration"],
+            "point": np.array(line.point, dtype=np.float64),
+            "direction": np.array(line.direction, dtype=np.float64),
+            "heading": line.heading,
+            "converged": line.converged,
+            "duration": line.duration,
         }
         for line in lines
     ]

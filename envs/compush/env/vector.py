@@ -2,8 +2,9 @@
 
 :class:`ComPushVectorEnv` holds one ``compush._core.Batch`` and preallocated, contiguous
 buffers; each :meth:`~ComPushVectorEnv.step` is one call into the core, which steps every
-episode with the GIL released (on a thread pool above 64 episodes). Python touches single
-episodes only where one ended or a phase ended (to read its exact clock and its result).
+episode with the GIL released (on a thread pool above 64 episodes) and writes each one's
+observation, rewards, flags and clock (time, phase, step count) into them. Python touches
+single episodes only where one ended (to read its result).
 
 The contract: with the same seeds and actions, sub-env ``i`` follows the trajectory of a
 :class:`compush.ComPushEnv` reset with seed ``seed + i``, bit for bit: observations, rewards,
@@ -30,7 +31,7 @@ from gymnasium.vector.utils import batch_space
 from compush import _core
 from compush.env.single import HEADING_SCALE, RESET_OPTIONS, ResetNeeded, default_time_limit, final_info
 from compush.sim.args import com_option, describe, integer, is_real, numeric_array, real, seed_value
-from compush.sim.scenario import ScenarioLike, scenario_json
+from compush.sim.scenario import ScenarioLike, load_model
 
 __all__ = ["ComPushVectorEnv"]
 
@@ -53,14 +54,14 @@ def _autoreset_mode(mode: AutoresetMode | str) -> AutoresetMode:
 
 
 class _Kind:
-    """What the vector env needs of one scenario, read once from a probe episode."""
+    """What the vector env needs of one scenario, read once from its model."""
 
-    def __init__(self, text: str) -> None:
-        probe = _core.Episode(text, 0)
-        self.scenario: dict[str, Any] = json.loads(text)
-        self.n_phases = probe.n_phases
-        self.dt_control = probe.dt_control
-        self.observation_bounds = probe.observation_bounds()
+    def __init__(self, model: _core.Model) -> None:
+        self.model = model
+        self.scenario: dict[str, Any] = json.loads(model.scenario_json)
+        self.n_phases = model.n_phases
+        self.dt_control = model.dt_control
+        self.observation_bounds = model.observation_bounds()
         self.default_time_limit = default_time_limit(self.scenario, self.n_phases)
 
 
@@ -77,7 +78,10 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
             sub-env: scenario parameters may differ; the spaces do not).
         render_mode: ``None`` or ``"rgb_array"``: :meth:`render` returns one frame per sub-env.
         time_limit_s: simulated time [s] after which an episode is truncated; a number, or a
-            sequence of N. Default per sub-env ``n_phases · task.phase_time_limit``.
+            sequence of N. Default per sub-env the single env's default
+            (:func:`compush.env.single.default_time_limit`): ``n_phases · task.phase_time_limit
+            + (n_phases − 1) · task.settle_time_limit`` plus one control step, so that an
+            episode the core ends always terminates before it is truncated.
         autoreset_mode: ``AutoresetMode.NEXT_STEP`` (default: the step after an episode ended
             returns the reset observation, zero reward, and ignores its action),
             ``AutoresetMode.SAME_STEP`` (the ending step returns the reset observation and puts
@@ -145,19 +149,20 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
             per_env: list[ScenarioLike] = list(scenario)
         else:
             per_env = [cast("ScenarioLike", scenario)] * n
-        cache: dict[int, str] = {}
-        texts: list[str] = []
+        # One model per distinct scenario, validated once: identical objects (the common case:
+        # one scenario for all) are resolved once, and equal scenarios share the first model.
+        by_object: dict[int, _Kind] = {}
+        by_text: dict[str, _Kind] = {}
+        env_kinds: list[_Kind] = []
         for s in per_env:
-            # Identical objects (the common case: one scenario for all) are resolved once.
             key = id(s)
-            if key not in cache:
-                cache[key] = scenario_json(s, **overrides)
-            texts.append(cache[key])
-        kinds: dict[str, _Kind] = {}
-        for t in texts:
-            if t not in kinds:
-                kinds[t] = _Kind(t)
-        env_kinds = [kinds[t] for t in texts]
+            if key not in by_object:
+                model = load_model(s, **overrides)
+                text = model.scenario_json
+                if text not in by_text:
+                    by_text[text] = _Kind(model)
+                by_object[key] = by_text[text]
+            env_kinds.append(by_object[key])
         #: The validated scenario of each sub-env, every default filled in.
         self.scenarios: list[dict[str, Any]] = [k.scenario for k in env_kinds]
         self._n_phases = np.array([k.n_phases for k in env_kinds], dtype=np.int64)
@@ -181,7 +186,8 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
         #: Simulated time [s] after which each sub-env's episode is truncated.
         self.time_limit_s = np.array(limits, dtype=np.float64)
 
-        self._batch = _core.Batch(texts, list(range(n)))
+        # The batch shares the models by identity: nothing is validated again.
+        self._batch = _core.Batch([k.model for k in env_kinds], list(range(n)))
         self.single_action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
         # Sub-envs share one space: the union of their scenarios' bounds.
         low = np.minimum.reduce([k.observation_bounds[0] for k in env_kinds])
@@ -207,9 +213,10 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
         self._reward_time = np.zeros(n, dtype=np.float64)
         self._terminated = np.zeros(n, dtype=np.bool_)
         self._phase_ended = np.zeros(n, dtype=np.bool_)
-        # Mirrors of each episode's clock, phase and step count (see `step`).
-        self._times = np.zeros(n, dtype=np.float64)
-        self._phases = np.zeros(n, dtype=np.int64)
+        # Each episode's clock, phase and step count, written by the core on every step and
+        # reset (Python keeps no copy of the episodes' state).
+        self._time = np.zeros(n, dtype=np.float64)
+        self._phase = np.zeros(n, dtype=np.int64)
         self._steps = np.zeros(n, dtype=np.int64)
         # Which sub-envs ended on the last step (NEXT_STEP resets them on this one).
         self._ended = np.zeros(n, dtype=np.bool_)
@@ -238,10 +245,7 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
         return int(self._rng(i).integers(2**63))
 
     def _reset_one(self, i: int, com: tuple[float, float] | None, out: ObsArray) -> None:
-        self._batch.reset(i, self._core_seed(i), com, out)
-        self._times[i] = 0.0
-        self._phases[i] = 0
-        self._steps[i] = 0
+        self._batch.reset(i, self._core_seed(i), com, out, time=self._time, phase=self._phase, steps=self._steps)
 
     def reset(
         self,
@@ -290,11 +294,11 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
             self._ended[mask] = False
             self._has_reset = True
             info = {
-                "phase": np.where(mask, self._phases, 0),
+                "phase": np.where(mask, self._phase, 0),
                 "_phase": mask.copy(),
                 "phase_ended": np.zeros(n, dtype=np.bool_),
                 "_phase_ended": mask.copy(),
-                "time_s": np.where(mask, self._times, 0.0),
+                "time_s": np.where(mask, self._time, 0.0),
                 "_time_s": mask.copy(),
             }
             return self._obs.copy(), info
@@ -394,9 +398,10 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
             self._phase_ended,
             # NEXT_STEP: the sub-envs being reset are not stepped (their action is ignored).
             ~self._ended if resetting.size else None,
+            time=self._time,
+            phase=self._phase,
+            steps=self._steps,
         )
-        self._times += self._dt
-        self._steps += 1
         term, pe = self._terminated, self._phase_ended
         for i in resetting:
             # NEXT_STEP: this step is the reset; the episode starts afresh.
@@ -404,13 +409,7 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
             self._rewards[i] = self._reward_error[i] = self._reward_time[i] = 0.0
             term[i] = pe[i] = False
 
-        if pe.any():
-            for i in np.flatnonzero(pe):
-                # Settling between phases takes a number of control periods only the core
-                # knows: read the exact clock rather than mirror it.
-                self._times[i] = self._batch.scene(int(i))["time"]
-            self._phases += pe & ~term
-        truncated = ~term & (self._times > self.time_limit_s)
+        truncated = ~term & (self._time > self.time_limit_s)
         if self.max_episode_steps is not None:
             truncated |= self._steps >= self.max_episode_steps
         ended = term | truncated
@@ -449,12 +448,12 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
         """
         if zero_masked:
             keep = mask
-            phase = np.where(keep, self._phases, 0)
+            phase = np.where(keep, self._phase, 0)
             pe = self._phase_ended & keep
-            time_s = np.where(keep, self._times, 0.0)
+            time_s = np.where(keep, self._time, 0.0)
             shown = mask
         else:
-            phase, pe, time_s = self._phases.copy(), self._phase_ended.copy(), self._times.copy()
+            phase, pe, time_s = self._phase.copy(), self._phase_ended.copy(), self._time.copy()
             shown = self._all
             if reset_mask is not None:
                 phase[reset_mask] = 0
@@ -480,7 +479,7 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
 
     def _final_info(self, i: int) -> dict[str, Any]:
         """Sub-env i's end-of-episode info entries, as ``ComPushEnv`` gives them."""
-        return final_info(self._batch.result(i), lambda: self._batch.scene(i), float(self._times[i]))
+        return dict(final_info(self._batch.result(i), lambda: self._batch.scene(i), float(self._time[i])))
 
     # -- rendering and introspection ---------------------------------------------------------
 
@@ -505,7 +504,7 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
 
         return render_scene(self.scene(index), bounds=self.agent_bounds[index])
 
-    def scene(self, index: int) -> dict[str, Any]:
+    def scene(self, index: int) -> _core.Scene:
         """Sub-env ``index``'s scene (see ``compush._core.Episode.scene``)."""
         with self._lock:
             return self._batch.scene(index)

@@ -16,7 +16,7 @@ import numpy as np
 import numpy.typing as npt
 
 from compush import _core
-from compush.sim.scenario import ScenarioLike, scenario_json
+from compush.sim.scenario import ScenarioLike, load_model
 
 __all__ = ["CONTACT_MODES", "LimitSurface", "Motion", "PointPusher", "Replay"]
 
@@ -65,7 +65,7 @@ class LimitSurface:
     """
 
     def __init__(self, scenario: ScenarioLike = None, com: tuple[float, float] | None = None, **overrides: Any) -> None:
-        self._surface = _core.LimitSurface(scenario_json(scenario, **overrides), com)
+        self._surface = _core.LimitSurface(load_model(scenario, **overrides), com)
 
     @property
     def max_force(self) -> float:
@@ -130,7 +130,7 @@ class PointPusher:
     """
 
     def __init__(self, scenario: ScenarioLike = None, **overrides: Any) -> None:
-        self._pusher = _core.PointPusher(scenario_json(scenario, **overrides))
+        self._pusher = _core.PointPusher(load_model(scenario, **overrides))
 
     def replay(self, start: tuple[float, float, float], path: npt.ArrayLike) -> Replay:
         """Moves the pin along ``path`` (world positions [m], ``(n, 2)``) from the payload's CoM

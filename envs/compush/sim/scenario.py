@@ -45,6 +45,7 @@ __all__ = [
     "MAX_SCENARIO_DEPTH",
     "PRESETS",
     "config_error",
+    "load_model",
     "load_scenario",
     "load_scenario_spec",
     "parse_json_object",
@@ -111,15 +112,21 @@ def load_scenario_spec(spec: str) -> dict[str, Any]:
     return load_scenario(text)
 
 
-def scenario_json(scenario: ScenarioLike = None, **overrides: Any) -> str:
-    """As :func:`load_scenario`, but returns the validated scenario as JSON text (what the core
-    takes)."""
+def load_model(scenario: ScenarioLike = None, **overrides: Any) -> _core.Model:
+    """As :func:`load_scenario`, but returns the validated scenario as a core
+    :class:`compush._core.Model`: validated once, here, and shared by whatever is built from it
+    (episodes, batches, simulators, limit surfaces), none of which validates it again."""
     merged = _resolve(scenario)
     if overrides:
         _check_values(overrides, "scenario overrides")  # before merging: the merge recurses
         merged = _merge(merged, overrides, "")
     _check_values(merged, "scenario")
-    return _core.validate_scenario(json.dumps(merged))
+    return _core.Model(json.dumps(merged))
+
+
+def scenario_json(scenario: ScenarioLike = None, **overrides: Any) -> str:
+    """As :func:`load_scenario`, but returns the validated scenario as JSON text."""
+    return load_model(scenario, **overrides).scenario_json
 
 
 def _resolve(scenario: ScenarioLike) -> dict[str, Any]:

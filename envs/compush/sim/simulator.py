@@ -4,6 +4,9 @@
 joint: set velocities, push with a force along a heading, let it slide, read the state. It runs
 the same physics step as the environments (``compush-core``'s implicit friction step with exact
 stick), so what is identified here holds there.
+
+This module is where the simulator's API is documented; ``compush._core.Simulator`` (its stub)
+and ``compush_core::Simulator`` (the Rust docs) describe the same calls briefly.
 """
 
 from __future__ import annotations
@@ -11,11 +14,12 @@ from __future__ import annotations
 import copy
 import json
 import threading
+import warnings
 from typing import Any
 
 from compush import _core
 from compush.sim.args import com_option, integer, real
-from compush.sim.scenario import ScenarioLike, scenario_json
+from compush.sim.scenario import ScenarioLike, load_model
 
 __all__ = ["Simulator"]
 
@@ -26,9 +30,10 @@ class Simulator:
     Args:
         scenario: a preset name, a mapping deep-merged over a preset, or a path to a JSON file
             (see :mod:`compush.sim.scenario`); ``None`` is ``"paper-sim"``.
-        seed: kept with the simulator for the caller's bookkeeping. The low-level physics draws
-            no random numbers (no sensing noise, no slip, no per-episode friction jitter: those
-            belong to the task), so the seed changes nothing here.
+        seed: deprecated, and ignored: the low-level physics draws no random numbers (no sensing
+            noise, no slip, no per-episode friction jitter: those belong to the task). Passing
+            one warns (``DeprecationWarning``); it is still checked to be an integer and kept as
+            :attr:`seed` for callers that read it back.
         **overrides: top-level scenario sections deep-merged last, e.g. ``floor={"mu": 0.2}``.
 
     The payload starts at rest with its centroid at the world origin, attached at the scenario's
@@ -43,9 +48,17 @@ class Simulator:
         TypeError: ``seed`` is not an integer.
     """
 
-    def __init__(self, scenario: ScenarioLike = None, seed: int = 0, **overrides: Any) -> None:
-        self.seed = integer(seed, "seed")
-        self._sim = _core.Simulator(scenario_json(scenario, **overrides))
+    def __init__(self, scenario: ScenarioLike = None, seed: int | None = None, **overrides: Any) -> None:
+        #: The deprecated ``seed`` argument as given (None when not given); it changes nothing.
+        self.seed: int | None = None
+        if seed is not None:
+            self.seed = integer(seed, "seed")
+            warnings.warn(
+                "Simulator(seed=...) is deprecated and ignored: the physics draws no random numbers",
+                DeprecationWarning,
+                stacklevel=2,
+            )
+        self._sim = _core.Simulator(load_model(scenario, **overrides))
         # One call at a time, so that a PyO3 "Already borrowed" (a call while another holds
         # the core simulator) cannot reach the caller should a core call ever release the GIL,
         # and so that a pickle sees one whole state. Calls are serialised, not refused.
@@ -135,4 +148,4 @@ class Simulator:
         self.__dict__.update(state)
 
     def __repr__(self) -> str:
-        return f"Simulator(scenario={self.scenario['name']!r}, seed={self.seed})"
+        return f"Simulator(scenario={self.scenario['name']!r})"
