@@ -166,7 +166,9 @@ def test_polygon_payload_and_size() -> None:
 
 
 def test_render_reads_a_core_scene_of_a_polygon() -> None:
-    env = gym.make("ComPush-v0", render_mode="rgb_array", payload={"shape": {"kind": "rectangle", "width": 0.2, "height": 0.1}})
+    env = gym.make(
+        "ComPush-v0", render_mode="rgb_array", payload={"shape": {"kind": "rectangle", "width": 0.2, "height": 0.1}}
+    )
     env.reset(seed=0)
     scene = env.unwrapped._episode.scene()
     assert scene.radius is None

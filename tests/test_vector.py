@@ -529,3 +529,44 @@ def test_pickle_before_reset_and_through_make_vec() -> None:
     clone = copy.deepcopy(venv)
     a = np.full((2, 1), -0.1, np.float32)
     assert_same(venv.step(a), clone.step(a))
+
+
+def test_each_distinct_scenario_is_validated_once(monkeypatch: pytest.MonkeyPatch) -> None:
+    from compush import _core
+    from compush.sim import scenario as scenario_module
+
+    built: list[str] = []
+    real_model = _core.Model
+
+    def counting_model(text: str) -> _core.Model:
+        built.append(text)
+        return real_model(text)
+
+    def refuse(*_: object) -> str:
+        raise AssertionError("validate_scenario was called: the scenario was validated twice")
+
+    monkeypatch.setattr(scenario_module._core, "Model", counting_model)
+    monkeypatch.setattr(scenario_module._core, "validate_scenario", refuse)
+    one = {"task": {"phase_time_limit": 4.0}}
+    vec = ComPushVectorEnv(6, scenario=one)
+    assert len(built) == 1  # one model for six sub-envs, shared by the batch
+    built.clear()
+    other = {"floor": {"mu": 0.2}}
+    mixed = ComPushVectorEnv(3, scenario=[one, other, one])
+    assert len(built) == 2
+    assert [s["floor"]["mu"] for s in mixed.scenarios] == [
+        vec.scenarios[0]["floor"]["mu"],
+        0.2,
+        vec.scenarios[0]["floor"]["mu"],
+    ]
+    built.clear()
+    ComPushEnv(scenario=one)
+    assert len(built) == 1
+
+
+def test_default_time_limit_is_the_single_envs() -> None:
+    # The docstring's default: every phase limit, the settling between phases, one control step.
+    scenario = {"task": {"phase_time_limit": 4.0, "settle_time_limit": 2.5}}
+    vec = ComPushVectorEnv(2, scenario=scenario)
+    single = ComPushEnv(scenario=scenario)
+    assert list(vec.time_limit_s) == [single.time_limit_s] * 2 == [2 * 4.0 + 2.5 + 0.02] * 2
