@@ -76,7 +76,7 @@ def test_attributes_and_methods() -> None:
     venv.set_attr("agent_bounds", (-0.5, 0.5), indices=0)
     assert venv.get_attr("agent_bounds") == [(-0.5, 0.5), None]
     scenes = venv.env_method("scene", indices=[1])
-    assert scenes[0]["phase"] == 0
+    assert scenes[0].phase == 0
     frames = venv.env_method("render")
     assert len(frames) == 2 and frames[0].shape == (400, 400, 3)
     tiled = venv.render()  # SB3 tiles the frames
@@ -90,7 +90,7 @@ def test_set_options_fix_the_com() -> None:
     venv = ComPushVecEnv("ComPush-v0", num_envs=2)
     venv.set_options([{"com": (0.01, 0.0)}, {}])
     venv.reset()
-    assert venv.env_method("scene", indices=0)[0]["com_true"] == pytest.approx((0.01, 0.0))
+    assert venv.env_method("scene", indices=0)[0].com_true == pytest.approx((0.01, 0.0))
 
 
 def test_needs_same_step_autoreset() -> None:
