@@ -30,6 +30,7 @@ from pathlib import Path
 from typing import Any
 
 import compush
+from compush._core import OBS_NAMES
 from compush.bench.suite import run_suite, summarize
 from compush.env.single import HEADING_SCALE
 
@@ -220,8 +221,8 @@ def with_penalties(venv: Any, rotation: float, heading_change: float = 0.0) -> A
     return Penalties(venv)
 
 
-#: Index of the rotation rate [rad/s] in the observation.
-RATE = 2
+#: Index of the rotation rate [rad/s] in the observation (the core names the entries).
+RATE = OBS_NAMES.index("rotation_rate")
 
 
 class NormalizedAgent:

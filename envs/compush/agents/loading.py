@@ -62,6 +62,7 @@ def load_agent(spec: str, scenario: Mapping[str, Any], seed: int = 0, *, payload
             spec,
             theta_max_deg=float(scenario["task"]["theta_max_deg"]),
             dt_control=float(scenario["timing"]["dt_control"]),
+            heading_tol_deg=float(scenario["task"]["heading_tol_deg"]),
             seed=seed,
         )
     if spec.startswith(RLLIB_PREFIX):

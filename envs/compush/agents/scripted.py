@@ -29,6 +29,7 @@ __all__ = [
     "Agent",
     "AgentEntry",
     "AgentFactory",
+    "AgentSettings",
     "BinarySearchAgent",
     "RandomAgent",
     "RestingBinarySearchAgent",
@@ -233,45 +234,77 @@ class RandomAgent:
         return (actions[0] if obs.ndim == 1 else actions), state
 
 
-#: A built-in agent's factory: ``factory(theta_max_deg, dt_control, seed)``.
-AgentFactory = Callable[[float, float, int], Agent]
+@dataclass(frozen=True)
+class AgentSettings:
+    """What a built-in agent may know of its scenario: the public parameters of the study's
+    search (never the CoM, μ or the robot's gains), and its seed."""
+
+    #: Rotation that triggers the binary search's bound update [deg] (``task.theta_max_deg``).
+    theta_max_deg: float = 10.0
+    #: The control period [s] (``timing.dt_control``).
+    dt_control: float = 0.02
+    #: The stop rule's heading tolerance [deg] (``task.heading_tol_deg``).
+    heading_tol_deg: float = 0.5
+    #: Seed of the agent's own randomness.
+    seed: int = 0
+
+
+#: A built-in agent's factory.
+AgentFactory = Callable[[AgentSettings], Agent]
 
 
 @dataclass(frozen=True)
 class AgentEntry:
-    """A built-in agent: what it is and how to make it; ``str()`` is its description."""
+    """A built-in agent: what it is, how to make it, and the scenario it runs on unless told
+    otherwise; ``str()`` is its description."""
 
     #: One line for help texts and the docs.
     description: str
-    #: Makes the agent: ``factory(theta_max_deg, dt_control, seed)``.
+    #: Makes the agent.
     factory: AgentFactory
+    #: The preset it runs on when a command is given no scenario.
+    preset: str = "paper-sim"
 
     def __str__(self) -> str:
         return self.description
 
 
-#: The built-in agents by CLI name: their one-line description and their factory
-#: (:func:`make_agent` calls it).
+def _secant(settings: AgentSettings) -> Agent:
+    from compush.agents.secant import SecantSearchAgent
+
+    return SecantSearchAgent(dt_control=settings.dt_control, heading_tol_deg=settings.heading_tol_deg)
+
+
+#: The built-in agents by CLI name (:func:`make_agent` calls their factories).
 AGENTS: dict[str, AgentEntry] = {
     "binary-search": AgentEntry(
         "the study's binary search (Algorithms 1 and 2)",
-        lambda theta, dt, seed: BinarySearchAgent(theta),
+        lambda s: BinarySearchAgent(s.theta_max_deg),
     ),
     "rest": AgentEntry(
         "binary search that holds each new heading 1 s before measuring",
-        lambda theta, dt, seed: RestingBinarySearchAgent(theta, dt_control=dt),
+        lambda s: RestingBinarySearchAgent(s.theta_max_deg, dt_control=s.dt_control),
     ),
     "multipoint": AgentEntry(
         "binary search over three attachment points (paper-sim-3pt), least squares",
-        lambda theta, dt, seed: BinarySearchAgent(theta),
+        lambda s: BinarySearchAgent(s.theta_max_deg),
+        preset="paper-sim-3pt",
     ),
-    "random": AgentEntry("a random heading every step (the floor)", lambda theta, dt, seed: RandomAgent(seed)),
+    "secant": AgentEntry("secant steps on the measured turning rate, held within the heading tolerance", _secant),
+    "random": AgentEntry("a random heading every step (the floor)", lambda s: RandomAgent(s.seed)),
 }
 
 
-def make_agent(name: str, *, theta_max_deg: float = 10.0, dt_control: float = 0.02, seed: int = 0) -> Agent:
+def make_agent(
+    name: str,
+    *,
+    theta_max_deg: float = 10.0,
+    dt_control: float = 0.02,
+    heading_tol_deg: float = 0.5,
+    seed: int = 0,
+) -> Agent:
     """A built-in agent by name (see :data:`AGENTS`)."""
     entry = AGENTS.get(name)
     if entry is None:
         raise ValueError(f"unknown agent {name!r}; built-in agents: {', '.join(AGENTS)}")
-    return entry.factory(theta_max_deg, dt_control, seed)
+    return entry.factory(AgentSettings(theta_max_deg, dt_control, heading_tol_deg, seed))

@@ -20,6 +20,7 @@ import numpy.typing as npt
 
 from compush import _core
 from compush.agents.scripted import Agent
+from compush.bench.suite import scenario_for_com
 from compush.env.single import ComPushEnv
 from compush.sim.scenario import ScenarioLike, load_scenario
 
@@ -51,30 +52,11 @@ class EpisodeTrace:
 
 
 def reset_for_com(scenario: Mapping[str, Any], com: tuple[float, float] | None) -> tuple[dict[str, Any], Any]:
-    """The scenario and ``reset(options=...)`` that make the payload's *true* CoM ``com`` [m].
-
-    Without point masses the body's CoM is the true CoM: ``options={"com": com}``. With point
-    masses (``paper-lab``), the first weight is placed so that the composite's CoM is ``com``
-    (the study's experiment; Eq. 1 solved for the weight's position), as
-    :func:`~compush.bench.suite.run_suite` does for fixed positions, and the reset has no option.
-    """
-    spec = dict(scenario)
-    if com is None:
-        return spec, None
-    payload = dict(spec["payload"])
-    points = [dict(p) for p in payload.get("point_masses", [])]
-    if not points:
-        return spec, {"com": (float(com[0]), float(com[1]))}
-    total = float(payload["mass"]) + sum(float(p["mass"]) for p in points)
-    body = np.asarray(payload.get("com", [0.0, 0.0]), dtype=float)
-    rest = sum((float(p["mass"]) * np.asarray(p["position"], dtype=float) for p in points[1:]), np.zeros(2))
-    position = (total * np.asarray(com, dtype=float) - float(payload["mass"]) * body - rest) / float(points[0]["mass"])
-    points[0]["position"] = [float(position[0]), float(position[1])]
-    payload["point_masses"] = points
-    task = dict(spec.get("task", {}))
-    task["com_sampling"] = None
-    spec.update(payload=payload, task=task)
-    return spec, None
+    """The scenario and ``reset(options=...)`` that make the payload's *true* CoM ``com`` [m]:
+    :func:`compush.bench.suite.scenario_for_com` (the core's inversion of the study's Eq. 1 where
+    the payload carries point masses), with its reset CoM as the reset's ``com`` option."""
+    spec, reset_com = scenario_for_com(scenario, com)
+    return spec, None if reset_com is None else {"com": reset_com}
 
 
 def run_episode(
@@ -151,4 +133,4 @@ def payload_outline(scenario: Mapping[str, Any]) -> tuple[npt.NDArray[np.float64
     """The payload's outline [m, payload frame, from the centroid] and diameter [m] as the core
     has them (its scene at rest), for any shape."""
     scene = _core.Episode(json.dumps(dict(scenario)), 0).scene()
-    return np.asarray(scene["outline"], dtype=np.float64), float(scene["diameter"])
+    return np.asarray(scene.outline, dtype=np.float64), float(scene.diameter)

@@ -7,15 +7,20 @@ from typing import Any
 
 import numpy as np
 
+from compush.agents.scripted import AGENTS
 from compush.bench.episode import payload_outline
 from compush.bench.suite import PAPER_POSITIONS_MM, random_positions
 from compush.cli.files import CliError
 from compush.sim.scenario import ENV_IDS, load_scenario, load_scenario_spec, parse_json_object, quote
 
-__all__ = ["DEFAULT_SCENARIO", "overrides", "positions", "random_com_radius", "resolve_scenario"]
+__all__ = ["default_preset", "overrides", "positions", "random_com_radius", "resolve_scenario"]
 
-#: Scenario an agent runs on when --scenario is not given (else paper-sim).
-DEFAULT_SCENARIO = {"multipoint": "paper-sim-3pt"}
+
+def default_preset(agent: str) -> str:
+    """The preset ``agent`` runs on when --scenario is not given: a built-in agent's own
+    (:class:`compush.agents.scripted.AgentEntry`), else ``paper-sim``."""
+    entry = AGENTS.get(agent)
+    return "paper-sim" if entry is None else entry.preset
 
 
 def resolve_scenario(spec: str | None, agent: str, *, sampled: bool) -> dict[str, Any]:
@@ -27,7 +32,7 @@ def resolve_scenario(spec: str | None, agent: str, *, sampled: bool) -> dict[str
     """
     if spec is not None:
         return load_scenario_spec(spec)
-    preset = DEFAULT_SCENARIO.get(agent, "paper-sim")
+    preset = default_preset(agent)
     if sampled:
         return load_scenario({"preset": preset, "task": ENV_IDS["ComPush-v1"]["task"]})
     return load_scenario(preset)

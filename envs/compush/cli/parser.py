@@ -7,6 +7,11 @@ import argparse
 from compush.agents.scripted import AGENTS
 from compush.sim.scenario import quote
 
+#: The scenario each built-in agent runs on by default, in words.
+_DEFAULT_PRESETS = "paper-sim" + "".join(
+    f"; {entry.preset} for {name}" for name, entry in AGENTS.items() if entry.preset != "paper-sim"
+)
+
 __all__ = ["SEED_LIMIT", "build_parser", "positive_int", "seed"]
 
 #: Seeds are below 2**63: the core takes u64 seeds, and episode k of a run is reset with
@@ -88,7 +93,7 @@ def build_parser() -> argparse.ArgumentParser:
         "row per episode and the means, as the study's table.",
     )
     b.add_argument("--agent", default="binary-search", choices=list(AGENTS), help=f"built-in agent: {agents}")
-    b.add_argument("--scenario", help=f"{_SCENARIO} (default paper-sim; paper-sim-3pt for multipoint)")
+    b.add_argument("--scenario", help=f"{_SCENARIO} (default {_DEFAULT_PRESETS})")
     b.add_argument(
         "--positions",
         default="paper",
@@ -213,7 +218,7 @@ def build_parser() -> argparse.ArgumentParser:
         "(--style frame), a video of the episode (.gif or .mp4), or --trials N episodes' lines overlaid.",
     )
     r.add_argument("--agent", default="binary-search", help=f"{_AGENT_SPECS} (default binary-search)")
-    r.add_argument("--scenario", help=f"{_SCENARIO} (default paper-sim; paper-sim-3pt for multipoint)")
+    r.add_argument("--scenario", help=f"{_SCENARIO} (default {_DEFAULT_PRESETS})")
     r.add_argument(
         "--com",
         nargs=2,
