@@ -139,7 +139,7 @@ impl Batch {
             if !is_active(i) {
                 continue;
             }
-            crate::error::finite("heading", *h)?;
+            crate::check::finite_input("heading", *h)?;
             if e.is_done() {
                 return Err(SimError::EpisodeOver);
             }

@@ -76,9 +76,6 @@ impl fmt::Display for ConfigError {
         match self {
             ConfigError::Parse { field, message } if field == "scenario" => write!(f, "scenario JSON: {message}"),
             ConfigError::Parse { field, message } => write!(f, "scenario field `{field}`: {message}"),
-            ConfigError::Invalid { field, value, reason } if value.is_empty() => {
-                write!(f, "scenario field `{field}`: {reason}")
-            }
             ConfigError::Invalid { field, value, reason } => {
                 write!(f, "scenario field `{field}` = {value}: {reason}")
             }
@@ -170,12 +167,3 @@ impl fmt::Display for SimError {
 }
 
 impl std::error::Error for SimError {}
-
-/// Refuses a non-finite input by name.
-pub(crate) fn finite(what: &'static str, value: f64) -> Result<f64, SimError> {
-    if value.is_finite() {
-        Ok(value)
-    } else {
-        Err(SimError::NonFinite { what, value })
-    }
-}

@@ -22,6 +22,7 @@
 
 pub mod batch;
 pub mod body;
+mod check;
 pub mod cubature;
 pub mod dynamics;
 pub mod error;

@@ -5,7 +5,8 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Exp1, StandardNormal};
 use serde::{Deserialize, Serialize};
 
-use crate::sensing::{non_negative, positive};
+use crate::check::{at_least, finite, join, non_negative, positive, within};
+use crate::error::ConfigError;
 
 /// Multiplier and rotation applied to the commanded push force, in the robot's body frame.
 /// `Default` is [`ForcePerturbation::NONE`].
@@ -51,10 +52,10 @@ pub fn traction_limit(robot_mass: f64, wheel_mu: f64, g: f64) -> f64 {
     (robot_mass * g * wheel_mu).max(0.0)
 }
 
-/// Wheel-slip configuration. `Default` is no slip (rate 0).
+/// Wheel-slip parameters (`scenario.slip`). `Default` is no slip (rate 0).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
-pub struct SlipConfig {
+pub struct SlipSpec {
     /// Mean slip events per second of slip-free time [1/s] (hazard while no event is in progress);
     /// finite, `>= 0`; 0 disables; default 0.
     pub rate: f64,
@@ -66,21 +67,19 @@ pub struct SlipConfig {
     pub heading_error_deg: f64,
 }
 
-impl Default for SlipConfig {
+impl Default for SlipSpec {
     fn default() -> Self {
         Self { rate: 0.0, mean_duration: 0.2, force_loss: 0.5, heading_error_deg: 5.0 }
     }
 }
 
-impl SlipConfig {
-    /// Checks every field; on failure returns `(field name, message)` with the bad value and the allowed range.
-    pub fn validate(&self) -> Result<(), (String, String)> {
-        non_negative("rate", self.rate, "1/s")?;
-        positive("mean_duration", self.mean_duration, "s")?;
-        if !(0.0..=1.0).contains(&self.force_loss) {
-            return Err(("force_loss".into(), format!("got {}, allowed range is [0, 1]", self.force_loss)));
-        }
-        non_negative("heading_error_deg", self.heading_error_deg, "deg")
+impl SlipSpec {
+    /// Checks every field, naming it from `path`, this section's own path (`slip`).
+    pub(crate) fn validate(&self, path: &str) -> Result<(), ConfigError> {
+        non_negative(&join(path, "rate"), self.rate, "1/s")?;
+        positive(&join(path, "mean_duration"), self.mean_duration, "s")?;
+        within(&join(path, "force_loss"), self.force_loss, 0.0, 1.0, "")?;
+        non_negative(&join(path, "heading_error_deg"), self.heading_error_deg, "deg")
     }
 }
 
@@ -115,7 +114,7 @@ pub struct WheelSlip {
 
 impl WheelSlip {
     /// Builds the model with its own rng, no event in progress. Never panics on an unvalidated config.
-    pub fn new(config: &SlipConfig, rng: ChaCha8Rng) -> Self {
+    pub fn new(config: &SlipSpec, rng: ChaCha8Rng) -> Self {
         Self {
             rate: config.rate,
             mean_duration: config.mean_duration,
@@ -174,14 +173,14 @@ impl WheelSlip {
     }
 }
 
-/// Attitude-correction configuration. `Default` is disabled (the robot stays aligned).
+/// Attitude-correction parameters (`scenario.attitude`). `Default` is disabled (the robot stays aligned).
 ///
 /// Corrective yaw rate of the study (Eq. 3/5): `u_r = e_r` for `|e_r| <= linear_threshold_deg`,
 /// else `sign(e_r) * gain_a * gain_b^(|e_r| + gain_c)`, with `e_r` in deg and `u_r` in deg/s,
 /// capped at `max_rate_deg`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
-pub struct AttitudeConfig {
+pub struct AttitudeSpec {
     /// Whether the attitude lag is modelled; default false.
     pub enabled: bool,
     /// Error below which the correction is linear (`u_r = e_r`, i.e. 1/s) [deg]; finite, `>= 0`; default 5.
@@ -196,25 +195,22 @@ pub struct AttitudeConfig {
     pub max_rate_deg: f64,
 }
 
-impl Default for AttitudeConfig {
+impl Default for AttitudeSpec {
     fn default() -> Self {
         Self { enabled: false, linear_threshold_deg: 5.0, gain_a: 1.5, gain_b: 1.1, gain_c: 26.0, max_rate_deg: 180.0 }
     }
 }
 
-impl AttitudeConfig {
-    /// Checks every field (also when disabled); on failure returns `(field name, message)` with the
-    /// bad value and the allowed range.
-    pub fn validate(&self) -> Result<(), (String, String)> {
-        non_negative("linear_threshold_deg", self.linear_threshold_deg, "deg")?;
-        positive("gain_a", self.gain_a, "deg/s")?;
-        if !(self.gain_b.is_finite() && self.gain_b >= 1.0) {
-            return Err(("gain_b".into(), format!("got {}, allowed range is finite and >= 1", self.gain_b)));
-        }
-        if !self.gain_c.is_finite() {
-            return Err(("gain_c".into(), format!("got {} deg, allowed range is finite", self.gain_c)));
-        }
-        positive("max_rate_deg", self.max_rate_deg, "deg/s")
+impl AttitudeSpec {
+    /// Checks every field (also when disabled), naming it from `path`, this section's own
+    /// path (`attitude`).
+    pub(crate) fn validate(&self, path: &str) -> Result<(), ConfigError> {
+        non_negative(&join(path, "linear_threshold_deg"), self.linear_threshold_deg, "deg")?;
+        positive(&join(path, "gain_a"), self.gain_a, "deg/s")?;
+        // The rate must not fall as the error grows.
+        at_least(&join(path, "gain_b"), self.gain_b, 1.0, "")?;
+        finite(&join(path, "gain_c"), self.gain_c, "deg")?;
+        positive(&join(path, "max_rate_deg"), self.max_rate_deg, "deg/s")
     }
 
     /// Corrective yaw rate [deg/s] for an error `e_deg` [deg] (Eq. 3/5), signed like the error.
@@ -233,12 +229,12 @@ pub struct AttitudeCorrection {
     /// Payload heading minus robot heading [rad], wrapped to (-pi, pi].
     error: f64,
     /// Controller parameters.
-    config: AttitudeConfig,
+    config: AttitudeSpec,
 }
 
 impl AttitudeCorrection {
     /// Builds the model, aligned (error 0). Never panics on an unvalidated config.
-    pub fn new(config: &AttitudeConfig) -> Self {
+    pub fn new(config: &AttitudeSpec) -> Self {
         Self { error: 0.0, config: config.clone() }
     }
 
@@ -295,14 +291,14 @@ mod tests {
     use rand::SeedableRng;
 
     fn slip(rate: f64, seed: u64) -> WheelSlip {
-        let cfg = SlipConfig { rate, ..SlipConfig::default() };
+        let cfg = SlipSpec { rate, ..SlipSpec::default() };
         WheelSlip::new(&cfg, ChaCha8Rng::seed_from_u64(seed))
     }
 
     #[test]
     fn zero_rate_draws_nothing() {
         let rng = ChaCha8Rng::seed_from_u64(11);
-        let mut s = WheelSlip::new(&SlipConfig::default(), rng.clone());
+        let mut s = WheelSlip::new(&SlipSpec::default(), rng.clone());
         for _ in 0..10_000 {
             assert_eq!(s.step(0.01), ForcePerturbation::NONE);
         }
@@ -313,7 +309,7 @@ mod tests {
     #[test]
     fn event_frequency_and_effect_match_config() {
         let (rate, dt) = (2.0, 0.01);
-        let cfg = SlipConfig::default();
+        let cfg = SlipSpec::default();
         let mut s = slip(rate, 12);
         let (mut free_steps, mut events, mut event_steps) = (0_u64, 0_u64, 0_u64);
         let mut headings = Vec::new();
@@ -380,12 +376,12 @@ mod tests {
         assert_eq!(traction_limit(f64::NAN, 0.5, 9.81), 0.0);
     }
 
-    fn enabled() -> AttitudeConfig {
-        AttitudeConfig { enabled: true, ..AttitudeConfig::default() }
+    fn enabled() -> AttitudeSpec {
+        AttitudeSpec { enabled: true, ..AttitudeSpec::default() }
     }
 
     /// Steps of 0.01 s for an initial 20 deg turn to decay below 0.5 deg; checks monotone, no overshoot.
-    fn decay_steps(cfg: &AttitudeConfig) -> usize {
+    fn decay_steps(cfg: &AttitudeSpec) -> usize {
         let mut a = AttitudeCorrection::new(cfg);
         let mut p = a.step(20f64.to_radians(), 0.01);
         let mut prev = a.error();
@@ -407,7 +403,7 @@ mod tests {
     #[test]
     fn attitude_decays_without_overshoot_faster_in_exponential_branch() {
         let exponential = decay_steps(&enabled());
-        let linear = decay_steps(&AttitudeConfig { linear_threshold_deg: 90.0, ..enabled() });
+        let linear = decay_steps(&AttitudeSpec { linear_threshold_deg: 90.0, ..enabled() });
         // Linear only: 20 -> 0.5 deg at 1/s takes ln(40) ≈ 3.7 s.
         assert!((360..=380).contains(&linear), "{linear}");
         assert!(exponential < linear - 100, "{exponential} vs {linear}");
@@ -432,7 +428,7 @@ mod tests {
 
     #[test]
     fn disabled_attitude_returns_none() {
-        let mut a = AttitudeCorrection::new(&AttitudeConfig::default());
+        let mut a = AttitudeCorrection::new(&AttitudeSpec::default());
         for _ in 0..10 {
             assert_eq!(a.step(0.5, 0.01), ForcePerturbation::NONE);
         }
@@ -440,33 +436,36 @@ mod tests {
     }
 
     #[test]
-    fn validate_names_bad_fields() {
-        assert_eq!(SlipConfig::default().validate(), Ok(()));
-        assert_eq!(AttitudeConfig::default().validate(), Ok(()));
-        let (field, msg) = SlipConfig { force_loss: 1.5, ..SlipConfig::default() }.validate().unwrap_err();
-        assert_eq!(field, "force_loss");
-        assert!(msg.contains("1.5") && msg.contains("[0, 1]"), "{msg}");
-        let (field, msg) = SlipConfig { mean_duration: 0.0, ..SlipConfig::default() }.validate().unwrap_err();
-        assert_eq!(field, "mean_duration");
-        assert!(msg.contains("> 0"), "{msg}");
-        let bad_rate = SlipConfig { rate: -1.0, ..SlipConfig::default() };
-        assert_eq!(bad_rate.validate().unwrap_err().0, "rate");
-        let bad_b = AttitudeConfig { gain_b: 0.5, ..AttitudeConfig::default() };
-        assert_eq!(bad_b.validate().unwrap_err().0, "gain_b");
-        assert!(serde_json::from_str::<SlipConfig>(r#"{"rate": 1, "loss": 0.2}"#).is_err());
-        let parsed: SlipConfig = serde_json::from_str(r#"{"rate": 1}"#).unwrap();
+    fn validate_names_bad_fields_by_their_full_path() {
+        assert_eq!(SlipSpec::default().validate("slip"), Ok(()));
+        assert_eq!(AttitudeSpec::default().validate("attitude"), Ok(()));
+        let err = SlipSpec { force_loss: 1.5, ..SlipSpec::default() }.validate("slip").unwrap_err();
+        assert_eq!(err, ConfigError::invalid("slip.force_loss", 1.5, "must be in [0, 1]"));
+        let err = SlipSpec { mean_duration: 0.0, ..SlipSpec::default() }.validate("slip").unwrap_err();
+        assert_eq!(err, ConfigError::invalid("slip.mean_duration", 0, "must be a finite number > 0 [s]"));
+        let bad_rate = SlipSpec { rate: -1.0, ..SlipSpec::default() };
+        assert_eq!(bad_rate.validate("slip").unwrap_err().field(), Some("slip.rate"));
+        let bad_b = AttitudeSpec { gain_b: 0.5, ..AttitudeSpec::default() };
+        assert_eq!(
+            bad_b.validate("attitude").unwrap_err(),
+            ConfigError::invalid("attitude.gain_b", 0.5, "must be a finite number >= 1")
+        );
+        let bad_c = AttitudeSpec { gain_c: f64::INFINITY, ..AttitudeSpec::default() };
+        assert_eq!(bad_c.validate("attitude").unwrap_err().field(), Some("attitude.gain_c"));
+        assert!(serde_json::from_str::<SlipSpec>(r#"{"rate": 1, "loss": 0.2}"#).is_err());
+        let parsed: SlipSpec = serde_json::from_str(r#"{"rate": 1}"#).unwrap();
         assert_eq!(parsed.mean_duration, 0.2);
     }
 
     #[test]
     fn unvalidated_configs_and_odd_dt_do_not_panic() {
-        let cfg = SlipConfig { rate: 1e300, mean_duration: -1.0, force_loss: f64::NAN, heading_error_deg: -3.0 };
+        let cfg = SlipSpec { rate: 1e300, mean_duration: -1.0, force_loss: f64::NAN, heading_error_deg: -3.0 };
         let mut s = WheelSlip::new(&cfg, ChaCha8Rng::seed_from_u64(14));
-        let mut a = AttitudeCorrection::new(&AttitudeConfig {
+        let mut a = AttitudeCorrection::new(&AttitudeSpec {
             enabled: true,
             gain_b: -2.0,
             max_rate_deg: f64::NAN,
-            ..AttitudeConfig::default()
+            ..AttitudeSpec::default()
         });
         for dt in [0.01, 0.0, -1.0, f64::NAN, f64::INFINITY, 1e300] {
             s.step(dt);

@@ -79,9 +79,7 @@ impl PointPusher {
 
     /// The same pusher with another contact friction coefficient (≥ 0, finite).
     pub fn with_contact_mu(mut self, contact_mu: f64) -> Result<PointPusher, ConfigError> {
-        if !(contact_mu.is_finite() && contact_mu >= 0.0) {
-            return Err(ConfigError::invalid("pusher.contact_mu", contact_mu, "must be a finite number >= 0"));
-        }
+        crate::check::non_negative("pusher.contact_mu", contact_mu, "")?;
         self.contact_mu = contact_mu;
         Ok(self)
     }

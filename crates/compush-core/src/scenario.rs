@@ -11,11 +11,12 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::check::{count_within, finite, finite_pair, non_negative, positive, within};
 use crate::error::ConfigError;
 use crate::floor_map::{MuMap, MAX_AMPLITUDE, MAX_FEATURES, MIN_CORRELATION_LENGTH};
 use crate::geometry::{GeometryError, Shape, Vec2};
-use crate::perturbation::{AttitudeConfig, SlipConfig};
-use crate::sensing::SensingConfig;
+use crate::perturbation::{AttitudeSpec, SlipSpec};
+use crate::sensing::SensingSpec;
 pub use crate::support::SupportSpec;
 
 /// One complete, self-contained description of a ComPush run.
@@ -41,11 +42,11 @@ pub struct Scenario {
     /// The CoM-search task: stop rule and episode structure.
     pub task: TaskSpec,
     /// Motion-capture model. Default: ideal (no noise, no latency, no occlusion).
-    pub sensing: SensingConfig,
+    pub sensing: SensingSpec,
     /// Wheel-slip model. Default: no slip.
-    pub slip: SlipConfig,
+    pub slip: SlipSpec,
     /// Attitude-correction model of the real robot. Default: disabled.
-    pub attitude: AttitudeConfig,
+    pub attitude: AttitudeSpec,
     /// Reward weights.
     pub reward: RewardSpec,
 }
@@ -60,9 +61,9 @@ impl Default for Scenario {
             attachments_deg: vec![0.0, 90.0],
             timing: TimingSpec::default(),
             task: TaskSpec::default(),
-            sensing: SensingConfig::default(),
-            slip: SlipConfig::default(),
-            attitude: AttitudeConfig::default(),
+            sensing: SensingSpec::default(),
+            slip: SlipSpec::default(),
+            attitude: AttitudeSpec::default(),
             reward: RewardSpec::default(),
         }
     }
@@ -380,17 +381,17 @@ impl Default for PusherSpec {
 impl PusherSpec {
     /// Checks the pusher's own fields, naming them `pusher.…`.
     fn validate(&self) -> Result<(), ConfigError> {
-        positive("pusher.max_force", self.max_force)?;
-        positive("pusher.speed", self.speed)?;
-        positive("pusher.gain", self.gain)?;
-        positive("pusher.integral_time", self.integral_time)?;
-        positive("pusher.robot_mass", self.robot_mass)?;
-        positive("pusher.wheel_mu", self.wheel_mu)?;
-        non_negative("pusher.contact_mu", self.contact_mu)?;
+        positive("pusher.max_force", self.max_force, "N")?;
+        positive("pusher.speed", self.speed, "m/s")?;
+        positive("pusher.gain", self.gain, "N/(m/s)")?;
+        positive("pusher.integral_time", self.integral_time, "s")?;
+        positive("pusher.robot_mass", self.robot_mass, "kg")?;
+        positive("pusher.wheel_mu", self.wheel_mu, "")?;
+        non_negative("pusher.contact_mu", self.contact_mu, "")?;
         match self.response {
             PushResponse::None => Ok(()),
-            PushResponse::Lag { time_constant } => positive("pusher.response.time_constant", time_constant),
-            PushResponse::RateLimit { max_rate_deg } => positive("pusher.response.max_rate_deg", max_rate_deg),
+            PushResponse::Lag { time_constant } => positive("pusher.response.time_constant", time_constant, "s"),
+            PushResponse::RateLimit { max_rate_deg } => positive("pusher.response.max_rate_deg", max_rate_deg, "deg/s"),
         }
     }
 }
@@ -632,12 +633,12 @@ impl Scenario {
             |e: GeometryError| ConfigError::invalid("payload.shape", shape_label(&self.payload.shape), e.to_string());
         match &self.payload.shape {
             ShapeSpec::Disk { radius } => {
-                positive("payload.shape.radius", *radius)?;
+                positive("payload.shape.radius", *radius, "m")?;
                 Shape::disk(*radius).map_err(shape_err)
             }
             ShapeSpec::Rectangle { width, height } => {
-                positive("payload.shape.width", *width)?;
-                positive("payload.shape.height", *height)?;
+                positive("payload.shape.width", *width, "m")?;
+                positive("payload.shape.height", *height, "m")?;
                 Shape::rectangle(*width, *height).map_err(shape_err)
             }
             ShapeSpec::Polygon { vertices } => {
@@ -650,29 +651,29 @@ impl Scenario {
     /// rest (CoM inside the shape, μ field positive over it).
     pub fn validate_values(&self) -> Result<(), ConfigError> {
         let p = &self.payload;
-        positive("payload.mass", p.mass)?;
+        positive("payload.mass", p.mass, "kg")?;
         finite_pair("payload.com", p.com)?;
         for (i, pm) in p.point_masses.iter().enumerate() {
-            positive(&format!("payload.point_masses[{i}].mass"), pm.mass)?;
+            positive(&format!("payload.point_masses[{i}].mass"), pm.mass, "kg")?;
             finite_pair(&format!("payload.point_masses[{i}].position"), pm.position)?;
-            non_negative(&format!("payload.point_masses[{i}].radius"), pm.radius)?;
+            non_negative(&format!("payload.point_masses[{i}].radius"), pm.radius, "m")?;
         }
         let f = &self.floor;
-        positive("floor.mu", f.mu)?;
-        positive("floor.gravity", f.gravity)?;
-        non_negative("floor.mu_jitter", f.mu_jitter)?;
-        in_range_usize("floor.grid_cells", f.grid_cells, 2, 128)?;
-        in_range_usize("floor.integration_cells", f.integration_cells, 8, 512)?;
+        positive("floor.mu", f.mu, "")?;
+        positive("floor.gravity", f.gravity, "m/s²")?;
+        non_negative("floor.mu_jitter", f.mu_jitter, "")?;
+        count_within("floor.grid_cells", f.grid_cells, 2, 128, "")?;
+        count_within("floor.integration_cells", f.integration_cells, 8, 512, "")?;
         match &f.mu_field {
             MuField::Uniform => {}
             MuField::Linear { gradient } => finite_pair("floor.mu_field.gradient", *gradient)?,
             MuField::Halves { angle_deg, ratio } => {
-                finite("floor.mu_field.angle_deg", *angle_deg)?;
-                positive("floor.mu_field.ratio", *ratio)?;
+                finite("floor.mu_field.angle_deg", *angle_deg, "deg")?;
+                positive("floor.mu_field.ratio", *ratio, "")?;
             }
         }
         if let Some(m) = &f.mu_map {
-            non_negative("floor.mu_map.amplitude", m.amplitude)?;
+            non_negative("floor.mu_map.amplitude", m.amplitude, "")?;
             if m.amplitude > MAX_AMPLITUDE {
                 return Err(ConfigError::invalid(
                     "floor.mu_map.amplitude",
@@ -680,7 +681,7 @@ impl Scenario {
                     format!("must be at most {MAX_AMPLITUDE} (the standard deviation of ln mu)"),
                 ));
             }
-            positive("floor.mu_map.correlation_length", m.correlation_length)?;
+            positive("floor.mu_map.correlation_length", m.correlation_length, "m")?;
             if m.correlation_length < MIN_CORRELATION_LENGTH {
                 return Err(ConfigError::invalid(
                     "floor.mu_map.correlation_length",
@@ -688,7 +689,7 @@ impl Scenario {
                     format!("must be at least {MIN_CORRELATION_LENGTH} m"),
                 ));
             }
-            in_range_usize("floor.mu_map.features", m.features, 1, MAX_FEATURES)?;
+            count_within("floor.mu_map.features", m.features, 1, MAX_FEATURES, "")?;
         }
         if let SupportSpec::Points { points } = &f.support {
             if !(3..=MAX_SUPPORT_POINTS).contains(&points.len()) {
@@ -709,11 +710,11 @@ impl Scenario {
             return Err(ConfigError::invalid("attachments_deg", "[]", "at least one attachment angle is needed"));
         }
         for (i, a) in self.attachments_deg.iter().enumerate() {
-            finite(&format!("attachments_deg[{i}]"), *a)?;
+            finite(&format!("attachments_deg[{i}]"), *a, "deg")?;
         }
         let t = &self.timing;
-        positive("timing.dt_control", t.dt_control)?;
-        positive("timing.dt_physics", t.dt_physics)?;
+        positive("timing.dt_control", t.dt_control, "s")?;
+        positive("timing.dt_physics", t.dt_physics, "s")?;
         // Bounds that keep every loop and buffer finite: a 100 µs control step is far below any
         // robot's, a 10 µs physics step below any need of this model.
         if !(MIN_DT_CONTROL..=1.0).contains(&t.dt_control) {
@@ -749,9 +750,9 @@ impl Scenario {
             ));
         }
         let k = &self.task;
-        positive("task.t_check", k.t_check)?;
-        positive("task.theta_min_deg", k.theta_min_deg)?;
-        positive("task.theta_max_deg", k.theta_max_deg)?;
+        positive("task.t_check", k.t_check, "s")?;
+        positive("task.theta_min_deg", k.theta_min_deg, "deg")?;
+        positive("task.theta_max_deg", k.theta_max_deg, "deg")?;
         if k.theta_max_deg <= k.theta_min_deg {
             return Err(ConfigError::invalid(
                 "task.theta_max_deg",
@@ -759,11 +760,9 @@ impl Scenario {
                 format!("must exceed task.theta_min_deg = {}", k.theta_min_deg),
             ));
         }
-        non_negative("task.heading_tol_deg", k.heading_tol_deg)?;
-        if !(0.0..=1.0).contains(&k.min_valid_fraction) {
-            return Err(ConfigError::invalid("task.min_valid_fraction", k.min_valid_fraction, "must be in [0, 1]"));
-        }
-        positive("task.phase_time_limit", k.phase_time_limit)?;
+        non_negative("task.heading_tol_deg", k.heading_tol_deg, "deg")?;
+        within("task.min_valid_fraction", k.min_valid_fraction, 0.0, 1.0, "")?;
+        positive("task.phase_time_limit", k.phase_time_limit, "s")?;
         if k.phase_time_limit <= k.t_check {
             return Err(ConfigError::invalid(
                 "task.phase_time_limit",
@@ -778,7 +777,7 @@ impl Scenario {
                 format!("must be at least timing.dt_control = {}", t.dt_control),
             ));
         }
-        positive("task.settle_time_limit", k.settle_time_limit)?;
+        positive("task.settle_time_limit", k.settle_time_limit, "s")?;
         for (field, value) in [
             ("task.t_check", k.t_check),
             ("task.phase_time_limit", k.phase_time_limit),
@@ -796,24 +795,17 @@ impl Scenario {
             }
         }
         if let Some(s) = &k.com_sampling {
-            positive("task.com_sampling.radius", s.radius)?;
+            positive("task.com_sampling.radius", s.radius, "m")?;
         }
-        positive("task.success_threshold_pct", k.success_threshold_pct)?;
+        positive("task.success_threshold_pct", k.success_threshold_pct, "%")?;
         if let Some(limit) = k.rotation_observation_limit {
-            positive("task.rotation_observation_limit", limit)?;
+            positive("task.rotation_observation_limit", limit, "rad")?;
         }
-        non_negative("reward.error_weight", self.reward.error_weight)?;
-        non_negative("reward.time_weight", self.reward.time_weight)?;
-        let sub = |prefix: &str, r: Result<(), (String, String)>| {
-            r.map_err(|(field, message)| ConfigError::Invalid {
-                field: format!("{prefix}.{field}"),
-                value: String::new(),
-                reason: message,
-            })
-        };
-        sub("sensing", self.sensing.validate())?;
-        sub("slip", self.slip.validate())?;
-        sub("attitude", self.attitude.validate())?;
+        non_negative("reward.error_weight", self.reward.error_weight, "")?;
+        non_negative("reward.time_weight", self.reward.time_weight, "1/s")?;
+        self.sensing.validate("sensing")?;
+        self.slip.validate("slip")?;
+        self.attitude.validate("attitude")?;
         for (field, key, value) in self.ranged_values() {
             let &(_, lo, hi, unit) =
                 PHYSICAL_RANGES.iter().find(|(k, ..)| *k == key).expect("every ranged value has its range");
@@ -943,45 +935,5 @@ fn shape_label(s: &ShapeSpec) -> String {
         ShapeSpec::Disk { radius } => format!("disk(radius={radius})"),
         ShapeSpec::Rectangle { width, height } => format!("rectangle({width} x {height})"),
         ShapeSpec::Polygon { vertices } => format!("polygon({} vertices)", vertices.len()),
-    }
-}
-
-pub(crate) fn finite(field: &str, v: f64) -> Result<(), ConfigError> {
-    if v.is_finite() {
-        Ok(())
-    } else {
-        Err(ConfigError::invalid(field, v, "must be a finite number"))
-    }
-}
-
-pub(crate) fn positive(field: &str, v: f64) -> Result<(), ConfigError> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(ConfigError::invalid(field, v, "must be a finite number > 0"))
-    }
-}
-
-fn non_negative(field: &str, v: f64) -> Result<(), ConfigError> {
-    if v.is_finite() && v >= 0.0 {
-        Ok(())
-    } else {
-        Err(ConfigError::invalid(field, v, "must be a finite number >= 0"))
-    }
-}
-
-fn finite_pair(field: &str, v: [f64; 2]) -> Result<(), ConfigError> {
-    if v.iter().all(|x| x.is_finite()) {
-        Ok(())
-    } else {
-        Err(ConfigError::invalid(field, format!("[{}, {}]", v[0], v[1]), "must be two finite numbers"))
-    }
-}
-
-fn in_range_usize(field: &str, v: usize, lo: usize, hi: usize) -> Result<(), ConfigError> {
-    if (lo..=hi).contains(&v) {
-        Ok(())
-    } else {
-        Err(ConfigError::invalid(field, v, format!("must be in {lo}..={hi}")))
     }
 }

@@ -7,14 +7,17 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 
+use crate::check::{count_within, join, non_negative, positive};
+use crate::error::ConfigError;
+
 /// Largest accepted `latency_steps`: bounds the latency buffer's memory.
 /// [`Mocap::new`] clamps larger (unvalidated) values to it instead of allocating without bound.
 pub const MAX_LATENCY_STEPS: u32 = 1000;
 
-/// Sensing configuration. `Default` is ideal sensing: no noise, no latency, no quantisation, no occlusion.
+/// Sensing parameters (`scenario.sensing`). `Default` is ideal sensing: no noise, no latency, no quantisation, no occlusion.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
-pub struct SensingConfig {
+pub struct SensingSpec {
     /// Standard deviation of the Gaussian noise added to the measured yaw [deg]; finite, `>= 0`; 0 disables; default 0.
     pub yaw_noise_deg: f64,
     /// Standard deviation of the Gaussian noise added to each axis (x and y) of the measured position [m]; finite, `>= 0`; 0 disables; default 0.
@@ -24,30 +27,30 @@ pub struct SensingConfig {
     /// Yaw quantisation step [deg]: the measured yaw is snapped to the nearest multiple; finite, `>= 0`; 0 disables; default 0.
     pub yaw_quantum_deg: f64,
     /// Bursty marker dropouts; `None` (the default) means the body is always visible.
-    pub occlusion: Option<OcclusionConfig>,
+    pub occlusion: Option<OcclusionSpec>,
 }
 
-impl Default for SensingConfig {
+impl Default for SensingSpec {
     fn default() -> Self {
         Self { yaw_noise_deg: 0.0, position_noise: 0.0, latency_steps: 0, yaw_quantum_deg: 0.0, occlusion: None }
     }
 }
 
-impl SensingConfig {
-    /// Checks every field; on failure returns `(field path, message)`, the path relative to this struct
-    /// (e.g. `"occlusion.mean_duration"`) and the message stating the bad value and the allowed range.
-    pub fn validate(&self) -> Result<(), (String, String)> {
-        non_negative("yaw_noise_deg", self.yaw_noise_deg, "deg")?;
-        non_negative("position_noise", self.position_noise, "m")?;
-        if self.latency_steps > MAX_LATENCY_STEPS {
-            return Err((
-                "latency_steps".into(),
-                format!("got {} steps, allowed range is 0..={MAX_LATENCY_STEPS} steps", self.latency_steps),
-            ));
-        }
-        non_negative("yaw_quantum_deg", self.yaw_quantum_deg, "deg")?;
+impl SensingSpec {
+    /// Checks every field, naming it from `path`, this section's own path (`sensing`).
+    pub(crate) fn validate(&self, path: &str) -> Result<(), ConfigError> {
+        non_negative(&join(path, "yaw_noise_deg"), self.yaw_noise_deg, "deg")?;
+        non_negative(&join(path, "position_noise"), self.position_noise, "m")?;
+        count_within(
+            &join(path, "latency_steps"),
+            self.latency_steps as usize,
+            0,
+            MAX_LATENCY_STEPS as usize,
+            "steps",
+        )?;
+        non_negative(&join(path, "yaw_quantum_deg"), self.yaw_quantum_deg, "deg")?;
         if let Some(occlusion) = &self.occlusion {
-            occlusion.validate().map_err(|(field, msg)| (format!("occlusion.{field}"), msg))?;
+            occlusion.validate(&join(path, "occlusion"))?;
         }
         Ok(())
     }
@@ -62,36 +65,18 @@ impl SensingConfig {
 /// `dt / (1 - exp(-dt / mean_duration)) ≈ mean_duration + dt / 2`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct OcclusionConfig {
+pub struct OcclusionSpec {
     /// Mean time the body stays visible between dropouts [s]; finite, `> 0`; required (no default).
     pub mean_time_between: f64,
     /// Mean length of a dropout [s]; finite, `> 0`; required (no default).
     pub mean_duration: f64,
 }
 
-impl OcclusionConfig {
-    /// Checks every field; on failure returns `(field name, message)` with the bad value and the allowed range.
-    pub fn validate(&self) -> Result<(), (String, String)> {
-        positive("mean_time_between", self.mean_time_between, "s")?;
-        positive("mean_duration", self.mean_duration, "s")
-    }
-}
-
-/// Config check shared by the sensing and perturbation models: finite and >= 0.
-pub(crate) fn non_negative(field: &str, value: f64, unit: &str) -> Result<(), (String, String)> {
-    if value.is_finite() && value >= 0.0 {
-        Ok(())
-    } else {
-        Err((field.into(), format!("got {value} {unit}, allowed range is finite and >= 0 {unit}")))
-    }
-}
-
-/// Config check shared by the sensing and perturbation models: finite and > 0.
-pub(crate) fn positive(field: &str, value: f64, unit: &str) -> Result<(), (String, String)> {
-    if value.is_finite() && value > 0.0 {
-        Ok(())
-    } else {
-        Err((field.into(), format!("got {value} {unit}, allowed range is finite and > 0 {unit}")))
+impl OcclusionSpec {
+    /// Checks both fields, naming them from `path`, this section's own path.
+    pub(crate) fn validate(&self, path: &str) -> Result<(), ConfigError> {
+        positive(&join(path, "mean_time_between"), self.mean_time_between, "s")?;
+        positive(&join(path, "mean_duration"), self.mean_duration, "s")
     }
 }
 
@@ -137,7 +122,7 @@ pub struct Mocap {
     /// Delay [steps], clamped to [`MAX_LATENCY_STEPS`].
     latency_steps: u32,
     /// Dropout model; `None` disables.
-    occlusion: Option<OcclusionConfig>,
+    occlusion: Option<OcclusionSpec>,
     /// The `latency_steps` most recent true poses, oldest first.
     line: VecDeque<Pose>,
     /// Whether the chain is in the occluded state.
@@ -153,9 +138,9 @@ pub struct Mocap {
 impl Mocap {
     /// Builds the model; each noise source gets its own rng so that disabling one does not shift
     /// the others' draws. The state is as after a reset at the origin, without any draw;
-    /// call [`Mocap::reset`] before measuring. An unvalidated config never panics: `latency_steps`
+    /// call [`Mocap::reset`] before measuring. An unvalidated spec never panics: `latency_steps`
     /// is clamped to [`MAX_LATENCY_STEPS`] and non-positive or NaN noise/quantum disable that effect.
-    pub fn new(config: &SensingConfig, noise_rng: ChaCha8Rng, occlusion_rng: ChaCha8Rng) -> Self {
+    pub fn new(config: &SensingSpec, noise_rng: ChaCha8Rng, occlusion_rng: ChaCha8Rng) -> Self {
         let latency_steps = config.latency_steps.min(MAX_LATENCY_STEPS);
         Self {
             yaw_sigma: config.yaw_noise_deg.to_radians(),
@@ -264,17 +249,17 @@ mod tests {
         Pose { x: 0.01 * t, y: -0.003 * t + 0.5, yaw: 0.002 * t }
     }
 
-    fn occluding(b: f64, d: f64) -> SensingConfig {
-        SensingConfig {
-            occlusion: Some(OcclusionConfig { mean_time_between: b, mean_duration: d }),
-            ..SensingConfig::default()
+    fn occluding(b: f64, d: f64) -> SensingSpec {
+        SensingSpec {
+            occlusion: Some(OcclusionSpec { mean_time_between: b, mean_duration: d }),
+            ..SensingSpec::default()
         }
     }
 
     #[test]
     fn ideal_sensing_is_exact_and_draws_nothing() {
         let (n, o) = rngs(1);
-        let mut m = Mocap::new(&SensingConfig::default(), n.clone(), o.clone());
+        let mut m = Mocap::new(&SensingSpec::default(), n.clone(), o.clone());
         let first = m.reset(pose_at(7));
         assert_eq!(first, Measurement { pose: pose_at(7), valid: true });
         for i in 0..1000 {
@@ -289,7 +274,7 @@ mod tests {
     #[test]
     fn latency_returns_pose_from_k_steps_earlier() {
         let k = 3;
-        let cfg = SensingConfig { latency_steps: k, ..SensingConfig::default() };
+        let cfg = SensingSpec { latency_steps: k, ..SensingSpec::default() };
         let (n, o) = rngs(2);
         let mut m = Mocap::new(&cfg, n, o);
         let start = Pose { x: -1.0, y: 2.0, yaw: 0.3 };
@@ -303,7 +288,7 @@ mod tests {
 
     #[test]
     fn quantisation_snaps_yaw_to_nearest_multiple() {
-        let cfg = SensingConfig { yaw_quantum_deg: 1.0, ..SensingConfig::default() };
+        let cfg = SensingSpec { yaw_quantum_deg: 1.0, ..SensingSpec::default() };
         let (n, o) = rngs(3);
         let mut m = Mocap::new(&cfg, n, o);
         m.reset(Pose::default());
@@ -321,7 +306,7 @@ mod tests {
 
     #[test]
     fn noise_std_matches_config() {
-        let cfg = SensingConfig { yaw_noise_deg: 2.0, position_noise: 0.005, ..SensingConfig::default() };
+        let cfg = SensingSpec { yaw_noise_deg: 2.0, position_noise: 0.005, ..SensingSpec::default() };
         let (n, o) = rngs(4);
         let mut m = Mocap::new(&cfg, n, o);
         let truth = Pose { x: 1.0, y: -2.0, yaw: 10.0 };
@@ -348,8 +333,8 @@ mod tests {
 
     #[test]
     fn occlusion_does_not_touch_noise_stream() {
-        let noisy = SensingConfig { yaw_noise_deg: 1.0, position_noise: 0.002, ..SensingConfig::default() };
-        let with_occ = SensingConfig { occlusion: occluding(0.5, 0.2).occlusion, ..noisy.clone() };
+        let noisy = SensingSpec { yaw_noise_deg: 1.0, position_noise: 0.002, ..SensingSpec::default() };
+        let with_occ = SensingSpec { occlusion: occluding(0.5, 0.2).occlusion, ..noisy.clone() };
         let (n, o) = rngs(5);
         let mut a = Mocap::new(&noisy, n.clone(), o.clone());
         let mut b = Mocap::new(&with_occ, n, o);
@@ -399,7 +384,7 @@ mod tests {
 
     #[test]
     fn occluded_measurement_holds_last_valid() {
-        let cfg = SensingConfig { yaw_noise_deg: 0.5, position_noise: 0.001, latency_steps: 2, ..occluding(0.3, 0.1) };
+        let cfg = SensingSpec { yaw_noise_deg: 0.5, position_noise: 0.001, latency_steps: 2, ..occluding(0.3, 0.1) };
         let (n, o) = rngs(7);
         let mut m = Mocap::new(&cfg, n, o);
         let mut last = m.reset(pose_at(0));
@@ -419,7 +404,7 @@ mod tests {
 
     #[test]
     fn serde_round_trip_mid_run_continues_identically() {
-        let cfg = SensingConfig {
+        let cfg = SensingSpec {
             yaw_noise_deg: 0.5,
             position_noise: 0.001,
             latency_steps: 4,
@@ -442,28 +427,30 @@ mod tests {
     }
 
     #[test]
-    fn validate_names_bad_fields() {
-        assert_eq!(SensingConfig::default().validate(), Ok(()));
-        assert_eq!(occluding(2.0, 0.5).validate(), Ok(()));
-        let bad = SensingConfig { yaw_noise_deg: -1.0, ..SensingConfig::default() };
-        let (field, msg) = bad.validate().unwrap_err();
-        assert_eq!(field, "yaw_noise_deg");
-        assert!(msg.contains("-1") && msg.contains(">= 0"), "{msg}");
-        let bad = SensingConfig { position_noise: f64::NAN, ..SensingConfig::default() };
-        assert_eq!(bad.validate().unwrap_err().0, "position_noise");
-        let bad = SensingConfig { latency_steps: 1001, ..SensingConfig::default() };
-        assert_eq!(bad.validate().unwrap_err().0, "latency_steps");
-        let (field, msg) = occluding(2.0, 0.0).validate().unwrap_err();
-        assert_eq!(field, "occlusion.mean_duration");
-        assert!(msg.contains("> 0"), "{msg}");
-        assert_eq!(occluding(-3.0, 1.0).validate().unwrap_err().0, "occlusion.mean_time_between");
+    fn validate_names_bad_fields_by_their_full_path() {
+        assert_eq!(SensingSpec::default().validate("sensing"), Ok(()));
+        assert_eq!(occluding(2.0, 0.5).validate("sensing"), Ok(()));
+        let field_of = |c: &SensingSpec| c.validate("sensing").unwrap_err().field().map(str::to_string);
+        let bad = SensingSpec { yaw_noise_deg: -1.0, ..SensingSpec::default() };
+        let err = bad.validate("sensing").unwrap_err();
+        assert_eq!(err, ConfigError::invalid("sensing.yaw_noise_deg", -1, "must be a finite number >= 0 [deg]"));
+        let bad = SensingSpec { position_noise: f64::NAN, ..SensingSpec::default() };
+        assert_eq!(field_of(&bad).as_deref(), Some("sensing.position_noise"));
+        let bad = SensingSpec { latency_steps: 1001, ..SensingSpec::default() };
+        assert_eq!(
+            bad.validate("sensing").unwrap_err(),
+            ConfigError::invalid("sensing.latency_steps", 1001, "must be in 0..=1000 [steps]")
+        );
+        let err = occluding(2.0, 0.0).validate("sensing").unwrap_err();
+        assert_eq!(err, ConfigError::invalid("sensing.occlusion.mean_duration", 0, "must be a finite number > 0 [s]"));
+        assert_eq!(field_of(&occluding(-3.0, 1.0)).as_deref(), Some("sensing.occlusion.mean_time_between"));
     }
 
     #[test]
     fn config_json_defaults_and_unknown_fields() {
-        let cfg: SensingConfig = serde_json::from_str("{}").unwrap();
-        assert_eq!(cfg, SensingConfig::default());
-        let cfg: SensingConfig = serde_json::from_str(
+        let cfg: SensingSpec = serde_json::from_str("{}").unwrap();
+        assert_eq!(cfg, SensingSpec::default());
+        let cfg: SensingSpec = serde_json::from_str(
             r#"{"yaw_noise_deg": 0.5, "occlusion": {"mean_time_between": 2, "mean_duration": 0.5}}"#,
         )
         .unwrap();
@@ -472,18 +459,18 @@ mod tests {
             c.yaw_noise_deg = 0.5;
             c
         });
-        assert!(serde_json::from_str::<SensingConfig>(r#"{"yaw_noise": 1}"#).is_err());
-        assert!(serde_json::from_str::<SensingConfig>(r#"{"occlusion": {"mean_duration": 1}}"#).is_err());
+        assert!(serde_json::from_str::<SensingSpec>(r#"{"yaw_noise": 1}"#).is_err());
+        assert!(serde_json::from_str::<SensingSpec>(r#"{"occlusion": {"mean_duration": 1}}"#).is_err());
     }
 
     #[test]
     fn unvalidated_config_and_odd_dt_do_not_panic() {
-        let cfg = SensingConfig {
+        let cfg = SensingSpec {
             yaw_noise_deg: -1.0,
             position_noise: f64::NAN,
             latency_steps: u32::MAX,
             yaw_quantum_deg: 1e-320,
-            occlusion: Some(OcclusionConfig { mean_time_between: 0.0, mean_duration: -1.0 }),
+            occlusion: Some(OcclusionSpec { mean_time_between: 0.0, mean_duration: -1.0 }),
         };
         let (n, o) = rngs(9);
         let mut m = Mocap::new(&cfg, n, o);

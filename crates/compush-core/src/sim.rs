@@ -5,8 +5,9 @@ use std::sync::Arc;
 use serde::{Deserialize, Serialize};
 
 use crate::body::Body;
+use crate::check::{finite_input, finite_pair};
 use crate::dynamics::{self, PayloadState, Push};
-use crate::error::{finite, ConfigError, SimError};
+use crate::error::{ConfigError, SimError};
 use crate::geometry::Vec2;
 use crate::model::{rotate, Attachment, Model};
 use crate::pusher::{point_speed_along, Pusher, PusherState};
@@ -172,9 +173,7 @@ impl Simulator {
     /// centroid [m]), or `payload.com` when `None`.
     pub fn reset(&mut self, com: Option<Vec2>) -> Result<(), ConfigError> {
         let c = com.unwrap_or(Vec2::new(self.model.scenario.payload.com[0], self.model.scenario.payload.com[1]));
-        if !(c.x.is_finite() && c.y.is_finite()) {
-            return Err(ConfigError::invalid("com", format!("[{}, {}]", c.x, c.y), "must be two finite numbers"));
-        }
+        finite_pair("com", [c.x, c.y])?;
         self.body = self.model.body(c, "com")?;
         self.body_com = c;
         self.state = PayloadState::at_rest(self.body.mass.com, 0.0);
@@ -185,14 +184,14 @@ impl Simulator {
 
     /// Sets the CoM velocity, world frame [m/s, m/s, rad/s].
     pub fn set_velocity(&mut self, vx: f64, vy: f64, omega: f64) -> Result<(), SimError> {
-        self.state.velocity = Vec2::new(finite("vx", vx)?, finite("vy", vy)?);
-        self.state.omega = finite("omega", omega)?;
+        self.state.velocity = Vec2::new(finite_input("vx", vx)?, finite_input("vy", vy)?);
+        self.state.omega = finite_input("omega", omega)?;
         Ok(())
     }
 
     /// Moves the robot to the boundary point at polar angle `angle_deg` [deg] from the centroid.
     pub fn attach(&mut self, angle_deg: f64) -> Result<(), SimError> {
-        let angle = finite("angle_deg", angle_deg)?.to_radians();
+        let angle = finite_input("angle_deg", angle_deg)?.to_radians();
         let (point, inward_normal) = self.model.shape.boundary_point(angle).ok_or(SimError::OutOfRange {
             what: "angle_deg",
             value: angle_deg,
@@ -208,8 +207,8 @@ impl Simulator {
     /// normal at the attachment point, for `duration` [s] rounded to whole physics steps. The
     /// scenario's pusher controller restarts afterwards (see [`Simulator::push_regulated`]).
     pub fn push(&mut self, heading: f64, force: f64, duration: f64) -> Result<(), SimError> {
-        finite("heading", heading)?;
-        finite("force", force)?;
+        finite_input("heading", heading)?;
+        finite_input("force", force)?;
         let steps = self.steps_for(duration)?;
         let push = Push::Constant {
             point: self.attachment.point - self.body.mass.com,
@@ -229,7 +228,7 @@ impl Simulator {
     /// step. [`Simulator::reset`], [`Simulator::attach`], [`Simulator::push`] and
     /// [`Simulator::free`] restart the controller (integral 0, delivered heading 0).
     pub fn push_regulated(&mut self, heading: f64, duration: f64) -> Result<(), SimError> {
-        finite("heading", heading)?;
+        finite_input("heading", heading)?;
         let steps = self.steps_for(duration)?;
         let h = self.model.dt_physics();
         let (substeps, dt) = (self.model.substeps, self.model.scenario.timing.dt_control);
@@ -292,7 +291,7 @@ impl Simulator {
     }
 
     fn steps_for(&self, duration: f64) -> Result<usize, SimError> {
-        finite("duration", duration)?;
+        finite_input("duration", duration)?;
         if !(0.0..=MAX_DURATION).contains(&duration) {
             return Err(SimError::OutOfRange {
                 what: "duration",

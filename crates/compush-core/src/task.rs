@@ -15,8 +15,9 @@ use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
 use crate::body::Body;
+use crate::check::finite_input;
 use crate::dynamics::{self, PayloadState, Push};
-use crate::error::{finite, ConfigError, SimError};
+use crate::error::{ConfigError, SimError};
 use crate::floor_map::{FloorMap, FloorState};
 use crate::geometry::Vec2;
 use crate::model::{rotate, Model};
@@ -407,13 +408,7 @@ impl Episode {
                 None => (Vec2::new(s.payload.com[0], s.payload.com[1]), "payload.com"),
             },
         };
-        if !(body_com.x.is_finite() && body_com.y.is_finite()) {
-            return Err(ConfigError::invalid(
-                field,
-                format!("[{}, {}]", body_com.x, body_com.y),
-                "must be two finite numbers",
-            ));
-        }
+        crate::check::finite_pair(field, [body_com.x, body_com.y])?;
         let mut body = model.body(body_com, field)?;
         if s.floor.mu_jitter > 0.0 {
             // Log-normal with unit mean: exp(σ·N − σ²/2).
@@ -472,7 +467,7 @@ impl Episode {
     /// One control step with the agent's `heading` [rad] from the inward normal at the current
     /// attachment point, counter-clockwise; clipped to ±π/2. Non-finite headings are refused.
     pub fn step(&mut self, heading: f64) -> Result<StepOutcome, SimError> {
-        finite("heading", heading)?;
+        finite_input("heading", heading)?;
         if self.state.result.is_some() {
             return Err(SimError::EpisodeOver);
         }

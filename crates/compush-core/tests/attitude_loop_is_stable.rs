@@ -13,7 +13,7 @@ use compush_core::Scenario;
 const STEPS: usize = 3000;
 
 /// The attitude error [deg] after each control step at a steady turn of `rate_deg` [deg/s].
-fn errors(rate_deg: f64) -> (Vec<f64>, compush_core::perturbation::AttitudeConfig, f64) {
+fn errors(rate_deg: f64) -> (Vec<f64>, compush_core::perturbation::AttitudeSpec, f64) {
     let s = Scenario::preset("paper-lab").unwrap();
     let dt = s.timing.dt_control;
     let mut a = AttitudeCorrection::new(&s.attitude);

@@ -72,6 +72,43 @@ fn each_invalid_field_is_named_in_the_error() {
     }
 }
 
+/// Regression: the sensing, slip and attitude sections were checked in a dialect of their own
+/// that returned `(field, message)` pairs, wrapped into a `ConfigError` with an empty value and
+/// the value folded into the reason; their errors now carry field path, value and accepted
+/// range like every other section's.
+#[test]
+fn sensing_slip_and_attitude_errors_carry_field_value_and_range() {
+    for (patch, field, value, reason) in [
+        (
+            json!({"sensing": {"yaw_noise_deg": -1.0}}),
+            "sensing.yaw_noise_deg",
+            "-1",
+            "must be a finite number >= 0 [deg]",
+        ),
+        (json!({"sensing": {"latency_steps": 1001}}), "sensing.latency_steps", "1001", "must be in 0..=1000 [steps]"),
+        (
+            json!({"sensing": {"occlusion": {"mean_time_between": 0.0, "mean_duration": 0.2}}}),
+            "sensing.occlusion.mean_time_between",
+            "0",
+            "must be a finite number > 0 [s]",
+        ),
+        (json!({"slip": {"force_loss": 1.5}}), "slip.force_loss", "1.5", "must be in [0, 1]"),
+        (json!({"slip": {"mean_duration": -0.5}}), "slip.mean_duration", "-0.5", "must be a finite number > 0 [s]"),
+        (json!({"attitude": {"gain_b": 0.5}}), "attitude.gain_b", "0.5", "must be a finite number >= 1"),
+        (
+            json!({"attitude": {"max_rate_deg": 0.0}}),
+            "attitude.max_rate_deg",
+            "0",
+            "must be a finite number > 0 [deg/s]",
+        ),
+    ] {
+        let err = rejected(patch.clone());
+        let expected = ConfigError::Invalid { field: field.into(), value: value.into(), reason: reason.into() };
+        assert_eq!(err, expected, "patch {patch}");
+        assert_eq!(err.to_string(), format!("scenario field `{field}` = {value}: {reason}"));
+    }
+}
+
 #[test]
 fn unknown_fields_and_wrong_types_are_parse_errors_naming_the_key() {
     for (text, key, field) in [
