@@ -153,6 +153,12 @@ def test_restore_refuses_bad_snapshots() -> None:
     snap["state"]["phase"] = 5
     with pytest.raises(SimulationError, match="phase index beyond the attachment list"):
         _core.Episode.restore(json.dumps(snap))
+    # A scenario in the snapshot that fails validation is the scenario's ConfigError, field and all.
+    snap = json.loads(_core.Episode(SHORT, 0).snapshot())
+    snap["scenario"]["floor"]["mu"] = -0.5
+    with pytest.raises(ConfigError, match=r"snapshot's scenario is invalid: .*`floor\.mu` = -0\.5") as bad:
+        _core.Episode.restore(json.dumps(snap))
+    assert bad.value.field == "floor.mu"
 
 
 def test_scene() -> None:
@@ -314,8 +320,10 @@ def test_batch_step_with_an_active_mask_leaves_the_others_alone() -> None:
 
 
 def test_batch_construction_errors() -> None:
-    with pytest.raises(ConfigError, match="seeds"):
+    # A seed list of the wrong length is a bad argument (ValueError), not a bad scenario field.
+    with pytest.raises(ValueError, match="seeds has length 1, expected 2") as caught:
         _core.Batch([SHORT, SHORT], [0])
+    assert not isinstance(caught.value, ConfigError)
     with pytest.raises(ConfigError, match=r"floor\.mu"):
         _core.Batch([SHORT, '{"floor": {"mu": -1}}'], [0, 1])
     with pytest.raises(OverflowError):

@@ -41,14 +41,15 @@ pub struct BatchOutput<'a> {
 
 impl Batch {
     /// `models.len()` episodes, episode i on `models[i]` seeded with `seeds[i]`.
-    pub fn new(models: Vec<Arc<Model>>, seeds: &[u64]) -> Result<Batch, ConfigError> {
-        if models.len() != seeds.len() {
-            return Err(ConfigError::invalid(
-                "seeds",
-                seeds.len(),
-                format!("need one seed per episode ({})", models.len()),
-            ));
-        }
+    /// A seed count other than the model count is a bad argument
+    /// ([`SimError::BufferLength`] for `seeds`), not a bad scenario.
+    pub fn new(models: Vec<Arc<Model>>, seeds: &[u64]) -> Result<Batch, BatchError> {
+        check_len("seeds", seeds.len(), models.len())?;
+        Ok(Batch::of(models, seeds)?)
+    }
+
+    /// Episode i on `models[i]` seeded with `seeds[i]`, the lengths being equal.
+    fn of(models: Vec<Arc<Model>>, seeds: &[u64]) -> Result<Batch, ConfigError> {
         let episodes = models.into_iter().zip(seeds).map(|(m, s)| Episode::new(m, *s)).collect::<Result<_, _>>()?;
         Ok(Batch { episodes, parallel_threshold: PARALLEL_THRESHOLD })
     }
@@ -61,7 +62,7 @@ impl Batch {
     /// `n` episodes of one model, seeds `seed, seed + 1, …`.
     pub fn uniform(model: Arc<Model>, n: usize, seed: u64) -> Result<Batch, ConfigError> {
         let seeds: Vec<u64> = (0..n as u64).map(|i| seed.wrapping_add(i)).collect();
-        Batch::new(vec![model; n], &seeds)
+        Batch::of(vec![model; n], &seeds)
     }
 
     /// Sets the batch size above which steps run on rayon's pool (tests use it to prove that
@@ -226,7 +227,7 @@ fn check_len(what: &'static str, actual: usize, expected: usize) -> Result<(), S
     }
 }
 
-/// Why a batch reset failed: a bad CoM (configuration) or a bad call.
+/// Why a batch construction or reset failed: a bad scenario or CoM (configuration) or a bad call.
 #[derive(Debug, Clone, PartialEq)]
 pub enum BatchError {
     /// The CoM or scenario was rejected.

@@ -119,7 +119,8 @@ pub enum SimError {
     /// [`crate::point_pusher::PointPusher::replay_interruptible`]) stopped a long call; the
     /// state is left as it was before the call.
     Interrupted,
-    /// Buffer lengths of a batch call disagree with the batch size.
+    /// Buffer lengths of a batch call (or the seed list of a new batch) disagree with the
+    /// batch size.
     BufferLength {
         /// Which buffer.
         what: &'static str,
@@ -133,6 +134,9 @@ pub enum SimError {
         /// serde_json's message.
         message: String,
     },
+    /// A snapshot that decodes but whose scenario fails validation (hand-edited, or written by
+    /// a version with other ranges): the scenario's own error, naming its field.
+    SnapshotScenario(ConfigError),
     /// An index outside the batch.
     Index {
         /// The index asked for.
@@ -159,6 +163,7 @@ impl fmt::Display for SimError {
                 write!(f, "{what} has length {actual}, expected {expected}")
             }
             SimError::Snapshot { message } => write!(f, "snapshot does not decode: {message}"),
+            SimError::SnapshotScenario(e) => write!(f, "the snapshot's scenario is invalid: {e}"),
             SimError::Index { index, len } => {
                 write!(f, "index {index} is outside the batch of {len}")
             }

@@ -137,14 +137,15 @@ impl Simulator {
     }
 
     /// Restores a [`Simulator::snapshot`]; the text is checked like any outside input (the
-    /// scenario is validated, the CoM and attachment re-derived, the state must be finite).
+    /// scenario is validated, a failure being [`SimError::SnapshotScenario`]; the CoM and
+    /// attachment are re-derived, the state must be finite).
     pub fn restore(text: &str) -> Result<Simulator, SimError> {
         let bad = |message: String| SimError::Snapshot { message };
         let snap: SimSnapshot = serde_json::from_str(text).map_err(|e| bad(e.to_string()))?;
         if snap.version != SIM_SNAPSHOT_VERSION {
             return Err(bad(format!("version {} (expected {SIM_SNAPSHOT_VERSION})", snap.version)));
         }
-        let model = Model::new(snap.scenario).map_err(|e| bad(e.to_string()))?;
+        let model = Model::new(snap.scenario).map_err(SimError::SnapshotScenario)?;
         let mut sim = Simulator::new(Arc::new(model));
         sim.reset(Some(snap.body_com)).map_err(|e| bad(e.to_string()))?;
         sim.attach(snap.attachment_deg).map_err(|e| bad(e.to_string()))?;

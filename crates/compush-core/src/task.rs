@@ -701,7 +701,8 @@ impl Episode {
         serde_json::to_string(&snap).expect("episode state always serialises")
     }
 
-    /// Restores a snapshot made by [`Episode::snapshot`].
+    /// Restores a snapshot made by [`Episode::snapshot`]; a scenario in it that fails
+    /// validation is [`SimError::SnapshotScenario`], naming the field.
     pub fn restore(text: &str) -> Result<Episode, SimError> {
         let snap: Snapshot = serde_json::from_str(text).map_err(|e| SimError::Snapshot { message: e.to_string() })?;
         if snap.version != SNAPSHOT_VERSION {
@@ -709,7 +710,7 @@ impl Episode {
                 message: format!("version {} (expected {SNAPSHOT_VERSION})", snap.version),
             });
         }
-        let model = Model::new(snap.scenario).map_err(|e| SimError::Snapshot { message: e.to_string() })?;
+        let model = Model::new(snap.scenario).map_err(SimError::SnapshotScenario)?;
         Self::restore_on(Arc::new(model), snap.state)
     }
 

@@ -7,7 +7,7 @@ mod common;
 use std::sync::Arc;
 
 use compush_core::batch::BatchOutput;
-use compush_core::{Batch, Episode, Model, Scenario, OBS_SIZE};
+use compush_core::{Batch, BatchError, Episode, Model, Scenario, SimError, OBS_SIZE};
 
 fn models(n: usize) -> Vec<Arc<Model>> {
     let sim = Arc::new(Model::new(Scenario::preset("paper-sim").unwrap()).unwrap());
@@ -152,4 +152,16 @@ fn step_where_refuses_a_mask_of_the_wrong_length() {
     let err = batch.step_where(&[0.0; 3], Some(&[true, false]), buf.out()).unwrap_err();
     assert!(err.to_string().contains("active"), "{err}");
     assert!(batch.episodes().iter().all(|e| e.time() == 0.0));
+}
+
+/// Regression: a seed list of the wrong length was reported as an invalid *scenario* field
+/// `seeds` (a `ConfigError`, Python's `ConfigError`); it is a bad argument, like a buffer of the
+/// wrong length.
+#[test]
+fn a_seed_list_of_the_wrong_length_is_an_argument_error() {
+    let err = Batch::new(models(2), &[0]).unwrap_err();
+    assert_eq!(err, BatchError::Sim(SimError::BufferLength { what: "seeds", expected: 2, actual: 1 }));
+    assert_eq!(err.to_string(), "seeds has length 1, expected 2");
+    // One seed per model builds.
+    assert!(matches!(Batch::new(models(2), &[0, 1]), Ok(b) if b.len() == 2));
 }

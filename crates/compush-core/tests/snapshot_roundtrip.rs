@@ -6,7 +6,7 @@ mod common;
 
 use std::sync::Arc;
 
-use compush_core::{Episode, Model, Scenario, Vec2};
+use compush_core::{ConfigError, Episode, Model, Scenario, SimError, Simulator, Vec2};
 
 #[test]
 fn restored_snapshot_continues_bit_identically() {
@@ -71,7 +71,6 @@ fn corrupt_snapshot_is_an_error_not_a_panic() {
 /// The simulator's snapshot continues bit for bit, and tampered text is refused, not trusted.
 #[test]
 fn simulator_snapshot_continues_bit_for_bit() {
-    use compush_core::Simulator;
     let model = Arc::new(Model::new(common::scenario_from("paper-sim", serde_json::json!({}))).unwrap());
     let mut a = Simulator::new(model);
     a.reset(Some(Vec2::new(0.01, -0.02))).unwrap();
@@ -103,4 +102,26 @@ fn simulator_snapshot_continues_bit_for_bit() {
         assert!(Simulator::restore(&edited(key, value.clone())).is_err(), "{key} = {value} accepted");
     }
     assert!(Simulator::restore("{}").is_err());
+}
+
+/// Regression: a snapshot whose scenario fails validation was flattened into
+/// `SimError::Snapshot { message }`, losing the field that `ConfigError::field` (and Python's
+/// `ConfigError.field`) names; it is now the scenario's own error, for episodes and simulators.
+#[test]
+fn a_snapshot_with_an_invalid_scenario_keeps_the_scenario_error() {
+    let model = Arc::new(Model::new(Scenario::preset("paper-sim").unwrap()).unwrap());
+    let with_bad_mu = |text: String| {
+        let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        v["scenario"]["floor"]["mu"] = serde_json::json!(-0.5);
+        v.to_string()
+    };
+    let expected = ConfigError::invalid("floor.mu", -0.5, "must be a finite number > 0");
+    let episode = Episode::new(Arc::clone(&model), 3).unwrap().snapshot();
+    let err = Episode::restore(&with_bad_mu(episode)).unwrap_err();
+    assert_eq!(err, SimError::SnapshotScenario(expected.clone()));
+    assert!(err.to_string().contains("`floor.mu` = -0.5"), "{err}");
+    let mut sim = Simulator::new(model);
+    sim.reset(None).unwrap();
+    let err = Simulator::restore(&with_bad_mu(sim.snapshot())).unwrap_err();
+    assert_eq!(err, SimError::SnapshotScenario(expected));
 }

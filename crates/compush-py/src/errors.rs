@@ -66,7 +66,12 @@ impl From<CoreError> for PyErr {
 /// A `ConfigError` whose `field` attribute is the core's field path (`floor.mu`; `scenario`
 /// for the document as a whole; `preset` for an unknown preset name).
 fn config_error(e: &CoreConfigError) -> PyErr {
-    let err = ConfigError::new_err(e.to_string());
+    config_error_saying(e.to_string(), e)
+}
+
+/// A `ConfigError` for `e` with the message `message` (which says where the scenario came from).
+fn config_error_saying(message: String, e: &CoreConfigError) -> PyErr {
+    let err = ConfigError::new_err(message);
     let field = e.field().map(str::to_string);
     pyo3::Python::attach(|py| {
         // Setting an attribute on a fresh exception instance cannot fail short of memory
@@ -92,6 +97,8 @@ fn sim_error(e: &SimError) -> PyErr {
         SimError::EpisodeOver | SimError::Snapshot { .. } | SimError::Diverged { .. } => {
             SimulationError::new_err(e.to_string())
         }
+        // A snapshot's scenario that fails validation is a scenario error, field and all.
+        SimError::SnapshotScenario(c) => config_error_saying(e.to_string(), c),
     }
 }
 
