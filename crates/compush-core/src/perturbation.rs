@@ -126,7 +126,8 @@ impl WheelSlip {
         }
     }
 
-    /// No event in progress; draws nothing.
+    /// No event in progress; draws nothing. An episode reset without a seed calls it: the
+    /// stream continues, an event does not carry into the next episode.
     pub fn reset(&mut self) {
         self.remaining = 0.0;
         self.current = ForcePerturbation::NONE;

@@ -376,7 +376,8 @@ impl Episode {
         }
     }
 
-    /// Starts a new episode. `seed` re-seeds every stream (`None` continues them); `com` fixes
+    /// Starts a new episode. `seed` re-seeds every stream (`None` continues them; a wheel-slip
+    /// event in progress ends with the episode either way); `com` fixes
     /// the body's CoM (payload frame, from the centroid [m]) for this episode, overriding
     /// `task.com_sampling` and `payload.com`.
     pub fn reset(&mut self, seed: Option<u64>, com: Option<Vec2>) -> Result<Observation, ConfigError> {
@@ -387,7 +388,9 @@ impl Episode {
             None => {
                 let mut st = Self::fresh_state(&model, 0);
                 st.mocap = self.state.mocap.clone();
+                // The slip stream continues, but an event in progress ends with its episode.
                 st.slip = self.state.slip.clone();
+                st.slip.reset();
                 st.rng_com = self.state.rng_com.clone();
                 st.rng_physics = self.state.rng_physics.clone();
                 st.floor = self.state.floor.clone();
