@@ -828,7 +828,8 @@ fn newton(problem: &Problem<'_>, start: Vector3<f64>) -> (Vector3<f64>, f64, boo
 }
 
 /// The objective the step minimises, `½(ξ−ξ₀)ᵀM(ξ−ξ₀) + h·D(ξ) + h·P(ξ)`, at the twist `xi`:
-/// for tests and solver diagnostics (the returned twist of [`solve_twist`] minimises it).
+/// the returned twist of [`solve_twist`] minimises it. Public as diagnostic API, not for the
+/// simulation itself: the solver regression tests compare it around the solver's answer.
 pub fn step_objective(body: &Body, xi0: Vector3<f64>, push: Push, h: f64, xi: Vector3<f64>) -> f64 {
     let m = Vector3::new(body.mass.mass, body.mass.mass, body.mass.inertia);
     let problem = Problem { m, xi0, h, contact: &body.contact, push: push_term(push), smoothing: 0.0 };

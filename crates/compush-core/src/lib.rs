@@ -9,36 +9,39 @@
 //! - [`scenario`]: every parameter as data, loaded from JSON presets and validated once.
 //! - [`model`] and [`body`]: derived quantities (inertia, pressure field, limit surface).
 //! - [`floor_map`]: friction that varies over the floor, drawn per episode.
-//! - [`support`]: what carries the weight (the face, feet, point loads); [`limit_surface`]: the
-//!   friction wrench for a twist and the twist for a wrench.
+//! - [`SupportSpec`](scenario::SupportSpec): what carries the weight (the face, feet, point
+//!   loads); [`LimitSurface`]: the friction wrench for a twist and the twist for a wrench.
 //! - [`dynamics`]: one implicit friction step with exact stick.
 //! - [`sensing`], [`perturbation`]: motion capture, occlusion, wheel slip, attitude correction.
-//! - [`pusher`]: the robot's push modes, its PI regulator state and its direction response;
+//! - [`Pusher`]: the robot's push modes, its PI regulator state and its direction response;
 //!   [`point_pusher`]: a pin that touches an edge and may slide along it, replayed quasi-statically.
 //! - [`task`]: the search episode, its stop rule and the LoA intersection; [`batch`]: N at once.
-//! - [`sim`]: the physics without the task.
+//! - [`Simulator`]: the physics without the task.
+//!
+//! The other modules (the friction-field compression, the support's normal forces, the stop
+//! window, the value checks) are internal; what of them is public API is re-exported here.
 //!
 //! The crate knows nothing about Python; `compush-py` binds it.
 
 pub mod batch;
 pub mod body;
 mod check;
-pub mod cubature;
+mod cubature;
 pub mod dynamics;
-pub mod error;
+mod error;
 pub mod floor_map;
 pub mod geometry;
-pub mod limit_surface;
+mod limit_surface;
 pub mod model;
 pub mod perturbation;
 pub mod point_pusher;
-pub mod pusher;
+mod pusher;
 pub mod scenario;
 pub mod sensing;
-pub mod sim;
-pub mod support;
+mod sim;
+mod support;
 pub mod task;
-pub mod window;
+mod window;
 
 pub use batch::{Batch, BatchError, BatchOutput};
 pub use error::{ConfigError, SimError};
@@ -47,7 +50,7 @@ pub use limit_surface::{LimitSurface, Motion};
 pub use model::Model;
 pub use pusher::{Pusher, PusherState, KINEMATIC_STIFFNESS};
 pub use scenario::{PushResponse, PusherMode, PusherSpec, Scenario};
-pub use sim::{SimState, Simulator};
+pub use sim::{SimState, Simulator, INTERRUPT_STEPS, SIM_SNAPSHOT_VERSION};
 pub use task::{
     Episode, EpisodeResult, LineOfAction, Observation, RewardTerms, StepOutcome, OBS_HIGH, OBS_LOW, OBS_NAMES, OBS_SIZE,
 };

@@ -30,13 +30,6 @@ impl ForcePerturbation {
             heading_offset: self.heading_offset + other.heading_offset,
         }
     }
-
-    /// Applies the perturbation to a body-frame force `(fx, fy)` [N]: scales it, then rotates it
-    /// by `heading_offset` counter-clockwise. Returns the delivered force [N].
-    pub fn apply(self, fx: f64, fy: f64) -> (f64, f64) {
-        let (s, c) = self.heading_offset.sin_cos();
-        (self.force_scale * (c * fx - s * fy), self.force_scale * (s * fx + c * fy))
-    }
 }
 
 impl Default for ForcePerturbation {
@@ -357,7 +350,7 @@ mod tests {
     }
 
     #[test]
-    fn perturbations_compose_and_apply() {
+    fn perturbations_compose() {
         let a = ForcePerturbation { force_scale: 0.5, heading_offset: 0.1 };
         let b = ForcePerturbation { force_scale: 0.8, heading_offset: -0.3 };
         let ab = a.then(b);
@@ -365,9 +358,6 @@ mod tests {
         assert_eq!(ab.heading_offset, 0.1 + -0.3);
         assert_eq!(a.then(ForcePerturbation::NONE), a);
         assert_eq!(ForcePerturbation::default(), ForcePerturbation::NONE);
-        let (fx, fy) =
-            ForcePerturbation { force_scale: 2.0, heading_offset: std::f64::consts::FRAC_PI_2 }.apply(1.0, 0.0);
-        assert!(fx.abs() < 1e-15 && (fy - 2.0).abs() < 1e-15, "({fx}, {fy})");
     }
 
     #[test]

@@ -206,11 +206,6 @@ impl Mocap {
         }
     }
 
-    /// Whether the body is currently occluded (the last measurement was invalid).
-    pub fn occluded(&self) -> bool {
-        self.occluded
-    }
-
     /// Noise (yaw, then x, y) then yaw quantisation.
     fn corrupt(&mut self, pose: Pose) -> Pose {
         let mut out = pose;
@@ -366,7 +361,7 @@ mod tests {
         let mut was = false;
         for _ in 0..steps {
             let valid = m.measure(Pose::default(), dt).valid;
-            assert_eq!(valid, !m.occluded());
+            assert_eq!(valid, !m.occluded);
             if !valid {
                 occluded_steps += 1;
                 if !was {
@@ -396,7 +391,7 @@ mod tests {
             } else {
                 held_steps += 1;
                 assert_eq!(meas.pose, last.pose, "step {i}");
-                assert!(m.occluded());
+                assert!(m.occluded);
             }
         }
         assert!(held_steps > 100);

@@ -9,7 +9,7 @@ use crate::check::{finite_input, finite_pair};
 use crate::dynamics::{self, PayloadState, Push};
 use crate::error::{ConfigError, SimError};
 use crate::geometry::Vec2;
-use crate::model::{rotate, Attachment, Model};
+use crate::model::{Attachment, Model};
 use crate::pusher::{point_speed_along, Pusher, PusherState};
 
 /// A payload on the floor with a robot attached at one edge point; world frame, CoM state.
@@ -358,11 +358,6 @@ impl Simulator {
             omega: s.omega,
             t: self.time,
         }
-    }
-
-    /// The attachment point in the world frame [m].
-    pub fn attachment_world(&self) -> Vec2 {
-        self.state.position + rotate(self.attachment.point - self.body.mass.com, self.state.yaw)
     }
 
     /// The body's physics (mass properties, contact).

@@ -232,11 +232,6 @@ impl StopWindow {
         self.samples.len() == self.capacity
     }
 
-    /// Number of samples held.
-    pub fn len(&self) -> usize {
-        self.samples.len()
-    }
-
     /// Whether no sample is held.
     pub fn is_empty(&self) -> bool {
         self.samples.len() == 0
