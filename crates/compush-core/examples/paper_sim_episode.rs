@@ -1,5 +1,6 @@
 //! Runs one `paper-sim` episode with a hand-written version of the study's binary search
-//! (Algorithms 1 and 2 of method.md) and prints the lines of action and the CoM estimate.
+//! (its Algorithms 1 and 2, as docs/method.md describes them) and prints the lines of action
+//! and the CoM estimate.
 //!
 //! `cargo run -p compush-core --example paper_sim_episode -- [com_x_mm com_y_mm]`
 

@@ -124,8 +124,9 @@ pub struct PayloadSpec {
     pub mass: f64,
     /// Centre of mass of the body itself (without `point_masses`), from the centroid, payload
     /// frame [m]; must be strictly inside the shape. Default `[0, 0]` (uniform plate). An
-    /// offset CoM is realised by the maximum-entropy areal density with that mean (see
-    /// `mass.rs`), from which the inertia is computed.
+    /// offset CoM is realised by the maximum-entropy areal density with that mean
+    /// (`geometry::max_entropy_weights`), from which `Body::new` (`body.rs`) integrates the
+    /// mass properties, inertia included.
     pub com: [f64; 2],
     /// Extra point masses; the total CoM then follows Eq. 1 of the study,
     /// `(m1·p1 + m2·p2) / (m1 + m2)`. Default none.

@@ -4,7 +4,7 @@
 //! converges when, over the trailing `t_check` seconds, the *measured* rotation of the payload
 //! stayed below `theta_min` while the heading stayed within `heading_tol` of the one in force:
 //! that heading is the line of action (LoA) through the attachment point, on which the centre
-//! of friction lies (the study's stop rule made independent of the agent; see method.md). After
+//! of friction lies (the study's stop rule made independent of the agent; see docs/method.md). After
 //! the last phase the CoM estimate is the least-squares intersection of the LoAs.
 
 use std::sync::Arc;
