@@ -5,10 +5,11 @@ use std::sync::Arc;
 use serde::{Deserialize, Serialize};
 
 use crate::body::Body;
+use crate::check::{finite_input, finite_pair};
 use crate::dynamics::{self, PayloadState, Push};
-use crate::error::{finite, ConfigError, SimError};
+use crate::error::{ConfigError, SimError};
 use crate::geometry::Vec2;
-use crate::model::{rotate, Attachment, Model};
+use crate::model::{Attachment, Model};
 use crate::pusher::{point_speed_along, Pusher, PusherState};
 
 /// A payload on the floor with a robot attached at one edge point; world frame, CoM state.
@@ -136,14 +137,15 @@ impl Simulator {
     }
 
     /// Restores a [`Simulator::snapshot`]; the text is checked like any outside input (the
-    /// scenario is validated, the CoM and attachment re-derived, the state must be finite).
+    /// scenario is validated, a failure being [`SimError::SnapshotScenario`]; the CoM and
+    /// attachment are re-derived, the state must be finite).
     pub fn restore(text: &str) -> Result<Simulator, SimError> {
         let bad = |message: String| SimError::Snapshot { message };
         let snap: SimSnapshot = serde_json::from_str(text).map_err(|e| bad(e.to_string()))?;
         if snap.version != SIM_SNAPSHOT_VERSION {
             return Err(bad(format!("version {} (expected {SIM_SNAPSHOT_VERSION})", snap.version)));
         }
-        let model = Model::new(snap.scenario).map_err(|e| bad(e.to_string()))?;
+        let model = Model::new(snap.scenario).map_err(SimError::SnapshotScenario)?;
         let mut sim = Simulator::new(Arc::new(model));
         sim.reset(Some(snap.body_com)).map_err(|e| bad(e.to_string()))?;
         sim.attach(snap.attachment_deg).map_err(|e| bad(e.to_string()))?;
@@ -172,9 +174,7 @@ impl Simulator {
     /// centroid [m]), or `payload.com` when `None`.
     pub fn reset(&mut self, com: Option<Vec2>) -> Result<(), ConfigError> {
         let c = com.unwrap_or(Vec2::new(self.model.scenario.payload.com[0], self.model.scenario.payload.com[1]));
-        if !(c.x.is_finite() && c.y.is_finite()) {
-            return Err(ConfigError::invalid("com", format!("[{}, {}]", c.x, c.y), "must be two finite numbers"));
-        }
+        finite_pair("com", [c.x, c.y])?;
         self.body = self.model.body(c, "com")?;
         self.body_com = c;
         self.state = PayloadState::at_rest(self.body.mass.com, 0.0);
@@ -185,14 +185,14 @@ impl Simulator {
 
     /// Sets the CoM velocity, world frame [m/s, m/s, rad/s].
     pub fn set_velocity(&mut self, vx: f64, vy: f64, omega: f64) -> Result<(), SimError> {
-        self.state.velocity = Vec2::new(finite("vx", vx)?, finite("vy", vy)?);
-        self.state.omega = finite("omega", omega)?;
+        self.state.velocity = Vec2::new(finite_input("vx", vx)?, finite_input("vy", vy)?);
+        self.state.omega = finite_input("omega", omega)?;
         Ok(())
     }
 
     /// Moves the robot to the boundary point at polar angle `angle_deg` [deg] from the centroid.
     pub fn attach(&mut self, angle_deg: f64) -> Result<(), SimError> {
-        let angle = finite("angle_deg", angle_deg)?.to_radians();
+        let angle = finite_input("angle_deg", angle_deg)?.to_radians();
         let (point, inward_normal) = self.model.shape.boundary_point(angle).ok_or(SimError::OutOfRange {
             what: "angle_deg",
             value: angle_deg,
@@ -208,8 +208,8 @@ impl Simulator {
     /// normal at the attachment point, for `duration` [s] rounded to whole physics steps. The
     /// scenario's pusher controller restarts afterwards (see [`Simulator::push_regulated`]).
     pub fn push(&mut self, heading: f64, force: f64, duration: f64) -> Result<(), SimError> {
-        finite("heading", heading)?;
-        finite("force", force)?;
+        finite_input("heading", heading)?;
+        finite_input("force", force)?;
         let steps = self.steps_for(duration)?;
         let push = Push::Constant {
             point: self.attachment.point - self.body.mass.com,
@@ -229,7 +229,7 @@ impl Simulator {
     /// step. [`Simulator::reset`], [`Simulator::attach`], [`Simulator::push`] and
     /// [`Simulator::free`] restart the controller (integral 0, delivered heading 0).
     pub fn push_regulated(&mut self, heading: f64, duration: f64) -> Result<(), SimError> {
-        finite("heading", heading)?;
+        finite_input("heading", heading)?;
         let steps = self.steps_for(duration)?;
         let h = self.model.dt_physics();
         let (substeps, dt) = (self.model.substeps, self.model.scenario.timing.dt_control);
@@ -292,7 +292,7 @@ impl Simulator {
     }
 
     fn steps_for(&self, duration: f64) -> Result<usize, SimError> {
-        finite("duration", duration)?;
+        finite_input("duration", duration)?;
         if !(0.0..=MAX_DURATION).contains(&duration) {
             return Err(SimError::OutOfRange {
                 what: "duration",
@@ -358,11 +358,6 @@ impl Simulator {
             omega: s.omega,
             t: self.time,
         }
-    }
-
-    /// The attachment point in the world frame [m].
-    pub fn attachment_world(&self) -> Vec2 {
-        self.state.position + rotate(self.attachment.point - self.body.mass.com, self.state.yaw)
     }
 
     /// The body's physics (mass properties, contact).

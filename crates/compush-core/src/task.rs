@@ -15,8 +15,9 @@ use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
 use crate::body::Body;
+use crate::check::finite_input;
 use crate::dynamics::{self, PayloadState, Push};
-use crate::error::{finite, ConfigError, SimError};
+use crate::error::{ConfigError, SimError};
 use crate::floor_map::{FloorMap, FloorState};
 use crate::geometry::Vec2;
 use crate::model::{rotate, Model};
@@ -383,7 +384,8 @@ impl Episode {
         }
     }
 
-    /// Starts a new episode. `seed` re-seeds every stream (`None` continues them); `com` fixes
+    /// Starts a new episode. `seed` re-seeds every stream (`None` continues them; a wheel-slip
+    /// event in progress ends with the episode either way); `com` fixes
     /// the body's CoM (payload frame, from the centroid [m]) for this episode, overriding
     /// `task.com_sampling` and `payload.com`.
     pub fn reset(&mut self, seed: Option<u64>, com: Option<Vec2>) -> Result<Observation, ConfigError> {
@@ -394,7 +396,9 @@ impl Episode {
             None => {
                 let mut st = Self::fresh_state(&model, 0);
                 st.mocap = self.state.mocap.clone();
+                // The slip stream continues, but an event in progress ends with its episode.
                 st.slip = self.state.slip.clone();
+                st.slip.reset();
                 st.rng_com = self.state.rng_com.clone();
                 st.rng_physics = self.state.rng_physics.clone();
                 st.floor = self.state.floor.clone();
@@ -415,13 +419,7 @@ impl Episode {
                 None => (Vec2::new(s.payload.com[0], s.payload.com[1]), "payload.com"),
             },
         };
-        if !(body_com.x.is_finite() && body_com.y.is_finite()) {
-            return Err(ConfigError::invalid(
-                field,
-                format!("[{}, {}]", body_com.x, body_com.y),
-                "must be two finite numbers",
-            ));
-        }
+        crate::check::finite_pair(field, [body_com.x, body_com.y])?;
         let mut body = model.body(body_com, field)?;
         if s.floor.mu_jitter > 0.0 {
             // Log-normal with unit mean: exp(σ·N − σ²/2).
@@ -480,7 +478,7 @@ impl Episode {
     /// One control step with the agent's `heading` [rad] from the inward normal at the current
     /// attachment point, counter-clockwise; clipped to ±π/2. Non-finite headings are refused.
     pub fn step(&mut self, heading: f64) -> Result<StepOutcome, SimError> {
-        finite("heading", heading)?;
+        finite_input("heading", heading)?;
         if self.state.result.is_some() {
             return Err(SimError::EpisodeOver);
         }
@@ -719,7 +717,8 @@ impl Episode {
         serde_json::to_string(&snap).expect("episode state always serialises")
     }
 
-    /// Restores a snapshot made by [`Episode::snapshot`].
+    /// Restores a snapshot made by [`Episode::snapshot`]; a scenario in it that fails
+    /// validation is [`SimError::SnapshotScenario`], naming the field.
     pub fn restore(text: &str) -> Result<Episode, SimError> {
         let snap: Snapshot = serde_json::from_str(text).map_err(|e| SimError::Snapshot { message: e.to_string() })?;
         if snap.version != SNAPSHOT_VERSION {
@@ -727,7 +726,7 @@ impl Episode {
                 message: format!("version {} (expected {SNAPSHOT_VERSION})", snap.version),
             });
         }
-        let model = Model::new(snap.scenario).map_err(|e| SimError::Snapshot { message: e.to_string() })?;
+        let model = Model::new(snap.scenario).map_err(SimError::SnapshotScenario)?;
         Self::restore_on(Arc::new(model), snap.state)
     }
 
