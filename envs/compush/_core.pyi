@@ -310,7 +310,8 @@ class Episode:
     @staticmethod
     def restore(snapshot: str) -> Episode:
         """An episode that continues a :meth:`snapshot` bit for bit. Raises
-        :class:`SimulationError` when the text does not decode."""
+        :class:`SimulationError` when the text does not decode, :class:`ConfigError` (with its
+        ``field``) when the scenario it holds does not validate."""
 
     def scene(self) -> Scene:
         """What a renderer draws now."""
@@ -366,12 +367,14 @@ class Batch:
 
     def __new__(cls, scenarios: Sequence[Model | str], seeds: Sequence[int]) -> Self:
         """Episode i runs ``scenarios[i]`` (a :class:`Model` or JSON text) seeded with
-        ``seeds[i]``; the sequences must have the same length."""
+        ``seeds[i]``; the sequences must have the same length (else ``ValueError`` naming
+        ``seeds``)."""
 
     @staticmethod
     def restore(snapshots: list[str]) -> Batch:
         """A batch continuing the episodes of ``snapshots`` (each from :meth:`snapshot`), in
-        order, bit for bit. Raises :class:`SimulationError` for one that does not decode."""
+        order, bit for bit. Raises :class:`SimulationError` for one that does not decode,
+        :class:`ConfigError` for one whose scenario does not validate."""
 
     def __len__(self) -> int:
         """Number of episodes."""
@@ -471,7 +474,8 @@ class Simulator:
     @staticmethod
     def restore(snapshot: str) -> Simulator:
         """Continues a :meth:`snapshot`; raises :class:`SimulationError` when the text does not
-        decode or holds an inconsistent state."""
+        decode or holds an inconsistent state, :class:`ConfigError` when its scenario does not
+        validate."""
 
     @property
     def scenario_json(self) -> str:
