@@ -2,7 +2,7 @@
 
     python baselines/compare.py --scenario ComPush-v1 --runs runs/*/ --episodes 50 --seed 10000 --out docs/results/v1
 
-Scores the built-in agents (random, binary-search, rest, multipoint) with ``compush eval`` on
+Scores the built-in agents (random, binary-search, rest, multipoint, secant) with ``compush eval`` on
 ``--episodes`` episodes reset with seeds ``--seed``, ``--seed + 1``, ... (the suite
 ``train_sb3.py`` evaluates its models on, so trained runs compare on the same CoMs), reads the
 ``eval.json`` of each run directory given, and writes ``leaderboard.md``, ``leaderboard.png``
@@ -18,7 +18,7 @@ from pathlib import Path
 from compush import ENV_IDS
 from compush.cli.commands import main as compush
 
-BUILT_IN = ("random", "binary-search", "rest", "multipoint")
+BUILT_IN = ("random", "binary-search", "rest", "multipoint", "secant")
 #: The three-attachment preset of each suite's version, for the multipoint agent.
 #: (The lab presets have none, so a lab suite's leaderboard has no multipoint row.)
 THREE_POINT = {"paper-sim": "paper-sim-3pt", "fast-push": "fast-push-3pt"}

@@ -1,5 +1,5 @@
-"""The secant searcher: exact and near the stop rule's time floor on the ideal track, as accurate
-as the binary search and faster on the lab track, and the same per row in a batch as alone."""
+"""The secant searcher: exact and near the stop rule's time floor on the ideal track, faster than
+the binary search at a comparable error on the lab track, and the same per row in a batch as alone."""
 
 from __future__ import annotations
 
@@ -35,7 +35,9 @@ def test_on_the_ideal_track_it_finds_the_com_exactly_near_the_time_floor() -> No
         assert info["elapsed_s"] < 7.5, (seed, info["elapsed_s"])
 
 
-def test_on_the_lab_track_it_is_as_accurate_as_the_binary_search_and_faster() -> None:
+def test_on_the_lab_track_it_is_faster_than_the_binary_search_at_a_comparable_error() -> None:
+    # Not better yet: on 20 seeds its mean error is ~1.3x the binary search's (README). This
+    # guards that it stays within reach of it while taking less time.
     seeds = range(6)
     secant = [episode("ComPushLab-v1", SecantSearchAgent(), s) for s in seeds]
     binary = [episode("ComPushLab-v1", BinarySearchAgent(), s) for s in seeds]
