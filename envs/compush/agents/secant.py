@@ -46,8 +46,8 @@ FloatArray = npt.NDArray[np.float64]
 _ROTATION = _core.OBS_NAMES.index("rotation_since_phase_start")
 _PHASE = _core.OBS_NAMES.index("phase_fraction")
 _VALID = _core.OBS_NAMES.index("valid")
-#: Heading [rad] of the action +1.
-_HEADING_SCALE = math.pi / 2
+#: Heading [rad] of the action +1 (the core's limit of the push heading).
+_HEADING_SCALE = _core.HEADING_LIMIT
 
 # Columns of the state row: the phase seen, the bracket, the heading in force, the last
 # resolved measurement (heading, rate, whether there is one), where the hold began (NaN: no
