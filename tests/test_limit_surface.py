@@ -3,7 +3,7 @@ bad input named, and the environments run on feet."""
 
 from __future__ import annotations
 
-import signal
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -79,28 +79,14 @@ def test_a_pin_pushing_through_the_com_translates_the_payload() -> None:
     assert compush.sim.limit_surface.CONTACT_MODES[replay.modes[-1]] == "sticking"
 
 
-class _Alarm(Exception):
-    """What the test's SIGALRM handler raises."""
-
-
-@pytest.mark.skipif(not hasattr(signal, "setitimer"), reason="needs POSIX interval timers")
-def test_a_signal_stops_a_long_replay() -> None:
+def test_a_signal_stops_a_long_replay(alarm: Any) -> None:
     # Regression (issue 10): a replay of up to 1e7 steps ran to its end whatever signal came.
     # Now it asks for pending signals every 4096 steps and raises the handler's exception.
     pusher = PointPusher(payload={"shape": {"kind": "rectangle", "width": 0.1, "height": 0.1}})
     path = [[-0.052, 0.0], [900.0, 0.0]]  # 9e6 steps of 0.1 mm: minutes of work
 
-    def alarm(signum: int, frame: object) -> None:
-        raise _Alarm
-
-    previous = signal.signal(signal.SIGALRM, alarm)
-    signal.setitimer(signal.ITIMER_REAL, 0.2)
-    try:
-        with pytest.raises(_Alarm):
-            pusher.replay((0.0, 0.0, 0.0), path)
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, previous)
+    with alarm(0.2):
+        pusher.replay((0.0, 0.0, 0.0), path)
 
 
 @pytest.mark.parametrize("tier", ["cubature", "grid", "decoupled"])

@@ -5,7 +5,6 @@ from __future__ import annotations
 import copy
 import math
 import pickle
-import signal
 from typing import Any
 
 import numpy as np
@@ -183,12 +182,7 @@ def test_numpy_numbers_are_numbers() -> None:
     assert a.state() == b.state()
 
 
-class _Alarm(Exception):
-    """What the test's SIGALRM handler raises."""
-
-
-@pytest.mark.skipif(not hasattr(signal, "setitimer"), reason="needs POSIX interval timers")
-def test_a_signal_stops_a_long_push_and_changes_nothing() -> None:
+def test_a_signal_stops_a_long_push_and_changes_nothing(alarm: Any) -> None:
     # Regression (issue 10): a long push (up to 1e7 physics steps, minutes on the grid tier)
     # held the process and ignored Ctrl-C until it finished. Now the core asks for pending
     # signals every few thousand steps: the handler's exception comes out of the call, and the
@@ -198,17 +192,8 @@ def test_a_signal_stops_a_long_push_and_changes_nothing() -> None:
     sim.push(0.3, 0.5, 0.2)
     before = sim.state()
 
-    def alarm(signum: int, frame: object) -> None:
-        raise _Alarm
-
-    previous = signal.signal(signal.SIGALRM, alarm)
-    signal.setitimer(signal.ITIMER_REAL, 0.2)
-    try:
-        with pytest.raises(_Alarm):
-            sim.push(0.3, 0.5, 3600.0)
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, previous)
+    with alarm(0.2):
+        sim.push(0.3, 0.5, 3600.0)
     assert sim.state() == before
     sim.push(0.3, 0.5, 0.02)  # and the simulator goes on
     assert sim.state()["t"] > before["t"]

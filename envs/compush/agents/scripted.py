@@ -33,6 +33,7 @@ __all__ = [
     "BinarySearchAgent",
     "RandomAgent",
     "RestingBinarySearchAgent",
+    "RowStateAgent",
     "make_agent",
 ]
 
@@ -63,7 +64,60 @@ _LOWER, _UPPER, _HEADING, _ROT_REF, _PHASE_SEEN, _SETTLE = range(6)
 _STATE_WIDTH = 6
 
 
-class BinarySearchAgent:
+class RowStateAgent:
+    """What the scripted searchers share: SB3's ``predict`` over one observation or a batch, with
+    the memory of environment ``i`` in row ``i`` of ``state`` (kept by the agent when the caller
+    passes none) and the heading in force in column ``heading_column``.
+
+    A subclass sets ``state_width`` and ``heading_column``, and implements :meth:`initial_state`
+    and :meth:`_act` (one step of one environment: reads its observation, updates its row).
+    """
+
+    state_width: int
+    heading_column: int
+
+    def __init__(self) -> None:
+        self._state: FloatArray | None = None
+
+    def initial_state(self, n: int) -> FloatArray:
+        """Fresh memory for ``n`` environments."""
+        raise NotImplementedError
+
+    def _act(self, i: int, obs: FloatArray, row: FloatArray) -> None:
+        raise NotImplementedError
+
+    def _begin(self, n: int) -> None:
+        """Called before a step of ``n`` environments (for per-row bookkeeping)."""
+
+    def predict(
+        self,
+        observation: npt.NDArray[Any],
+        state: Any = None,
+        episode_start: npt.NDArray[Any] | None = None,
+        deterministic: bool = True,
+    ) -> tuple[npt.NDArray[np.float32], FloatArray]:
+        """SB3-style: the action(s) for ``observation`` (``(8,)`` or ``(n, 8)``) and the new memory."""
+        obs = np.asarray(observation, dtype=np.float64)
+        single = obs.ndim == 1
+        batch = obs.reshape(1, -1) if single else obs
+        n = batch.shape[0]
+        if state is None:
+            state = self._state if self._state is not None and self._state.shape[0] == n else None
+        mem = self.initial_state(n) if state is None else np.array(state, dtype=np.float64, copy=True)
+        if mem.shape != (n, self.state_width):
+            raise ValueError(f"state must have shape ({n}, {self.state_width}), got {mem.shape}")
+        self._begin(n)
+        if episode_start is not None:
+            starts = np.asarray(episode_start, dtype=bool).reshape(-1)
+            mem[starts] = self.initial_state(int(starts.sum()))
+        for i in range(n):
+            self._act(i, batch[i], mem[i])
+        self._state = mem
+        actions = (mem[:, self.heading_column] / _HEADING_SCALE).astype(np.float32).reshape(n, 1)
+        return (actions[0] if single else actions), mem
+
+
+class BinarySearchAgent(RowStateAgent):
     """The study's search for one line of action (docs/method.md, Algorithms 1 and 2), exactly.
 
     At each attachment point: bounds at ±90° from the inward normal; the first heading is the
@@ -86,9 +140,9 @@ class BinarySearchAgent:
             raise ValueError(f"theta_max_deg must be a finite number > 0, got {theta_max_deg!r}")
         if not (math.isfinite(initial_heading) and abs(initial_heading) < _HEADING_SCALE):
             raise ValueError(f"initial_heading must be finite and within ±π/2 rad, got {initial_heading!r}")
+        super().__init__()
         self.theta_max = math.radians(theta_max_deg)
         self.initial_heading = initial_heading
-        self._state: FloatArray | None = None
         #: Bound updates made so far, per environment row (for tests and plots).
         self.updates: list[list[tuple[float, float, float]]] = []
 
@@ -110,33 +164,12 @@ class BinarySearchAgent:
         return float(self._state[0, _LOWER]), float(self._state[0, _UPPER])
 
     # -- policy --------------------------------------------------------------------------
-    def predict(
-        self,
-        observation: npt.NDArray[Any],
-        state: Any = None,
-        episode_start: npt.NDArray[Any] | None = None,
-        deterministic: bool = True,
-    ) -> tuple[npt.NDArray[np.float32], FloatArray]:
-        """SB3-style: the action(s) for ``observation`` and the new memory."""
-        obs = np.asarray(observation, dtype=np.float64)
-        single = obs.ndim == 1
-        batch = obs.reshape(1, -1) if single else obs
-        n = batch.shape[0]
-        if state is None:
-            state = self._state if self._state is not None and self._state.shape[0] == n else None
-        mem = self.initial_state(n) if state is None else np.array(state, dtype=np.float64, copy=True)
-        if mem.shape != (n, _STATE_WIDTH):
-            raise ValueError(f"state must have shape ({n}, {_STATE_WIDTH}), got {mem.shape}")
+    state_width = _STATE_WIDTH
+    heading_column = _HEADING
+
+    def _begin(self, n: int) -> None:
         if len(self.updates) != n:
             self.updates = [[] for _ in range(n)]
-        if episode_start is not None:
-            starts = np.asarray(episode_start, dtype=bool).reshape(-1)
-            mem[starts] = self.initial_state(int(starts.sum()))
-        for i in range(n):
-            self._act(i, batch[i], mem[i])
-        self._state = mem
-        actions = (mem[:, _HEADING] / _HEADING_SCALE).astype(np.float32).reshape(n, 1)
-        return (actions[0] if single else actions), mem
 
     def _new_phase(self, row: FloatArray, obs: FloatArray) -> None:
         row[_LOWER], row[_UPPER], row[_HEADING] = -_HEADING_SCALE, _HEADING_SCALE, self.initial_heading

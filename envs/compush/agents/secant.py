@@ -32,12 +32,12 @@ Its memory travels in SB3's ``state`` (one row per environment), as for the bina
 from __future__ import annotations
 
 import math
-from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
 from compush import _core
+from compush.agents.scripted import RowStateAgent
 
 __all__ = ["SecantSearchAgent"]
 
@@ -59,7 +59,7 @@ _HEADING_SCALE = _core.HEADING_LIMIT
 _STATE_WIDTH = 16
 
 
-class SecantSearchAgent:
+class SecantSearchAgent(RowStateAgent):
     """Secant search on the measured turning rate; see the module docstring.
 
     Args:
@@ -98,6 +98,7 @@ class SecantSearchAgent:
             raise ValueError(f"settle_s must be a finite number >= 0, got {settle_s!r}")
         if not (math.isfinite(hold_band) and 0 < hold_band < 1):
             raise ValueError(f"hold_band must be in (0, 1), got {hold_band!r}")
+        super().__init__()
         self.dt = dt_control
         self.settle_steps = round(settle_s / dt_control)
         self.z = z
@@ -105,7 +106,9 @@ class SecantSearchAgent:
         self.max_samples = max(3, round(max_window_s / dt_control))
         self.first_step = math.radians(first_step_deg)
         self.band = hold_band * math.radians(heading_tol_deg)
-        self._state: FloatArray | None = None
+
+    state_width = _STATE_WIDTH
+    heading_column = _HEADING
 
     def initial_state(self, n: int) -> FloatArray:
         """Fresh memory for ``n`` environments."""
@@ -115,33 +118,7 @@ class SecantSearchAgent:
         state[:, _LO], state[:, _HI] = -_HEADING_SCALE, _HEADING_SCALE
         return state
 
-    def predict(
-        self,
-        observation: npt.NDArray[Any],
-        state: Any = None,
-        episode_start: npt.NDArray[Any] | None = None,
-        deterministic: bool = True,
-    ) -> tuple[npt.NDArray[np.float32], FloatArray]:
-        """SB3-style: the action(s) for ``observation`` (``(8,)`` or ``(n, 8)``) and the new memory."""
-        obs = np.asarray(observation, dtype=np.float64)
-        single = obs.ndim == 1
-        batch = obs.reshape(1, -1) if single else obs
-        n = batch.shape[0]
-        if state is None:
-            state = self._state if self._state is not None and self._state.shape[0] == n else None
-        mem = self.initial_state(n) if state is None else np.array(state, dtype=np.float64, copy=True)
-        if mem.shape != (n, _STATE_WIDTH):
-            raise ValueError(f"state must have shape ({n}, {_STATE_WIDTH}), got {mem.shape}")
-        if episode_start is not None:
-            starts = np.asarray(episode_start, dtype=bool).reshape(-1)
-            mem[starts] = self.initial_state(int(starts.sum()))
-        for i in range(n):
-            self._act(batch[i], mem[i])
-        self._state = mem
-        actions = (mem[:, _HEADING] / _HEADING_SCALE).astype(np.float32).reshape(n, 1)
-        return (actions[0] if single else actions), mem
-
-    def _act(self, obs: FloatArray, row: FloatArray) -> None:
+    def _act(self, i: int, obs: FloatArray, row: FloatArray) -> None:
         if row[_PHASE_SEEN] != obs[_PHASE]:
             row[:] = self.initial_state(1)[0]
             row[_PHASE_SEEN] = obs[_PHASE]
