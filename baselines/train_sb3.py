@@ -270,15 +270,28 @@ def make_model(args: Args, venv: Any) -> Any:
     sys.exit(f"unknown --algo {args.algo!r}: ppo, sac or recurrent-ppo")
 
 
+def make_run_dir(parent: Path, name: str) -> Path:
+    """Creates and returns ``parent/name``, or ``parent/name-2``, ``-3``, ... when a run started in
+    the same second took the name (two runs that differ only in other flags, say
+    ``--dt-control``, started together): mkdir is the claim, so concurrent runs never share one."""
+    parent.mkdir(parents=True, exist_ok=True)
+    for k in range(1, 1000):
+        run = parent / (name if k == 1 else f"{name}-{k}")
+        try:
+            run.mkdir()
+        except FileExistsError:
+            continue
+        return run
+    raise FileExistsError(f"{parent / name}: 999 runs of this name already exist")
+
+
 def main(argv: list[str] | None = None) -> Path:
     """Trains, saves and evaluates; returns the run directory."""
     args = parse_args(argv)
     # Raises an ImportError naming `pip install 'compush[sb3]'` where stable-baselines3 is missing.
     from compush.integrations.sb3 import ComPushVecEnv
 
-    stamp = time.strftime("%Y%m%d-%H%M%S")
-    run = Path(args.run_dir) / f"{args.env_id}__{args.algo}__{args.seed}__{stamp}"
-    run.mkdir(parents=True, exist_ok=False)
+    run = make_run_dir(Path(args.run_dir), f"{args.env_id}__{args.algo}__{args.seed}__{time.strftime('%Y%m%d-%H%M%S')}")
     (run / "args.json").write_text(json.dumps(dataclasses.asdict(args), indent=2) + "\n")
 
     env_kwargs = env_kwargs_of(args)

@@ -29,6 +29,16 @@ def _train_module():  # type: ignore[no-untyped-def]
     return module
 
 
+def test_runs_started_in_the_same_second_get_their_own_directories(tmp_path: Path) -> None:
+    # Regression: two runs started together (PPO at two decision periods) named their directory
+    # env__algo__seed__time alike; the second died with FileExistsError before training.
+    train = _train_module()
+    first = train.make_run_dir(tmp_path, "ComPush-v1__ppo__0__20261217-081710")
+    second = train.make_run_dir(tmp_path, "ComPush-v1__ppo__0__20261217-081710")
+    assert first != second and first.is_dir() and second.is_dir()
+    assert second.name == "ComPush-v1__ppo__0__20261217-081710-2"
+
+
 @pytest.mark.parametrize("algo", ["ppo", "sac", "recurrent-ppo"])
 def test_train_sb3_smoke(algo: str, tmp_path: Path) -> None:
     pytest.importorskip("stable_baselines3")
