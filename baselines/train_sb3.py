@@ -8,11 +8,12 @@ normalisation statistics, when on), ``args.json`` and ``eval.json`` (the same fo
 ``compush eval --json``, so ``compush compare`` ranks it against the scripted baselines on the
 same seed suite).
 
-The agent decides every ``--dt-control`` seconds (0.25 by default; the physics step stays
-0.01 s) and the evaluation runs at the same period, with the same env kwargs (``env_kwargs`` in
-eval.json). ``compush eval --agent RUN/model.zip --overrides '<env_kwargs>' --seed 10000``
-scores a saved model the same way (without ``--norm-obs``; with it, only this script applies
-the saved observation statistics).
+The agent decides every ``--dt-control`` seconds (by default the registered env's own period,
+0.02 s on ComPush-v1; the physics step stays 0.01 s) and the evaluation runs at the same
+period, with the same env kwargs (``env_kwargs`` in eval.json).
+``compush eval --agent RUN/model.zip --overrides '<env_kwargs>' --seed 10000`` scores a saved
+model the same way (without ``--norm-obs``; with it, only this script applies the saved
+observation statistics).
 Training, and only training, adds a penalty per radian the payload turns to the env's reward
 (``--rotation-penalty``); the evaluation scores the env's own error, time and reward.
 """
@@ -77,15 +78,15 @@ class Args:
         metadata={"help": 'extra env keyword arguments as JSON, e.g. \'{"task": {"phase_time_limit": 30}}\''},
     )
     dt_control: float = _arg(
-        0.25,
+        0.0,
         help=(
             "decision period [s] of training and evaluation (the scenario's timing.dt_control: a whole "
-            "multiple of its dt_physics, 0.01 s, at most 1 s; the physics step is unchanged). At the default "
-            "0.02 s an episode is up to 12 000 decisions and the final reward is out of reach; 0 keeps the "
-            "scenario's (or --env-kwargs') value"
+            "multiple of its dt_physics, 0.01 s, at most 1 s; the physics step is unchanged); 0, the "
+            "default, keeps the registered env's own (0.02 s on ComPush-v1), so that the agent is scored "
+            "on the env as registered. PPO learns there with these defaults (docs/results/v1/decision-period)"
         ),
     )
-    gamma: float = _arg(0.995, help="discount factor (an episode at 0.25 s is up to 960 decisions)")
+    gamma: float = _arg(0.995, help="discount factor (the runs of docs/results/v1 used it at 0.02, 0.1 and 0.25 s)")
     gae_lambda: float = _arg(0.95, help="GAE lambda (ppo, recurrent-ppo)")
     n_steps: int = _arg(512, help="rollout length per env per update (ppo, recurrent-ppo)")
     batch_size: int = _arg(512, help="minibatch size (ppo, recurrent-ppo, sac)")

@@ -140,7 +140,8 @@ def test_dt_control_zero_keeps_env_kwargs_and_booleans_parse() -> None:
     )
     assert train.env_kwargs_of(args) == {"timing": {"dt_control": 0.1}}
     assert args.use_sde is False and train.parse_args(["--norm-reward", "no"]).norm_reward is False
-    assert train.env_kwargs_of(train.parse_args([])) == {"timing": {"dt_control": 0.25}}
+    # By default the agent trains and is scored on the env as registered: no hidden override.
+    assert train.env_kwargs_of(train.parse_args([])) == {}
     with pytest.raises(SystemExit):
         train.parse_args(["--use-sde", "maybe"])
 
