@@ -103,6 +103,7 @@ def test_our_evaluator_agrees_with_sb3_evaluate_policy() -> None:
 
 
 def test_render_writes_a_png(tmp_path: Path) -> None:
+    pytest.importorskip("matplotlib")  # PNGs are written through matplotlib (compush[plot])
     out = tmp_path / "frame.png"
     assert main(["render", "--style", "frame", "--com", "10", "-5", "--out", str(out)]) == 0
     data = out.read_bytes()

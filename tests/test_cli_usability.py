@@ -4,6 +4,7 @@ simulated speed, figures of any shape, help for every flag, progress and "wrote"
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import io
 import json
 import subprocess
@@ -270,7 +271,12 @@ def test_ray_without_ray_names_the_extra_before_any_work(
         (["sweep", "--backend", "ray", "--agents", "random", "--out", str(out)], "sweep"),
         (["sweep", "--agents", "rllib:ckpt", "--out", str(out)], "sweep"),
         (["eval", "--agent", "rllib:ckpt"], "eval"),
-        (["render", "--agent", "rllib:ckpt", "--style", "frame", "--out", str(tmp_path / "x.png")], "render"),
+        # A .png needs matplotlib, which is checked first: without it that is what render names.
+        *(
+            [(["render", "--agent", "rllib:ckpt", "--style", "frame", "--out", str(tmp_path / "x.png")], "render")]
+            if importlib.util.find_spec("matplotlib")
+            else []
+        ),
     ]:
         assert main(argv) == 2, argv
         assert "pip install 'compush[ray]'" in _error_line(capsys, command)
