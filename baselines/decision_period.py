@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from compush.cli.commands import main as compush
+from compush.sim.scenario import ENV_IDS, load_scenario
 
 SCRIPTED = ("binary-search", "secant")
 
@@ -74,7 +75,9 @@ def run(argv: list[str] | None = None) -> int:
             )
             continue
         label = f"{config['algo']} ({config['total_timesteps']} steps, seed {config['seed']})"
-        rows.append((label, float(config["dt_control"]), doc))
+        # A run that kept the env's own period (--dt-control 0, the default) ran at the scenario's.
+        period = float(config["dt_control"]) or float(load_scenario(ENV_IDS[args.scenario])["timing"]["dt_control"])
+        rows.append((label, period, doc))
     lines = [
         f"Decision period on `{args.scenario}`, {args.episodes} episodes from seed {args.seed} "
         "(`python baselines/decision_period.py`, see its docstring for the arguments).",
