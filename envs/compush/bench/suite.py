@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import json
 import math
-import sys
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from typing import Any
@@ -267,20 +266,3 @@ def summarize(records: Sequence[EpisodeRecord], *, n_boot: int = 2000, seed: int
         degenerate=sum(math.isnan(r.error_pct) for r in records),
         phases_converged_rate=(sum(r.phases_converged for r in records) / max(1, sum(r.phases for r in records))),
     )
-
-
-def text_progress(label: str) -> Callable[[int, int], None]:
-    """A dependency-free progress bar on stderr (shown only on a terminal)."""
-    interactive = sys.stderr.isatty()
-
-    def show(done: int, total: int) -> None:
-        if not interactive:
-            return
-        width = 30
-        filled = round(width * done / max(total, 1))
-        sys.stderr.write(f"\r{label} [{'#' * filled}{'.' * (width - filled)}] {done}/{total}")
-        if done == total:
-            sys.stderr.write("\n")
-        sys.stderr.flush()
-
-    return show
