@@ -108,13 +108,13 @@ impl Batch {
         Ok(())
     }
 
-    /// Steps every episode with its heading [rad]; validates all inputs before stepping any.
+    /// Steps every episode with its heading \[rad\]; validates all inputs before stepping any.
     pub fn step(&mut self, headings: &[f64], out: BatchOutput<'_>) -> Result<(), SimError> {
         self.step_where(headings, None, out)
     }
 
     /// Steps the episodes where `active[i]` holds (all of them for `None`) with their headings
-    /// [rad]; the others are not stepped, may have ended, and their rows of `out` and headings
+    /// \[rad\]; the others are not stepped, may have ended, and their rows of `out` and headings
     /// are left untouched. Validates all inputs before stepping any. A vector env's
     /// next-step autoreset uses it to step the rest of the batch while it resets the ended
     /// episodes, instead of stepping those first.
@@ -187,7 +187,7 @@ impl Batch {
 /// Where each episode of a batch stands, written by [`Batch::write_clocks`]: what a vector env
 /// reports and truncates on, read from the episodes rather than mirrored beside them.
 pub struct BatchClocks<'a> {
-    /// Simulated time since the episode began [s], settling included ([`Episode::time`]).
+    /// Simulated time since the episode began \[s\], settling included ([`Episode::time`]).
     pub time: &'a mut [f64],
     /// Index of the current phase ([`Episode::phase`]).
     pub phase: &'a mut [i64],

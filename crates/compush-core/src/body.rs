@@ -18,11 +18,11 @@ use crate::support::{spring_normal_forces, SupportError, SupportSpec};
 /// Mass properties of the whole payload (body plus point masses), payload frame.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct MassProperties {
-    /// Total mass [kg].
+    /// Total mass \[kg\].
     pub mass: f64,
-    /// Centre of mass from the centroid [m].
+    /// Centre of mass from the centroid \[m\].
     pub com: Vec2,
-    /// Moment of inertia about the CoM, z axis [kg·m²].
+    /// Moment of inertia about the CoM, z axis \[kg·m²\].
     pub inertia: f64,
 }
 
@@ -31,11 +31,11 @@ pub struct MassProperties {
 pub enum Contact {
     /// Ellipsoidal limit surface about the centre of friction.
     Ellipsoid {
-        /// Largest friction force, `Σ μ_i·n_i` [N].
+        /// Largest friction force, `Σ μ_i·n_i` \[N\].
         f_max: f64,
-        /// Largest friction moment about the centre of friction, `Σ μ_i·n_i·|r_i − r_cof|` [N·m].
+        /// Largest friction moment about the centre of friction, `Σ μ_i·n_i·|r_i − r_cof|` \[N·m\].
         m_max: f64,
-        /// Centre of friction relative to the CoM [m].
+        /// Centre of friction relative to the CoM \[m\].
         cof: Vec2,
         /// `Q` of the dissipation `D(ξ) = sqrt(ξᵀ Q ξ)` for the CoM twist ξ (see dynamics.rs).
         q: Matrix3<f64>,
@@ -45,22 +45,22 @@ pub enum Contact {
     /// Translational Coulomb friction at the CoM plus a separate rotational Coulomb friction
     /// about z (the `decoupled` tier): `D(ξ) = f_max·|u| + m_spin·|ω|`.
     Decoupled {
-        /// Largest friction force, `Σ μ_i·n_i` [N].
+        /// Largest friction force, `Σ μ_i·n_i` \[N\].
         f_max: f64,
-        /// Largest friction moment about the CoM, `Σ μ_i·n_i·|r_i − com|` [N·m].
+        /// Largest friction moment about the CoM, `Σ μ_i·n_i·|r_i − com|` \[N·m\].
         m_spin: f64,
     },
     /// Support elements with their Coulomb bounds (the `grid` and `cubature` tiers).
     Grid {
-        /// Element positions relative to the CoM [m].
+        /// Element positions relative to the CoM \[m\].
         points: Vec<Vec2>,
-        /// Friction bound `μ_i · n_i` of each element [N].
+        /// Friction bound `μ_i · n_i` of each element \[N\].
         bounds: Vec<f64>,
-        /// `Σ bounds` [N].
+        /// `Σ bounds` \[N\].
         f_max: f64,
-        /// `Σ bounds_i · |points_i|`, the largest friction moment about the CoM [N·m].
+        /// `Σ bounds_i · |points_i|`, the largest friction moment about the CoM \[N·m\].
         m_max_about_com: f64,
-        /// Centre of friction of the elements relative to the CoM [m].
+        /// Centre of friction of the elements relative to the CoM \[m\].
         cof: Vec2,
     },
 }
@@ -78,7 +78,7 @@ impl Contact {
 }
 
 impl Contact {
-    /// Point supports at `points` (from the CoM [m]) with Coulomb bounds `bounds` [N]: the
+    /// Point supports at `points` (from the CoM \[m\]) with Coulomb bounds `bounds` \[N\]: the
     /// grid and cubature tiers' contact, with the totals the stick test uses.
     pub fn grid(points: Vec<Vec2>, bounds: Vec<f64>) -> Contact {
         let f_max: f64 = bounds.iter().sum();
@@ -87,7 +87,7 @@ impl Contact {
         Contact::Grid { points, bounds, f_max, m_max_about_com, cof }
     }
 
-    /// [`Contact::grid`] of a friction measure: points from the centroid with their bounds [N],
+    /// [`Contact::grid`] of a friction measure: points from the centroid with their bounds \[N\],
     /// re-centred on the CoM `com`.
     fn from_measure(measure: &[(Vec2, f64)], com: Vec2) -> Contact {
         Contact::grid(measure.iter().map(|(r, _)| r - com).collect(), measure.iter().map(|(_, b)| *b).collect())
@@ -99,13 +99,13 @@ impl Contact {
 pub struct Body {
     /// Mass properties.
     pub mass: MassProperties,
-    /// Centre of friction from the centroid [m] (the CoM when μ is uniform).
+    /// Centre of friction from the centroid \[m\] (the CoM when μ is uniform).
     pub cof: Vec2,
     /// Friction model for the solver.
     pub contact: Contact,
 }
 
-/// Eq. 1 of the study: the total mass [kg] and CoM (from the centroid [m]) of the payload's
+/// Eq. 1 of the study: the total mass \[kg\] and CoM (from the centroid \[m\]) of the payload's
 /// body, of CoM `body_com`, with its point masses: `CoM = Σ m_k p_k / Σ m_k`.
 pub fn composite_com(payload: &PayloadSpec, body_com: Vec2) -> (f64, Vec2) {
     let mut mass = payload.mass;
@@ -118,7 +118,7 @@ pub fn composite_com(payload: &PayloadSpec, body_com: Vec2) -> (f64, Vec2) {
 }
 
 /// Eq. 1 solved for the first point mass: where to put `payload.point_masses[0]` so that
-/// [`composite_com`] with the body's own CoM `body_com` is `target` (from the centroid [m]),
+/// [`composite_com`] with the body's own CoM `body_com` is `target` (from the centroid \[m\]),
 /// the other masses staying where they are. `None` without point masses. The position is not
 /// checked against the shape: building a model of the moved payload does that.
 pub fn first_point_mass_for_com(payload: &PayloadSpec, body_com: Vec2, target: Vec2) -> Option<Vec2> {
@@ -141,7 +141,7 @@ pub struct Grids {
     pub support: Vec<Cell>,
     /// μ at each support element.
     pub support_mu: Vec<f64>,
-    /// Point loads on the floor, from the centroid [m]: the feet of `floor.support.points`, or
+    /// Point loads on the floor, from the centroid \[m\]: the feet of `floor.support.points`, or
     /// the point masses of `plate_and_point_masses`; empty for `max_entropy`.
     pub feet: Vec<Vec2>,
     /// μ under each point load.

@@ -31,13 +31,13 @@ use crate::geometry::Vec2;
 /// Kinematic state of the payload, world frame, of its centre of mass.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct PayloadState {
-    /// CoM position [m].
+    /// CoM position \[m\].
     pub position: Vec2,
-    /// Yaw of the payload frame, unwrapped [rad].
+    /// Yaw of the payload frame, unwrapped \[rad\].
     pub yaw: f64,
-    /// CoM velocity [m/s].
+    /// CoM velocity \[m/s\].
     pub velocity: Vec2,
-    /// Angular velocity [rad/s].
+    /// Angular velocity \[rad/s\].
     pub omega: f64,
 }
 
@@ -59,7 +59,7 @@ impl PayloadState {
             .all(|x| x.is_finite())
     }
 
-    /// Kinetic energy [J] for mass `m` [kg] and inertia `i` [kg·m²].
+    /// Kinetic energy \[J\] for mass `m` \[kg\] and inertia `i` \[kg·m²\].
     pub fn kinetic_energy(&self, m: f64, i: f64) -> f64 {
         0.5 * (m * self.velocity.norm_squared() + i * self.omega * self.omega)
     }
@@ -72,24 +72,24 @@ pub enum Push {
     None,
     /// Speed regulator along `direction`: force `clamp(gain · (speed − v·direction), −max_force, max_force)`.
     Regulated {
-        /// Attachment point relative to the CoM [m].
+        /// Attachment point relative to the CoM \[m\].
         point: Vec2,
         /// Unit push direction.
         direction: Vec2,
-        /// Target speed of the point along `direction` [m/s].
+        /// Target speed of the point along `direction` \[m/s\].
         speed: f64,
-        /// Regulator gain [N/(m/s)].
+        /// Regulator gain \[N/(m/s)\].
         gain: f64,
-        /// Saturation [N].
+        /// Saturation \[N\].
         max_force: f64,
     },
-    /// A constant force `force` [N] along `direction` (negative pulls).
+    /// A constant force `force` \[N\] along `direction` (negative pulls).
     Constant {
-        /// Attachment point relative to the CoM [m].
+        /// Attachment point relative to the CoM \[m\].
         point: Vec2,
         /// Unit direction.
         direction: Vec2,
-        /// Force [N].
+        /// Force \[N\].
         force: f64,
     },
 }
@@ -110,7 +110,7 @@ const MAX_NEWTON: usize = 50;
 const STEP_TOLERANCE: f64 = 1e-10;
 
 /// Newton also stops when its step moves every point of the payload by less than this speed
-/// [m/s] (mass norm). Without an absolute floor, iterates that approach a minimiser at rest
+/// \[m/s\] (mass norm). Without an absolute floor, iterates that approach a minimiser at rest
 /// (the kink of the dissipation at ξ = 0, near breakaway where `sticks()` cannot decide)
 /// shrink linearly and never meet the relative test, so every such step ran the iteration
 /// cap, each iteration halving its line search some 80 times. 1e-16 m/s moves the payload

@@ -38,7 +38,7 @@ use crate::sensing::Pose;
 /// σ⁴/(16·K) ≈ 0.1 % at σ = 1) while one evaluation stays 64 cosines per cell.
 pub const DEFAULT_FEATURES: usize = 64;
 
-/// Smallest accepted correlation length [m]: 1 mm. Below it the field varies faster than any
+/// Smallest accepted correlation length \[m\]: 1 mm. Below it the field varies faster than any
 /// integration grid resolves (a 32-cell grid on the 172 mm disk has 5 mm cells, so the cells
 /// would see uncorrelated μ that averages out), and the refresh distance ℓ/20 would fall under
 /// 50 µm, i.e. a rebuild nearly every control step.
@@ -60,7 +60,7 @@ pub const MAX_FEATURES: usize = 1024;
 /// payload pushed at 3 cm/s over a 10 cm map is rebuilt only every 0.17 s.
 pub const REFRESH_DISTANCE_FRACTION: f64 = 1.0 / 20.0;
 
-/// The refresh rotation [deg]: the friction is rebuilt when the payload has turned more than 2°
+/// The refresh rotation \[deg\]: the friction is rebuilt when the payload has turned more than 2°
 /// since the last refresh. That moves the rim of the study's 86 mm-radius disk by 3 mm, the
 /// same order as ℓ/20 for maps of 6 cm and longer, so μ again changes by O(σ/20) there.
 pub const REFRESH_ANGLE_DEG: f64 = 2.0;
@@ -70,10 +70,10 @@ pub const REFRESH_ANGLE_DEG: f64 = 2.0;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MuMap {
-    /// σ: standard deviation of `ln μ` over the floor [dimensionless], in [0, 1]; for small σ the
+    /// σ: standard deviation of `ln μ` over the floor \[dimensionless\], in \[0, 1\]; for small σ the
     /// relative standard deviation of μ. Required. σ = 0 gives `μ` exactly everywhere.
     pub amplitude: f64,
-    /// ℓ: correlation length of the field [m], ≥ 1 mm: μ at two points ℓ apart is correlated
+    /// ℓ: correlation length of the field \[m\], ≥ 1 mm: μ at two points ℓ apart is correlated
     /// by `exp(−1/2)` in `ln μ`. Required.
     pub correlation_length: f64,
     /// K: number of random Fourier features, 1..=1024. Default 64.
@@ -88,18 +88,18 @@ fn default_features() -> usize {
 /// One random Fourier feature `cos(ω·x + b)`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Feature {
-    /// Wave vector ω [rad/m], drawn from N(0, I/ℓ²).
+    /// Wave vector ω \[rad/m\], drawn from N(0, I/ℓ²).
     pub omega: [f64; 2],
-    /// Phase b [rad], drawn from U(0, 2π).
+    /// Phase b \[rad\], drawn from U(0, 2π).
     pub phase: f64,
 }
 
 /// One realisation of the floor's μ map: the drawn features and the spec's σ and ℓ.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FloorMap {
-    /// σ, standard deviation of `ln μ` [dimensionless].
+    /// σ, standard deviation of `ln μ` \[dimensionless\].
     pub amplitude: f64,
-    /// ℓ, correlation length [m].
+    /// ℓ, correlation length \[m\].
     pub correlation_length: f64,
     /// The K features.
     pub features: Vec<Feature>,
@@ -128,13 +128,13 @@ impl FloorMap {
             && self.features.iter().all(|f| f.omega.iter().chain([&f.phase]).all(|v| v.is_finite()))
     }
 
-    /// The unit-variance field `g(x)` at world point `x` [m] [dimensionless].
+    /// The unit-variance field `g(x)` at world point `x` \[m\] \[dimensionless\].
     pub fn g(&self, x: Vec2) -> f64 {
         let sum: f64 = self.features.iter().map(|f| (f.omega[0] * x.x + f.omega[1] * x.y + f.phase).cos()).sum();
         (2.0 / self.features.len() as f64).sqrt() * sum
     }
 
-    /// The friction factor `μ_world(x)/μ = exp(σ·g(x) − σ²/2)` at world point `x` [m], > 0.
+    /// The friction factor `μ_world(x)/μ = exp(σ·g(x) − σ²/2)` at world point `x` \[m\], > 0.
     pub fn factor(&self, x: Vec2) -> f64 {
         let s = self.amplitude;
         (s * self.g(x) - 0.5 * s * s).exp()

@@ -102,7 +102,7 @@ impl fmt::Display for GeometryError {
 
 impl std::error::Error for GeometryError {}
 
-/// 2-D cross product (z component of a × b) [m² for two lengths].
+/// 2-D cross product (z component of a × b) \[m² for two lengths\].
 fn cross(a: Vec2, b: Vec2) -> f64 {
     a.x * b.y - a.y * b.x
 }

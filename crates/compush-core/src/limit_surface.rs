@@ -1,11 +1,11 @@
 //! The payload's planar limit surface: the friction wrench for a body twist, and the twist for a wrench.
 //!
 //! Quasi-static sliding (Goyal, Ruina & Papadopoulos 1991): a payload sliding with body twist
-//! `ξ = (v_x, v_y, ω)` (velocity of the CoM [m/s] and rate [rad/s], payload frame) dissipates
+//! `ξ = (v_x, v_y, ω)` (velocity of the CoM \[m/s\] and rate \[rad/s\], payload frame) dissipates
 //! `D(ξ) = Σ μ_i·N_i·|v_i(ξ)|` (each contact point's Coulomb bound times its speed; the tiers
 //! of `body.rs` approximate this sum). By the principle of maximal dissipation the friction
 //! wrench is `−∇D(ξ)`, so the wrench that must be *applied* to keep it sliding, the *load*
-//! `w = (f_x, f_y, m_z)` (force [N] and moment about the CoM [N·m], payload frame), is `∇D(ξ)`;
+//! `w = (f_x, f_y, m_z)` (force \[N\] and moment about the CoM \[N·m\], payload frame), is `∇D(ξ)`;
 //! the loads friction can resist form the convex limit surface's interior, and `D` is its
 //! support function. Both maps here use loads, the convention of Zhou et al.'s data: the floor's
 //! friction wrench is the load's negative.
@@ -30,7 +30,7 @@ use crate::geometry::Vec2;
 #[derive(Debug, Clone, PartialEq)]
 pub struct LimitSurface {
     contact: Contact,
-    /// Length [m] that makes moments and rates commensurate with forces and speeds in the solve
+    /// Length \[m\] that makes moments and rates commensurate with forces and speeds in the solve
     /// (the friction measure's radius of gyration about the CoM).
     length: f64,
 }
@@ -38,8 +38,8 @@ pub struct LimitSurface {
 /// What [`LimitSurface::twist`] returns for one load.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Motion {
-    /// Body twist `(v_x, v_y, ω)` [m/s, m/s, rad/s], payload frame, CoM, scaled to unit
-    /// dissipation `D(ξ) = 1` [W]: only its direction is physical in quasi-static sliding.
+    /// Body twist `(v_x, v_y, ω)` \[m/s, m/s, rad/s\], payload frame, CoM, scaled to unit
+    /// dissipation `D(ξ) = 1` \[W\]: only its direction is physical in quasi-static sliding.
     pub twist: [f64; 3],
     /// Gauge of the load: `w / load_factor` lies on the limit surface. Below 1 the load is
     /// resisted by friction and the payload does not move.
@@ -64,27 +64,27 @@ impl LimitSurface {
         LimitSurface { contact: body.contact.clone(), length: length.max(1e-9) }
     }
 
-    /// Largest friction force `Σ μ_i·N_i` [N] (the surface's extent along pure force).
+    /// Largest friction force `Σ μ_i·N_i` \[N\] (the surface's extent along pure force).
     pub fn max_force(&self) -> f64 {
         match &self.contact {
             Contact::Grid { f_max, .. } | Contact::Ellipsoid { f_max, .. } | Contact::Decoupled { f_max, .. } => *f_max,
         }
     }
 
-    /// Largest friction moment about the CoM [N·m] (the surface's extent along pure moment):
+    /// Largest friction moment about the CoM \[N·m\] (the surface's extent along pure moment):
     /// the load of a pure spin about the CoM.
     pub fn max_moment(&self) -> f64 {
         self.wrench([0.0, 0.0, 1.0])[2]
     }
 
-    /// The friction measure's radius of gyration about the CoM [m] (for the grid-like tiers;
+    /// The friction measure's radius of gyration about the CoM \[m\] (for the grid-like tiers;
     /// `m/f` for the ellipsoid and decoupled ones): a natural length to compare moments with
     /// forces.
     pub fn length(&self) -> f64 {
         self.length
     }
 
-    /// Dissipation rate `D(ξ)` [W] of the body twist `ξ` (the surface's support function).
+    /// Dissipation rate `D(ξ)` \[W\] of the body twist `ξ` (the surface's support function).
     pub fn dissipation(&self, xi: [f64; 3]) -> f64 {
         let xi = Vector3::from(xi);
         match &self.contact {
@@ -94,8 +94,8 @@ impl LimitSurface {
         }
     }
 
-    /// The load on the surface that slides the payload with body twist `xi` [m/s, m/s, rad/s]
-    /// (payload frame, CoM): `∇D(ξ)`, force [N] and moment about the CoM [N·m]. The friction
+    /// The load on the surface that slides the payload with body twist `xi` \[m/s, m/s, rad/s\]
+    /// (payload frame, CoM): `∇D(ξ)`, force \[N\] and moment about the CoM \[N·m\]. The friction
     /// wrench is its negative. Zero for a zero twist; where `D` has a kink (the twist pivots on a
     /// contact point, or `ω = 0` or `v = 0` on the decoupled tier) the loads form a set and the
     /// one returned gives that point (that degree of freedom) no share.
@@ -122,7 +122,7 @@ impl LimitSurface {
         [w.x, w.y, w.z]
     }
 
-    /// The motion a load `w` (force [N], moment about the CoM [N·m], payload frame) produces, and
+    /// The motion a load `w` (force \[N\], moment about the CoM \[N·m\], payload frame) produces, and
     /// its load factor; see [`Motion`]. A zero load sticks with a zero twist.
     pub fn twist(&self, w: [f64; 3]) -> Motion {
         let w = Vector3::from(w);
@@ -259,12 +259,12 @@ fn grid_twist(points: &[Vec2], bounds: &[f64], length: f64, w: &Vector3<f64>) ->
     }
 }
 
-/// Radius of gyration [m] of point contacts' friction bounds about the CoM.
+/// Radius of gyration \[m\] of point contacts' friction bounds about the CoM.
 fn gyration_length(points: &[Vec2], bounds: &[f64], f_max: f64) -> f64 {
     (points.iter().zip(bounds).map(|(r, b)| b * r.norm_squared()).sum::<f64>() / f_max).sqrt()
 }
 
-/// Load factor of the load `w` (force [N], moment about the CoM [N·m]) on point contacts:
+/// Load factor of the load `w` (force \[N\], moment about the CoM \[N·m\]) on point contacts:
 /// `wᵀξ / D(ξ)` at the twist [`LimitSurface::twist`] finds, the largest such ratio to the
 /// solver's accuracy (a lower bound on the gauge in any case). For the implicit step's stick
 /// test where its cheap inner and outer bounds cannot decide.

@@ -10,22 +10,22 @@ use crate::task::{LineOfAction, OBS_HIGH, OBS_LOW, OBS_SIZE};
 /// An attachment point on the payload's edge.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Attachment {
-    /// Polar angle of the point from the centroid, payload frame [rad].
+    /// Polar angle of the point from the centroid, payload frame \[rad\].
     pub angle: f64,
-    /// The point, from the centroid, payload frame [m].
+    /// The point, from the centroid, payload frame \[m\].
     pub point: Vec2,
     /// Unit inward normal of the edge there; headings are measured from it, counter-clockwise.
     pub inward_normal: Vec2,
 }
 
 impl Attachment {
-    /// Unit push direction for `heading` [rad] from the inward normal, counter-clockwise.
+    /// Unit push direction for `heading` \[rad\] from the inward normal, counter-clockwise.
     pub fn direction(&self, heading: f64) -> Vec2 {
         rotate(self.inward_normal, heading)
     }
 }
 
-/// Rotates `v` counter-clockwise by `angle` [rad].
+/// Rotates `v` counter-clockwise by `angle` \[rad\].
 pub fn rotate(v: Vec2, angle: f64) -> Vec2 {
     let (s, c) = angle.sin_cos();
     Vec2::new(c * v.x - s * v.y, s * v.x + c * v.y)
@@ -45,9 +45,9 @@ pub struct Model {
     pub attachments: Vec<Attachment>,
     /// Physics substeps per control step.
     pub substeps: usize,
-    /// Force the robot can deliver at most: `min(max_force, traction limit)` [N].
+    /// Force the robot can deliver at most: `min(max_force, traction limit)` \[N\].
     pub force_limit: f64,
-    /// The payload's diameter [m] (the study reports errors as a percentage of it).
+    /// The payload's diameter \[m\] (the study reports errors as a percentage of it).
     pub diameter: f64,
     /// The body's physics for `payload.com`, checked at construction.
     pub nominal_body: Body,
@@ -197,7 +197,7 @@ impl Model {
         (low, high)
     }
 
-    /// Bound on observation entry 0 [rad]: `task.rotation_observation_limit`, or by default a
+    /// Bound on observation entry 0 \[rad\]: `task.rotation_observation_limit`, or by default a
     /// turn rate of 2π rad/s (the rate entry's own bound) sustained over a whole phase, a
     /// rotation no push reaches (finite, so that spaces stay finite for Gymnasium's checker).
     pub fn rotation_observation_limit(&self) -> f64 {
@@ -205,7 +205,7 @@ impl Model {
         task.rotation_observation_limit.unwrap_or(std::f64::consts::TAU * task.phase_time_limit)
     }
 
-    /// Physics step [s].
+    /// Physics step \[s\].
     pub fn dt_physics(&self) -> f64 {
         self.scenario.timing.dt_control / self.substeps as f64
     }

@@ -12,9 +12,9 @@ use crate::error::ConfigError;
 /// `Default` is [`ForcePerturbation::NONE`].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ForcePerturbation {
-    /// Factor on the force magnitude [-]; 1 leaves it unchanged.
+    /// Factor on the force magnitude \[-\]; 1 leaves it unchanged.
     pub force_scale: f64,
-    /// Rotation of the force direction [rad], counter-clockwise positive; 0 leaves it unchanged.
+    /// Rotation of the force direction \[rad\], counter-clockwise positive; 0 leaves it unchanged.
     pub heading_offset: f64,
 }
 
@@ -38,7 +38,7 @@ impl Default for ForcePerturbation {
     }
 }
 
-/// Largest force [N] the robot's wheels can deliver before slipping: its weight times the
+/// Largest force \[N\] the robot's wheels can deliver before slipping: its weight times the
 /// wheel-floor friction coefficient, `robot_mass [kg] * g [m/s^2] * wheel_mu [-]` (Coulomb).
 /// A negative or NaN product gives 0, so `force.clamp(-limit, limit)` downstream cannot panic.
 pub fn traction_limit(robot_mass: f64, wheel_mu: f64, g: f64) -> f64 {
@@ -49,14 +49,14 @@ pub fn traction_limit(robot_mass: f64, wheel_mu: f64, g: f64) -> f64 {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SlipSpec {
-    /// Mean slip events per second of slip-free time [1/s] (hazard while no event is in progress);
+    /// Mean slip events per second of slip-free time \[1/s\] (hazard while no event is in progress);
     /// finite, `>= 0`; 0 disables; default 0.
     pub rate: f64,
-    /// Mean length of an event [s], exponentially distributed; finite, `> 0`; default 0.2.
+    /// Mean length of an event \[s\], exponentially distributed; finite, `> 0`; default 0.2.
     pub mean_duration: f64,
-    /// Fraction of the commanded force lost during an event [-]; in `[0, 1]`; default 0.5.
+    /// Fraction of the commanded force lost during an event \[-\]; in `[0, 1]`; default 0.5.
     pub force_loss: f64,
-    /// Standard deviation of the force heading error drawn once per event [deg]; finite, `>= 0`; default 5.
+    /// Standard deviation of the force heading error drawn once per event \[deg\]; finite, `>= 0`; default 5.
     pub heading_error_deg: f64,
 }
 
@@ -89,15 +89,15 @@ impl SlipSpec {
 /// (its heading error).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct WheelSlip {
-    /// Event hazard [1/s]; `<= 0` or NaN disables.
+    /// Event hazard \[1/s\]; `<= 0` or NaN disables.
     rate: f64,
-    /// Mean event length [s].
+    /// Mean event length \[s\].
     mean_duration: f64,
-    /// Force fraction lost during an event [-].
+    /// Force fraction lost during an event \[-\].
     force_loss: f64,
-    /// Heading error std [rad].
+    /// Heading error std \[rad\].
     heading_sigma: f64,
-    /// Time left in the current event [s]; `<= 0` means no event.
+    /// Time left in the current event \[s\]; `<= 0` means no event.
     remaining: f64,
     /// Perturbation of the current event.
     current: ForcePerturbation,
@@ -131,7 +131,7 @@ impl WheelSlip {
         self.remaining > 0.0
     }
 
-    /// One control step of duration `dt` [s]: if no event is in progress, starts one with
+    /// One control step of duration `dt` \[s\]: if no event is in progress, starts one with
     /// probability `1 - exp(-rate * dt)` (duration ~ Exp with mean `mean_duration`, heading error ~
     /// N(0, heading_error)); returns this step's perturbation (`NONE` outside events) and counts
     /// the event down by `dt`. A negative or NaN `dt` counts as 0.
@@ -177,15 +177,15 @@ impl WheelSlip {
 pub struct AttitudeSpec {
     /// Whether the attitude lag is modelled; default false.
     pub enabled: bool,
-    /// Error below which the correction is linear (`u_r = e_r`, i.e. 1/s) [deg]; finite, `>= 0`; default 5.
+    /// Error below which the correction is linear (`u_r = e_r`, i.e. 1/s) \[deg\]; finite, `>= 0`; default 5.
     pub linear_threshold_deg: f64,
-    /// Factor A of the exponential branch [deg/s]; finite, `> 0`; default 1.5.
+    /// Factor A of the exponential branch \[deg/s\]; finite, `> 0`; default 1.5.
     pub gain_a: f64,
-    /// Base B of the exponential branch [-]; finite, `>= 1` (rate must not fall as the error grows); default 1.1.
+    /// Base B of the exponential branch \[-\]; finite, `>= 1` (rate must not fall as the error grows); default 1.1.
     pub gain_b: f64,
-    /// Offset C added to |e_r| in the exponent [deg]; finite; default 26.
+    /// Offset C added to |e_r| in the exponent \[deg\]; finite; default 26.
     pub gain_c: f64,
-    /// Cap on the corrective yaw rate [deg/s]; finite, `> 0`; default 180.
+    /// Cap on the corrective yaw rate \[deg/s\]; finite, `> 0`; default 180.
     pub max_rate_deg: f64,
 }
 
@@ -207,7 +207,7 @@ impl AttitudeSpec {
         positive(&join(path, "max_rate_deg"), self.max_rate_deg, "deg/s")
     }
 
-    /// Corrective yaw rate [deg/s] for an error `e_deg` [deg] (Eq. 3/5), signed like the error.
+    /// Corrective yaw rate \[deg/s\] for an error `e_deg` \[deg\] (Eq. 3/5), signed like the error.
     fn rate_deg(&self, e_deg: f64) -> f64 {
         let mag = e_deg.abs();
         let u = if mag <= self.linear_threshold_deg { mag } else { self.gain_a * self.gain_b.powf(mag + self.gain_c) };
@@ -220,7 +220,7 @@ impl AttitudeSpec {
 /// push in its own frame the delivered force is rotated by minus the attitude error.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct AttitudeCorrection {
-    /// Payload heading minus robot heading [rad], wrapped to (-pi, pi].
+    /// Payload heading minus robot heading \[rad\], wrapped to (-pi, pi].
     error: f64,
     /// Controller parameters.
     config: AttitudeSpec,
@@ -237,12 +237,12 @@ impl AttitudeCorrection {
         self.error = 0.0;
     }
 
-    /// Current attitude error [rad]: payload heading minus robot heading, in (-pi, pi].
+    /// Current attitude error \[rad\]: payload heading minus robot heading, in (-pi, pi].
     pub fn error(&self) -> f64 {
         self.error
     }
 
-    /// One control step of duration `dt` [s]: the payload turned by `payload_rotation` [rad]
+    /// One control step of duration `dt` \[s\]: the payload turned by `payload_rotation` \[rad\]
     /// (CCW positive), which adds to the error; then the robot corrects at rate `u_r` over `dt`,
     /// never overshooting through zero. Returns the perturbation to apply during the NEXT step:
     /// `force_scale` 1, `heading_offset = -error`. Disabled: always `NONE`, error stays 0.
@@ -268,7 +268,7 @@ impl AttitudeCorrection {
     }
 }
 
-/// Wraps an angle [rad] to (-pi, pi]; NaN and infinities give NaN.
+/// Wraps an angle \[rad\] to (-pi, pi]; NaN and infinities give NaN.
 fn wrap_pi(a: f64) -> f64 {
     use std::f64::consts::{PI, TAU};
     let w = (a + PI).rem_euclid(TAU) - PI;

@@ -11,8 +11,8 @@
 //! contact sticks (the payload's contact point follows the pusher); otherwise the load is on the
 //! cone's edge on the side of the slip and the pusher slides along the edge.
 //!
-//! The path is the pusher's position in the world; the pose is the CoM's position [m] and the
-//! payload frame's yaw [rad] in the world. Inertia is neglected (Zhou et al.'s pushes move at
+//! The path is the pusher's position in the world; the pose is the CoM's position \[m\] and the
+//! payload frame's yaw \[rad\] in the world. Inertia is neglected (Zhou et al.'s pushes move at
 //! 2.5 mm/s against 3–5 N of friction), so only the path, not its timing, matters, and μ of the
 //! floor cancels.
 
@@ -21,7 +21,7 @@ use crate::geometry::Vec2;
 use crate::limit_surface::LimitSurface;
 use crate::model::{rotate, Model};
 
-/// Longest pusher displacement of one quasi-static step [m]; longer path segments are split.
+/// Longest pusher displacement of one quasi-static step \[m\]; longer path segments are split.
 /// At 0.1 mm per step a 16 mm push takes 160 steps and the end pose is converged to well below
 /// the data's millimetre (halving it moves Zhou et al.'s replays by under 0.01 mm).
 pub const MAX_STEP: f64 = 1e-4;
@@ -33,14 +33,14 @@ pub const MAX_REPLAY_STEPS: f64 = 1e7;
 /// Most root-finding steps on the force angle inside the friction cone when the contact sticks.
 const CONE_BISECTIONS: usize = 100;
 
-/// The payload's pose: CoM position [m] and yaw [rad], world frame.
+/// The payload's pose: CoM position \[m\] and yaw \[rad\], world frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Pose {
-    /// CoM x [m].
+    /// CoM x \[m\].
     pub x: f64,
-    /// CoM y [m].
+    /// CoM y \[m\].
     pub y: f64,
-    /// Yaw of the payload frame [rad].
+    /// Yaw of the payload frame \[rad\].
     pub yaw: f64,
 }
 
@@ -89,7 +89,7 @@ impl PointPusher {
         &self.surface
     }
 
-    /// Moves the pusher along `path` (world positions [m]) from the payload at `start`, and
+    /// Moves the pusher along `path` (world positions \[m\]) from the payload at `start`, and
     /// returns the pose after each path point (the first is `start`, the pusher placed there)
     /// and the contact mode of the segment that ended there (`Free` for the first). A path
     /// needing more than [`MAX_REPLAY_STEPS`] steps, or with a non-finite point, is refused.
@@ -154,7 +154,7 @@ impl PointPusher {
         Ok(out)
     }
 
-    /// One quasi-static step: the pusher moves from `from` to `to` (world [m]) against the
+    /// One quasi-static step: the pusher moves from `from` to `to` (world \[m\]) against the
     /// payload at `pose`; returns the new pose and what the contact did.
     pub fn step(&self, pose: Pose, from: Vec2, to: Vec2) -> (Pose, ContactMode) {
         let com = Vec2::new(pose.x, pose.y);

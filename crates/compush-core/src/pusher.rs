@@ -16,7 +16,7 @@ use crate::perturbation::ForcePerturbation;
 use crate::scenario::{PushResponse, PusherMode};
 
 /// Stiffness of the `kinematic` pusher: its regulator gain is `KINEMATIC_STIFFNESS · m / h`
-/// (m the payload's mass [kg], h the physics step [s]). One implicit step then leaves
+/// (m the payload's mass \[kg\], h the physics step \[s\]). One implicit step then leaves
 /// `1/(1 + KINEMATIC_STIFFNESS)` of a speed error (for a push off the CoM less, since the
 /// payload's effective mass along the push is below m), and the steady speed error is
 /// `F / gain` for the force F the drive delivers: with friction μ·m·g it is
@@ -28,9 +28,9 @@ pub const KINEMATIC_STIFFNESS: f64 = 1e4;
 /// every phase start (the robot re-attaches at rest, pushing along the inward normal).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct PusherState {
-    /// Integral term I of the `regulated` mode [N], in ±F_max (0 in the other modes).
+    /// Integral term I of the `regulated` mode \[N\], in ±F_max (0 in the other modes).
     integral: f64,
-    /// Delivered heading δ, from the inward normal, counter-clockwise [rad].
+    /// Delivered heading δ, from the inward normal, counter-clockwise \[rad\].
     delivered_heading: f64,
 }
 
@@ -38,12 +38,12 @@ impl PusherState {
     /// At rest: no integral, delivered heading along the inward normal.
     pub const AT_REST: PusherState = PusherState { integral: 0.0, delivered_heading: 0.0 };
 
-    /// Integral term of the PI regulator [N].
+    /// Integral term of the PI regulator \[N\].
     pub fn integral(&self) -> f64 {
         self.integral
     }
 
-    /// Delivered heading, from the inward normal, counter-clockwise [rad] (before the slip and
+    /// Delivered heading, from the inward normal, counter-clockwise \[rad\] (before the slip and
     /// attitude perturbations rotate it).
     pub fn delivered_heading(&self) -> f64 {
         self.delivered_heading
@@ -67,7 +67,7 @@ enum Response {
     None,
     /// Fraction `1 − exp(−dt/τ)` of the remaining difference closed per step.
     Lag(f64),
-    /// Largest change per step, `r · dt` [rad].
+    /// Largest change per step, `r · dt` \[rad\].
     RateLimit(f64),
 }
 
@@ -75,15 +75,15 @@ enum Response {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Pusher {
     mode: PusherMode,
-    /// Target speed v* [m/s].
+    /// Target speed v* \[m/s\].
     speed: f64,
-    /// Proportional gain [N/(m/s)].
+    /// Proportional gain \[N/(m/s)\].
     gain: f64,
-    /// F_max = min(max_force, traction limit) [N].
+    /// F_max = min(max_force, traction limit) \[N\].
     force_limit: f64,
-    /// `gain / integral_time` [N/m].
+    /// `gain / integral_time` \[N/m\].
     integral_gain: f64,
-    /// Gain of the kinematic drive [N/(m/s)].
+    /// Gain of the kinematic drive \[N/(m/s)\].
     kinematic_gain: f64,
     response: Response,
 }
@@ -115,12 +115,12 @@ impl Pusher {
         self.mode
     }
 
-    /// Gain of the `kinematic` drive [N/(m/s)]: its speed error is the delivered force over it.
+    /// Gain of the `kinematic` drive \[N/(m/s)\]: its speed error is the delivered force over it.
     pub fn kinematic_gain(&self) -> f64 {
         self.kinematic_gain
     }
 
-    /// Moves the delivered heading toward `commanded` [rad] by one control step and returns it.
+    /// Moves the delivered heading toward `commanded` \[rad\] by one control step and returns it.
     /// With no response it is `commanded` itself, bit for bit.
     #[inline]
     pub fn respond(&self, state: &mut PusherState, commanded: f64) -> f64 {
@@ -145,7 +145,7 @@ impl Pusher {
         }
     }
 
-    /// The push of one control step at `point` (from the CoM, body frame [m]) along the unit
+    /// The push of one control step at `point` (from the CoM, body frame \[m\]) along the unit
     /// `direction` (body frame, perturbation rotation included), with the perturbation's
     /// `force_scale` applied to the force.
     #[inline]
@@ -180,7 +180,7 @@ impl Pusher {
     }
 
     /// The integral update after the step's physics: `v_along` is the attachment point's true
-    /// speed along the push direction after it [m/s], `dt` the control step [s]. Only the
+    /// speed along the push direction after it \[m/s\], `dt` the control step \[s\]. Only the
     /// `regulated` mode has an integral.
     #[inline]
     pub fn after_step(&self, state: &mut PusherState, v_along: f64, dt: f64) {
@@ -204,8 +204,8 @@ impl Pusher {
     }
 }
 
-/// Speed along the body-frame unit `direction` of the body-frame `point` (from the CoM [m]) of
-/// a payload in `state`, whose yaw's `sin_cos` is `(s, c)` [m/s].
+/// Speed along the body-frame unit `direction` of the body-frame `point` (from the CoM \[m\]) of
+/// a payload in `state`, whose yaw's `sin_cos` is `(s, c)` \[m/s\].
 #[inline]
 pub fn point_speed_along(state: &PayloadState, (s, c): (f64, f64), point: Vec2, direction: Vec2) -> f64 {
     // World → body: u = Rᵀ v; the point moves at u + ω ẑ × p.

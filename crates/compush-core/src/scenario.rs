@@ -32,7 +32,7 @@ pub struct Scenario {
     /// The pushing robot.
     pub pusher: PusherSpec,
     /// Attachment points, one search phase each, as polar angles of the boundary point seen
-    /// from the payload's centroid, counter-clockwise from the payload's +x axis [deg].
+    /// from the payload's centroid, counter-clockwise from the payload's +x axis \[deg\].
     /// Default `[0, 90]` (the study's simulation; its experiment used `[180, 90]`). Two points
     /// 180° apart give parallel lines when the CoM is near the centroid; three or more make the
     /// estimate a least-squares intersection.
@@ -73,22 +73,22 @@ impl Default for Scenario {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum ShapeSpec {
-    /// A disk of the given radius [m].
+    /// A disk of the given radius \[m\].
     Disk {
-        /// Radius [m]. The study's payload: 0.086 (172 mm diameter, 1/4 in acrylic).
+        /// Radius \[m\]. The study's payload: 0.086 (172 mm diameter, 1/4 in acrylic).
         radius: f64,
     },
     /// An axis-aligned rectangle centred on the payload frame's origin.
     Rectangle {
-        /// Extent along the payload's x axis [m].
+        /// Extent along the payload's x axis \[m\].
         width: f64,
-        /// Extent along the payload's y axis [m].
+        /// Extent along the payload's y axis \[m\].
         height: f64,
     },
-    /// Any simple polygon (convex or not), vertices in either winding [m]. The vertices are
+    /// Any simple polygon (convex or not), vertices in either winding \[m\]. The vertices are
     /// recentred on their area centroid, which becomes the payload frame's origin.
     Polygon {
-        /// Vertices `[x, y]` [m], at least three, no self-intersection.
+        /// Vertices `[x, y]` \[m\], at least three, no self-intersection.
         vertices: Vec<[f64; 2]>,
     },
 }
@@ -103,11 +103,11 @@ impl Default for ShapeSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PointMassSpec {
-    /// Mass [kg], > 0.
+    /// Mass \[kg\], > 0.
     pub mass: f64,
-    /// Position from the centroid, payload frame [m]; must lie inside the shape.
+    /// Position from the centroid, payload frame \[m\]; must lie inside the shape.
     pub position: [f64; 2],
-    /// Radius of the weight's round footprint [m], for its own inertia (½·m·r², a solid
+    /// Radius of the weight's round footprint \[m\], for its own inertia (½·m·r², a solid
     /// cylinder). Default 0 (a point).
     #[serde(default)]
     pub radius: f64,
@@ -119,11 +119,11 @@ pub struct PointMassSpec {
 pub struct PayloadSpec {
     /// Contact-face shape. Default: disk of radius 0.086 m.
     pub shape: ShapeSpec,
-    /// Mass of the body itself, without `point_masses` [kg], > 0. Default 0.180 (the study's
+    /// Mass of the body itself, without `point_masses` \[kg\], > 0. Default 0.180 (the study's
     /// simulation); its experiment's disk was 0.165.
     pub mass: f64,
     /// Centre of mass of the body itself (without `point_masses`), from the centroid, payload
-    /// frame [m]; must be strictly inside the shape. Default `[0, 0]` (uniform plate). An
+    /// frame \[m\]; must be strictly inside the shape. Default `[0, 0]` (uniform plate). An
     /// offset CoM is realised by the maximum-entropy areal density with that mean
     /// (`geometry::max_entropy_weights`), from which `Body::new` (`body.rs`) integrates the
     /// mass properties, inertia included.
@@ -173,15 +173,15 @@ pub enum FrictionTier {
 pub enum MuField {
     /// `μ(r) = floor.mu` everywhere: the centre of friction is the CoM (the study's assumption).
     Uniform,
-    /// `μ(r) = floor.mu · (1 + gradient · r)`, r from the centroid [m]; must stay positive over
+    /// `μ(r) = floor.mu · (1 + gradient · r)`, r from the centroid \[m\]; must stay positive over
     /// the whole shape.
     Linear {
-        /// Relative change of μ per metre along x and y [1/m].
+        /// Relative change of μ per metre along x and y \[1/m\].
         gradient: [f64; 2],
     },
     /// Two materials: `μ = floor.mu · ratio` where `r · (cos a, sin a) > 0`, `floor.mu` elsewhere.
     Halves {
-        /// Direction a of the high-side normal, from the payload's +x axis [deg].
+        /// Direction a of the high-side normal, from the payload's +x axis \[deg\].
         angle_deg: f64,
         /// Friction ratio of that half, > 0.
         ratio: f64,
@@ -212,7 +212,7 @@ pub struct FloorSpec {
     pub integration_cells: usize,
     /// Variation of μ over the payload's underside. Default uniform.
     pub mu_field: MuField,
-    /// Gravitational acceleration [m/s²], > 0. Default 9.81.
+    /// Gravitational acceleration \[m/s²\], > 0. Default 9.81.
     pub gravity: f64,
     /// Per-episode spread of μ: each episode scales every friction bound by a log-normal factor
     /// of unit mean and this standard deviation of its logarithm, ≥ 0, drawn from the physics
@@ -222,12 +222,12 @@ pub struct FloorSpec {
     /// own stream (see `floor_map.rs`): `null` (off) or
     /// `{"amplitude": σ, "correlation_length": ℓ, "features": K}` with
     /// `μ_world(x) = μ·exp(σ·g(x) − σ²/2)`, g a unit-variance Gaussian random field of
-    /// correlation length ℓ [m]; σ in [0, 1], ℓ ≥ 0.001 m, K in 1..=1024 (default 64).
+    /// correlation length ℓ \[m\]; σ in \[0, 1\], ℓ ≥ 0.001 m, K in 1..=1024 (default 64).
     /// Multiplies `mu_field` and `mu_jitter`. Default `null`: the study's uniform floor.
     pub mu_map: Option<MuMap>,
     /// What carries the payload's weight (see `support.rs`): `{"kind": "max_entropy"}` (the
     /// whole face, the default), `{"kind": "points", "points": [[x, y], ...]}` (feet, payload
-    /// frame from the centroid [m]; 3..=1024 of them, strictly inside the shape, the CoM strictly
+    /// frame from the centroid \[m\]; 3..=1024 of them, strictly inside the shape, the CoM strictly
     /// inside their convex hull) or `{"kind": "plate_and_point_masses"}` (each point mass
     /// pressing the floor where it stands). Every friction tier takes each kind.
     pub support: SupportSpec,
@@ -262,7 +262,7 @@ pub enum PusherMode {
     /// so that their published trajectories (and the golden hash) stay as they are.
     Proportional,
     /// PI speed regulator that reaches its target: force = clamp(`gain` · (`speed` − v) + I,
-    /// ±F_max), with the integral state I [N] updated once per control step after the physics,
+    /// ±F_max), with the integral state I \[N\] updated once per control step after the physics,
     /// I ← clamp(I + (`gain`/`integral_time`) · (`speed` − v) · dt, ±F_max) (anti-windup by
     /// clamping), v the point's true speed along the push direction after the step (the
     /// robot's wheel odometry). I is 0 at every phase start (the robot re-attaches at rest) and
@@ -302,12 +302,12 @@ pub enum PushResponse {
     /// First-order lag: δ ← δ + (φ − δ) · (1 − exp(−dt/τ)) per control step (δ delivered, φ
     /// commanded); a step change is 1 − e⁻¹ complete after τ.
     Lag {
-        /// Time constant τ [s], finite, > 0. A wheel-speed loop of a small robot: 0.05–0.3.
+        /// Time constant τ \[s\], finite, > 0. A wheel-speed loop of a small robot: 0.05–0.3.
         time_constant: f64,
     },
     /// Rate limit: δ ← δ + clamp(φ − δ, ±r · dt) per control step.
     RateLimit {
-        /// Largest turn rate r of the delivered direction [deg/s], finite, > 0.
+        /// Largest turn rate r of the delivered direction \[deg/s\], finite, > 0.
         max_rate_deg: f64,
     },
 }
@@ -321,9 +321,9 @@ pub struct PusherSpec {
     /// `speed`; the v0 presets (`fast-push*`) say `"proportional"`, the behaviour they were
     /// published with.
     pub mode: PusherMode,
-    /// Saturation of the push force [N], > 0. Default 0.4 (the study's nominal maximum).
+    /// Saturation of the push force \[N\], > 0. Default 0.4 (the study's nominal maximum).
     pub max_force: f64,
-    /// Target speed of the attachment point along the heading [m/s], > 0. Default 0.0035. Not
+    /// Target speed of the attachment point along the heading \[m/s\], > 0. Default 0.0035. Not
     /// given by the study, and it sets the benchmark's error: the stop rule accepts a heading
     /// whose moment arm about the CoM is below c²·(θ_min/t_check)/v (c ≈ R/2 near pure
     /// translation). Identified from the study's simulated mean error (8.51 mm) by
@@ -332,12 +332,12 @@ pub struct PusherSpec {
     /// (7.8 mm from 3.33 to 3.66 mm/s). The experiment's robot pushed faster (`paper-lab`: 10
     /// mm/s, from its time per line). v0 (`fast-push`) guessed 0.03.
     pub speed: f64,
-    /// Proportional gain of the speed regulator [N/(m/s)], > 0: force = gain · (speed − v),
+    /// Proportional gain of the speed regulator \[N/(m/s)\], > 0: force = gain · (speed − v),
     /// saturated at ±`max_force` (plus the integral term in `regulated` mode). Default 50 (the
     /// P-only regulator holds the speed within 0.2/50 = 4 mm/s against the friction load).
     /// Integrated implicitly, so any gain is stable.
     pub gain: f64,
-    /// Integral time T_i of the `regulated` mode's PI regulator [s], finite, > 0: the integral
+    /// Integral time T_i of the `regulated` mode's PI regulator \[s\], finite, > 0: the integral
     /// gain is `gain`/T_i. Default 0.2: a wheel-speed loop of a small robot settles in a few
     /// tenths of a second. The integral is updated explicitly once per control step; against a
     /// friction load its error shrinks by the factor 1 − dt/T_i per step (dt =
@@ -345,7 +345,7 @@ pub struct PusherSpec {
     /// T_i ≥ dt for no oscillation); 0.2 s is ten control steps of the default 0.02 s, and the
     /// speed is within 1 % of its target about a second after breakaway.
     pub integral_time: f64,
-    /// The robot's mass [kg] (the study's: 0.250); with `wheel_mu` it caps the force the
+    /// The robot's mass \[kg\] (the study's: 0.250); with `wheel_mu` it caps the force the
     /// wheels can deliver.
     pub robot_mass: f64,
     /// Wheel–floor friction coefficient of the robot's omni wheels, > 0. Default 0.5 (rubber
@@ -401,10 +401,10 @@ impl PusherSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TimingSpec {
-    /// Control (and measurement) period [s], > 0. Default 0.02 (50 Hz; motion capture runs at
+    /// Control (and measurement) period \[s\], > 0. Default 0.02 (50 Hz; motion capture runs at
     /// 100–240 Hz, so the measurement is never the bottleneck).
     pub dt_control: f64,
-    /// Physics step [s], > 0, dividing `dt_control` into a whole number of substeps. Default
+    /// Physics step \[s\], > 0, dividing `dt_control` into a whole number of substeps. Default
     /// 0.01 (2 substeps): after a 10 s off-CoM push (about 0.3 m) the end state is within
     /// 0.13 mm and 0.003° of the converged one (`tests/dt_convergence.rs`, docs/physics.md),
     /// far below the millimetre scale of CoM errors.
@@ -421,7 +421,7 @@ impl Default for TimingSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ComSampling {
-    /// Radius of the disk the body's CoM is drawn from [m], > 0, inside the shape.
+    /// Radius of the disk the body's CoM is drawn from \[m\], > 0, inside the shape.
     pub radius: f64,
 }
 
@@ -429,31 +429,31 @@ pub struct ComSampling {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TaskSpec {
-    /// Length of the trailing window the stop rule looks at [s], > 0. Default 3 (the study).
+    /// Length of the trailing window the stop rule looks at \[s\], > 0. Default 3 (the study).
     pub t_check: f64,
-    /// Rotation below which the payload counts as not turning [deg], > 0. Default 3 (the study).
+    /// Rotation below which the payload counts as not turning \[deg\], > 0. Default 3 (the study).
     pub theta_min_deg: f64,
-    /// Rotation that triggers a bound update in the study's search [deg], > `theta_min_deg`.
+    /// Rotation that triggers a bound update in the study's search \[deg\], > `theta_min_deg`.
     /// Default 10 (the study). Not used by the stop rule: scripted agents read it.
     pub theta_max_deg: f64,
-    /// How far the heading may wander over the window and still count as held [deg], ≥ 0.
+    /// How far the heading may wander over the window and still count as held \[deg\], ≥ 0.
     /// Default 0.5.
     pub heading_tol_deg: f64,
     /// Smallest fraction of valid (not occluded) measurements in the window for the stop rule
-    /// to accept it, in [0, 1]. Default 0.5: a dropout holds the last yaw, which would
+    /// to accept it, in \[0, 1\]. Default 0.5: a dropout holds the last yaw, which would
     /// otherwise look like a payload at rest.
     pub min_valid_fraction: f64,
-    /// A phase that has not converged after this long ends unconverged [s], > `t_check`.
+    /// A phase that has not converged after this long ends unconverged \[s\], > `t_check`.
     /// Default 120.
     pub phase_time_limit: f64,
-    /// Longest wait for the payload to come to rest before re-attaching [s], > 0. Default 5.
+    /// Longest wait for the payload to come to rest before re-attaching \[s\], > 0. Default 5.
     pub settle_time_limit: f64,
     /// Draw the body's CoM per episode; `null` keeps `payload.com`. Default `null`.
     pub com_sampling: Option<ComSampling>,
-    /// An episode succeeds when its error is below this [% of the payload diameter], > 0.
+    /// An episode succeeds when its error is below this \[% of the payload diameter\], > 0.
     /// Default 5.
     pub success_threshold_pct: f64,
-    /// Bound on observation entry 0, the rotation since the phase began [rad], > 0; `null`
+    /// Bound on observation entry 0, the rotation since the phase began \[rad\], > 0; `null`
     /// bounds it at 2π rad/s over a whole phase (`2π·phase_time_limit`, 754 rad by default), a
     /// rotation no push reaches. Default `null`. The v0 environments clipped it at 2π, so that an
     /// agent differencing it went blind once a phase had turned the payload a full turn; their
@@ -502,9 +502,9 @@ impl Default for TaskSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RewardSpec {
-    /// Weight of the final error term [1 per diameter], ≥ 0. Default 1.
+    /// Weight of the final error term \[1 per diameter\], ≥ 0. Default 1.
     pub error_weight: f64,
-    /// Weight of the time cost [1/s], ≥ 0. Default 0.002 (a 60 s episode costs 0.12, about
+    /// Weight of the time cost \[1/s\], ≥ 0. Default 0.002 (a 60 s episode costs 0.12, about
     /// the price of 12 % of the diameter).
     pub time_weight: f64,
 }
@@ -576,9 +576,9 @@ pub const PHYSICAL_RANGES: &[(&str, f64, f64, &str)] = &[
 /// Most feet `floor.support.points` may list.
 pub const MAX_SUPPORT_POINTS: usize = 1024;
 
-/// Smallest accepted control step [s].
+/// Smallest accepted control step \[s\].
 pub const MIN_DT_CONTROL: f64 = 1e-4;
-/// Smallest accepted physics step [s].
+/// Smallest accepted physics step \[s\].
 pub const MIN_DT_PHYSICS: f64 = 1e-5;
 /// Most control steps a phase, its window or its settling may span (keeps buffers and loops bounded).
 pub const MAX_STEPS_PER_PHASE: f64 = 1e7;

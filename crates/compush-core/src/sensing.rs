@@ -18,13 +18,13 @@ pub const MAX_LATENCY_STEPS: u32 = 1000;
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SensingSpec {
-    /// Standard deviation of the Gaussian noise added to the measured yaw [deg]; finite, `>= 0`; 0 disables; default 0.
+    /// Standard deviation of the Gaussian noise added to the measured yaw \[deg\]; finite, `>= 0`; 0 disables; default 0.
     pub yaw_noise_deg: f64,
-    /// Standard deviation of the Gaussian noise added to each axis (x and y) of the measured position [m]; finite, `>= 0`; 0 disables; default 0.
+    /// Standard deviation of the Gaussian noise added to each axis (x and y) of the measured position \[m\]; finite, `>= 0`; 0 disables; default 0.
     pub position_noise: f64,
-    /// Measurement delay in whole control steps [steps]; at most [`MAX_LATENCY_STEPS`]; default 0.
+    /// Measurement delay in whole control steps \[steps\]; at most [`MAX_LATENCY_STEPS`]; default 0.
     pub latency_steps: u32,
-    /// Yaw quantisation step [deg]: the measured yaw is snapped to the nearest multiple; finite, `>= 0`; 0 disables; default 0.
+    /// Yaw quantisation step \[deg\]: the measured yaw is snapped to the nearest multiple; finite, `>= 0`; 0 disables; default 0.
     pub yaw_quantum_deg: f64,
     /// Bursty marker dropouts; `None` (the default) means the body is always visible.
     pub occlusion: Option<OcclusionSpec>,
@@ -66,9 +66,9 @@ impl SensingSpec {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct OcclusionSpec {
-    /// Mean time the body stays visible between dropouts [s]; finite, `> 0`; required (no default).
+    /// Mean time the body stays visible between dropouts \[s\]; finite, `> 0`; required (no default).
     pub mean_time_between: f64,
-    /// Mean length of a dropout [s]; finite, `> 0`; required (no default).
+    /// Mean length of a dropout \[s\]; finite, `> 0`; required (no default).
     pub mean_duration: f64,
 }
 
@@ -84,11 +84,11 @@ impl OcclusionSpec {
 /// Default: the origin with yaw 0.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Pose {
-    /// World x of the centroid [m].
+    /// World x of the centroid \[m\].
     pub x: f64,
-    /// World y of the centroid [m].
+    /// World y of the centroid \[m\].
     pub y: f64,
-    /// Heading [rad], unwrapped (followed continuously, so a rotation is a difference of yaws).
+    /// Heading \[rad\], unwrapped (followed continuously, so a rotation is a difference of yaws).
     pub yaw: f64,
 }
 
@@ -113,13 +113,13 @@ pub struct Measurement {
 /// sources have independent rngs and a fixed number of draws per step).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Mocap {
-    /// Yaw noise std [rad].
+    /// Yaw noise std \[rad\].
     yaw_sigma: f64,
-    /// Position noise std per axis [m].
+    /// Position noise std per axis \[m\].
     position_sigma: f64,
-    /// Yaw quantum [rad]; `<= 0` disables.
+    /// Yaw quantum \[rad\]; `<= 0` disables.
     yaw_quantum: f64,
-    /// Delay [steps], clamped to [`MAX_LATENCY_STEPS`].
+    /// Delay \[steps\], clamped to [`MAX_LATENCY_STEPS`].
     latency_steps: u32,
     /// Dropout model; `None` disables.
     occlusion: Option<OcclusionSpec>,
@@ -167,7 +167,7 @@ impl Mocap {
         Measurement { pose: measured, valid: true }
     }
 
-    /// One control step of duration `dt` [s]: pushes the true `pose` into the latency line, steps
+    /// One control step of duration `dt` \[s\]: pushes the true `pose` into the latency line, steps
     /// the occlusion chain (`p(visible -> occluded) = 1 - exp(-dt / mean_time_between)`,
     /// `p(occluded -> visible) = 1 - exp(-dt / mean_duration)`) and returns the pose from
     /// `latency_steps` steps earlier with noise then quantisation applied, or, while occluded,

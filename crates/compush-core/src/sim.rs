@@ -26,9 +26,9 @@ pub struct Simulator {
     pusher_state: PusherState,
     /// Physics steps into the current control step of the pusher (0 at a boundary).
     substep: usize,
-    /// The body CoM of the last reset (payload frame, from the centroid [m]).
+    /// The body CoM of the last reset (payload frame, from the centroid \[m\]).
     body_com: Vec2,
-    /// Polar angle of the attachment point [deg], as last given to [`Simulator::attach`].
+    /// Polar angle of the attachment point \[deg\], as last given to [`Simulator::attach`].
     attachment_deg: f64,
     /// Asked every [`INTERRUPT_STEPS`] physics steps of a call whether to stop it (see
     /// [`Simulator::set_interrupt`]); not part of a snapshot.
@@ -58,23 +58,23 @@ struct SimSnapshot {
 /// Plain kinematic state of the payload's CoM, world frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SimState {
-    /// CoM x [m].
+    /// CoM x \[m\].
     pub x: f64,
-    /// CoM y [m].
+    /// CoM y \[m\].
     pub y: f64,
-    /// Yaw, unwrapped [rad].
+    /// Yaw, unwrapped \[rad\].
     pub theta: f64,
-    /// CoM velocity x [m/s].
+    /// CoM velocity x \[m/s\].
     pub vx: f64,
-    /// CoM velocity y [m/s].
+    /// CoM velocity y \[m/s\].
     pub vy: f64,
-    /// Angular velocity [rad/s].
+    /// Angular velocity \[rad/s\].
     pub omega: f64,
-    /// Simulated time since reset [s].
+    /// Simulated time since reset \[s\].
     pub t: f64,
 }
 
-/// Longest single call, to keep one call bounded [s].
+/// Longest single call, to keep one call bounded \[s\].
 const MAX_DURATION: f64 = 3600.0;
 /// Most physics steps one call may take (about a second of CPU on the ellipsoid tier, a few
 /// minutes on the grid tier: see [`Simulator::set_interrupt`]).
@@ -171,7 +171,7 @@ impl Simulator {
     }
 
     /// Puts the payload at rest at the origin with the body CoM `com` (payload frame, from the
-    /// centroid [m]), or `payload.com` when `None`.
+    /// centroid \[m\]), or `payload.com` when `None`.
     pub fn reset(&mut self, com: Option<Vec2>) -> Result<(), ConfigError> {
         let c = com.unwrap_or(Vec2::new(self.model.scenario.payload.com[0], self.model.scenario.payload.com[1]));
         finite_pair("com", [c.x, c.y])?;
@@ -183,14 +183,14 @@ impl Simulator {
         Ok(())
     }
 
-    /// Sets the CoM velocity, world frame [m/s, m/s, rad/s].
+    /// Sets the CoM velocity, world frame \[m/s, m/s, rad/s\].
     pub fn set_velocity(&mut self, vx: f64, vy: f64, omega: f64) -> Result<(), SimError> {
         self.state.velocity = Vec2::new(finite_input("vx", vx)?, finite_input("vy", vy)?);
         self.state.omega = finite_input("omega", omega)?;
         Ok(())
     }
 
-    /// Moves the robot to the boundary point at polar angle `angle_deg` [deg] from the centroid.
+    /// Moves the robot to the boundary point at polar angle `angle_deg` \[deg\] from the centroid.
     pub fn attach(&mut self, angle_deg: f64) -> Result<(), SimError> {
         let angle = finite_input("angle_deg", angle_deg)?.to_radians();
         let (point, inward_normal) = self.model.shape.boundary_point(angle).ok_or(SimError::OutOfRange {
@@ -204,8 +204,8 @@ impl Simulator {
         Ok(())
     }
 
-    /// Pushes with a constant `force` [N] (negative pulls) along `heading` [rad] from the inward
-    /// normal at the attachment point, for `duration` [s] rounded to whole physics steps. The
+    /// Pushes with a constant `force` \[N\] (negative pulls) along `heading` \[rad\] from the inward
+    /// normal at the attachment point, for `duration` \[s\] rounded to whole physics steps. The
     /// scenario's pusher controller restarts afterwards (see [`Simulator::push_regulated`]).
     pub fn push(&mut self, heading: f64, force: f64, duration: f64) -> Result<(), SimError> {
         finite_input("heading", heading)?;
@@ -219,9 +219,9 @@ impl Simulator {
         self.restart_and_advance(push, steps)
     }
 
-    /// Pushes along the commanded `heading` [rad] from the inward normal with the scenario's
+    /// Pushes along the commanded `heading` \[rad\] from the inward normal with the scenario's
     /// pusher (`pusher.mode`: proportional or PI speed regulator, constant force or kinematic
-    /// drive; `pusher.response`) for `duration` [s] rounded to whole physics steps. No slip or
+    /// drive; `pusher.response`) for `duration` \[s\] rounded to whole physics steps. No slip or
     /// attitude model acts here. As in an episode, the controller's state (the PI integral,
     /// the delivered heading) changes once per control step of `timing.dt_control`: the
     /// delivered heading at its start, the integral at its end. Control steps run on across
@@ -274,7 +274,7 @@ impl Simulator {
         Ok(())
     }
 
-    /// Lets the payload move freely for `duration` [s]. The scenario's pusher controller
+    /// Lets the payload move freely for `duration` \[s\]. The scenario's pusher controller
     /// restarts afterwards.
     pub fn free(&mut self, duration: f64) -> Result<(), SimError> {
         let steps = self.steps_for(duration)?;
@@ -370,7 +370,7 @@ impl Simulator {
         &self.model
     }
 
-    /// Kinetic energy [J].
+    /// Kinetic energy \[J\].
     pub fn kinetic_energy(&self) -> f64 {
         self.state.kinetic_energy(self.body.mass.mass, self.body.mass.inertia)
     }

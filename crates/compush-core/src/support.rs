@@ -27,11 +27,11 @@ pub enum SupportSpec {
     /// The whole face touches; maximum-entropy pressure with its centre at the CoM. The default.
     #[default]
     MaxEntropy,
-    /// Feet at `points`: payload frame, from the centroid [m]; at least three, not all on one
+    /// Feet at `points`: payload frame, from the centroid \[m\]; at least three, not all on one
     /// line, each strictly inside the shape, and the CoM strictly inside their convex hull (or
     /// the payload tips). Normal forces as a rigid plate on equal unilateral springs.
     Points {
-        /// Foot positions `[x, y]` [m].
+        /// Foot positions `[x, y]` \[m\].
         points: Vec<[f64; 2]>,
     },
     /// The body's weight by its areal density, plus each point mass as a point load at its
@@ -56,7 +56,7 @@ const MAX_ITERATIONS: usize = 100;
 /// Relative residual of the balance equations at which the spring solve stops.
 const BALANCE_TOLERANCE: f64 = 1e-12;
 
-/// Normal forces [N] of feet at `points` carrying `weight` [N] whose CoM is at `com` (same
+/// Normal forces \[N\] of feet at `points` carrying `weight` \[N\] whose CoM is at `com` (same
 /// frame as the points): equal unilateral springs under a rigid plate (see the module text).
 ///
 /// Solved through its dual: with `φ_i = (1, x_i, y_i)` (positions from the CoM, scaled by the
@@ -144,7 +144,7 @@ pub fn strictly_inside_hull(points: &[Vec2], p: Vec2) -> Result<bool, SupportErr
     Ok(hull_margin(points, p)? > 0.0)
 }
 
-/// Signed distance [m] from `p` to the boundary of the convex hull of `points`, positive
+/// Signed distance \[m\] from `p` to the boundary of the convex hull of `points`, positive
 /// inside (less a relative 1e-9 of the hull's size); `Degenerate` when the hull has no area.
 pub fn hull_margin(points: &[Vec2], p: Vec2) -> Result<f64, SupportError> {
     let hull = crate::geometry::convex_hull(points);

@@ -51,7 +51,7 @@ pub fn stream(seed: u64, id: u64) -> ChaCha8Rng {
     rng
 }
 
-/// Largest heading magnitude [rad]: headings are clipped to ±π/2 from the inward normal (a
+/// Largest heading magnitude \[rad\]: headings are clipped to ±π/2 from the inward normal (a
 /// push along the tangent); the environments scale the action ±1 to it.
 pub const HEADING_LIMIT: f64 = std::f64::consts::FRAC_PI_2;
 
@@ -83,14 +83,14 @@ pub const OBS_NAMES: [&str; OBS_SIZE] = [
 /// What the agent observes after each control step; everything is measured, nothing is true state.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Observation {
-    /// Measured payload rotation since the phase began [rad].
+    /// Measured payload rotation since the phase began \[rad\].
     pub rotation_since_phase_start: f64,
     /// Measured rotation over the trailing `t_check` window (since the phase began while the
-    /// window is not yet full) [rad]: what the stop rule looks at.
+    /// window is not yet full) \[rad\]: what the stop rule looks at.
     pub rotation_over_window: f64,
-    /// Measured rotation rate over the last control step [rad/s] (0 while occluded).
+    /// Measured rotation rate over the last control step \[rad/s\] (0 while occluded).
     pub rotation_rate: f64,
-    /// The heading in force, from the inward normal, counter-clockwise [rad].
+    /// The heading in force, from the inward normal, counter-clockwise \[rad\].
     pub heading: f64,
     /// How long the heading has been held (within `heading_tol`), as a fraction of `t_check`,
     /// capped at 1.
@@ -99,7 +99,7 @@ pub struct Observation {
     pub phase_fraction: f64,
     /// 1 while the payload is tracked, 0 while occluded (the values above are then held).
     pub valid: bool,
-    /// Time in the current phase over `phase_time_limit`, in [0, 1].
+    /// Time in the current phase over `phase_time_limit`, in \[0, 1\].
     pub phase_time_fraction: f64,
 }
 
@@ -127,32 +127,32 @@ impl Observation {
 /// A line of action found in one phase, payload frame, from the centroid.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct LineOfAction {
-    /// The attachment point [m].
+    /// The attachment point \[m\].
     pub point: Vec2,
     /// Unit direction of the heading in force when the phase ended.
     pub direction: Vec2,
-    /// The heading, from the inward normal [rad].
+    /// The heading, from the inward normal \[rad\].
     pub heading: f64,
     /// Whether the stop rule accepted it (false: the phase hit its time limit).
     pub converged: bool,
-    /// Simulated time the phase took [s].
+    /// Simulated time the phase took \[s\].
     pub duration: f64,
 }
 
 /// The result of a finished episode.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EpisodeResult {
-    /// True CoM, payload frame, from the centroid [m].
+    /// True CoM, payload frame, from the centroid \[m\].
     pub com_true: Vec2,
     /// Least-squares intersection of the accepted lines (phases the stop rule ended; every
     /// phase's with `task.estimate_lines = "all"`); `None` when fewer than two were accepted or
     /// they are (nearly) parallel.
     pub com_estimate: Option<Vec2>,
-    /// |estimate − true| [m]; `None` when degenerate.
+    /// |estimate − true| \[m\]; `None` when degenerate.
     pub error: Option<f64>,
     /// Error as a percentage of the payload's diameter; `None` when degenerate.
     pub error_pct: Option<f64>,
-    /// Simulated time of the whole episode, settling included [s].
+    /// Simulated time of the whole episode, settling included \[s\].
     pub elapsed: f64,
     /// Number of phases the stop rule accepted.
     pub phases_converged: usize,
@@ -215,7 +215,7 @@ pub fn intersect_lines(lines: &[(Vec2, Vec2)]) -> Option<Vec2> {
 /// The mutable state of an episode: everything a snapshot must hold.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 struct State {
-    /// The body's own CoM for this episode, from the centroid [m].
+    /// The body's own CoM for this episode, from the centroid \[m\].
     body_com: Vec2,
     /// Per-episode friction factor (physics stream).
     friction_factor: f64,
@@ -386,7 +386,7 @@ impl Episode {
 
     /// Starts a new episode. `seed` re-seeds every stream (`None` continues them; a wheel-slip
     /// event in progress ends with the episode either way); `com` fixes
-    /// the body's CoM (payload frame, from the centroid [m]) for this episode, overriding
+    /// the body's CoM (payload frame, from the centroid \[m\]) for this episode, overriding
     /// `task.com_sampling` and `payload.com`.
     pub fn reset(&mut self, seed: Option<u64>, com: Option<Vec2>) -> Result<Observation, ConfigError> {
         let model = Arc::clone(&self.model);
@@ -475,7 +475,7 @@ impl Episode {
         }
     }
 
-    /// One control step with the agent's `heading` [rad] from the inward normal at the current
+    /// One control step with the agent's `heading` \[rad\] from the inward normal at the current
     /// attachment point, counter-clockwise; clipped to ±π/2. Non-finite headings are refused.
     pub fn step(&mut self, heading: f64) -> Result<StepOutcome, SimError> {
         finite_input("heading", heading)?;
@@ -561,7 +561,7 @@ impl Episode {
     }
 
     /// Records the phase's line; settles the payload and re-attaches, or finishes the episode.
-    /// Returns the settling time [s].
+    /// Returns the settling time \[s\].
     fn end_phase(&mut self, converged: bool) -> f64 {
         let model = Arc::clone(&self.model);
         let attachment = model.attachments[self.state.phase];
@@ -585,7 +585,7 @@ impl Episode {
     }
 
     /// Lets the payload slide freely until it is at rest (exact stick makes that finite) or the
-    /// settle limit passes, measuring every control step. Returns the time taken [s].
+    /// settle limit passes, measuring every control step. Returns the time taken \[s\].
     fn settle(&mut self) -> f64 {
         let (dt, h, substeps) = (self.consts.dt, self.consts.h, self.consts.substeps);
         let settle_time_limit = self.model.scenario.task.settle_time_limit;
@@ -695,7 +695,7 @@ impl Episode {
         self.state.phase
     }
 
-    /// Simulated time since the episode began [s].
+    /// Simulated time since the episode began \[s\].
     pub fn time(&self) -> f64 {
         self.state.time
     }

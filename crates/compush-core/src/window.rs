@@ -237,17 +237,17 @@ impl StopWindow {
         self.samples.len() == 0
     }
 
-    /// Range (max − min) of the yaw over the window [rad].
+    /// Range (max − min) of the yaw over the window \[rad\].
     pub fn yaw_range(&self) -> f64 {
         self.yaw.max() - self.yaw.min()
     }
 
-    /// Largest and smallest heading in the window [rad].
+    /// Largest and smallest heading in the window \[rad\].
     pub fn heading_extrema(&self) -> (f64, f64) {
         (self.heading.max(), self.heading.min())
     }
 
-    /// Yaw of the oldest sample, if any [rad].
+    /// Yaw of the oldest sample, if any \[rad\].
     pub fn oldest_yaw(&self) -> Option<f64> {
         self.samples.front().map(|&(y, _)| y)
     }
