@@ -64,6 +64,8 @@ disk_free # the peak: torch and its CUDA wheels are in
 step "rust: format and lints"
 cargo fmt --all -- --check
 cargo clippy --workspace --all-targets --locked -- -D warnings
+# Broken intra-doc links (a unit written [m] reads as one) fail here, not silently in the docs.
+RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --locked
 
 step "rust: tests of the core (no Python needed)"
 cargo test --release --locked -p compush-core
