@@ -1,7 +1,6 @@
 """Evidence for the benchmark's decision period: each agent scored at 0.02, 0.1 and 0.25 s on one seed suite.
 
-    python baselines/decision_period.py --runs docs/results/v1/runs/*/ docs/results/v1/decision-period/runs/*/ \
-        --out docs/results/v1/decision-period
+    python baselines/decision_period.py --runs docs/results/v1/runs*/*/ --out docs/results/v1/decision-period
 
 Scores the scripted agents (``binary-search``, ``secant``) with ``compush eval`` on
 ``--scenario`` at every period of ``--periods`` (``timing.dt_control`` overridden; the physics

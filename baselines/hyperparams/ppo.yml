@@ -1,6 +1,6 @@
 # RL Zoo hyperparameters for ComPush (python -m rl_zoo3.train --algo ppo --env ComPush-v0
-#   --gym-packages compush -conf baselines/hyperparams/ppo.yml), the defaults of
-# baselines/train_sb3.py but for its training-only rotation penalty (the zoo trains on the
+#   --gym-packages compush -conf baselines/hyperparams/ppo.yml), the settings of the v0 runs of
+# baselines/train_sb3.py (with --dt-control 0.25) but for its training-only rotation penalty (the zoo trains on the
 # env's reward alone; at 600k steps that converged 1.45 of 2 phases, against 2 of 2 with it).
 # The agent decides every 0.25 s (the physics step stays 0.01 s): at the id's 0.02 s an episode
 # is up to 12 000 decisions. The exploration noise is small and state-dependent (gSDE) because
