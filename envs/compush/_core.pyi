@@ -26,6 +26,7 @@ __all__ = [
     "OBS_LOW",
     "OBS_NAMES",
     "PRESETS",
+    "REGION_CHI2_95",
     "Batch",
     "ConfigError",
     "Episode",
@@ -77,6 +78,10 @@ OBS_HIGH: npt.NDArray[np.float32]
 HEADING_LIMIT: float
 """Largest heading magnitude [rad], π/2: headings are clipped to ±π/2 from the inward normal, and
 the environments scale the action ±1 to it (``compush.env.single.HEADING_SCALE``)."""
+
+REGION_CHI2_95: float
+"""χ²₂(0.95) = −2 ln 0.05 ≈ 5.991: a point ``x`` is in an estimate's 95 % region when
+``(x − x̂)ᵀ Σ⁻¹ (x − x̂)`` is at most this (:attr:`EpisodeResult.com_covariance`)."""
 
 def preset_json(name: str) -> str:
     """The JSON text of the shipped preset ``name``, every default filled in.
@@ -165,6 +170,18 @@ class LineOfAction:
     def duration(self) -> float:
         """Simulated time the phase took [s]."""
 
+    @property
+    def speed(self) -> float:
+        """The payload's measured mean speed over the phase's final hold [m/s]; it sets the stop
+        rule's band of accepted lines."""
+
+    @property
+    def offset_sd(self) -> float | None:
+        """Standard deviation of the line's perpendicular offset from the CoM [m] (the stop
+        rule's band at ``speed``, the heading tolerance, the floor's μ map; see the core's
+        ``estimate`` module), set once the episode has ended for the lines the estimate uses;
+        ``None`` for a line the stop rule did not accept or whose payload did not move."""
+
 @final
 class EpisodeResult:
     """A finished episode's result; positions in the payload frame, from the centroid.
@@ -202,6 +219,16 @@ class EpisodeResult:
     @property
     def lines(self) -> list[LineOfAction]:
         """One line per phase, in order."""
+
+    @property
+    def com_covariance(self) -> tuple[tuple[float, float], tuple[float, float]] | None:
+        """Covariance of ``com_estimate`` [m², payload frame], from each used line's
+        ``offset_sd``; ``None`` without an estimate or when a used line has no ``offset_sd``."""
+
+    @property
+    def com_in_region(self) -> bool | None:
+        """Whether ``com_true`` lies in the estimate's 95 % region
+        (:data:`REGION_CHI2_95`); ``None`` without a covariance."""
 
 @final
 class Scene:

@@ -15,7 +15,8 @@
 //! - [`sensing`], [`perturbation`]: motion capture, occlusion, wheel slip, attitude correction.
 //! - [`Pusher`]: the robot's push modes, its PI regulator state and its direction response;
 //!   [`point_pusher`]: a pin that touches an edge and may slide along it, replayed quasi-statically.
-//! - [`task`]: the search episode, its stop rule and the LoA intersection; [`batch`]: N at once.
+//! - [`task`]: the search episode, its stop rule and the LoA intersection; [`estimate`]: how sure
+//!   that intersection is (per-line offsets, covariance, 95 % region); [`batch`]: N at once.
 //! - [`Simulator`]: the physics without the task.
 //!
 //! The other modules (the friction-field compression, the support's normal forces, the stop
@@ -29,6 +30,7 @@ mod check;
 mod cubature;
 pub mod dynamics;
 mod error;
+pub mod estimate;
 pub mod floor_map;
 pub mod geometry;
 mod limit_surface;

@@ -18,6 +18,7 @@ use crate::body::Body;
 use crate::check::finite_input;
 use crate::dynamics::{self, PayloadState, Push};
 use crate::error::{ConfigError, SimError};
+use crate::estimate::{in_region, intersection_covariance, line_offset_sds, LineSample, Tolerances};
 use crate::floor_map::{FloorMap, FloorState};
 use crate::geometry::Vec2;
 use crate::model::{rotate, Model};
@@ -137,6 +138,16 @@ pub struct LineOfAction {
     pub converged: bool,
     /// Simulated time the phase took \[s\].
     pub duration: f64,
+    /// The payload's measured mean speed over the phase's final hold (the measured centroid's
+    /// displacement since the heading last moved by more than `task.heading_tol`, over that
+    /// time) \[m/s\]; it sets the stop rule's band of accepted lines (estimate.rs).
+    #[serde(default)]
+    pub speed: f64,
+    /// Standard deviation of the line's perpendicular offset from the CoM \[m\] (estimate.rs):
+    /// set by [`Episode`] when the episode ends, for the lines the estimate uses; `None` for a
+    /// line the stop rule did not accept or whose payload did not move.
+    #[serde(default)]
+    pub offset_sd: Option<f64>,
 }
 
 /// The result of a finished episode.
@@ -160,6 +171,14 @@ pub struct EpisodeResult {
     pub lines: Vec<LineOfAction>,
     /// Whether the error is below `task.success_threshold_pct`.
     pub success: bool,
+    /// Covariance of `com_estimate` \[m²\], payload frame (estimate.rs): from each used line's
+    /// `offset_sd`; `None` without an estimate or when a used line has no stated uncertainty.
+    #[serde(default)]
+    pub com_covariance: Option<nalgebra::Matrix2<f64>>,
+    /// Whether `com_true` lies in the 95 % region `(x − x̂)ᵀ Σ⁻¹ (x − x̂) ≤ χ²₂(0.95)` about the
+    /// estimate; `None` without a covariance.
+    #[serde(default)]
+    pub com_in_region: Option<bool>,
 }
 
 /// The reward of one step as named terms; `total = error + time`.
@@ -227,6 +246,9 @@ struct State {
     heading: f64,
     hold_anchor: f64,
     hold_start: f64,
+    /// The measured centroid \[m, world\] when the hold began (`hold_start`), for the line's speed.
+    #[serde(default)]
+    hold_start_position: [f64; 2],
     window: StopWindow,
     measurement: Measurement,
     rate: f64,
@@ -291,6 +313,8 @@ struct StepConstants {
     time_weight: f64,
     error_weight: f64,
     diameter: f64,
+    /// What the estimate's uncertainty depends on (estimate.rs).
+    tolerances: Tolerances,
 }
 
 impl StepConstants {
@@ -308,6 +332,12 @@ impl StepConstants {
             time_weight: s.reward.time_weight,
             error_weight: s.reward.error_weight,
             diameter: model.diameter,
+            tolerances: Tolerances {
+                theta_min: s.task.theta_min_deg.to_radians(),
+                window: s.task.t_check,
+                heading_tol: s.task.heading_tol_deg.to_radians(),
+                mu_map: s.floor.mu_map.as_ref().map(|m| (m.amplitude, m.correlation_length)),
+            },
         }
     }
 }
@@ -367,6 +397,7 @@ impl Episode {
             heading: 0.0,
             hold_anchor: 0.0,
             hold_start: 0.0,
+            hold_start_position: [0.0, 0.0],
             window: StopWindow::new(window_capacity(s)),
             measurement: Measurement { pose: Pose { x: 0.0, y: 0.0, yaw: 0.0 }, valid: true },
             rate: 0.0,
@@ -449,6 +480,7 @@ impl Episode {
         st.heading = 0.0;
         st.hold_anchor = 0.0;
         st.hold_start = st.time;
+        st.hold_start_position = [st.measurement.pose.x, st.measurement.pose.y];
         st.window.clear();
         st.rate = 0.0;
         st.attitude.reset();
@@ -492,6 +524,7 @@ impl Episode {
             if (heading - st.hold_anchor).abs() > tol {
                 st.hold_anchor = heading;
                 st.hold_start = st.time;
+                st.hold_start_position = [st.measurement.pose.x, st.measurement.pose.y];
             }
         }
         let slip = self.state.slip.step(dt);
@@ -566,12 +599,19 @@ impl Episode {
         let model = Arc::clone(&self.model);
         let attachment = model.attachments[self.state.phase];
         let st = &mut self.state;
+        let held = st.time - st.hold_start;
+        let moved = Vec2::new(
+            st.measurement.pose.x - st.hold_start_position[0],
+            st.measurement.pose.y - st.hold_start_position[1],
+        );
         st.lines.push(LineOfAction {
             point: attachment.point,
             direction: attachment.direction(st.heading),
             heading: st.heading,
             converged,
             duration: st.time - st.phase_start_time,
+            speed: if held > 0.0 { moved.norm() / held } else { 0.0 },
+            offset_sd: None,
         });
         if st.phase + 1 < model.attachments.len() {
             let settle = self.settle();
@@ -613,12 +653,41 @@ impl Episode {
         // holding ±90° leaves tangents, which meet at the centroid by symmetry, and scored a
         // near-perfect estimate on a centred CoM). Fewer than two accepted lines: no estimate.
         // The v0 presets count every line (`task.estimate_lines = "all"`).
-        let lines: Vec<(Vec2, Vec2)> =
-            st.lines.iter().filter(|l| model.line_in_estimate(l)).map(|l| (l.point, l.direction)).collect();
+        let used: Vec<usize> = (0..st.lines.len()).filter(|&i| model.line_in_estimate(&st.lines[i])).collect();
+        let lines: Vec<(Vec2, Vec2)> = used.iter().map(|&i| (st.lines[i].point, st.lines[i].direction)).collect();
         let com_estimate = if lines.len() >= 2 { intersect_lines(&lines) } else { None };
         let error = com_estimate.map(|e| (e - com_true).norm());
         let error_pct = error.map(|e| 100.0 * e / model.diameter);
         let success = error_pct.is_some_and(|p| p < model.scenario.task.success_threshold_pct);
+        let mut all_lines = st.lines.clone();
+        let (mut com_covariance, mut com_in_region) = (None, None);
+        if let Some(estimate) = com_estimate {
+            // Only accepted lines have a stated band; a timed-out one (counted under
+            // `estimate_lines = "all"`) leaves the estimate without a covariance.
+            let samples: Vec<LineSample> = used
+                .iter()
+                .map(|&i| LineSample {
+                    point: st.lines[i].point,
+                    direction: st.lines[i].direction,
+                    speed: st.lines[i].speed,
+                })
+                .collect();
+            let sds = line_offset_sds(
+                &self.body.contact,
+                &model.grids.integration,
+                &self.consts.tolerances,
+                &samples,
+                estimate,
+            );
+            let sds: Vec<Option<f64>> =
+                used.iter().zip(sds).map(|(&i, sd)| sd.filter(|_| st.lines[i].converged)).collect();
+            for (&i, sd) in used.iter().zip(&sds) {
+                all_lines[i].offset_sd = *sd;
+            }
+            let directions: Vec<Vec2> = lines.iter().map(|(_, d)| *d).collect();
+            com_covariance = intersection_covariance(&directions, &sds);
+            com_in_region = com_covariance.as_ref().and_then(|c| in_region(estimate, c, com_true));
+        }
         self.state.result = Some(EpisodeResult {
             com_true,
             com_estimate,
@@ -626,8 +695,10 @@ impl Episode {
             error_pct,
             elapsed: st.time,
             phases_converged: st.lines.iter().filter(|l| l.converged).count(),
-            lines: st.lines.clone(),
+            lines: all_lines,
             success,
+            com_covariance,
+            com_in_region,
         });
     }
 

@@ -40,6 +40,10 @@ pub struct Line {
     in_estimate: bool,
     #[pyo3(get)]
     duration: f64,
+    #[pyo3(get)]
+    speed: f64,
+    #[pyo3(get)]
+    offset_sd: Option<f64>,
 }
 
 #[pymethods]
@@ -81,6 +85,8 @@ pub fn lines(model: &Model, lines: &[LineOfAction]) -> Vec<Line> {
             converged: l.converged,
             in_estimate: model.line_in_estimate(l),
             duration: l.duration,
+            speed: l.speed,
+            offset_sd: l.offset_sd,
         })
         .collect()
 }
@@ -105,6 +111,10 @@ pub struct Outcome {
     success: bool,
     #[pyo3(get)]
     lines: Vec<Line>,
+    #[pyo3(get)]
+    com_covariance: Option<((f64, f64), (f64, f64))>,
+    #[pyo3(get)]
+    com_in_region: Option<bool>,
 }
 
 #[pymethods]
@@ -133,6 +143,8 @@ pub fn result(model: &Model, r: &EpisodeResult) -> Outcome {
         phases_converged: r.phases_converged,
         success: r.success,
         lines: lines(model, &r.lines),
+        com_covariance: r.com_covariance.map(|c| ((c[(0, 0)], c[(0, 1)]), (c[(1, 0)], c[(1, 1)]))),
+        com_in_region: r.com_in_region,
     }
 }
 

@@ -653,6 +653,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("OBS_LOW", PyArray1::from_slice(py, &OBS_LOW))?;
     m.add("OBS_HIGH", PyArray1::from_slice(py, &OBS_HIGH))?;
     m.add("HEADING_LIMIT", HEADING_LIMIT)?;
+    m.add("REGION_CHI2_95", compush_core::estimate::REGION_CHI2_95)?;
     m.add_function(wrap_pyfunction!(preset_json, m)?)?;
     m.add_function(wrap_pyfunction!(validate_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(intersect_lines, m)?)?;

@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from compush import _core
+from compush._core import REGION_CHI2_95
 from compush.agents.scripted import Agent
 from compush.env.single import ComPushEnv
 from compush.sim.scenario import ScenarioLike, load_scenario
@@ -73,6 +74,10 @@ class EpisodeRecord:
     episode_return: float
     #: Per-phase time [s].
     phase_times_s: list[float] = field(default_factory=list)
+    #: Whether the true CoM lies in the estimate's 95 % region; None without a region.
+    covered: bool | None = None
+    #: Semi-major axis of that region [mm]; NaN without a region.
+    region_major_mm: float = math.nan
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready (NaN becomes None)."""
@@ -190,7 +195,19 @@ def _record(index: int, seed: int, info: Mapping[str, Any], ret: float) -> Episo
         success=bool(info["is_success"]),
         episode_return=ret,
         phase_times_s=[float(line["duration"]) for line in lines],
+        covered=info.get("com_in_region"),
+        region_major_mm=_region_major_mm(info.get("com_covariance")),
     )
+
+
+def _region_major_mm(covariance: Any) -> float:
+    """Semi-major axis of the 95 % region of a covariance [m²], in mm (NaN without one)."""
+    if covariance is None:
+        return math.nan
+    c = np.asarray(covariance, dtype=float)
+    if c.shape != (2, 2) or not np.all(np.isfinite(c)):
+        return math.nan
+    return float(1e3 * math.sqrt(REGION_CHI2_95 * max(float(np.linalg.eigvalsh(c)[-1]), 0.0)))
 
 
 def interquartile_mean(values: Iterable[float]) -> float:
@@ -236,6 +253,13 @@ class Summary:
     mean_return: float
     degenerate: int
     phases_converged_rate: float
+    #: Fraction of the episodes with a 95 % region whose region holds the true CoM (NaN when
+    #: none has one), with its CI; and how many had one.
+    coverage: float = math.nan
+    coverage_ci: tuple[float, float] = (math.nan, math.nan)
+    regions: int = 0
+    #: Median semi-major axis of the 95 % regions [mm] (NaN when none).
+    median_region_major_mm: float = math.nan
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready."""
@@ -244,10 +268,13 @@ class Summary:
 
 def summarize(records: Sequence[EpisodeRecord], *, n_boot: int = 2000, seed: int = 0) -> Summary:
     """Mean and IQM of the error (a degenerate episode counts as 100 % of the diameter), success
-    rate, mean time, each with a percentile-bootstrap 95 % CI."""
+    rate, mean time, and the coverage of the 95 % CoM regions (over the episodes that have one),
+    each with a percentile-bootstrap 95 % CI."""
     err = np.array([100.0 if math.isnan(r.error_pct) else r.error_pct for r in records])
     ok = np.array([1.0 if r.success else 0.0 for r in records])
     t = np.array([r.time_s for r in records])
+    covered = np.array([1.0 if r.covered else 0.0 for r in records if r.covered is not None])
+    majors = np.array([r.region_major_mm for r in records if not math.isnan(r.region_major_mm)])
 
     def mean(a: np.ndarray) -> float:
         return float(np.mean(a)) if a.size else math.nan
@@ -265,4 +292,8 @@ def summarize(records: Sequence[EpisodeRecord], *, n_boot: int = 2000, seed: int
         mean_return=mean(np.array([r.episode_return for r in records])),
         degenerate=sum(math.isnan(r.error_pct) for r in records),
         phases_converged_rate=(sum(r.phases_converged for r in records) / max(1, sum(r.phases for r in records))),
+        coverage=mean(covered),
+        coverage_ci=bootstrap_ci(covered, mean, n_boot=n_boot, seed=seed),
+        regions=int(covered.size),
+        median_region_major_mm=float(np.median(majors)) if majors.size else math.nan,
     )

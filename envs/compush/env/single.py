@@ -49,6 +49,8 @@ class LineInfo(TypedDict):
     heading: float
     converged: bool
     duration: float
+    speed: float
+    offset_sd: float
 
 
 class FinalInfo(TypedDict):
@@ -61,6 +63,8 @@ class FinalInfo(TypedDict):
     elapsed_s: float
     lines: list[LineInfo]
     is_success: bool
+    com_covariance: npt.NDArray[np.float64]
+    com_in_region: bool | None
 
 
 def final_info(result: _core.EpisodeResult | None, scene: Callable[[], _core.Scene], time_s: float) -> FinalInfo:
@@ -77,6 +81,8 @@ def final_info(result: _core.EpisodeResult | None, scene: Callable[[], _core.Sce
             "elapsed_s": float(time_s),
             "lines": _lines(current.lines),
             "is_success": False,
+            "com_covariance": np.full((2, 2), np.nan),
+            "com_in_region": None,
         }
     estimate, error_m, error_pct = result.com_estimate, result.error_m, result.error_pct
     return {
@@ -87,6 +93,10 @@ def final_info(result: _core.EpisodeResult | None, scene: Callable[[], _core.Sce
         "elapsed_s": result.elapsed_s,
         "lines": _lines(result.lines),
         "is_success": result.success,
+        "com_covariance": np.full((2, 2), np.nan)
+        if result.com_covariance is None
+        else np.array(result.com_covariance, dtype=np.float64),
+        "com_in_region": result.com_in_region,
     }
 
 
@@ -207,8 +217,16 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
       ``task.phase_time_limit`` of simulated time, 120 s, spent). The final ``info`` then holds
       ``com_true`` and ``com_estimate`` (float64 arrays [m], payload frame, from the centroid),
       ``error_mm``, ``error_pct`` (of the diameter), ``elapsed_s``, ``lines`` (per phase: ``point``,
-      ``direction``, ``heading`` [rad], ``converged``, ``duration`` [s]) and ``is_success``
-      (error below ``task.success_threshold_pct``, 5 % of the diameter by default).
+      ``direction``, ``heading`` [rad], ``converged``, ``duration`` [s], ``speed`` [m/s], the
+      payload's measured mean speed over the final hold, and ``offset_sd`` [m], the standard
+      deviation of the line's offset from the CoM, NaN for a line the estimate does not use or
+      that has none) and ``is_success`` (error below ``task.success_threshold_pct``, 5 % of the
+      diameter by default). **How sure the estimate is:** ``com_covariance`` (float64 ``(2, 2)``
+      [m²], payload frame; NaN without an estimate) propagates each line's ``offset_sd`` (the
+      stop rule's band of accepted lines at the measured speed, the heading tolerance, the
+      floor's μ map; docs/protocol.md), and ``com_in_region`` says whether the true CoM lies in
+      the 95 % region ``(x − x̂)ᵀ Σ⁻¹ (x − x̂) ≤ compush._core.REGION_CHI2_95`` (``None``
+      without a covariance). The evaluator reports how often it does: the coverage.
       **Unconverged phases do not count:** the estimate is the intersection of the lines the
       stop rule accepted only (a phase that ran out of time ends on whatever heading the agent
       last held, which says nothing about the CoM). With fewer than two accepted lines, or
@@ -452,6 +470,8 @@ def _lines(lines: Sequence[_core.LineOfAction]) -> list[LineInfo]:
             "heading": line.heading,
             "converged": line.converged,
             "duration": line.duration,
+            "speed": line.speed,
+            "offset_sd": math.nan if line.offset_sd is None else line.offset_sd,
         }
         for line in lines
     ]
