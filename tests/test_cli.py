@@ -68,18 +68,31 @@ def test_eval_overrides_merge_over_the_scenario_and_bad_ones_are_named(
         assert named in capsys.readouterr().err
 
 
+def _board_rows(text: str) -> list[str]:
+    """The table rows of `compush compare`'s boards (not their headers)."""
+    return [line for line in text.splitlines() if line.startswith("| ") and not line.startswith("| agent |")]
+
+
 def test_eval_and_compare_produce_a_leaderboard(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    pytest.importorskip("rliable")  # compare's statistics (compush[stats])
     runs = []
     for agent in ("binary-search", "random"):
         path = tmp_path / f"{agent}.json"
         assert main(["eval", "--agent", agent, "--episodes", "3", "--seed", "5", "--json", str(path)]) == 0
         runs.append(str(path))
     capsys.readouterr()
-    assert main(["compare", *runs, "--markdown", str(tmp_path / "board.md")]) == 0
+    assert main(["compare", *runs, "--markdown", str(tmp_path / "board.md"), "--reps", "200"]) == 0
     board = (tmp_path / "board.md").read_text()
     lines = board.strip().splitlines()
-    assert lines[0].startswith("| agent |") and len(lines) == 4
-    assert lines[2].startswith("| binary-search"), "the leaderboard must rank the better agent first"
+    assert lines[0] == "## ComPush-v1", "one board: both ran on ComPush-v1 (eval's default)"
+    assert lines[2] == f"`compush compare {' '.join(runs)} --reps 200`", "the command that makes the board"
+    header = next(line for line in lines if line.startswith("| agent |"))
+    assert "| trained on | runs | episodes | IQM error (% D) |" in header and header.endswith("| coverage |")
+    rows = _board_rows(board)
+    assert len(rows) == 2
+    assert rows[0].startswith("| binary-search | — | 1 | 3 |"), "the leaderboard must rank the better agent first"
+    assert rows[1].startswith("| random |") and "| 0.00 [0.00, 0.00] |" in rows[1], "never better than the search"
+    assert capsys.readouterr().out.strip() == board.strip(), "stdout prints the same boards"
 
 
 def test_our_evaluator_agrees_with_sb3_evaluate_policy() -> None:
@@ -430,9 +443,30 @@ def test_compare_plot_checks_the_records_it_draws(
     assert main(["compare", str(bad), "--plot", str(png)]) == 2
     _one_line_error(capsys, "compare", f"run file {str(bad)!r}", says)
     assert not png.exists()
-    # Without the plot, the records are not read: the same file makes a leaderboard.
-    assert main(["compare", str(bad)]) == 0
-    assert capsys.readouterr().out.startswith("| agent |")
+    # Without the plot too: the statistics are computed from the records.
+    assert main(["compare", str(bad)]) == 2
+    _one_line_error(capsys, "compare", f"run file {str(bad)!r}", says)
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "says"),
+    [
+        ("records.0.seed", ..., "`records[0].seed` is missing"),
+        ("records.1.seed", 1.5, "`records[1].seed` must be a whole number, got float"),
+        ("records.0.success", ..., "`records[0].success` is missing"),
+        ("records.0.success", 1, "`records[0].success` must be a boolean, got int"),
+        ("records.0.covered", 0.9, "`records[0].covered` must be a boolean or null, got float"),
+    ],
+)
+def test_compare_checks_the_records_the_statistics_read(
+    key: str, value: object, says: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    doc = _run_doc()
+    _set(doc, key, value)
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps(doc))
+    assert main(["compare", str(bad)]) == 2
+    _one_line_error(capsys, "compare", f"run file {str(bad)!r}", says)
 
 
 def test_compare_names_a_run_file_that_is_not_json(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -455,9 +489,16 @@ def test_compare_names_a_run_file_that_is_not_json(tmp_path: Path, capsys: pytes
 def test_compare_reads_the_published_runs_and_plots_them(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     # The check is no stricter than what `compush eval --json` and train_sb3.py wrote.
     pytest.importorskip("matplotlib")
+    pytest.importorskip("rliable")
     published = sorted(str(p) for p in (Path(__file__).parents[1] / "docs" / "results").glob("eval-*.json"))
     assert published, "docs/results holds the published eval runs"
     png = tmp_path / "plot.png"
-    assert main(["compare", *published, "--plot", str(png)]) == 0
-    assert len(capsys.readouterr().out.strip().splitlines()) == 2 + len(published)
+    assert main(["compare", *published, "--plot", str(png), "--reps", "100"]) == 0
+    out = capsys.readouterr().out
+    # One row per file, on two boards: ComPush-v0's, and multipoint's own three-point env.
+    assert len(_board_rows(out)) == len(published)
+    assert [line for line in out.splitlines() if line.startswith("## ")] == [
+        "## ComPush-v0",
+        "## fast-push-3pt (CoM within R/3)",
+    ]
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

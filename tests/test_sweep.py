@@ -4,6 +4,7 @@ blocks are `compush eval`'s episodes, and a failing task is retried once, then r
 from __future__ import annotations
 
 import csv
+import importlib.util
 import json
 import textwrap
 from pathlib import Path
@@ -60,8 +61,9 @@ def test_seed_blocks_pool_into_the_run_compush_eval_makes(tmp_path: Path, positi
     assert pooled["summary"] == direct["summary"]
     if positions:
         assert [r["position"] for r in pooled["records"]] == [0, 1, 2, 3, 4, 0]
-    # The pooled runs are `compush compare` input.
-    assert main(["compare", str(run_path), str(tmp_path / "e.json")]) == 0
+    # The pooled runs are `compush compare` input (whose statistics need compush[stats]).
+    status = main(["compare", str(run_path), str(tmp_path / "e.json"), "--reps", "100"])
+    assert status == (0 if importlib.util.find_spec("rliable") else 2)
 
 
 FAULTY = textwrap.dedent(

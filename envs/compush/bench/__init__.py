@@ -1,1 +1,1 @@
-"""The benchmark: the suite runner and its records, tables and leaderboard, and sweeps on a process pool or Ray."""
+"""The benchmark: the suite runner and its records, tables, the statistics and boards, and sweeps (local or Ray)."""

@@ -122,8 +122,10 @@ _BOARD_FIGURES = ("mean_error_pct", "iqm_error_pct", "success_rate", "mean_time_
 def check_run(run: dict[str, Any], where: str, *, records: bool) -> None:
     """Raises a UsageError naming ``where`` and the key unless ``run`` has what `compush compare`
     reads of a `compush eval --json` output: ``agent`` and ``scenario`` (strings), ``summary``
-    with ``episodes`` and the leaderboard's figures and their CIs, and, for the plot
-    (``records``), a non-empty ``records`` list of episodes with ``time_s`` and ``error_pct``."""
+    with ``episodes`` and the leaderboard's figures and their CIs, and, with ``records`` (the
+    statistics and the plot read them), a non-empty ``records`` list of episodes with
+    ``time_s``, ``error_pct`` (null when degenerate), ``seed`` (a whole number), ``success``
+    (a boolean) and, where present, ``covered`` (a boolean, or null where there was no region)."""
 
     def fail(key: str, why: str) -> UsageError:
         return UsageError(f"{where}: `{key}` {why}; not a `compush eval --json` output")
@@ -171,6 +173,15 @@ def check_run(run: dict[str, Any], where: str, *, records: bool) -> None:
                 raise fail(
                     f"records[{i}].{key}", f"must be a number{' or null' if nullable else ''}, got {kind(r[key])}"
                 )
+        for key in ("seed", "success"):
+            if key not in r:
+                raise fail(f"records[{i}].{key}", "is missing")
+        if not isinstance(r["seed"], int) or isinstance(r["seed"], bool):
+            raise fail(f"records[{i}].seed", f"must be a whole number, got {kind(r['seed'])}")
+        if not isinstance(r["success"], bool):
+            raise fail(f"records[{i}].success", f"must be a boolean, got {kind(r['success'])}")
+        if "covered" in r and not (r["covered"] is None or isinstance(r["covered"], bool)):
+            raise fail(f"records[{i}].covered", f"must be a boolean or null, got {kind(r['covered'])}")
 
 
 def read_run(path: str, *, records: bool) -> dict[str, Any]:

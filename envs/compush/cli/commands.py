@@ -17,8 +17,10 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from compush.agents.loading import load_agent
+from compush.bench import boards
 from compush.bench.episode import payload_outline, run_episode
-from compush.bench.leaderboard import baseline_table, leaderboard, plot_runs, read_run, summary_table
+from compush.bench.leaderboard import baseline_table, plot_runs, pyplot, summary_table
+from compush.bench.statistics import plot_profiles, require_rliable
 from compush.bench.suite import run_suite, summarize
 from compush.cli import figures
 from compush.cli.files import (
@@ -109,8 +111,9 @@ def cmd_baseline(args: argparse.Namespace) -> int:
 def cmd_eval(args: argparse.Namespace) -> int:
     json_out = check_output_file("--json", args.json)
     scenario = resolve_scenario(args.scenario, args.agent, sampled=True)
-    if args.overrides:
-        scenario = load_scenario(scenario, **overrides(args.overrides))
+    env_kwargs = overrides(args.overrides) if args.overrides else {}
+    if env_kwargs:
+        scenario = load_scenario(scenario, **env_kwargs)
     agent = load_agent(args.agent, scenario, args.seed)
     where = positions(args.positions, scenario, args.seed) if args.positions else None
     records = run_suite(
@@ -136,6 +139,9 @@ def cmd_eval(args: argparse.Namespace) -> int:
             "scenario": label,
             "seed": args.seed,
             "episodes": args.episodes,
+            # What --overrides changed: `compush compare` puts the run on its own board unless
+            # they leave the scenario as registered.
+            "env_kwargs": env_kwargs,
             "summary": summary.as_dict(),
             "records": [r.as_dict() for r in records],
         }
@@ -146,19 +152,44 @@ def cmd_eval(args: argparse.Namespace) -> int:
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
+    """The boards of :mod:`compush.bench.boards`: one per env id scored on, one row per agent."""
     markdown_out = check_output_file("--markdown", args.markdown)
     plot_out = check_plot_file("--plot", args.plot)
-    # Every file read and checked before anything is printed or written.
-    runs = [read_run(p, records=plot_out is not None) for p in args.runs]
-    table = leaderboard(runs)
-    print(table)
+    profile_dir = None
+    if args.profile_dir is not None:
+        pyplot()
+        profile_dir = check_output_dir("--profile-dir", args.profile_dir, force=True)
+    # Every file read and checked, the boards grouped and rliable imported before anything is
+    # printed or written.
+    runs = boards.read_runs(args.runs)
+    grouped = boards.group_boards(runs)
+    require_rliable()
+    options = {"baseline": args.baseline, "reps": args.reps, "seed": args.seed}
+    scored = [boards.score_board(b, **options) for b in grouped]
+    print("\n\n".join(boards.board_markdown(b, s, **options) for b, s in zip(grouped, scored, strict=True)))
+    profiles: list[Path] = []
+    if profile_dir is not None:
+        with writing("--profile-dir", profile_dir):
+            profile_dir.mkdir(parents=True, exist_ok=True)
+            for board, rows in zip(grouped, scored, strict=True):
+                path = profile_dir / boards.profile_file_name(board, [p.name for p in profiles])
+                plot_profiles(board.name, {s.row.display: s.profile for s in rows}, path)
+                profiles.append(path)
+        _wrote("compare", profile_dir, f"{len(profiles)} performance-profile figure{'s' if len(profiles) != 1 else ''}")
     if markdown_out is not None:
+        # The figures linked as the markdown file sees them.
+        links: list[str | None] = [boards.relative_to(f, markdown_out.parent) for f in profiles]
+        links = links or [None] * len(grouped)
+        sections = [
+            boards.board_markdown(b, s, **options, profile=link)
+            for b, s, link in zip(grouped, scored, links, strict=True)
+        ]
         with writing("--markdown", markdown_out):
-            markdown_out.write_text(table + "\n")
-        _wrote("compare", markdown_out, "the table")
+            markdown_out.write_text("\n\n".join(sections) + "\n")
+        _wrote("compare", markdown_out, f"{len(grouped)} board{'s' if len(grouped) != 1 else ''}")
     if plot_out is not None:
         with writing("--plot", plot_out):
-            plot_runs(runs, plot_out)
+            plot_runs([r.doc for r in runs], plot_out)
         _wrote("compare", plot_out, "the figure")
     return 0
 

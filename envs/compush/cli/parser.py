@@ -35,13 +35,14 @@ examples:
   compush baseline --agent multipoint --plot b.png
   compush eval --agent binary-search --episodes 300 --json bs.json
   compush eval --agent random --json random.json
-  compush compare bs.json random.json --plot board.png
+  compush compare bs.json random.json --profile-dir boards/   (needs compush[stats])
   compush sweep --agents binary-search random --seeds 4 --out sweep/
   compush render --com 22.68 -15.12 --out search.png
   compush render --out episode.gif                   (needs compush[render])
 
 optional extras: compush[plot] (figures, PNG frames), compush[render] (GIF/MP4 videos),
-compush[sb3] (trained SB3 agents), compush[ray] (sweep --backend ray, RLlib agents).
+compush[sb3] (trained SB3 agents), compush[ray] (sweep --backend ray, RLlib agents),
+compush[stats] (compare's statistics: rliable).
 Run `compush COMMAND --help` for a command's flags.
 """
 
@@ -72,6 +73,14 @@ def seed(text: str) -> int:
     v = _whole_number(text)
     if not 0 <= v < SEED_LIMIT:
         raise argparse.ArgumentTypeError(f"a seed must be >= 0 and < 2**63, got {v}")
+    return v
+
+
+def bootstrap_seed(text: str) -> int:
+    """``compare --seed``: NumPy's RandomState, which the bootstraps draw from, takes seeds below 2**32."""
+    v = _whole_number(text)
+    if not 0 <= v < 2**32:
+        raise argparse.ArgumentTypeError(f"a bootstrap seed must be >= 0 and < 2**32, got {v}")
     return v
 
 
@@ -144,13 +153,39 @@ def build_parser() -> argparse.ArgumentParser:
 
     c = command(
         "compare",
-        "leaderboard of `compush eval --json` runs",
-        "Ranks `compush eval --json` runs (and train_sb3.py's eval.json) by IQM error, as a markdown table.",
+        "leaderboards of `compush eval --json` runs, with the benchmark's statistics (needs compush[stats])",
+        "Groups `compush eval --json` runs (and train_sb3.py's eval.json, evaluate_runs.py's eval-ENV.json)\n"
+        "into one board per env id they were scored on and one row per agent (a learned agent's training\n"
+        "seeds together), and ranks each board by IQM error, with 95 % stratified-bootstrap CIs,\n"
+        "P(improvement) over --baseline, and coverage, as markdown tables (rliable: compush[stats]).",
     )
-    c.add_argument("runs", nargs="+", metavar="RUN", help="JSON files written by compush eval --json")
-    c.add_argument("--markdown", metavar="PATH", help="also write the table to this file")
+    c.add_argument(
+        "runs", nargs="+", metavar="RUN", help="JSON files written by compush eval --json (or train_sb3.py's eval.json)"
+    )
+    c.add_argument("--markdown", metavar="PATH", help="also write the boards to this file")
     c.add_argument(
         "--plot", metavar="PATH", help="write error against time budget: .png, .pdf, .svg, ... (needs compush[plot])"
+    )
+    c.add_argument(
+        "--baseline",
+        default="binary-search",
+        metavar="AGENT",
+        help="the row every other is compared with, P(improvement over it) (default binary-search)",
+    )
+    c.add_argument(
+        "--profile-dir",
+        metavar="DIR",
+        help="write one performance-profile figure per board, DIR/profile-<board>.png (made when missing; "
+        "needs compush[plot]); --markdown links them",
+    )
+    c.add_argument(
+        "--reps", type=positive_int, default=2000, metavar="N", help="bootstrap resamples of every CI (default 2000)"
+    )
+    c.add_argument(
+        "--seed",
+        type=bootstrap_seed,
+        default=0,
+        help="seed of every bootstrap, 0 <= seed < 2**32: the same seed gives the same boards (default 0)",
     )
 
     w = command(

@@ -1,0 +1,418 @@
+"""The benchmark protocol's statistics and boards: IQM, stratified-bootstrap CIs, probability of
+improvement and performance profiles (rliable), run files grouped into boards and rows, and
+`compush compare` printing them."""
+
+from __future__ import annotations
+
+import builtins
+import json
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from compush.bench import boards, statistics
+from compush.cli.commands import main
+from compush.sim.args import UsageError
+
+ROOT = Path(__file__).resolve().parents[1]
+REPS = 200  # enough for the tests' CIs, a tenth of the default's time
+
+
+def _rliable() -> None:
+    pytest.importorskip("rliable")
+
+
+# -- the statistics over one matrix ----------------------------------------------------------
+def test_iqm_and_mean_are_the_hand_computed_values() -> None:
+    _rliable()
+    # Eight scores: the IQM drops the two lowest and two highest (0, 1 and 6, 100): mean(2..5).
+    err = [[0.0, 1.0, 2.0, 3.0], [4.0, 5.0, 6.0, 100.0]]
+    time = [[10.0, 20.0, 30.0, 40.0], [10.0, 10.0, 10.0, 10.0]]
+    ok = [[1, 1, 1, 0], [1, 0, 0, 0]]
+    e = statistics.estimates(err, time, ok, reps=REPS)
+    assert e.iqm_error_pct.value == pytest.approx(3.5)
+    assert e.mean_error_pct.value == pytest.approx(121 / 8)
+    assert e.mean_time_s.value == pytest.approx(140 / 8)
+    assert e.success_rate.value == pytest.approx(4 / 8)
+    assert (e.runs, e.episodes) == (2, 4)
+
+
+def test_a_ci_holds_its_estimate_and_narrows_with_more_episodes() -> None:
+    _rliable()
+    rng = np.random.default_rng(3)
+    widths = []
+    for episodes in (20, 400):
+        err = rng.lognormal(0.0, 0.7, size=(1, episodes))
+        e = statistics.estimates(err, err * 10, err < 1.0, reps=REPS)
+        for i in (e.iqm_error_pct, e.mean_error_pct, e.mean_time_s, e.success_rate):
+            assert i.lo <= i.value <= i.hi
+        # One run: the CI comes from resampling the episodes (task_bootstrap), not zero-width.
+        assert e.iqm_error_pct.hi - e.iqm_error_pct.lo > 0
+        widths.append(e.iqm_error_pct.hi - e.iqm_error_pct.lo)
+    assert widths[1] < widths[0] / 2, widths
+
+
+def test_probability_of_improvement_over_itself_is_a_half_and_over_a_worse_agent_one() -> None:
+    _rliable()
+    rng = np.random.default_rng(0)
+    x = rng.uniform(0, 5, size=(3, 30))
+    same = statistics.probability_of_improvement(x, x, reps=REPS)
+    assert same.value == 0.5 and same.lo <= 0.5 <= same.hi
+    single = statistics.probability_of_improvement(x[:1], x[:1], reps=REPS)
+    assert (single.value, single.lo, single.hi) == (0.5, 0.5, 0.5)
+    # Strictly smaller errors on every episode and every run: always better.
+    better = statistics.probability_of_improvement(x - 10, x[:1], reps=REPS)
+    assert (better.value, better.lo, better.hi) == (1.0, 1.0, 1.0)
+    worse = statistics.probability_of_improvement(x[:1] + 10, x, reps=REPS)
+    assert worse.value == 0.0 and worse.hi == 0.0
+
+
+def test_the_resampled_statistic_is_rliables_probability_of_improvement() -> None:
+    # The bootstrap computes the figure in one array operation; it must be rliable's, ties too.
+    _rliable()
+    from rliable import metrics
+
+    rng = np.random.default_rng(7)
+    for nx, ny in [(1, 1), (3, 1), (2, 5)]:
+        x = rng.integers(0, 4, size=(nx, 25)).astype(float)
+        y = rng.integers(0, 4, size=(ny, 25)).astype(float)
+        want = metrics.probability_of_improvement(-x, -y)
+        assert statistics._improvement(x, y) == pytest.approx(want, abs=1e-12)
+
+
+def test_the_bootstrap_is_seeded_reproducible_and_leaves_numpys_generator_alone() -> None:
+    _rliable()
+    rng = np.random.default_rng(1)
+    err = rng.uniform(0, 5, size=(3, 40))
+    t = rng.uniform(5, 30, size=(3, 40))
+    # rliable draws from NumPy's legacy global generator; the statistics must leave it as found.
+    np.random.seed(123)  # noqa: NPY002
+    before = np.random.get_state()[1].copy()  # noqa: NPY002
+    a = statistics.estimates(err, t, err < 2, reps=REPS, seed=4)
+    b = statistics.estimates(err, t, err < 2, reps=REPS, seed=4)
+    c = statistics.estimates(err, t, err < 2, reps=REPS, seed=5)
+    assert a == b and a != c, "the seed, and only the seed, sets the CIs"
+    pa = statistics.performance_profile(err, reps=REPS, seed=4)
+    pb = statistics.performance_profile(err, reps=REPS, seed=4)
+    assert all(np.array_equal(u, v) for u, v in zip(pa, pb, strict=True))
+    ia = statistics.probability_of_improvement(err, t, reps=REPS, seed=4)
+    assert ia == statistics.probability_of_improvement(err, t, reps=REPS, seed=4)
+    assert np.array_equal(np.random.get_state()[1], before), "the global generator is restored"  # noqa: NPY002
+
+
+def test_the_performance_profile_is_the_fraction_below_each_threshold() -> None:
+    _rliable()
+    err = np.array([[0.5, 2.0, 100.0], [0.05, 3.0, 8.0]])
+    taus = [0.1, 1.0, 2.0, 5.0, 10.0, 100.0]
+    profile, lo, hi = statistics.performance_profile(err, taus, reps=REPS)
+    # Strictly below τ: 2.0 is not below 2, and a degenerate episode's 100 is below no τ here.
+    np.testing.assert_allclose(profile, [1 / 6, 2 / 6, 2 / 6, 4 / 6, 5 / 6, 5 / 6])
+    assert np.all(lo <= profile) and np.all(profile <= hi)
+    assert np.all(np.diff(statistics.performance_profile(err, reps=REPS)[0]) >= 0)
+
+
+def test_matrices_that_are_not_runs_by_episodes_are_refused() -> None:
+    _rliable()
+    with pytest.raises(UsageError, match="runs x episodes"):
+        statistics.estimates([1.0, 2.0], [1.0, 2.0], [1, 1])
+    with pytest.raises(UsageError, match="not finite"):
+        statistics.estimates([[1.0, float("nan")]], [[1.0, 2.0]], [[1, 1]])
+    with pytest.raises(UsageError, match="must be the same"):
+        statistics.probability_of_improvement([[1.0, 2.0]], [[1.0, 2.0, 3.0]])
+
+
+# -- rliable is an optional extra ------------------------------------------------------------
+def test_without_rliable_the_statistics_name_the_extra(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setitem(sys.modules, "rliable", None)
+    with pytest.raises(UsageError, match=r"pip install 'compush\[stats\]'"):
+        statistics.require_rliable()
+    # rliable imported under pandas 3 fails inside arch with a TypeError: named the same way.
+    real_import = builtins.__import__
+
+    def broken(name: str, *args: Any, **kwargs: Any) -> Any:
+        if name.startswith("rliable"):
+            raise TypeError("deprecate_kwarg() missing 1 required positional argument: 'new_arg_name'")
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", broken)
+    with pytest.raises(UsageError, match=r"deprecate_kwarg.*pip install 'compush\[stats\]'"):
+        statistics.require_rliable()
+
+
+def test_compare_without_rliable_is_a_one_line_error_before_any_output(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = _write(tmp_path / "bs.json", _run("binary-search", [1.0, 2.0, 3.0]))
+    board = tmp_path / "board.md"
+    monkeypatch.setitem(sys.modules, "rliable", None)
+    assert main(["compare", str(path), "--markdown", str(board)]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "" and not board.exists()
+    (line,) = captured.err.splitlines()
+    assert line.startswith("compush compare: ") and "pip install 'compush[stats]'" in line
+
+
+def test_importing_compush_and_its_commands_needs_no_rliable() -> None:
+    code = (
+        "import sys; sys.modules['rliable'] = None\n"
+        "import compush, compush.cli.commands, compush.bench.boards, compush.bench.statistics\n"
+        "print('ok')"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, cwd=ROOT)
+    assert done.returncode == 0 and done.stdout.strip() == "ok", done.stderr
+
+
+# -- run files into boards and rows ----------------------------------------------------------
+def _run(
+    agent: str,
+    errors: list[float | None],
+    *,
+    scenario: str = "ComPush-v1",
+    seed: int = 10_000,
+    training: dict[str, Any] | None = None,
+    covered: list[bool | None] | None = None,
+    env_kwargs: dict[str, Any] | None = None,
+) -> dict[str, Any]:
+    """A `compush eval --json` document with these errors (None: degenerate), made without an episode."""
+    from compush.bench.suite import EpisodeRecord, summarize
+
+    records = [
+        EpisodeRecord(
+            position=k,
+            seed=seed + k,
+            com_true_mm=(1.0, 2.0),
+            com_estimate_mm=(1.0, 2.0),
+            error_mm=float("nan") if e is None else 1.72 * e,
+            error_pct=float("nan") if e is None else e,
+            time_s=20.0 + k,
+            phases_converged=2,
+            phases=2,
+            success=e is not None and e < 5.0,
+            episode_return=-1.0,
+        )
+        for k, e in enumerate(errors)
+    ]
+    doc: dict[str, Any] = {
+        "agent": agent,
+        "scenario": scenario,
+        "seed": seed,
+        "episodes": len(errors),
+        "summary": summarize(records, n_boot=20).as_dict(),
+        "records": [r.as_dict() for r in records],
+    }
+    if env_kwargs is not None:
+        doc["env_kwargs"] = env_kwargs
+    if training is not None:
+        doc["training"] = training
+    if covered is not None:
+        for r, c in zip(doc["records"], covered, strict=True):
+            r["covered"] = c
+    return doc
+
+
+def _write(path: Path, doc: dict[str, Any]) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(doc))
+    return path
+
+
+def _ppo_run_dir(root: Path, seed: int, errors: list[float | None], *, env_id: str = "ComPush-v1") -> Path:
+    """A run directory as train_sb3.py wrote it before eval.json had `training`: args.json beside."""
+    run = root / f"{env_id}__ppo__{seed}"
+    _write(run / "args.json", {"env_id": env_id, "algo": "ppo", "total_timesteps": 1000, "seed": seed, "gamma": 0.9})
+    return _write(run / "eval.json", _run(f"ppo (1000 steps, seed {seed})", errors, scenario=env_id))
+
+
+def _board(paths: list[Path]) -> list[boards.Board]:
+    return boards.group_boards(boards.read_runs([str(p) for p in paths]))
+
+
+def test_three_training_seeds_are_one_row_with_three_runs(tmp_path: Path) -> None:
+    files = [_ppo_run_dir(tmp_path, s, [0.1 * s, 0.2, 0.3]) for s in (0, 1, 2)]
+    files.append(_write(tmp_path / "bs.json", _run("binary-search", [4.0, 5.0, None])))
+    (board,) = _board(files)
+    assert board.name == "ComPush-v1" and board.seeds == (10_000, 10_001, 10_002)
+    ppo, bs = board.rows
+    assert (ppo.label, ppo.trained_on, ppo.training_seeds) == ("ppo (1000 steps)", "ComPush-v1", [0, 1, 2])
+    assert np.asarray(ppo.error_pct).shape == (3, 3)
+    assert (bs.label, bs.trained_on) == ("binary-search", None)
+    assert bs.error_pct == [[4.0, 5.0, 100.0]], "a degenerate episode scores 100 % D"
+
+
+def test_the_training_field_groups_like_args_json_and_other_recipes_stay_apart(tmp_path: Path) -> None:
+    fields = {"algo": "ppo", "env_id": "ComPush-v1", "total_timesteps": 1000}
+    files = [
+        _ppo_run_dir(tmp_path, 0, [1.0, 2.0]),
+        _write(tmp_path / "a.json", _run("ppo (1000 steps)", [1.0, 2.0], training={**fields, "seed": 1})),
+        _write(tmp_path / "b.json", _run("x", [1.0, 2.0], training={**fields, "seed": 0, "total_timesteps": 5})),
+        # Sim-to-lab: trained on the lab, scored on v1; a row of its own.
+        _write(tmp_path / "c.json", _run("x", [1.0, 2.0], training={**fields, "seed": 0, "env_id": "ComPushLab-v1"})),
+    ]
+    (board,) = _board(files)
+    assert [(r.label, r.trained_on, len(r.files)) for r in board.rows] == [
+        ("ppo (1000 steps)", "ComPush-v1", 2),
+        ("ppo (5 steps)", "ComPush-v1", 1),
+        ("ppo (1000 steps)", "ComPushLab-v1", 1),
+    ]
+
+
+def test_boards_are_the_env_ids_scored_on_and_the_settings_that_change_them(tmp_path: Path) -> None:
+    files = [
+        _write(tmp_path / "a.json", _run("binary-search", [1.0, 2.0])),
+        _write(tmp_path / "b.json", _run("binary-search", [1.0, 2.0], scenario="ComPushLab-v1")),
+        # The registered decision period given explicitly changes nothing: the same board.
+        _write(tmp_path / "c.json", _run("secant", [0.0, 0.0], env_kwargs={"timing": {"dt_control": 0.02}})),
+        _write(tmp_path / "d.json", _run("secant", [0.0, 0.0], env_kwargs={"timing": {"dt_control": 0.25}})),
+        _write(tmp_path / "e.json", _run("x", [0.0, 0.0], scenario="ComPushUnseenTest-v1")),
+    ]
+    got = {b.name: [r.label for r in b.rows] for b in _board(files)}
+    assert got == {
+        "ComPush-v1": ["binary-search", "secant"],
+        "ComPushLab-v1": ["binary-search"],
+        'ComPush-v1 with {"timing": {"dt_control": 0.25}}': ["secant"],
+        "ComPushUnseenTest-v1": ["x"],
+    }
+
+
+def test_runs_on_other_episodes_are_refused_naming_both_files(tmp_path: Path) -> None:
+    good = _write(tmp_path / "bs.json", _run("binary-search", [1.0, 2.0, 3.0]))
+    shifted = _write(tmp_path / "other.json", _run("secant", [1.0, 2.0, 3.0], seed=0))
+    with pytest.raises(UsageError) as info:
+        _board([good, shifted])
+    message = str(info.value)
+    assert str(shifted) in message and str(good) in message and "seeds 0–2" in message
+    # Fewer episodes from the same seed are other episodes too.
+    short = _write(tmp_path / "short.json", _run("secant", [1.0, 2.0]))
+    with pytest.raises(UsageError, match="2 episodes"):
+        _board([good, short])
+
+
+def test_one_training_seed_twice_in_a_row_is_refused(tmp_path: Path) -> None:
+    first = _ppo_run_dir(tmp_path / "x", 0, [1.0, 2.0])
+    again = _ppo_run_dir(tmp_path / "y", 0, [1.0, 2.0])
+    with pytest.raises(UsageError, match="seed 0") as info:
+        _board([first, again])
+    assert str(first) in str(info.value) and str(again) in str(info.value)
+
+
+def test_a_bad_training_record_is_named(tmp_path: Path) -> None:
+    run = _ppo_run_dir(tmp_path, 0, [1.0, 2.0])
+    (run.parent / "args.json").write_text(json.dumps({"env_id": "ComPush-v1", "algo": "ppo", "seed": 0}))
+    with pytest.raises(UsageError, match=r"args\.json.*`total_timesteps` is missing"):
+        _board([run])
+    doc = json.loads(run.read_text())
+    doc["training"] = {"algo": "ppo", "env_id": "ComPush-v1", "total_timesteps": "1e6", "seed": 0}
+    run.write_text(json.dumps(doc))
+    with pytest.raises(UsageError, match=r"eval\.json.*`total_timesteps` must be a whole number, got '\"1e6\"'"):
+        _board([run])
+
+
+def test_coverage_comes_from_the_records_when_they_carry_it(tmp_path: Path) -> None:
+    files = [
+        _write(tmp_path / "a.json", _run("secant", [1.0, 2.0, 3.0, 4.0], covered=[True, False, None, True])),
+        _write(tmp_path / "b.json", _run("binary-search", [1.0, 2.0, 3.0, 4.0])),
+        _write(tmp_path / "c.json", _run("rest", [1.0, 2.0, 3.0, 4.0], covered=[None, None, None, None])),
+    ]
+    (board,) = _board(files)
+    coverage = {r.label: r.coverage() for r in board.rows}
+    # An episode without a region is not covered; no key, or no region at all, is no figure.
+    assert coverage == {"secant": 0.5, "binary-search": None, "rest": None}
+
+
+def test_a_malformed_covered_is_named(tmp_path: Path) -> None:
+    path = _write(tmp_path / "a.json", _run("secant", [1.0, 2.0], covered=[True, "yes"]))  # type: ignore[list-item]
+    with pytest.raises(UsageError, match=r"records\[1\].covered` must be a boolean or null, got str"):
+        boards.read_runs([str(path)])
+
+
+# -- compare prints the boards ---------------------------------------------------------------
+def _table(text: str, board: str) -> list[list[str]]:
+    """The rows (cells) of the table under ``## board`` in ``text``."""
+    section = text.split(f"## {board}\n", 1)[1].split("\n## ", 1)[0]
+    lines = [line for line in section.splitlines() if line.startswith("| ") and not line.startswith("| agent |")]
+    return [[c.strip() for c in line.strip("|").split("|")] for line in lines]
+
+
+def test_compare_prints_one_board_per_env_id_with_rows_cis_and_coverage(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    _rliable()
+    pytest.importorskip("matplotlib")
+    errors = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]
+    files = [_ppo_run_dir(tmp_path / "runs", s, [e / 10 + s for e in errors]) for s in (0, 1, 2)]
+    files += [
+        _write(tmp_path / "bs.json", _run("binary-search", errors)),
+        _write(tmp_path / "sec.json", _run("secant", [e / 100 for e in errors], covered=[True] * 5 + [None])),
+        _write(tmp_path / "lab-bs.json", _run("binary-search", errors, scenario="ComPushLab-v1")),
+        _write(tmp_path / "lab-ppo.json", _run("ppo", errors, scenario="ComPushLab-v1", training={
+            "algo": "ppo", "env_id": "ComPush-v1", "total_timesteps": 1000, "seed": 0})),
+    ]  # fmt: skip
+    md, profiles = tmp_path / "board.md", tmp_path / "profiles"
+    argv = ["compare", *map(str, files), "--markdown", str(md), "--profile-dir", str(profiles), "--reps", str(REPS)]
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    sim = _table(out, "ComPush-v1")
+    assert [r[0] for r in sim] == ["secant", "ppo (1000 steps)", "binary-search"], "best IQM error first"
+    secant, ppo, bs = sim
+    assert ppo[1:4] == ["ComPush-v1", "3", "6"] and bs[1:4] == ["—", "1", "6"]
+    assert float(secant[4].split()[0]) == pytest.approx(0.035, abs=0.006) and bs[-2] == "(baseline)"
+    assert secant[-2] == "1.00 [1.00, 1.00]", "secant beats the binary search on every episode"
+    assert secant[-1] == "0.83" and bs[-1] == "—" and ppo[-1] == "—"
+    lab = _table(out, "ComPushLab-v1")
+    assert [(r[0], r[1]) for r in lab] == [("binary-search", "—"), ("ppo (1000 steps)", "ComPush-v1")]
+    assert lab[1][-2] == "0.50 [0.50, 0.50]", "the same errors: as likely better as worse"
+    # The markdown: the same boards, each with the command that makes it and its profile figure.
+    text = md.read_text()
+    assert text.count("\n## ") + text.startswith("## ") == 2
+    assert _table(text, "ComPush-v1") == sim
+    lab_files = " ".join(str(f) for f in files[-2:])
+    assert f"`compush compare {lab_files} --reps {REPS}`" in text
+    for name in ("profile-ComPush-v1.png", "profile-ComPushLab-v1.png"):
+        assert (profiles / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        assert f'<img src="profiles/{name}"' in text
+
+
+def test_compare_is_the_same_bit_for_bit_twice_and_the_seed_changes_it(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    _rliable()
+    rng = np.random.default_rng(2)
+    files = [
+        str(_write(tmp_path / f"{a}.json", _run(a, [float(v) for v in rng.uniform(0, 8, 12)])))
+        for a in ("binary-search", "secant")
+    ]
+    outs = []
+    for seed in ("0", "0", "1"):
+        assert main(["compare", *files, "--reps", str(REPS), "--seed", seed]) == 0
+        outs.append(capsys.readouterr().out)
+    assert outs[0] == outs[1] and outs[0] != outs[2]
+
+
+def test_compare_refuses_misaligned_episodes_before_printing(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    good = _write(tmp_path / "bs.json", _run("binary-search", [1.0, 2.0]))
+    bad = _write(tmp_path / "late.json", _run("secant", [1.0, 2.0], seed=5))
+    assert main(["compare", str(good), str(bad)]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    (line,) = captured.err.splitlines()
+    assert line.startswith("compush compare: board ComPush-v1: ") and str(bad) in line and str(good) in line
+
+
+def test_compare_groups_the_published_v1_runs_into_one_ppo_row(capsys: pytest.CaptureFixture[str]) -> None:
+    # The committed run directories predate eval.json's `training`: args.json beside each says it.
+    _rliable()
+    v1 = ROOT / "docs" / "results" / "v1"
+    files = [str(v1 / "eval-binary-search.json"), *sorted(str(p) for p in v1.glob("runs/*/eval.json"))]
+    assert len(files) == 4
+    assert main(["compare", *files, "--reps", str(REPS)]) == 0
+    rows = _table(capsys.readouterr().out, "ComPush-v1")
+    assert [r[:4] for r in rows] == [
+        ["ppo (1000000 steps)", "ComPush-v1", "3", "50"],
+        ["binary-search", "—", "1", "50"],
+    ]
