@@ -6,7 +6,9 @@
 Writes ``runs/{env}__{algo}__{seed}__{time}/`` with ``model.zip``, ``vecnormalize.pkl`` (the
 normalisation statistics, when on), ``args.json`` and ``eval.json`` (the same format as
 ``compush eval --json``, so ``compush compare`` ranks it against the scripted baselines on the
-same seed suite).
+same seed suite, plus ``training``: algo, env_id, total_timesteps and seed, by which compare
+puts the seeds of one recipe in one row). ``baselines/evaluate_runs.py`` scores the saved model
+on another env id (sim-to-lab) into ``eval-<ENV_ID>.json`` beside it.
 
 The agent decides every ``--dt-control`` seconds (by default the registered env's own period,
 0.02 s on ComPush-v1; the physics step stays 0.01 s) and the evaluation runs at the same
@@ -286,6 +288,20 @@ def make_run_dir(parent: Path, name: str) -> Path:
     raise FileExistsError(f"{parent / name}: 999 runs of this name already exist")
 
 
+def agent_label(algo: str, total_timesteps: int, env_kwargs: dict[str, Any]) -> str:
+    """A run's ``agent`` label: the recipe, not the seed (``compush compare`` puts the seeds of one
+    recipe in one row, and says the decision period through the board when it is not the env's)."""
+    timing = env_kwargs.get("timing") or {}
+    decision = f", decision every {timing['dt_control']} s" if "dt_control" in timing else ""
+    return f"{algo} ({total_timesteps} steps{decision})"
+
+
+def training_fields(args: Args) -> dict[str, Any]:
+    """The ``training`` field of eval.json: what ``compush compare`` groups a learned agent's
+    runs by (algo, env id, total timesteps) and the seed that tells the runs apart."""
+    return {"algo": args.algo, "env_id": args.env_id, "total_timesteps": args.total_timesteps, "seed": args.seed}
+
+
 def main(argv: list[str] | None = None) -> Path:
     """Trains, saves and evaluates; returns the run directory."""
     args = parse_args(argv)
@@ -322,19 +338,15 @@ def main(argv: list[str] | None = None) -> Path:
         agent, scenario, episodes=args.eval_episodes, seed=args.eval_seed, env_kwargs=env_kwargs or None
     )
     summary = summarize(records, seed=args.seed)
-    decision = (
-        f", decision every {env_kwargs['timing']['dt_control']} s"
-        if "dt_control" in env_kwargs.get("timing", {})
-        else ""
-    )
     (run / "eval.json").write_text(
         json.dumps(
             {
-                "agent": f"{args.algo} ({args.total_timesteps} steps, seed {args.seed}{decision})",
+                "agent": agent_label(args.algo, args.total_timesteps, env_kwargs),
                 "scenario": args.env_id,
                 "seed": args.eval_seed,
                 "episodes": args.eval_episodes,
                 "env_kwargs": env_kwargs,
+                "training": training_fields(args),
                 "train_seconds": train_s,
                 "summary": summary.as_dict(),
                 "records": [r.as_dict() for r in records],
