@@ -416,3 +416,37 @@ def test_compare_groups_the_published_v1_runs_into_one_ppo_row(capsys: pytest.Ca
         ["ppo (1000000 steps)", "ComPush-v1", "3", "50"],
         ["binary-search", "—", "1", "50"],
     ]
+
+
+def test_the_compare_script_makes_a_board_per_track_from_built_ins_and_runs(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    _rliable()
+    pytest.importorskip("matplotlib")
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("compare_script", ROOT / "baselines" / "compare.py")
+    assert spec is not None and spec.loader is not None
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    # A run trained and scored on ComPush-v0 (its eval.json, on the suite), and none on the lab.
+    fields = {"algo": "ppo", "env_id": "ComPush-v0", "total_timesteps": 1000, "seed": 0}
+    run = tmp_path / "runs" / "ComPush-v0__ppo__0"
+    _write(run / "eval.json", _run("ppo (1000 steps)", [0.5, 0.7], scenario="ComPush-v0", training=fields))
+    out = tmp_path / "out"
+    argv = ["--track", "ComPush-v0", "--track", "ComPushLab-v0", "--agents", "binary-search",
+            "--episodes", "2", "--runs", str(run), "--out", str(out), "--reps", str(REPS)]  # fmt: skip
+    assert script.run(argv) == 0
+    err = capsys.readouterr().err
+    assert f"note: {run} has no score on ComPushLab-v0" in err, "a run without the track's file is left off"
+    text = (out / "leaderboard.md").read_text()
+    assert text.startswith("# Leaderboards\n\nMade by `python baselines/compare.py --track ComPush-v0")
+    assert [line for line in text.splitlines() if line.startswith("## ")] == ["## ComPush-v0", "## ComPushLab-v0"]
+    assert [r[:2] for r in _table(text, "ComPush-v0")] == [["ppo (1000 steps)", "ComPush-v0"], ["binary-search", "—"]]
+    assert [r[0] for r in _table(text, "ComPushLab-v0")] == ["binary-search"]
+    for name in ("eval-ComPush-v0-binary-search.json", "eval-ComPushLab-v0-binary-search.json"):
+        assert json.loads((out / name).read_text())["scenario"] == name[5:-19]
+    assert (out / "profile-ComPushLab-v0.png").is_file()
+    # A run scored on another suite is left off too, not refused by compare.
+    assert script.run([*argv[:-4], "--episodes", "3", "--out", str(out), "--reps", str(REPS)]) == 0
+    assert "has no score on ComPush-v0 for 3 episodes" in capsys.readouterr().err

@@ -57,9 +57,13 @@ def test_train_sb3_smoke(algo: str, tmp_path: Path) -> None:
     assert evaluation["summary"]["episodes"] == 2 and len(evaluation["records"]) == 2
     # The trained model is an agent the CLI can score and compare: `compush eval` with the run's
     # env_kwargs as --overrides scores it exactly as the script did.
+    # One row per recipe: the label names no seed, the training fields say it.
+    assert evaluation["agent"] == f"{algo} (300 steps)"
+    assert evaluation["training"] == {"algo": algo, "env_id": "ComPush-v1", "total_timesteps": 300, "seed": 0}
     from compush.cli.commands import main
 
-    assert main(["compare", str(run / "eval.json")]) == 0
+    if importlib.util.find_spec("rliable"):  # compare's statistics (compush[stats])
+        assert main(["compare", str(run / "eval.json"), "--reps", "100"]) == 0
     again = tmp_path / "again.json"
     # The training script's env id (its default is still v0, whose published runs it made).
     env_id = json.loads((run / "args.json").read_text())["env_id"]
@@ -171,3 +175,51 @@ def test_penalties_charge_each_steps_rotation_and_heading_change() -> None:
         expected = reward - 0.3 * 0.5 * np.abs(obs[:, 2]) - 0.7 * turn
         np.testing.assert_allclose(reward_p, expected, rtol=1e-5, atol=1e-6)
         assert [i["env_reward"] for i in infos] == pytest.approx(list(reward))
+
+
+def _script(name: str):  # type: ignore[no-untyped-def]
+    spec = importlib.util.spec_from_file_location(name, ROOT / "baselines" / f"{name}.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_a_run_is_scored_on_another_track_with_its_training_fields(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # Sim-to-lab: a model trained on ComPush-v1, scored on ComPushLab-v1 beside its eval.json.
+    pytest.importorskip("stable_baselines3")
+    run = _train_module().main([
+        "--total-timesteps", "256", "--num-envs", "2", "--n-steps", "64", "--batch-size", "64", "--eval-episodes", "2",
+        "--run-dir", str(tmp_path), "--env-kwargs", SHORT, "--seed", "4",
+    ])  # fmt: skip
+    evaluate = _script("evaluate_runs")
+    assert evaluate.run(["--track", "ComPushLab-v1", "--episodes", "2", str(run)]) == 0
+    lab = json.loads((run / "eval-ComPushLab-v1.json").read_text())
+    trained = json.loads((run / "eval.json").read_text())
+    assert lab["scenario"] == "ComPushLab-v1" and lab["training"] == trained["training"]
+    assert lab["training"] == {"algo": "ppo", "env_id": "ComPush-v1", "total_timesteps": 256, "seed": 4}
+    assert lab["env_kwargs"] == trained["env_kwargs"] and lab["agent"] == "ppo (256 steps)"
+    assert [r["seed"] for r in lab["records"]] == [10_000, 10_001]
+    # Scored as `compush eval --agent RUN/model.zip` scores it, episode for episode.
+    from compush.cli.commands import main
+
+    again = tmp_path / "again.json"
+    argv = ["eval", "--agent", str(run / "model.zip"), "--scenario", "ComPushLab-v1", "--overrides",
+            json.dumps(lab["env_kwargs"]), "--episodes", "2", "--seed", "10000", "--json", str(again)]  # fmt: skip
+    assert main(argv) == 0
+    assert json.loads(again.read_text())["records"] == lab["records"]
+    # A file on the same suite is kept; --force scores again.
+    (run / "eval-ComPushLab-v1.json").write_text(json.dumps({**lab, "marker": 1}))
+    evaluate.run(["--track", "ComPushLab-v1", "--episodes", "2", str(run)])
+    assert json.loads((run / "eval-ComPushLab-v1.json").read_text())["marker"] == 1
+    evaluate.run(["--track", "ComPushLab-v1", "--episodes", "2", "--force", str(run)])
+    assert "marker" not in json.loads((run / "eval-ComPushLab-v1.json").read_text())
+    if importlib.util.find_spec("rliable"):
+        capsys.readouterr()
+        files = [str(run / "eval.json"), str(run / "eval-ComPushLab-v1.json")]
+        assert main(["compare", *files, "--reps", "100"]) == 0
+        boards = [line for line in capsys.readouterr().out.splitlines() if line.startswith(("## ", "| ppo"))]
+        assert len(boards) == 4 and boards[0].startswith("## ComPush-v1 with ") and "ComPushLab-v1 with" in boards[2]
+        assert boards[3].startswith("| ppo (256 steps) | ComPush-v1 | 1 | 2 |"), "trained on v1, scored on the lab"
