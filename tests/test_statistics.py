@@ -450,3 +450,23 @@ def test_the_compare_script_makes_a_board_per_track_from_built_ins_and_runs(
     # A run scored on another suite is left off too, not refused by compare.
     assert script.run([*argv[:-4], "--episodes", "3", "--out", str(out), "--reps", str(REPS)]) == 0
     assert "has no score on ComPush-v0 for 3 episodes" in capsys.readouterr().err
+
+
+def test_the_time_budget_plot_labels_each_seed_and_board(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # A trained run's label names no seed: the figure of every run file says it, and the board.
+    _rliable()
+    pytest.importorskip("matplotlib")
+    import compush.cli.commands
+
+    drawn: list[str] = []
+    monkeypatch.setattr(compush.cli.commands, "plot_runs", lambda runs, path: drawn.extend(r["agent"] for r in runs))
+    files = [_ppo_run_dir(tmp_path, s, [1.0, 2.0]) for s in (0, 1)]
+    files.append(_write(tmp_path / "lab.json", _run("binary-search", [1.0, 2.0], scenario="ComPushLab-v1")))
+    assert main(["compare", *map(str, files), "--plot", str(tmp_path / "t.png"), "--reps", str(REPS)]) == 0
+    assert drawn == [
+        "ppo (1000 steps), trained on ComPush-v1, seed 0 on ComPush-v1",
+        "ppo (1000 steps), trained on ComPush-v1, seed 1 on ComPush-v1",
+        "binary-search on ComPushLab-v1",
+    ]

@@ -41,13 +41,17 @@ from compush.sim.scenario import ENV_IDS, load_scenario, quote, read_json_object
 __all__ = [
     "DEFAULT_BASELINE",
     "Board",
+    "Row",
     "RunFile",
     "ScoredRow",
     "Training",
     "board_markdown",
+    "board_name",
+    "compare_command",
     "group_boards",
     "profile_file_name",
     "read_runs",
+    "relative_to",
     "score_board",
     "training_of",
 ]

@@ -15,6 +15,7 @@ import math
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 from compush.agents.loading import load_agent
 from compush.bench import boards
@@ -189,9 +190,23 @@ def cmd_compare(args: argparse.Namespace) -> int:
         _wrote("compare", markdown_out, f"{len(grouped)} board{'s' if len(grouped) != 1 else ''}")
     if plot_out is not None:
         with writing("--plot", plot_out):
-            plot_runs([r.doc for r in runs], plot_out)
+            plot_runs(_plot_labels(runs, several_boards=len(grouped) > 1), plot_out)
         _wrote("compare", plot_out, "the figure")
     return 0
+
+
+def _plot_labels(runs: Sequence[boards.RunFile], *, several_boards: bool) -> list[dict[str, Any]]:
+    """The run documents with the figure's labels: a trained run's recipe and seed (its label
+    names no seed), and where it was scored when the files make several boards."""
+    docs = []
+    for run in runs:
+        label = str(run.doc["agent"])
+        if run.training is not None:
+            label = f"{run.training.label}, trained on {run.training.env_id}, seed {run.training.seed}"
+        if several_boards:
+            label = f"{label} on {boards.board_name(run.doc)}"
+        docs.append({**run.doc, "agent": label})
+    return docs
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
