@@ -319,8 +319,10 @@ def test_coverage_comes_from_the_records_when_they_carry_it(tmp_path: Path) -> N
     ]
     (board,) = _board(files)
     coverage = {r.label: r.coverage() for r in board.rows}
-    # An episode without a region is not covered; no key, or no region at all, is no figure.
-    assert coverage == {"secant": 0.5, "binary-search": None, "rest": None}
+    # An episode without a region claims nothing: 2 of the 3 regions hold the CoM. No key, or
+    # no region at all, is no figure.
+    assert coverage == {"secant": boards.Coverage(2 / 3, 3, 4), "binary-search": None, "rest": None}
+    assert str(coverage["secant"]) == "0.67 (3/4 with a region)"
 
 
 def test_a_malformed_covered_is_named(tmp_path: Path) -> None:
@@ -361,7 +363,7 @@ def test_compare_prints_one_board_per_env_id_with_rows_cis_and_coverage(
     assert ppo[1:4] == ["ComPush-v1", "3", "6"] and bs[1:4] == ["—", "1", "6"]
     assert float(secant[4].split()[0]) == pytest.approx(0.035, abs=0.006) and bs[-2] == "(baseline)"
     assert secant[-2] == "1.00 [1.00, 1.00]", "secant beats the binary search on every episode"
-    assert secant[-1] == "0.83" and bs[-1] == "—" and ppo[-1] == "—"
+    assert secant[-1] == "1.00 (5/6 with a region)" and bs[-1] == "—" and ppo[-1] == "—"
     lab = _table(out, "ComPushLab-v1")
     assert [(r[0], r[1]) for r in lab] == [("binary-search", "—"), ("ppo (1000 steps)", "ComPush-v1")]
     assert lab[1][-2] == "0.50 [0.50, 0.50]", "the same errors: as likely better as worse"

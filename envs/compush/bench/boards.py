@@ -144,16 +144,33 @@ class Row:
         """The row's label with where it was trained (for legends, where there is no column)."""
         return self.label if self.trained_on is None else f"{self.label}, trained on {self.trained_on}"
 
-    def coverage(self) -> float | None:
-        """The fraction of episodes whose 95 % CoM region contains the true CoM (an episode
-        without a region counts as not covered); ``None`` when the records carry no ``covered``
-        or no episode had a region."""
+    def coverage(self) -> Coverage | None:
+        """How often the 95 % CoM region contains the true CoM, over the episodes that have a
+        region (an episode without an estimate states none, so it claims nothing to cover);
+        ``None`` when the records carry no ``covered`` or no episode had a region."""
         if not self.covered:
             return None
         flat = [c for run in self.covered for c in run]
-        if all(c is None for c in flat):
+        stated = [c for c in flat if c is not None]
+        if not stated:
             return None
-        return sum(c is True for c in flat) / len(flat)
+        return Coverage(sum(stated) / len(stated), len(stated), len(flat))
+
+
+@dataclass(frozen=True)
+class Coverage:
+    """The coverage of a row's 95 % regions."""
+
+    #: Fraction of the regions that hold the true CoM.
+    fraction: float
+    #: Episodes with a region.
+    regions: int
+    #: Episodes in all.
+    episodes: int
+
+    def __str__(self) -> str:
+        text = f"{self.fraction:.2f}"
+        return text if self.regions == self.episodes else f"{text} ({self.regions}/{self.episodes} with a region)"
 
 
 @dataclass
@@ -267,7 +284,7 @@ class ScoredRow:
     row: Row
     estimates: Estimates
     improvement: Interval | None
-    coverage: float | None
+    coverage: Coverage | None
     is_baseline: bool
     profile: tuple[np.ndarray, np.ndarray, np.ndarray]
 
@@ -337,7 +354,7 @@ def board_markdown(
         "",
         f"Every run scored on the same {_describe(board.seeds)}. IQM error, mean time and {poi} with 95 % "
         f"stratified-bootstrap CIs over runs and episodes (rliable, {reps} resamples, seed {seed}); a degenerate "
-        "episode scores 100 % D; coverage: the fraction of episodes whose 95 % CoM region holds the true CoM.",
+        "episode scores 100 % D; coverage: the fraction of the episodes' 95 % CoM regions that hold the true CoM (an episode without an estimate has none).",
         "",
         f"| agent | trained on | runs | episodes | IQM error (% D) | mean error (% D) | success | mean time (s) | "
         f"{poi} | coverage |",
@@ -351,7 +368,7 @@ def board_markdown(
             improvement = NONE
         else:
             improvement = _ci(s.improvement)
-        coverage = NONE if s.coverage is None else f"{s.coverage:.2f}"
+        coverage = NONE if s.coverage is None else str(s.coverage)
         lines.append(
             f"| {s.row.label} | {s.row.trained_on or NONE} | {e.runs} | {e.episodes} | {_ci(e.iqm_error_pct)} | "
             f"{e.mean_error_pct.value:.2f} | {e.success_rate.value:.2f} | {_ci(e.mean_time_s, '.1f')} | "
