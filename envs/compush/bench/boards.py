@@ -354,7 +354,8 @@ def board_markdown(
         "",
         f"Every run scored on the same {_describe(board.seeds)}. IQM error, mean time and {poi} with 95 % "
         f"stratified-bootstrap CIs over runs and episodes (rliable, {reps} resamples, seed {seed}); a degenerate "
-        "episode scores 100 % D; coverage: the fraction of the episodes' 95 % CoM regions that hold the true CoM (an episode without an estimate has none).",
+        "episode scores 100 % D; coverage: the fraction of the episodes' 95 % CoM regions that hold the true "
+        "CoM (an episode without an estimate has none).",
         "",
         f"| agent | trained on | runs | episodes | IQM error (% D) | mean error (% D) | success | mean time (s) | "
         f"{poi} | coverage |",
