@@ -48,6 +48,37 @@ pub(crate) fn within(field: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Resul
     }
 }
 
+/// `field`, a range `[lo, hi]`, must have `min <= lo <= hi <= max` (both finite); named
+/// `field[0]` or `field[1]` by the end that is wrong, `field` when they are out of order.
+pub(crate) fn ordered_range(field: &str, r: [f64; 2], min: f64, max: f64, unit: &str) -> Result<(), ConfigError> {
+    for (i, v) in r.iter().enumerate() {
+        within(&format!("{field}[{i}]"), *v, min, max, unit)?;
+    }
+    if r[0] > r[1] {
+        return Err(ConfigError::invalid(
+            field,
+            format!("[{}, {}]", r[0], r[1]),
+            "must be [low, high] with low <= high",
+        ));
+    }
+    Ok(())
+}
+
+/// `field`, a count range `[lo, hi]`, must have `min <= lo <= hi <= max`.
+pub(crate) fn ordered_count_range(field: &str, r: [usize; 2], min: usize, max: usize) -> Result<(), ConfigError> {
+    for (i, v) in r.iter().enumerate() {
+        count_within(&format!("{field}[{i}]"), *v, min, max, "")?;
+    }
+    if r[0] > r[1] {
+        return Err(ConfigError::invalid(
+            field,
+            format!("[{}, {}]", r[0], r[1]),
+            "must be [low, high] with low <= high",
+        ));
+    }
+    Ok(())
+}
+
 /// `field`, a point `[x, y]`, must have two finite coordinates.
 pub(crate) fn finite_pair(field: &str, v: [f64; 2]) -> Result<(), ConfigError> {
     if v.iter().all(|x| x.is_finite()) {
@@ -109,6 +140,18 @@ mod tests {
             assert_eq!(result, Err(expected));
         }
         assert_eq!(positive("a", 1.0, "s"), Ok(()));
+        assert_eq!(ordered_range("r", [0.1, 0.2], 0.0, 1.0, "m"), Ok(()));
+        assert_eq!(
+            ordered_range("r", [0.1, 2.0], 0.0, 1.0, "m"),
+            Err(ConfigError::invalid("r[1]", 2.0, "must be in [0, 1] [m]"))
+        );
+        assert_eq!(
+            ordered_range("r", [0.3, 0.2], 0.0, 1.0, "m"),
+            Err(ConfigError::invalid("r", "[0.3, 0.2]", "must be [low, high] with low <= high"))
+        );
+        assert_eq!(ordered_count_range("n", [3, 8], 3, 64), Ok(()));
+        assert_eq!(ordered_count_range("n", [2, 8], 3, 64), Err(ConfigError::invalid("n[0]", 2, "must be in 3..=64")));
+        assert!(ordered_count_range("n", [9, 8], 3, 64).is_err());
         assert_eq!(within("a", f64::NAN, 0.0, 1.0, ""), Err(ConfigError::invalid("a", f64::NAN, "must be in [0, 1]")));
         assert!(matches!(finite_input("heading", f64::NAN), Err(SimError::NonFinite { what: "heading", .. })));
         assert_eq!(finite_input("heading", 0.5), Ok(0.5));

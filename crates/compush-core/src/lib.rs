@@ -9,6 +9,8 @@
 //! - [`scenario`]: every parameter as data, loaded from JSON presets and validated once.
 //! - [`model`] and [`body`]: derived quantities (inertia, pressure field, limit surface).
 //! - [`floor_map`]: friction that varies over the floor, drawn per episode.
+//! - [`family`]: payload families, seeded generators of payloads and floors with a fixed train
+//!   split and a held-out test split (the unseen-payloads track).
 //! - [`SupportSpec`](scenario::SupportSpec): what carries the weight (the face, feet, point
 //!   loads); [`LimitSurface`]: the friction wrench for a twist and the twist for a wrench.
 //! - [`dynamics`]: one implicit friction step with exact stick.
@@ -29,6 +31,7 @@ mod check;
 mod cubature;
 pub mod dynamics;
 mod error;
+pub mod family;
 pub mod floor_map;
 pub mod geometry;
 mod limit_surface;
@@ -45,6 +48,7 @@ mod window;
 
 pub use batch::{Batch, BatchClocks, BatchError, BatchOutput};
 pub use error::{ConfigError, SimError};
+pub use family::{PayloadFamily, PayloadFamilySpec, Split};
 pub use geometry::Vec2;
 pub use limit_surface::{LimitSurface, Motion};
 pub use model::Model;

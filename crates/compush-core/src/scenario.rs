@@ -13,6 +13,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::check::{count_within, finite, finite_pair, non_negative, positive, within};
 use crate::error::ConfigError;
+use crate::family::PayloadFamilyRef;
 use crate::floor_map::{MuMap, MAX_AMPLITUDE, MAX_FEATURES, MIN_CORRELATION_LENGTH};
 use crate::geometry::{GeometryError, Shape, Vec2};
 use crate::perturbation::{AttitudeSpec, SlipSpec};
@@ -466,6 +467,14 @@ pub struct TaskSpec {
     /// `paper-sim-3pt` with a centred CoM left three tangents meeting at the centroid; the v0
     /// presets (`fast-push*`) keep it so that their published numbers reproduce.
     pub estimate_lines: EstimateLines,
+    /// Run a payload family's scenarios instead of this payload: `null` (the default) or
+    /// `{"name": "unseen-v1", "split": "train"}` (a shipped family, `crates/compush-core/families/`,
+    /// and `"train"` or `"test"`; see `family.rs`). The environments read it: each reset picks
+    /// one of the split's scenarios (this scenario with the payload and floor drawn) and runs
+    /// it ([`crate::Episode::reset_on`]); the split's scenarios are
+    /// [`crate::family::PayloadFamily`]'s. An [`crate::Episode`] of this scenario itself runs its
+    /// own payload.
+    pub payload_family: Option<PayloadFamilyRef>,
 }
 
 /// `task.estimate_lines`: which phases' lines the CoM estimate uses.
@@ -493,6 +502,7 @@ impl Default for TaskSpec {
             success_threshold_pct: 5.0,
             rotation_observation_limit: None,
             estimate_lines: EstimateLines::Accepted,
+            payload_family: None,
         }
     }
 }
@@ -799,6 +809,16 @@ impl Scenario {
             positive("task.com_sampling.radius", s.radius, "m")?;
         }
         positive("task.success_threshold_pct", k.success_threshold_pct, "%")?;
+        if let Some(family) = &k.payload_family {
+            if !crate::family::FAMILIES.iter().any(|(name, _)| *name == family.name) {
+                let known: Vec<&str> = crate::family::FAMILIES.iter().map(|(n, _)| *n).collect();
+                return Err(ConfigError::invalid(
+                    "task.payload_family.name",
+                    &family.name,
+                    format!("no such family; the shipped ones are {}", known.join(", ")),
+                ));
+            }
+        }
         if let Some(limit) = k.rotation_observation_limit {
             positive("task.rotation_observation_limit", limit, "rad")?;
         }
