@@ -108,6 +108,25 @@ impl Batch {
         Ok(())
     }
 
+    /// Resets episode `i` onto `model` (see [`Episode::reset_on`]: the lane then runs `model` as
+    /// a fresh episode seeded with `seed`) and writes its observation into row `i`. The other
+    /// episodes keep their models.
+    pub fn reset_on(
+        &mut self,
+        i: usize,
+        model: Arc<Model>,
+        seed: u64,
+        com: Option<Vec2>,
+        observations: &mut [f32],
+    ) -> Result<(), BatchError> {
+        let len = self.episodes.len();
+        check_len("observations", observations.len(), len * OBS_SIZE)?;
+        let episode = self.episodes.get_mut(i).ok_or(SimError::Index { index: i, len })?;
+        let obs = episode.reset_on(model, seed, com)?;
+        observations[i * OBS_SIZE..(i + 1) * OBS_SIZE].copy_from_slice(&obs.to_array());
+        Ok(())
+    }
+
     /// Steps every episode with its heading \[rad\]; validates all inputs before stepping any.
     pub fn step(&mut self, headings: &[f64], out: BatchOutput<'_>) -> Result<(), SimError> {
         self.step_where(headings, None, out)

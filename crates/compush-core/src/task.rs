@@ -345,13 +345,28 @@ fn rotate_sc(v: Vec2, (s, c): (f64, f64)) -> Vec2 {
 impl Episode {
     /// A new episode on `model`, seeded with `seed`, reset and ready to step.
     pub fn new(model: Arc<Model>, seed: u64) -> Result<Episode, ConfigError> {
+        let mut episode = Self::unreset(model, seed);
+        episode.reset(Some(seed), None)?;
+        Ok(episode)
+    }
+
+    /// An episode on `model` with its streams seeded from `seed`, not yet reset.
+    fn unreset(model: Arc<Model>, seed: u64) -> Episode {
         let state = Self::fresh_state(&model, seed);
         let body = model.nominal_body.clone();
         let consts = StepConstants::of(&model);
-        let mut episode =
-            Episode { model, body, state, consts, yaw_trig: TrigCache::EMPTY, heading_trig: TrigCache::EMPTY };
-        episode.reset(Some(seed), None)?;
-        Ok(episode)
+        Episode { model, body, state, consts, yaw_trig: TrigCache::EMPTY, heading_trig: TrigCache::EMPTY }
+    }
+
+    /// Starts a new episode on another model (a payload family's next scenario, say): afterwards
+    /// the episode is exactly `Episode::new(model, seed)` followed by `reset(Some(seed), com)`,
+    /// state, streams and trajectory bit for bit, whatever it ran before. A refused reset (a
+    /// `com` outside this model's shape) leaves the episode as it was.
+    pub fn reset_on(&mut self, model: Arc<Model>, seed: u64, com: Option<Vec2>) -> Result<Observation, ConfigError> {
+        let mut episode = Self::unreset(model, seed);
+        let observation = episode.reset(Some(seed), com)?;
+        *self = episode;
+        Ok(observation)
     }
 
     fn fresh_state(model: &Model, seed: u64) -> State {
