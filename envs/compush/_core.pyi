@@ -21,6 +21,7 @@ import numpy.typing as npt
 from typing_extensions import Self
 
 __all__ = [
+    "FAMILIES",
     "HEADING_LIMIT",
     "OBS_HIGH",
     "OBS_LOW",
@@ -33,10 +34,12 @@ __all__ = [
     "LimitSurface",
     "LineOfAction",
     "Model",
+    "PayloadFamily",
     "PointPusher",
     "Scene",
     "SimulationError",
     "Simulator",
+    "family_json",
     "intersect_lines",
     "preset_json",
     "scenario_for_com",
@@ -61,6 +64,9 @@ class SimulationError(RuntimeError):
 PRESETS: list[str]
 """Names of the shipped scenario presets: ``paper-sim``, ``paper-lab``, ``paper-sim-3pt``."""
 
+FAMILIES: list[str]
+"""Names of the shipped payload families (``crates/compush-core/families/``): ``unseen-v1``."""
+
 OBS_NAMES: list[str]
 """Names of the 8 observation entries, in order."""
 
@@ -82,6 +88,13 @@ def preset_json(name: str) -> str:
     """The JSON text of the shipped preset ``name``, every default filled in.
 
     Raises :class:`ConfigError` for an unknown name (the message lists the known ones).
+    """
+
+def family_json(name: str) -> str:
+    """The JSON text of the shipped payload family ``name``, every default filled in.
+
+    Raises :class:`ConfigError` (``field`` ``family``) for an unknown name; the message lists the
+    known ones.
     """
 
 def validate_scenario(scenario_json: str) -> str:
@@ -134,6 +147,56 @@ class Model:
         :data:`OBS_LOW` and :data:`OBS_HIGH` with entry 0 bounded by
         ``task.rotation_observation_limit`` [rad] where it is set (by default 2π rad/s over a
         whole ``task.phase_time_limit``)."""
+
+@final
+class PayloadFamily:
+    """A payload family over a base scenario: the scenarios of its train and test splits.
+
+    Scenario ``index`` of a split is the base with the payload (shape, mass, CoM) and the floor's
+    μ, μ field and support drawn from the family's seeded generator, the draw seed fixed by the
+    family's ``seed``, ``split`` and ``index`` alone (:meth:`split_seed`); no seed is in both
+    splits. Each scenario's :class:`Model` is built on first use (about a millisecond) and shared
+    from then on, by every thread. Immutable; pickles (as its spec and base)."""
+
+    def __new__(cls, spec_json: str, base: Model | str) -> Self:
+        """The family ``spec_json`` (a family file's text, e.g. :func:`family_json`) over ``base``
+        (a :class:`Model` or scenario JSON text; its ``task.payload_family`` is dropped). Raises
+        :class:`ConfigError` naming the first bad field (``family.mass``, or the base's)."""
+
+    @property
+    def spec_json(self) -> str:
+        """The family, every default filled in, as JSON text."""
+
+    @property
+    def base_json(self) -> str:
+        """The base scenario (without ``task.payload_family``) as JSON text."""
+
+    @property
+    def name(self) -> str:
+        """The family's name (``unseen-v1``)."""
+
+    @property
+    def n_train(self) -> int:
+        """Scenarios in the train split."""
+
+    @property
+    def n_test(self) -> int:
+        """Scenarios in the test split."""
+
+    def split_len(self, split: str) -> int:
+        """Scenarios in ``split`` (``"train"`` or ``"test"``; another string raises ``ValueError``)."""
+
+    def split_seed(self, split: str, index: int) -> int:
+        """The draw seed of scenario ``index`` of ``split``."""
+
+    def model(self, split: str, index: int) -> Model:
+        """The model of scenario ``index`` of ``split``, built on the first call and shared after.
+        An index outside the split raises ``IndexError``."""
+
+    def draw(self, seed: int) -> Model:
+        """The family's scenario for draw seed ``seed`` (0 ≤ seed < 2**64) over the base, built
+        afresh (not cached): ``model(split, i)`` is ``draw(split_seed(split, i))``. Raises
+        :class:`ConfigError` (``field`` ``family``) when no candidate passes the family's checks."""
 
 @final
 class LineOfAction:
@@ -292,6 +355,13 @@ class Episode:
         :class:`ConfigError`.
         """
 
+    def reset_on(self, model: Model, seed: int, com: tuple[float, float] | None = None) -> npt.NDArray[np.float32]:
+        """Starts a new episode on ``model`` (another scenario, a payload family's next one, say)
+        seeded with ``seed`` and returns its first observation: afterwards the episode is exactly
+        ``Episode(model, seed)`` reset with ``seed`` and ``com``, bit for bit, whatever it ran
+        before. A refused reset (a ``com`` outside this model's shape: :class:`ConfigError`)
+        leaves the episode as it was."""
+
     def step(self, heading: float) -> tuple[npt.NDArray[np.float32], float, float, bool, bool]:
         """One control step pushing along ``heading`` [rad] from the inward normal at the current
         attachment point, counter-clockwise, clipped to ±π/2.
@@ -393,6 +463,22 @@ class Batch:
         """Resets episode ``index`` (as :meth:`Episode.reset`) and writes its observation into
         row ``index`` of ``observations``, a C-contiguous float32 ``(N, 8)`` array, and its
         clock into row ``index`` of ``time``, ``phase`` and ``steps`` (as :meth:`step`)."""
+
+    def reset_on(
+        self,
+        index: int,
+        model: Model,
+        seed: int,
+        com: tuple[float, float] | None,
+        observations: npt.NDArray[np.float32],
+        *,
+        time: npt.NDArray[np.float64] | None = None,
+        phase: npt.NDArray[np.int64] | None = None,
+        steps: npt.NDArray[np.int64] | None = None,
+    ) -> None:
+        """Resets episode ``index`` onto ``model`` (as :meth:`Episode.reset_on`: from then on it
+        runs ``model``, the other episodes keep theirs) and writes its observation and clock into
+        row ``index`` (as :meth:`reset`)."""
 
     def step(
         self,

@@ -11,6 +11,7 @@ mod errors;
 use std::collections::HashMap;
 use std::sync::Arc;
 
+use compush_core::family::{PayloadFamily as CorePayloadFamily, PayloadFamilySpec, Split, FAMILIES as CORE_FAMILIES};
 use compush_core::point_pusher::{ContactMode, PointPusher as CorePointPusher, Pose};
 use compush_core::scenario::PRESETS as CORE_PRESETS;
 use compush_core::{
@@ -112,6 +113,18 @@ impl Episode {
         com: Option<(f64, f64)>,
     ) -> PyResult<Bound<'py, PyArray1<f32>>> {
         let obs = core(self.inner.reset(seed, vec2(com)))?;
+        Ok(convert::observation(py, obs.to_array()))
+    }
+
+    #[pyo3(signature = (model, seed, com=None))]
+    fn reset_on<'py>(
+        &mut self,
+        py: Python<'py>,
+        model: &Model,
+        seed: u64,
+        com: Option<(f64, f64)>,
+    ) -> PyResult<Bound<'py, PyArray1<f32>>> {
+        let obs = core(self.inner.reset_on(Arc::clone(&model.inner), seed, vec2(com)))?;
         Ok(convert::observation(py, obs.to_array()))
     }
 
@@ -346,6 +359,27 @@ impl Batch {
         self.write_clocks(time, phase, steps, Some(i))
     }
 
+    #[pyo3(signature = (index, model, seed, com, observations, *, time=None, phase=None, steps=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn reset_on(
+        &mut self,
+        index: isize,
+        model: &Model,
+        seed: u64,
+        com: Option<(f64, f64)>,
+        observations: &Bound<'_, PyAny>,
+        time: Option<&Bound<'_, PyAny>>,
+        phase: Option<&Bound<'_, PyAny>>,
+        steps: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<()> {
+        let i = self.index(index)?;
+        let mut obs = convert::observations_2d(observations, "observations", self.inner.len())?;
+        let slice =
+            obs.as_slice_mut().map_err(|e| pyo3::exceptions::PyValueError::new_err(format!("observations: {e}")))?;
+        core(self.inner.reset_on(i, Arc::clone(&model.inner), seed, vec2(com), slice))?;
+        self.write_clocks(time, phase, steps, Some(i))
+    }
+
     #[allow(clippy::too_many_arguments)]
     #[pyo3(signature = (
         headings, observations, rewards, reward_error, reward_time, terminated, phase_ended, active=None,
@@ -413,6 +447,88 @@ impl Batch {
 
     fn set_parallel_threshold(&mut self, n: usize) {
         self.inner.set_parallel_threshold(n);
+    }
+}
+
+/// A payload family over a base scenario (`compush_core::PayloadFamily`): the scenarios of its
+/// train and test splits, each model built on first use and shared from then on.
+#[pyclass(frozen, module = "compush._core")]
+struct PayloadFamily {
+    inner: Arc<CorePayloadFamily>,
+}
+
+/// The split a Python string names.
+fn split_of(split: &str) -> PyResult<Split> {
+    Split::parse(split).ok_or_else(|| {
+        pyo3::exceptions::PyValueError::new_err(format!("split must be 'train' or 'test', got {split:?}"))
+    })
+}
+
+#[pymethods]
+impl PayloadFamily {
+    #[new]
+    fn new(py: Python<'_>, spec_json: &str, base: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let base = model_of(base)?.scenario.clone();
+        let inner = core(py.detach(|| CorePayloadFamily::new(PayloadFamilySpec::from_json(spec_json)?, base)))?;
+        Ok(PayloadFamily { inner: Arc::new(inner) })
+    }
+
+    #[getter]
+    fn spec_json(&self) -> String {
+        self.inner.spec().to_json()
+    }
+
+    #[getter]
+    fn base_json(&self) -> String {
+        self.inner.base().to_json()
+    }
+
+    #[getter]
+    fn name(&self) -> String {
+        self.inner.spec().name.clone()
+    }
+
+    #[getter]
+    fn n_train(&self) -> usize {
+        self.inner.len(Split::Train)
+    }
+
+    #[getter]
+    fn n_test(&self) -> usize {
+        self.inner.len(Split::Test)
+    }
+
+    fn split_len(&self, split: &str) -> PyResult<usize> {
+        Ok(self.inner.len(split_of(split)?))
+    }
+
+    fn split_seed(&self, split: &str, index: usize) -> PyResult<u64> {
+        Ok(self.inner.spec().split_seed(split_of(split)?, index))
+    }
+
+    fn model(&self, py: Python<'_>, split: &str, index: isize) -> PyResult<Model> {
+        let split = split_of(split)?;
+        let len = self.inner.len(split);
+        let i = usize::try_from(index)
+            .ok()
+            .filter(|&i| i < len)
+            .ok_or_else(|| PyIndexError::new_err(format!("index {index} is outside the {split} split of {len}")))?;
+        let family = &self.inner;
+        Ok(Model { inner: core(py.detach(|| family.model(split, i)))? })
+    }
+
+    fn draw(&self, py: Python<'_>, seed: u64) -> PyResult<Model> {
+        let family = &self.inner;
+        let model = core(py.detach(|| family.spec().draw_model(family.base(), seed)))?;
+        Ok(Model { inner: Arc::new(model) })
+    }
+
+    fn __reduce__(&self, py: Python<'_>) -> PyResult<(Py<PyAny>, (String, String))> {
+        Ok((py.get_type::<PayloadFamily>().into_any().unbind(), (self.spec_json(), self.base_json())))
+    }
+
+    fn __repr__(&self) -> String {
+        format!("PayloadFamily({:?}, n_train={}, n_test={})", self.inner.spec().name, self.n_train(), self.n_test())
     }
 }
 
@@ -608,6 +724,12 @@ fn preset_json(name: &str) -> PyResult<String> {
     Ok(core(Scenario::preset(name))?.to_json())
 }
 
+/// The JSON text of a shipped payload family, every default filled in.
+#[pyfunction]
+fn family_json(name: &str) -> PyResult<String> {
+    Ok(core(PayloadFamilySpec::named(name))?.to_json())
+}
+
 /// Validates a scenario (as `Model::new` does) and returns it re-serialised with every default.
 #[pyfunction]
 fn validate_scenario(scenario_json: &str) -> PyResult<String> {
@@ -649,15 +771,19 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("SimulationError", py.get_type::<errors::SimulationError>())?;
     let presets: Vec<&str> = CORE_PRESETS.iter().map(|(name, _)| *name).collect();
     m.add("PRESETS", presets)?;
+    let families: Vec<&str> = CORE_FAMILIES.iter().map(|(name, _)| *name).collect();
+    m.add("FAMILIES", families)?;
     m.add("OBS_NAMES", OBS_NAMES.to_vec())?;
     m.add("OBS_LOW", PyArray1::from_slice(py, &OBS_LOW))?;
     m.add("OBS_HIGH", PyArray1::from_slice(py, &OBS_HIGH))?;
     m.add("HEADING_LIMIT", HEADING_LIMIT)?;
     m.add_function(wrap_pyfunction!(preset_json, m)?)?;
+    m.add_function(wrap_pyfunction!(family_json, m)?)?;
     m.add_function(wrap_pyfunction!(validate_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(intersect_lines, m)?)?;
     m.add_function(wrap_pyfunction!(scenario_for_com, m)?)?;
     m.add_class::<Model>()?;
+    m.add_class::<PayloadFamily>()?;
     m.add_class::<convert::Line>()?;
     m.add_class::<convert::Outcome>()?;
     m.add_class::<convert::Scene>()?;
