@@ -17,6 +17,7 @@ from gymnasium import spaces
 from compush import _core
 from compush._core import SimulationError
 from compush.sim.args import com_option, describe, numeric_array, real, seed_value, to_float
+from compush.sim.family import PayloadDraws, payload_draws
 from compush.sim.scenario import ScenarioLike, load_model
 
 __all__ = ["HEADING_SCALE", "ComPushEnv", "FinalInfo", "LineInfo", "ResetNeeded", "default_time_limit", "final_info"]
@@ -295,6 +296,12 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
         model = load_model(scenario, **overrides)
         #: The validated scenario, every default filled in.
         self.scenario: dict[str, Any] = json.loads(model.scenario_json)
+        #: The payload family split the scenario's ``task.payload_family`` names (the unseen
+        #: ids), whose scenarios the resets run; ``None`` for a scenario that names none.
+        self.payload_draws: PayloadDraws | None = payload_draws(model)
+        #: The index of the split's scenario this episode runs (``None`` without a family or
+        #: before the first reset).
+        self.scenario_index: int | None = None
         self._episode = _core.Episode(model, 0)
         n_phases = model.n_phases
         if time_limit_s is None:
@@ -343,12 +350,22 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
             com = com_option(options.get("com"))
         with self._lock:
             super().reset(seed=seed)
-            core_seed = int(self.np_random.integers(2**63))
-            obs = self._episode.reset(seed=core_seed, com=com)
+            info: dict[str, Any] = {"phase": 0, "phase_ended": False, "time_s": 0.0}
+            draws = self.payload_draws
+            if draws is None:
+                core_seed = int(self.np_random.integers(2**63))
+                obs = self._episode.reset(seed=core_seed, com=com)
+            else:
+                # The scenario first, then the core's seed, both from the reset's generator.
+                index = draws.index(seed, self.np_random)
+                core_seed = int(self.np_random.integers(2**63))
+                obs = self._episode.reset_on(draws.model(index), core_seed, com)
+                self.scenario_index = index
+                info.update(draws.info(index))
             self._needs_reset = None
             if self.render_mode == "human":
                 self.render()
-            return obs, {"phase": 0, "phase_ended": False, "time_s": 0.0}
+            return obs, info
 
     def step(self, action: ActArray) -> tuple[ObsArray, SupportsFloat, bool, bool, dict[str, Any]]:
         """One control step (see Action Space). The observation is a fresh array each call.
@@ -385,6 +402,8 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
             }
             if terminated or truncated:
                 info.update(self._final_info())
+                if self.payload_draws is not None and self.scenario_index is not None:
+                    info.update(self.payload_draws.info(self.scenario_index))
                 self._needs_reset = "after the episode " + ("terminated" if terminated else "was truncated")
             if self.render_mode == "human":
                 self.render()

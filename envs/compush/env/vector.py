@@ -31,6 +31,7 @@ from gymnasium.vector.utils import batch_space
 from compush import _core
 from compush.env.single import HEADING_SCALE, RESET_OPTIONS, ResetNeeded, default_time_limit, final_info
 from compush.sim.args import com_option, describe, integer, is_real, numeric_array, real, seed_value
+from compush.sim.family import PayloadDraws, payload_draws
 from compush.sim.scenario import ScenarioLike, load_model
 
 __all__ = ["ComPushVectorEnv"]
@@ -63,6 +64,7 @@ class _Kind:
         self.dt_control = model.dt_control
         self.observation_bounds = model.observation_bounds()
         self.default_time_limit = default_time_limit(self.scenario, self.n_phases)
+        self.draws = payload_draws(model)
 
 
 class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
@@ -165,6 +167,12 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
             env_kinds.append(by_object[key])
         #: The validated scenario of each sub-env, every default filled in.
         self.scenarios: list[dict[str, Any]] = [k.scenario for k in env_kinds]
+        #: Per sub-env, the payload family split its resets run (``task.payload_family``; see
+        #: :class:`compush.ComPushEnv`), or None.
+        self.payload_draws: list[PayloadDraws | None] = [k.draws for k in env_kinds]
+        #: Per sub-env, the index of the split's scenario its episode runs (-1: none yet, or no
+        #: family).
+        self.scenario_index = np.full(n, -1, dtype=np.int64)
         self._n_phases = np.array([k.n_phases for k in env_kinds], dtype=np.int64)
         self._dt = np.array([k.dt_control for k in env_kinds], dtype=np.float64)
 
@@ -244,8 +252,27 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
         # As ComPushEnv.reset: one draw from the sub-env's generator seeds every core stream.
         return int(self._rng(i).integers(2**63))
 
-    def _reset_one(self, i: int, com: tuple[float, float] | None, out: ObsArray) -> None:
-        self._batch.reset(i, self._core_seed(i), com, out, time=self._time, phase=self._phase, steps=self._steps)
+    def _reset_one(self, i: int, com: tuple[float, float] | None, out: ObsArray, seed: int | None = None) -> None:
+        """Resets sub-env i (``seed``: the reset's seed, None for an unseeded reset), as
+        ComPushEnv.reset does: on a payload family, the scenario is drawn before the core's seed."""
+        draws = self.payload_draws[i]
+        if draws is None:
+            self._batch.reset(i, self._core_seed(i), com, out, time=self._time, phase=self._phase, steps=self._steps)
+            return
+        index = draws.index(seed, self._rng(i))
+        model = draws.model(index)
+        self._batch.reset_on(
+            i, model, self._core_seed(i), com, out, time=self._time, phase=self._phase, steps=self._steps
+        )
+        self.scenario_index[i] = index
+
+    def _add_draw_info(self, infos: dict[str, Any], i: int) -> dict[str, Any]:
+        """Adds sub-env i's draw (``scenario_index``, ``split``, ``payload``) to ``infos``, as
+        ComPushEnv puts it in its reset and final infos; nothing without a family."""
+        draws = self.payload_draws[i]
+        if draws is None or self.scenario_index[i] < 0:
+            return infos
+        return self._add_info(infos, draws.info(int(self.scenario_index[i])), i)
 
     def reset(
         self,
@@ -290,7 +317,7 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
             for i in np.flatnonzero(mask):
                 if seeds[i] is not None:
                     self._env_rngs[i], _ = seeding.np_random(seeds[i])
-                self._reset_one(int(i), coms[i], self._obs)
+                self._reset_one(int(i), coms[i], self._obs, seeds[i])
             self._ended[mask] = False
             self._has_reset = True
             info = {
@@ -301,6 +328,8 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
                 "time_s": np.where(mask, self._time, 0.0),
                 "_time_s": mask.copy(),
             }
+            for i in np.flatnonzero(mask):
+                info = self._add_draw_info(info, int(i))
             return self._obs.copy(), info
 
     def _reset_mask(self, raw: Any) -> npt.NDArray[np.bool_]:
@@ -417,6 +446,9 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
         terms_mask = np.ones(n, dtype=np.bool_)
         terms_mask[resetting] = False
         infos: dict[str, Any] = self._step_info(terms_mask)
+        for i in resetting:
+            # The reset info of a sub-env reset on this step, as ComPushEnv.reset gives it.
+            infos = self._add_draw_info(infos, int(i))
         observations = self._obs.copy()
         any_ended = bool(ended.any())
         if mode == AutoresetMode.SAME_STEP and any_ended:
@@ -429,6 +461,8 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
                 observations[i] = self._obs[i]
             # The top-level entries of the reset sub-envs are their reset infos.
             infos = self._step_info(~ended, reset_mask=ended)
+            for i in np.flatnonzero(ended):
+                infos = self._add_draw_info(infos, int(i))
             infos["final_obs"], infos["_final_obs"] = final_obs, ended.copy()
             infos["final_info"], infos["_final_info"] = final_info, ended.copy()
             self._ended[:] = False
@@ -478,8 +512,13 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
         return info
 
     def _final_info(self, i: int) -> dict[str, Any]:
-        """Sub-env i's end-of-episode info entries, as ``ComPushEnv`` gives them."""
-        return dict(final_info(self._batch.result(i), lambda: self._batch.scene(i), float(self._time[i])))
+        """Sub-env i's end-of-episode info entries, as ``ComPushEnv`` gives them (its draw's
+        included, on a payload family)."""
+        info = dict(final_info(self._batch.result(i), lambda: self._batch.scene(i), float(self._time[i])))
+        draws = self.payload_draws[i]
+        if draws is not None and self.scenario_index[i] >= 0:
+            info.update(draws.info(int(self.scenario_index[i])))
+        return info
 
     # -- rendering and introspection ---------------------------------------------------------
 

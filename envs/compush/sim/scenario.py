@@ -307,6 +307,13 @@ def _study_com_sampling() -> dict[str, Any]:
     return {"com_sampling": {"radius": radius / 3}}
 
 
+def _unseen(split: str) -> dict[str, Any]:
+    """The unseen-payloads ids' scenario: the study's simulation (``paper-sim``: robot, timing,
+    task, sensing) with the payload and floor of the ``unseen-v1`` family's ``split`` each reset
+    (:mod:`compush.sim.family`)."""
+    return {"preset": "paper-sim", "task": {"payload_family": {"name": "unseen-v1", "split": split}}}
+
+
 #: The registered env ids (:mod:`compush.env.registry` registers them with Gymnasium) and the
 #: scenario each runs: a mapping merged over its preset.
 ENV_IDS: dict[str, dict[str, Any]] = {
@@ -314,6 +321,8 @@ ENV_IDS: dict[str, dict[str, Any]] = {
     "ComPushLab-v1": {"preset": "paper-lab", "task": _study_com_sampling()},
     "ComPush-v0": {"preset": "fast-push", "task": _study_com_sampling()},
     "ComPushLab-v0": {"preset": "fast-push-lab", "task": _study_com_sampling()},
+    "ComPushUnseen-v1": _unseen("train"),
+    "ComPushUnseenTest-v1": _unseen("test"),
 }
 
 #: What a scenario spec that means an env id looks like (`Name-v3`).
