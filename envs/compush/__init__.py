@@ -10,6 +10,10 @@ form to use wherever a fresh process makes the environment):
 - ``ComPushLab-v1``: the study's experiment (``paper-lab``: motion-capture noise, latency and
   occlusion, wheel slip, attitude correction, a 100 g weight on the disk); the disk's own CoM
   is drawn from the same R/3 disk and the true CoM is the composite's.
+- ``ComPushUnseen-v1``, ``ComPushUnseenTest-v1``: the unseen-payloads track, the study's
+  simulation on a payload and floor drawn per episode from the ``unseen-v1`` family (disks,
+  rectangles, polygons; mass, μ, μ field, support, CoM): the train split's 256 scenarios, and
+  the 64 held-out test scenarios an agent is scored on (:mod:`compush.sim.family`).
 - ``ComPush-v0``, ``ComPushLab-v0``: the v0 environments as published (presets
   ``fast-push`` and ``fast-push-lab``: guessed push speed, the ellipsoid friction tier, a
   proportional regulator, the rotation observation clipped at ±2π), kept so that published v0

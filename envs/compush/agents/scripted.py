@@ -122,7 +122,10 @@ class BinarySearchAgent(RowStateAgent):
 
     At each attachment point: bounds at ±90° from the inward normal; the first heading is the
     tie-break along −r (towards the centroid; ``initial_heading``, 0 on a disk, where −r is the
-    inward normal), since the bisector of bounds 180° apart is singular. Every step, θ is the
+    inward normal), since the bisector of bounds 180° apart is singular. On other shapes
+    (rectangles, polygons: the unseen ids) the default first heading is still 0, the inward
+    normal of the edge, which is the bisector of the bounds; the agent reads no radius and
+    assumes no disk, and the bounds hold any CoM the robot can push through. Every step, θ is the
     measured rotation since the heading was last set. When |θ| exceeds ``theta_max``: if θ > 0
     the lower bound becomes the heading, else the upper one does (a positive heading turns the
     payload clockwise when the CoM lies on the far side of the line); the new heading is the unit

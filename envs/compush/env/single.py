@@ -148,6 +148,22 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
     the diameter). ``ComPush-v0`` and ``ComPushLab-v0`` run v0's presets (``fast-push``,
     ``fast-push-lab``), about ten times easier; see Version History.
 
+    ``ComPushUnseen-v1`` and ``ComPushUnseenTest-v1`` are the unseen-payloads track: the study's
+    simulation (``paper-sim``'s robot, timing, task and sensing) on a payload and floor drawn
+    from the ``unseen-v1`` family (``crates/compush-core/families/unseen-v1.json``,
+    :mod:`compush.sim.family`): disks, axis-aligned rectangles and star-shaped polygons (convex
+    or not) 9 to 30 cm across, 0.10 to 0.25 kg, a floor μ of 0.08 to 0.16, a uniform,
+    linear or two-halves μ field (at most ±20 %), the whole face or 3 to 5 feet carrying the
+    weight, and a CoM inside the shape (within 0.4 of it about the centroid, 1 cm from the edge,
+    on a line the robot can push along from every attachment point). The train id runs one of
+    the family's 256 train scenarios per episode, the test id one of its 64 held-out test
+    scenarios; no scenario is in both: train on the first, score on the second only. What an
+    agent may know there: the observation is the same 8 measured values; the payload's outline
+    is public (its kind and diameter in ``info["payload"]``, the outline in the rendered
+    scene); its CoM, mass, μ, μ field and support are not (``info["payload"]`` names mass, μ,
+    μ field and support kinds for analysis, not for a scored policy). Errors are a percentage
+    of each payload's own diameter.
+
     ## Action Space
 
     ``Box(-1, 1, (1,), float32)``: the push heading, ``heading = action · π/2`` [rad], measured
@@ -202,6 +218,16 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
     ``reset`` seeds the core with a number drawn from ``self.np_random``, so ``reset(seed=s)``
     fixes the whole episode (CoM, sensing noise, occlusion, slip).
 
+    On the unseen ids (a scenario with ``task.payload_family``) the reset first picks the
+    split's scenario and then seeds the core: ``ComPushUnseenTest-v1`` reset with ``seed=k``
+    runs test scenario ``k mod 64`` (so the 64 episodes of seeds ``s .. s + 63``, as
+    ``compush eval --episodes 64`` plays them, run every test scenario once), and an unseeded
+    reset draws it uniformly from ``self.np_random``; ``ComPushUnseen-v1`` always draws it
+    uniformly from ``self.np_random``. The CoM is the scenario's own (part of its draw);
+    ``options={"com": ...}`` still overrides it and must lie inside the drawn shape.
+    ``payload_draws`` is the split (:class:`compush.sim.family.PayloadDraws`) and
+    ``scenario_index`` the scenario the episode runs.
+
     ## Episode End
 
     - ``terminated``: the last phase ended (its LoA accepted by the stop rule, or its
@@ -223,6 +249,11 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
     Every step's ``info`` holds ``phase`` (index of the phase the next step pushes in),
     ``phase_ended`` (a phase ended with this step), ``time_s`` (simulated time [s]) and
     ``reward_terms``.
+
+    On the unseen ids the reset's ``info`` and the final step's also hold the draw:
+    ``scenario_index`` (in the split), ``split`` (``"train"`` or ``"test"``) and ``payload``
+    (``shape``: ``disk``, ``rectangle`` or ``polygon``; ``diameter_m``; ``mass_kg``; ``mu``;
+    ``mu_field`` and ``support``: their kinds).
 
     ## Arguments
 
@@ -274,7 +305,9 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
       reaches its target (v0's proportional one fell short by μmg/k and never broke away below
       about 4 mm/s), push speeds identified from the study's averages (3.5 and 10 mm/s; v0
       guessed 30), a floor friction map in the lab, and observation entry 0 no longer clipped at
-      ±2π (it is bounded at 2π rad/s over a whole phase).
+      ±2π (it is bounded at 2π rad/s over a whole phase). The unseen-payloads ids
+      (``ComPushUnseen-v1``, ``ComPushUnseenTest-v1``) joined v1 with ``task.payload_family``;
+      the other ids' episodes are unchanged by them.
     - v0: Initial version (presets `fast-push`, `fast-push-lab`; still registered).
     """
 
