@@ -17,6 +17,7 @@ from gymnasium import spaces
 from compush import _core
 from compush._core import SimulationError
 from compush.sim.args import com_option, describe, numeric_array, real, seed_value, to_float
+from compush.sim.family import PayloadDraws, payload_draws
 from compush.sim.scenario import ScenarioLike, load_model
 
 __all__ = ["HEADING_SCALE", "ComPushEnv", "FinalInfo", "LineInfo", "ResetNeeded", "default_time_limit", "final_info"]
@@ -157,6 +158,22 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
     the diameter). ``ComPush-v0`` and ``ComPushLab-v0`` run v0's presets (``fast-push``,
     ``fast-push-lab``), about ten times easier; see Version History.
 
+    ``ComPushUnseen-v1`` and ``ComPushUnseenTest-v1`` are the unseen-payloads track: the study's
+    simulation (``paper-sim``'s robot, timing, task and sensing) on a payload and floor drawn
+    from the ``unseen-v1`` family (``crates/compush-core/families/unseen-v1.json``,
+    :mod:`compush.sim.family`): disks, axis-aligned rectangles and star-shaped polygons (convex
+    or not) 9 to 30 cm across, 0.10 to 0.25 kg, a floor μ of 0.08 to 0.16, a uniform,
+    linear or two-halves μ field (at most ±20 %), the whole face or 3 to 5 feet carrying the
+    weight, and a CoM inside the shape (within 0.4 of it about the centroid, 1 cm from the edge,
+    on a line the robot can push along from every attachment point). The train id runs one of
+    the family's 256 train scenarios per episode, the test id one of its 64 held-out test
+    scenarios; no scenario is in both: train on the first, score on the second only. What an
+    agent may know there: the observation is the same 8 measured values; the payload's outline
+    is public (its kind and diameter in ``info["payload"]``, the outline in the rendered
+    scene); its CoM, mass, μ, μ field and support are not (``info["payload"]`` names mass, μ,
+    μ field and support kinds for analysis, not for a scored policy). Errors are a percentage
+    of each payload's own diameter.
+
     ## Action Space
 
     ``Box(-1, 1, (1,), float32)``: the push heading, ``heading = action · π/2`` [rad], measured
@@ -211,6 +228,16 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
     ``reset`` seeds the core with a number drawn from ``self.np_random``, so ``reset(seed=s)``
     fixes the whole episode (CoM, sensing noise, occlusion, slip).
 
+    On the unseen ids (a scenario with ``task.payload_family``) the reset first picks the
+    split's scenario and then seeds the core: ``ComPushUnseenTest-v1`` reset with ``seed=k``
+    runs test scenario ``k mod 64`` (so the 64 episodes of seeds ``s .. s + 63``, as
+    ``compush eval --episodes 64`` plays them, run every test scenario once), and an unseeded
+    reset draws it uniformly from ``self.np_random``; ``ComPushUnseen-v1`` always draws it
+    uniformly from ``self.np_random``. The CoM is the scenario's own (part of its draw);
+    ``options={"com": ...}`` still overrides it and must lie inside the drawn shape.
+    ``payload_draws`` is the split (:class:`compush.sim.family.PayloadDraws`) and
+    ``scenario_index`` the scenario the episode runs.
+
     ## Episode End
 
     - ``terminated``: the last phase ended (its LoA accepted by the stop rule, or its
@@ -240,6 +267,11 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
     Every step's ``info`` holds ``phase`` (index of the phase the next step pushes in),
     ``phase_ended`` (a phase ended with this step), ``time_s`` (simulated time [s]) and
     ``reward_terms``.
+
+    On the unseen ids the reset's ``info`` and the final step's also hold the draw:
+    ``scenario_index`` (in the split), ``split`` (``"train"`` or ``"test"``) and ``payload``
+    (``shape``: ``disk``, ``rectangle`` or ``polygon``; ``diameter_m``; ``mass_kg``; ``mu``;
+    ``mu_field`` and ``support``: their kinds).
 
     ## Arguments
 
@@ -291,7 +323,9 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
       reaches its target (v0's proportional one fell short by μmg/k and never broke away below
       about 4 mm/s), push speeds identified from the study's averages (3.5 and 10 mm/s; v0
       guessed 30), a floor friction map in the lab, and observation entry 0 no longer clipped at
-      ±2π (it is bounded at 2π rad/s over a whole phase).
+      ±2π (it is bounded at 2π rad/s over a whole phase). The unseen-payloads ids
+      (``ComPushUnseen-v1``, ``ComPushUnseenTest-v1``) joined v1 with ``task.payload_family``;
+      the other ids' episodes are unchanged by them.
     - v0: Initial version (presets `fast-push`, `fast-push-lab`; still registered).
     """
 
@@ -313,6 +347,12 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
         model = load_model(scenario, **overrides)
         #: The validated scenario, every default filled in.
         self.scenario: dict[str, Any] = json.loads(model.scenario_json)
+        #: The payload family split the scenario's ``task.payload_family`` names (the unseen
+        #: ids), whose scenarios the resets run; ``None`` for a scenario that names none.
+        self.payload_draws: PayloadDraws | None = payload_draws(model)
+        #: The index of the split's scenario this episode runs (``None`` without a family or
+        #: before the first reset).
+        self.scenario_index: int | None = None
         self._episode = _core.Episode(model, 0)
         n_phases = model.n_phases
         if time_limit_s is None:
@@ -361,12 +401,22 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
             com = com_option(options.get("com"))
         with self._lock:
             super().reset(seed=seed)
-            core_seed = int(self.np_random.integers(2**63))
-            obs = self._episode.reset(seed=core_seed, com=com)
+            info: dict[str, Any] = {"phase": 0, "phase_ended": False, "time_s": 0.0}
+            draws = self.payload_draws
+            if draws is None:
+                core_seed = int(self.np_random.integers(2**63))
+                obs = self._episode.reset(seed=core_seed, com=com)
+            else:
+                # The scenario first, then the core's seed, both from the reset's generator.
+                index = draws.index(seed, self.np_random)
+                core_seed = int(self.np_random.integers(2**63))
+                obs = self._episode.reset_on(draws.model(index), core_seed, com)
+                self.scenario_index = index
+                info.update(draws.info(index))
             self._needs_reset = None
             if self.render_mode == "human":
                 self.render()
-            return obs, {"phase": 0, "phase_ended": False, "time_s": 0.0}
+            return obs, info
 
     def step(self, action: ActArray) -> tuple[ObsArray, SupportsFloat, bool, bool, dict[str, Any]]:
         """One control step (see Action Space). The observation is a fresh array each call.
@@ -403,6 +453,8 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
             }
             if terminated or truncated:
                 info.update(self._final_info())
+                if self.payload_draws is not None and self.scenario_index is not None:
+                    info.update(self.payload_draws.info(self.scenario_index))
                 self._needs_reset = "after the episode " + ("terminated" if terminated else "was truncated")
             if self.render_mode == "human":
                 self.render()
