@@ -4,8 +4,9 @@
         --out docs/results/v1
 
 A *track* is an env id every agent on its board is scored on: by default ``ComPush-v1`` (the
-study's simulation) and ``ComPushLab-v1`` (sim-to-lab); ``--track`` (repeatable) names others,
-such as a held-out test id for unseen payloads. For each track this
+study's simulation), ``ComPushLab-v1`` (sim-to-lab) and ``ComPushUnseenTest-v1`` (unseen
+payloads, the family's held-out test split); ``--track`` (repeatable) names others. For each
+track this
 
 - scores the built-in agents (``--agents``; random, binary-search, rest, secant by default) with
   ``compush eval --scenario TRACK`` on ``--episodes`` episodes reset with seeds ``--seed``,
@@ -40,8 +41,13 @@ from compush.cli.commands import main as compush
 
 #: The built-in agents every track scores by default.
 BUILT_IN = ("random", "binary-search", "rest", "secant")
-#: The default tracks: the study's simulation and its experiment (sim-to-lab).
-TRACKS = ("ComPush-v1", "ComPushLab-v1")
+#: The default tracks: the study's simulation, its experiment (sim-to-lab), and the unseen
+#: payloads' held-out test split.
+TRACKS = ("ComPush-v1", "ComPushLab-v1", "ComPushUnseenTest-v1")
+#: Episodes per track when ``--episodes`` is not given: 50, and on the unseen test split one
+#: per test payload (64: seeds s..s+63 run each test scenario once; docs/protocol.md).
+DEFAULT_EPISODES = 50
+TRACK_EPISODES = {"ComPushUnseenTest-v1": 64}
 #: The three-attachment preset of each suite's version, for the multipoint agent.
 #: (The lab presets have none, so a lab track has no multipoint board.)
 THREE_POINT = {"paper-sim": "paper-sim-3pt", "fast-push": "fast-push-3pt"}
@@ -103,7 +109,13 @@ def run(argv: list[str] | None = None) -> int:
     parser.add_argument("--agents", nargs="+", default=list(BUILT_IN), help="built-in agents scored on every track")
     parser.add_argument("--runs", nargs="*", default=[], help="train_sb3.py run directories (see the docstring)")
     parser.add_argument("--evaluate", action="store_true", help="score a run that lacks a track's file now")
-    parser.add_argument("--episodes", type=int, default=50, help="episodes per agent and track")
+    parser.add_argument(
+        "--episodes",
+        type=int,
+        default=None,
+        help=f"episodes per agent and track (default {DEFAULT_EPISODES}, and one per test payload on the unseen "
+        f"test id: {TRACK_EPISODES})",
+    )
     parser.add_argument("--seed", type=int, default=10_000, help="first seed of the suite")
     parser.add_argument("--reps", type=int, default=2000, help="bootstrap resamples of compush compare's CIs")
     parser.add_argument("--out", default="docs/results", help="output directory")
@@ -117,6 +129,7 @@ def run(argv: list[str] | None = None) -> int:
     files = []
     for track in tracks:
         suite = ENV_IDS[track]
+        episodes = args.episodes if args.episodes is not None else TRACK_EPISODES.get(track, DEFAULT_EPISODES)
         for agent in args.agents:
             path = out / f"eval-{track}-{agent}.json"
             scenario = ["--scenario", track]
@@ -129,7 +142,7 @@ def run(argv: list[str] | None = None) -> int:
                     "--scenario",
                     json.dumps({"preset": THREE_POINT[str(suite["preset"])], "task": suite["task"]}),
                 ]
-            code = compush(["eval", "--agent", agent, *scenario, "--episodes", str(args.episodes),
+            code = compush(["eval", "--agent", agent, *scenario, "--episodes", str(episodes),
                             "--seed", str(args.seed), "--json", str(path)])  # fmt: skip
             if code:
                 return code
@@ -140,7 +153,7 @@ def run(argv: list[str] | None = None) -> int:
                 path.write_text(json.dumps(doc, indent=1) + "\n")
             files.append(str(path))
         for run_dir in args.runs:
-            found = run_file(Path(run_dir), track, seed=args.seed, episodes=args.episodes, evaluate=args.evaluate)
+            found = run_file(Path(run_dir), track, seed=args.seed, episodes=episodes, evaluate=args.evaluate)
             if found is not None:
                 files.append(str(found))
     board = out / "leaderboard.md"

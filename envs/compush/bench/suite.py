@@ -78,6 +78,8 @@ class EpisodeRecord:
     covered: bool | None = None
     #: Semi-major axis of that region [mm]; NaN without a region.
     region_major_mm: float = math.nan
+    #: On a payload-family id, the drawn scenario's index in its split; None elsewhere.
+    scenario_index: int | None = None
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready (NaN becomes None)."""
@@ -197,6 +199,7 @@ def _record(index: int, seed: int, info: Mapping[str, Any], ret: float) -> Episo
         phase_times_s=[float(line["duration"]) for line in lines],
         covered=info.get("com_in_region"),
         region_major_mm=_region_major_mm(info.get("com_covariance")),
+        scenario_index=None if info.get("scenario_index") is None else int(info["scenario_index"]),
     )
 
 
