@@ -270,7 +270,8 @@ class RandomAgent:
 @dataclass(frozen=True)
 class AgentSettings:
     """What a built-in agent may know of its scenario: the public parameters of the study's
-    search (never the CoM, μ or the robot's gains), and its seed."""
+    search and of the environment's stop rule (never the CoM, μ, the noise levels or the
+    robot's gains), and its seed."""
 
     #: Rotation that triggers the binary search's bound update [deg] (``task.theta_max_deg``).
     theta_max_deg: float = 10.0
@@ -280,6 +281,11 @@ class AgentSettings:
     heading_tol_deg: float = 0.5
     #: Seed of the agent's own randomness.
     seed: int = 0
+    #: The stop rule's rotation threshold [deg] (``task.theta_min_deg``): with ``t_check`` it
+    #: gives the largest mean rate the rule accepts, θ_min / t_check.
+    theta_min_deg: float = 3.0
+    #: The stop rule's window [s] (``task.t_check``).
+    t_check: float = 3.0
 
 
 #: A built-in agent's factory.
@@ -305,7 +311,12 @@ class AgentEntry:
 def _secant(settings: AgentSettings) -> Agent:
     from compush.agents.secant import SecantSearchAgent
 
-    return SecantSearchAgent(dt_control=settings.dt_control, heading_tol_deg=settings.heading_tol_deg)
+    return SecantSearchAgent(
+        dt_control=settings.dt_control,
+        heading_tol_deg=settings.heading_tol_deg,
+        theta_min_deg=settings.theta_min_deg,
+        t_check=settings.t_check,
+    )
 
 
 #: The built-in agents by CLI name (:func:`make_agent` calls their factories).
@@ -335,9 +346,11 @@ def make_agent(
     dt_control: float = 0.02,
     heading_tol_deg: float = 0.5,
     seed: int = 0,
+    theta_min_deg: float = 3.0,
+    t_check: float = 3.0,
 ) -> Agent:
     """A built-in agent by name (see :data:`AGENTS`)."""
     entry = AGENTS.get(name)
     if entry is None:
         raise ValueError(f"unknown agent {name!r}; built-in agents: {', '.join(AGENTS)}")
-    return entry.factory(AgentSettings(theta_max_deg, dt_control, heading_tol_deg, seed))
+    return entry.factory(AgentSettings(theta_max_deg, dt_control, heading_tol_deg, seed, theta_min_deg, t_check))
