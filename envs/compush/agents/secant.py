@@ -14,8 +14,8 @@ the stop rule's ``heading_tol``, ``theta_min`` and ``t_check``).
    resolved: its sign significant, or its standard error below ``rate_resolution_deg``, or
    ``max_window_s`` gone by. With exact sensing four samples do; with motion-capture noise the
    window grows as the noise requires, so the agent adapts to a track without being told its
-   noise. Significance is Student's t for the window's degrees of freedom until the scatter
-   about the fits shows the sensing exact (then the scatter is misfit, not noise, and plain z).
+   noise. Once a long window's scatter shows the sensing noisy, significance is Student's t
+   for the window's degrees of freedom (with exact sensing the scatter is misfit, not noise).
 2. **Transients.** A rate whose magnitude is shrinking fast enough to change sign within
    ``flip_horizon`` half-windows is the last heading change's transient (the payload's and the
    pusher's inertia): the window restarts. A rate that is *growing* at a fixed heading is the
@@ -121,6 +121,11 @@ _HEADING_SCALE = _core.HEADING_LIMIT
     _JUMP,
 ) = range(33)
 _STATE_WIDTH = 33
+
+#: The sensing column once a window has shown noise (NaN until then).
+_NOISY_SENSING = 1.0
+#: Scatter, in noise floors, above which a long window shows noisy sensing.
+_NOISY_SCATTER = 2.0
 _SUMS = slice(_N, _SYY + 1)
 
 
@@ -215,7 +220,8 @@ class SecantSearchAgent(RowStateAgent):
         self.slope_trust = slope_trust
         self.band = hold_band * math.radians(heading_tol_deg)
         self.edge_gap = band_edge_tol * math.radians(heading_tol_deg)
-        #: Scatter of the shortest window's rate [rad/step] above which the sensing is noisy.
+        #: Standard error of the shortest window's rate [rad/step] that would hide the rate the
+        #: stop rule accepts: the scale on which the sensing counts as noisy.
         self.noise_floor = self.accept_rate / z
 
     state_width = _STATE_WIDTH
@@ -239,7 +245,7 @@ class SecantSearchAgent(RowStateAgent):
             return
         row[_COUNT] += 1
         row[_TIME] += 1
-        settle = self.settle_steps if row[_NOISY] > self.noise_floor and row[_JUMP] else 0
+        settle = self.settle_steps if row[_NOISY] == _NOISY_SENSING and row[_JUMP] else 0
         if row[_COUNT] <= settle or obs[_VALID] < 0.5:
             return
         _add_sample(row, row[_COUNT], float(obs[_ROTATION]))
@@ -276,12 +282,12 @@ class SecantSearchAgent(RowStateAgent):
         self._step(row, w, se, g, row[_TIME] - row[_COUNT] + t_ref, significant)
 
     def _critical(self, row: FloatArray, dof: float) -> float:
-        """The significance threshold in standard errors: Student's t for ``dof`` while the
-        sensing may be noisy (a short window's error is then itself uncertain), plain ``z`` once
-        the sensing has shown itself exact (the scatter is then the fit's misfit, not noise)."""
-        if row[_NOISY] <= self.noise_floor:
-            return self.z
-        return _t_critical(self.z, dof)
+        """The significance threshold in standard errors: Student's t for ``dof`` once the
+        sensing has shown itself noisy (a short window's error is then itself uncertain), plain
+        ``z`` until then (with exact sensing the scatter is the fit's misfit, not noise)."""
+        if row[_NOISY] == _NOISY_SENSING:
+            return _t_critical(self.z, dof)
+        return self.z
 
     def _fit(self, row: FloatArray) -> tuple[float, float, float, float] | None:
         """The window's rate [rad/step], its standard error, its growth [rad/step²] and the time
@@ -354,7 +360,7 @@ class SecantSearchAgent(RowStateAgent):
             # With noisy sensing the rates also vary by more than their errors say (slip, the
             # attitude lag, friction that varies over the floor): only headings at least the hold
             # band apart then tell the slope.
-            min_sep = self.band if row[_NOISY] > self.noise_floor else 0.0
+            min_sep = self.band if row[_NOISY] == _NOISY_SENSING else 0.0
             if dw * dphi < 0 and min(abs(dw), expected) > self.z * se_d and abs(dphi) >= min_sep:
                 k = -dw / dphi
                 if row[_HAS_K]:
@@ -373,9 +379,14 @@ class SecantSearchAgent(RowStateAgent):
             # to the heading here: the payload may be stuck over a band of headings.
             row[_Z_LO] = phi if math.isnan(row[_Z_LO]) else min(row[_Z_LO], phi)
             row[_Z_HI] = phi if math.isnan(row[_Z_HI]) else max(row[_Z_HI], phi)
+        new = math.nan
         if not math.isnan(row[_Z_LO]):
             new = self._band(row)
-        else:
+            if significant and abs(new - phi) < 0.5 * self.band:
+                # The band's middle turns the payload: the rest it showed was not a band's.
+                row[_Z_LO] = row[_Z_HI] = math.nan
+                new = math.nan
+        if math.isnan(new):
             if row[_HAS_K]:
                 step = w_now / row[_K]
             else:
@@ -409,11 +420,14 @@ class SecantSearchAgent(RowStateAgent):
         row[_PRED] = w_now - row[_K] * (new - phi) if row[_HAS_K] and math.isnan(row[_Z_LO]) else math.nan
         row[_JUMP] = float(abs(new - phi) > self.band)
         row[_HEADING] = new
-        # The noise estimate: the least scatter about a window's fit so far, as the standard
-        # error it gives the shortest window's rate (transients only ever raise a scatter).
+        # The sensing is noisy, for good, once a window that had to grow long to resolve the
+        # rate scatters about its fit by twice the noise floor (as the standard error it would
+        # give the shortest window's rate). A short window's scatter may be a transient's
+        # misfit, and exact sensing resolves rates in short windows.
         m = self.min_samples
-        noise = row[_SIGMA] * math.sqrt(12 / (m * (m * m - 1)))
-        row[_NOISY] = noise if math.isnan(row[_NOISY]) else min(row[_NOISY], noise)
+        scatter = row[_SIGMA] * math.sqrt(12 / (m * (m * m - 1)))
+        if scatter > _NOISY_SCATTER * self.noise_floor and row[_N] > 2 * m:
+            row[_NOISY] = _NOISY_SENSING
         row[_COUNT] = 0
         row[_SUMS] = 0.0
 
