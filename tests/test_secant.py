@@ -112,18 +112,28 @@ def test_on_the_lab_track_it_no_longer_freezes_while_the_payload_turns() -> None
     assert info["error_pct"] < 10
 
 
-def test_on_the_lab_track_it_is_faster_than_the_binary_search_at_a_comparable_error() -> None:
+def test_on_the_lab_track_it_is_faster_than_the_binary_search() -> None:
     # On these seeds the payload slides freely everywhere: both searches are held to the floor
-    # map's centre-of-friction offset (~4 mm a line), and the secant takes half the time.
+    # map's centre-of-friction offset (~4 mm a line, whichever agent), and the secant takes
+    # about half the time.
     seeds = range(6)
     secant = [episode("ComPushLab-v1", SecantSearchAgent(), s) for s in seeds]
     binary = [episode("ComPushLab-v1", BinarySearchAgent(), s) for s in seeds]
-    err_s = np.nanmean([i["error_pct"] for i in secant])
-    err_b = np.nanmean([i["error_pct"] for i in binary])
+    assert all(i["error_pct"] < 10 for i in secant), [i["error_pct"] for i in secant]
     time_s = np.mean([i["elapsed_s"] for i in secant])
     time_b = np.mean([i["elapsed_s"] for i in binary])
-    assert err_s <= 1.25 * err_b, (err_s, err_b)
     assert time_s < 0.75 * time_b, (time_s, time_b)
+
+
+def test_on_the_lab_track_payloads_that_stick_are_pushed_in_the_middle_of_their_band() -> None:
+    # ComPushLab-v1 seeds whose payload the pusher cannot slide at its first attachment: every
+    # heading over a wide band leaves it at rest, and the stop rule accepts whatever heading is
+    # held first. The binary search holds 0° (10 % of D on these seeds); the band's middle is
+    # nearer the line.
+    seeds = (10005, 10006, 10007, 10012, 10017, 10024)
+    err_s = np.mean([episode("ComPushLab-v1", SecantSearchAgent(), s)["error_pct"] for s in seeds])
+    err_b = np.mean([episode("ComPushLab-v1", BinarySearchAgent(), s)["error_pct"] for s in seeds])
+    assert err_s < 0.5 * err_b, (err_s, err_b)
 
 
 def test_a_batch_acts_row_by_row_as_single_agents_do() -> None:
