@@ -156,9 +156,14 @@ class SecantSearchAgent(RowStateAgent):
         first_step_deg: the first step [deg], before two measurements give a slope: half the
             heading of a line through a point R/3 from a disk's centre, asin(1/3) = 19.5°, so
             that the second measurement brackets most lines or lands close to them.
-        max_step_deg: the largest step [deg]: twice the first.
-        slope_trust: the most the slope may change per update (a factor).
-        hold_band: half-width of the hold band, as a fraction of ``heading_tol_deg``.
+        max_step_deg: the largest step [deg]: twice the first, so that one step sized by a
+            poor slope cannot carry the heading across the whole range of such lines.
+        slope_trust: the most the slope may change per update (a factor): a secant from a
+            transient or from noise can then at worst quadruple or quarter the next step, while
+            a real change of slope (the rate is not linear far from the zero) is followed
+            within two updates.
+        hold_band: half-width of the hold band, as a fraction of ``heading_tol_deg``: the
+            refinements of a hold stay a fifth inside the tolerance the stop rule allows.
         band_edge_tol: the edges of a band of headings that leave the payload at rest are
             located to within this many heading tolerances (4: a 2° gap each, 1° on the
             middle, well inside the several degrees by which the band's middle misses the CoM).
@@ -396,6 +401,8 @@ class SecantSearchAgent(RowStateAgent):
             # A bound the step would cross, right next to φ, is stale when the rate here is below
             # what the stop rule accepts (a transient set it) or the bracket has collapsed (the
             # bisection cannot move any more): drop it. Otherwise bisect towards it.
+            # (Collapsed: narrower than an eighth of the hold band, well below any step a hold
+            # needs.)
             stale = abs(w_now) < self.accept_rate or row[_HI] - row[_LO] < self.band / 8
             if new >= row[_HI]:
                 if stale and row[_HI] - phi <= self.band:
