@@ -54,8 +54,9 @@ def agent_payload(spec: str) -> bytes | None:
 
 
 def load_agent(spec: str, scenario: Mapping[str, Any], seed: int = 0, *, payload: bytes | None = None) -> Agent:
-    """The agent ``spec`` names, made for ``scenario`` (the built-in agents read its
-    ``task.theta_max_deg`` and ``timing.dt_control``) with ``seed``. ``payload``: the SB3 model's
+    """The agent ``spec`` names, made for ``scenario`` (the built-in agents read its public
+    values: ``timing.dt_control`` and the stop rule's ``task.theta_max_deg``,
+    ``task.heading_tol_deg``, ``task.theta_min_deg`` and ``task.t_check``) with ``seed``. ``payload``: the SB3 model's
     bytes from :func:`agent_payload`, when the spec's path may not exist here."""
     if spec in AGENTS:
         return make_agent(
@@ -63,6 +64,8 @@ def load_agent(spec: str, scenario: Mapping[str, Any], seed: int = 0, *, payload
             theta_max_deg=float(scenario["task"]["theta_max_deg"]),
             dt_control=float(scenario["timing"]["dt_control"]),
             heading_tol_deg=float(scenario["task"]["heading_tol_deg"]),
+            theta_min_deg=float(scenario["task"]["theta_min_deg"]),
+            t_check=float(scenario["task"]["t_check"]),
             seed=seed,
         )
     if spec.startswith(RLLIB_PREFIX):
