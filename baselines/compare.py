@@ -110,6 +110,12 @@ def run(argv: list[str] | None = None) -> int:
     parser.add_argument("--runs", nargs="*", default=[], help="train_sb3.py run directories (see the docstring)")
     parser.add_argument("--evaluate", action="store_true", help="score a run that lacks a track's file now")
     parser.add_argument(
+        "--reuse",
+        action="store_true",
+        help="keep a built-in agent's eval-<TRACK>-<AGENT>.json already in --out on the same suite instead of "
+        "scoring it again (only when nothing the agent or the env runs has changed since)",
+    )
+    parser.add_argument(
         "--episodes",
         type=int,
         default=None,
@@ -132,6 +138,9 @@ def run(argv: list[str] | None = None) -> int:
         episodes = args.episodes if args.episodes is not None else TRACK_EPISODES.get(track, DEFAULT_EPISODES)
         for agent in args.agents:
             path = out / f"eval-{track}-{agent}.json"
+            if args.reuse and path.is_file() and _on_suite(path, args.seed, episodes):
+                files.append(str(path))
+                continue
             scenario = ["--scenario", track]
             if agent == "multipoint":
                 if str(suite["preset"]) not in THREE_POINT:
@@ -159,7 +168,8 @@ def run(argv: list[str] | None = None) -> int:
     board = out / "leaderboard.md"
     code = compush(["compare", *files, "--markdown", str(board), "--profile-dir", str(out), "--reps", str(args.reps)])
     if code == 0:
-        made = shlex.join(["python", "baselines/compare.py", *argv])
+        # --reuse only skips re-scoring what would come out the same; the command is the one without it.
+        made = shlex.join(["python", "baselines/compare.py", *(a for a in argv if a != "--reuse")])
         head = (
             f"# Leaderboards\n\nMade by `{made}`: the built-in agents' runs are the `eval-<TRACK>-<AGENT>.json` "
             "beside this file, the trained runs' their run directories'. Each board's `compush compare` line "
