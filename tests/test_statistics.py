@@ -14,6 +14,9 @@ from typing import Any
 import numpy as np
 import pytest
 
+import compush
+import compush.sim.scenario
+from compush import _core
 from compush.bench import boards, statistics
 from compush.cli.commands import main
 from compush.sim.args import UsageError
@@ -452,6 +455,53 @@ def test_the_compare_script_makes_a_board_per_track_from_built_ins_and_runs(
     # A run scored on another suite is left off too, not refused by compare.
     assert script.run([*argv[:-4], "--episodes", "3", "--out", str(out), "--reps", str(REPS)]) == 0
     assert "has no score on ComPush-v0 for 3 episodes" in capsys.readouterr().err
+
+
+def _compare_script() -> Any:
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("compare_script", ROOT / "baselines" / "compare.py")
+    assert spec is not None and spec.loader is not None
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    return script
+
+
+def test_the_compare_script_reuses_a_built_in_run_only_on_request_and_only_on_the_same_suite(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    _rliable()
+    pytest.importorskip("matplotlib")
+    script = _compare_script()
+    scored: list[list[str]] = []
+    real = script.compush
+
+    def counting(argv: list[str]) -> int:
+        if argv[0] == "eval":
+            scored.append(argv)
+        return int(real(argv))
+
+    monkeypatch.setattr(script, "compush", counting)
+    out = tmp_path / "out"
+    argv = ["--track", "ComPush-v0", "--agents", "binary-search", "--episodes", "2", "--out", str(out),
+            "--reps", str(REPS)]  # fmt: skip
+    assert script.run(argv) == 0 and len(scored) == 1
+    assert script.run([*argv, "--reuse"]) == 0 and len(scored) == 1, "the run on the same suite is kept"
+    # The printed command is the one that makes the same board without the cache.
+    assert "Made by `python baselines/compare.py --track ComPush-v0 --agents binary-search --episodes 2 --out" in (
+        (out / "leaderboard.md").read_text()
+    )
+    assert "--reuse" not in (out / "leaderboard.md").read_text()
+    argv[argv.index("--episodes") + 1] = "3"
+    assert script.run([*argv, "--reuse"]) == 0 and len(scored) == 2, "another suite is scored again"
+    assert script.run(argv) == 0 and len(scored) == 3, "without --reuse every built-in is scored"
+
+
+def test_the_unseen_test_track_defaults_to_one_episode_per_test_payload() -> None:
+    script = _compare_script()
+    assert "ComPushUnseenTest-v1" in script.TRACKS
+    family = _core.PayloadFamily(_core.family_json("unseen-v1"), compush.sim.scenario.scenario_json("paper-sim"))
+    assert script.TRACK_EPISODES["ComPushUnseenTest-v1"] == family.n_test
 
 
 def test_the_time_budget_plot_labels_each_seed_and_board(
