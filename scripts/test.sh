@@ -71,8 +71,8 @@ step "rust: tests of the core (no Python needed)"
 cargo test --release --locked -p compush-core
 
 step "python: format, lints and types"
-ruff format --check envs tests benchmarks baselines
-ruff check envs tests benchmarks baselines
+ruff format --check envs tests benchmarks baselines scripts
+ruff check envs tests benchmarks baselines scripts
 mypy envs/compush
 
 step "python: tests against the installed package (SB3, RL Zoo, Ray)"
