@@ -174,6 +174,15 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
     μ field and support kinds for analysis, not for a scored policy). Errors are a percentage
     of each payload's own diameter.
 
+    **Benchmark protocol** (docs/protocol.md). Each v1 id is one leaderboard track, scored as
+    registered: the decision period is part of the id (``timing.dt_control`` = 0.02 s on every
+    v1 id), and a run under another period or any other override is on a board of its own. A
+    scored agent may use the observation and the public scenario values (the payload's outline,
+    the attachment points, ``timing.dt_control`` and the stop rule's ``task`` thresholds); the
+    CoM, the masses, the floor's friction, the support, the robot's parameters and the sensing
+    and perturbation models are hidden, and an agent that reads one is not on the board. The
+    suites: episode k reset with seed 10000 + k, 50 episodes (64 on ``ComPushUnseenTest-v1``).
+
     ## Action Space
 
     ``Box(-1, 1, (1,), float32)``: the push heading, ``heading = action · π/2`` [rad], measured
