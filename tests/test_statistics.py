@@ -413,7 +413,7 @@ def test_compare_groups_the_published_v1_runs_into_one_ppo_row(capsys: pytest.Ca
     # The committed run directories predate eval.json's `training`: args.json beside each says it.
     _rliable()
     v1 = ROOT / "docs" / "results" / "v1"
-    files = [str(v1 / "eval-binary-search.json"), *sorted(str(p) for p in v1.glob("runs/*/eval.json"))]
+    files = [str(v1 / "eval-ComPush-v1-binary-search.json"), *sorted(str(p) for p in v1.glob("runs/*/eval.json"))]
     assert len(files) == 4
     assert main(["compare", *files, "--reps", str(REPS)]) == 0
     rows = _table(capsys.readouterr().out, "ComPush-v1")

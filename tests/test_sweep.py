@@ -254,3 +254,20 @@ def test_an_agent_file_that_cannot_be_read_is_named(
     assert main(["sweep", "--agents", str(model), "--out", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err.splitlines()
     assert err == [f"compush sweep: agent {str(model)!r} cannot be read: Permission denied"]
+
+
+def test_records_without_a_region_pool_after_their_json_round_trip() -> None:
+    # Regression: the sweep rebuilt its records from JSON converting only some NaN fields back,
+    # so an episode without a 95 % region (region_major_mm None in JSON) crashed `summarize`
+    # with "must be real number, not NoneType" and every sweep holding a random agent failed.
+    from compush.agents.loading import load_agent
+    from compush.bench.suite import EpisodeRecord, run_suite, summarize
+    from compush.sim.scenario import ENV_IDS, load_scenario
+
+    scenario = load_scenario(ENV_IDS["ComPush-v1"], task={"phase_time_limit": 4.0})
+    records = run_suite(load_agent("random", scenario), scenario, episodes=2, seed=0)
+    assert all(r.covered is None and r.region_major_mm != r.region_major_mm for r in records)
+    back = [EpisodeRecord.from_dict(json.loads(json.dumps(r.as_dict()))) for r in records]
+    assert [r.as_dict() for r in back] == [r.as_dict() for r in records]
+    summary = summarize(back, n_boot=10)
+    assert summary.regions == 0 and summary.degenerate == 2

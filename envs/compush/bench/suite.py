@@ -85,6 +85,27 @@ class EpisodeRecord:
         """JSON-ready (NaN becomes None)."""
         return {k: _json_safe(v) for k, v in asdict(self).items()}
 
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> EpisodeRecord:
+        """The record back from :meth:`as_dict`'s form: every None that was a NaN float is NaN
+        again (``covered`` and ``scenario_index`` keep their None)."""
+
+        def num(v: Any) -> float:
+            return math.nan if v is None else float(v)
+
+        fields = dict(data)
+        for key in _FLOAT_FIELDS:
+            if key in fields:
+                fields[key] = num(fields[key])
+        for key in ("com_true_mm", "com_estimate_mm"):
+            fields[key] = (num(fields[key][0]), num(fields[key][1]))
+        fields["phase_times_s"] = [num(v) for v in fields.get("phase_times_s", [])]
+        return cls(**fields)
+
+
+#: The EpisodeRecord fields that are floats, NaN where undefined (None in JSON).
+_FLOAT_FIELDS = ("error_mm", "error_pct", "time_s", "episode_return", "region_major_mm")
+
 
 def _json_safe(v: Any) -> Any:
     if isinstance(v, float):

@@ -435,7 +435,7 @@ def pooled_runs(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
         records = [rec for b in ok for rec in b["records"]]
         if not records:
             continue
-        parsed = [_record_from_dict(rec, EpisodeRecord) for rec in records]
+        parsed = [EpisodeRecord.from_dict(rec) for rec in records]
         first = min(b["seed"] for b in blocks)
         label = agent if len(ok) == len(blocks) else f"{agent} ({len(blocks) - len(ok)} of {len(blocks)} blocks failed)"
         runs.append(
@@ -449,20 +449,6 @@ def pooled_runs(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
             }
         )
     return runs
-
-
-def _record_from_dict(rec: Mapping[str, Any], cls: Any) -> Any:
-    """An :class:`~compush.bench.suite.EpisodeRecord` back from its JSON form (None was NaN)."""
-
-    def num(v: Any) -> float:
-        return math.nan if v is None else float(v)
-
-    fields = dict(rec)
-    for key in ("error_mm", "error_pct", "time_s", "episode_return"):
-        fields[key] = num(fields[key])
-    for key in ("com_true_mm", "com_estimate_mm"):
-        fields[key] = (num(fields[key][0]), num(fields[key][1]))
-    return cls(**fields)
 
 
 def _slug(text: str) -> str:
