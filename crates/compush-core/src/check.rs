@@ -54,6 +54,11 @@ pub(crate) fn ordered_range(field: &str, r: [f64; 2], min: f64, max: f64, unit: 
     for (i, v) in r.iter().enumerate() {
         within(&format!("{field}[{i}]"), *v, min, max, unit)?;
     }
+    low_not_above_high(field, r)
+}
+
+/// The order check both ranges share: `field` named as a whole when `r[0] > r[1]`.
+fn low_not_above_high<T: PartialOrd + std::fmt::Display>(field: &str, r: [T; 2]) -> Result<(), ConfigError> {
     if r[0] > r[1] {
         return Err(ConfigError::invalid(
             field,
@@ -69,14 +74,7 @@ pub(crate) fn ordered_count_range(field: &str, r: [usize; 2], min: usize, max: u
     for (i, v) in r.iter().enumerate() {
         count_within(&format!("{field}[{i}]"), *v, min, max, "")?;
     }
-    if r[0] > r[1] {
-        return Err(ConfigError::invalid(
-            field,
-            format!("[{}, {}]", r[0], r[1]),
-            "must be [low, high] with low <= high",
-        ));
-    }
-    Ok(())
+    low_not_above_high(field, r)
 }
 
 /// `field`, a point `[x, y]`, must have two finite coordinates.
