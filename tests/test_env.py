@@ -198,7 +198,8 @@ def test_pickle_and_deepcopy_mid_episode_continue_identically(deep: bool) -> Non
 def test_non_finite_action_is_a_value_error_naming_it(bad: float) -> None:
     env = gym.make("ComPush-v0").unwrapped
     env.reset(seed=0)
-    with pytest.raises(ValueError, match=f"action must be a finite number in \\[-1, 1\\], got {bad}"):
+    # The core refuses it (Rust spells NaN "NaN"), before anything changes.
+    with pytest.raises(ValueError, match=f"action must be finite, got {bad}".replace("nan", "NaN")):
         env.step(np.array([bad], np.float32))
 
 
@@ -335,9 +336,10 @@ def test_numpy_integer_seed_is_the_int_seed() -> None:
         ([[0.1], [0.2, 0.3]], ValueError, "action must be a real number or an array of them"),
         (np.zeros(2), ValueError, r"action must hold one value, shape \(1,\), got shape \(2,\)"),
         ([], ValueError, r"action must hold one value, shape \(1,\), got shape \(0,\)"),
-        (np.nan, ValueError, r"action must be a finite number in \[-1, 1\], got nan"),
-        ([-np.inf], ValueError, r"action must be a finite number in \[-1, 1\], got -inf"),
-        (10**400, ValueError, r"action must be a finite number in \[-1, 1\], got inf"),
+        (np.nan, ValueError, r"action must be finite, got NaN"),
+        ([-np.inf], ValueError, r"action must be finite, got -inf"),
+        (10**400, ValueError, r"action must be finite, got inf"),
+        (np.array([np.nan], np.float64), ValueError, r"action must be finite, got NaN"),
     ],
 )
 def test_bad_actions_are_refused_naming_the_argument(action: Any, error: type[Exception], message: str) -> None:
@@ -557,3 +559,33 @@ def test_public_api() -> None:
     for name in ("ComPushEnv", "Simulator", "ConfigError", "SimulationError", "load_scenario", "PRESETS"):
         assert hasattr(compush, name)
     assert isinstance(compush.__version__, str) and compush.__version__[0].isdigit()
+
+
+@pytest.mark.parametrize("env_id", ["ComPush-v0", "ComPush-v1"])
+def test_env_step_in_the_core_equals_clip_scale_and_step(env_id: str) -> None:
+    """The env's step runs in the core (``Episode.env_step``): action check, clip, scaling to a
+    heading, time limit and per-step info. It must give what clipping and scaling in Python and
+    stepping by heading gave, bit for bit, for in-range, out-of-range, float32, float64 and
+    Python-float actions."""
+    env = ComPushEnv(scenario=compush.ENV_IDS[env_id])
+    twin = ComPushEnv(scenario=compush.ENV_IDS[env_id])
+    env.reset(seed=3)
+    twin.reset(seed=3)
+    rng = np.random.default_rng(0)
+    episode, limit = twin._episode, twin.time_limit_s
+    for k in range(300):
+        value = float(rng.uniform(-1.5, 1.5))
+        action: Any = [np.array([value], np.float32), np.array([value]), value][k % 3]
+        obs, reward, terminated, truncated, info = env.step(action)
+        a = float(np.asarray(action, np.float64).reshape(-1)[0])
+        o, r_error, r_time, term, phase_ended = episode.step(min(max(a, -1.0), 1.0) * compush.env.single.HEADING_SCALE)
+        assert obs.tobytes() == o.tobytes()
+        assert obs.dtype == np.float32 and obs.shape == (8,)
+        assert reward == r_error + r_time and terminated == term
+        assert truncated == (not term and episode.time > limit)
+        assert info["reward_terms"] == {"error": r_error, "time": r_time}
+        assert (info["phase"], info["phase_ended"], info["time_s"]) == (episode.phase, phase_ended, episode.time)
+        if terminated or truncated:
+            assert "error_mm" in info
+            break
+        assert "error_mm" not in info

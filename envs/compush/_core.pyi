@@ -14,7 +14,7 @@ that does not decode). No Rust panic reaches Python.
 """
 
 from collections.abc import Sequence
-from typing import final
+from typing import Any, final
 
 import numpy as np
 import numpy.typing as npt
@@ -396,6 +396,19 @@ class Episode:
         Returns ``(observation, reward_error, reward_time, terminated, phase_ended)``. A NaN or
         infinite heading raises ``ValueError`` naming the value; stepping an ended episode raises
         :class:`SimulationError`.
+        """
+
+    def env_step(
+        self, action: float | npt.NDArray[np.float32] | npt.NDArray[np.float64], time_limit_s: float
+    ) -> tuple[npt.NDArray[np.float32], float, bool, bool, dict[str, Any]]:
+        """One Gymnasium step with a normalised ``action`` (a float, or a float array of shape
+        (1,)): ±1 is ±``HEADING_LIMIT``, values outside [-1, 1] are clipped.
+
+        Returns ``(observation, reward, terminated, truncated, info)``: ``truncated`` when the
+        episode has not terminated and its time exceeds ``time_limit_s``; ``info`` holds
+        ``phase``, ``phase_ended``, ``time_s`` and ``reward_terms`` (``error``, ``time``). A
+        NaN or infinite action raises ``ValueError`` naming it, another type ``TypeError``;
+        stepping an ended episode raises :class:`SimulationError`.
         """
 
     def result(self) -> EpisodeResult | None:

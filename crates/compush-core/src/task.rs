@@ -522,6 +522,30 @@ impl Episode {
         }
     }
 
+    /// One control step with the environments' normalised `action`: ±1 is a heading of
+    /// ±[`HEADING_LIMIT`] from the inward normal, values outside \[-1, 1\] are clipped, and a
+    /// non-finite action is refused by name (`action`). The Gymnasium envs step through this,
+    /// so that the mapping from action to heading lives in one place.
+    pub fn step_action(&mut self, action: f64) -> Result<StepOutcome, SimError> {
+        let action = finite_input("action", action)?;
+        // Clip, then scale: the same two operations, in this order, as every earlier release of
+        // the envs did in Python (bit for bit the same heading).
+        let clipped = if action < -1.0 {
+            -1.0
+        } else if action > 1.0 {
+            1.0
+        } else {
+            action
+        };
+        self.step(clipped * HEADING_LIMIT)
+    }
+
+    /// Whether an episode that has not terminated has run past `time_limit` \[s\] of simulated
+    /// time: the envs' truncation rule (a terminated episode is never also truncated).
+    pub fn past_time_limit(&self, time_limit: f64) -> bool {
+        self.state.result.is_none() && self.state.time > time_limit
+    }
+
     /// One control step with the agent's `heading` \[rad\] from the inward normal at the current
     /// attachment point, counter-clockwise; clipped to ±π/2. Non-finite headings are refused.
     pub fn step(&mut self, heading: f64) -> Result<StepOutcome, SimError> {

@@ -6,13 +6,15 @@
 
 use compush_core::geometry::Shape;
 use compush_core::model::rotate;
-use compush_core::{Episode, EpisodeResult, LineOfAction, Model, Vec2, OBS_SIZE};
+use compush_core::{Episode, EpisodeResult, LineOfAction, Model, RewardTerms, Vec2, OBS_SIZE};
 use numpy::{
-    Element, PyArray1, PyArray2, PyArrayMethods, PyReadwriteArray1, PyReadwriteArray2, PyUntypedArray,
-    PyUntypedArrayMethods,
+    Element, PyArray1, PyArray2, PyArrayDescrMethods, PyArrayMethods, PyReadwriteArray1, PyReadwriteArray2,
+    PyUntypedArray, PyUntypedArrayMethods,
 };
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::intern;
 use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyFloat};
 
 /// `(x, y)` from a vector.
 pub fn pair(v: Vec2) -> (f64, f64) {
@@ -238,6 +240,52 @@ pub fn scene(e: &Episode) -> Scene {
 /// The current observation as a float32 `(8,)` array.
 pub fn observation<'py>(py: Python<'py>, obs: [f32; OBS_SIZE]) -> Bound<'py, PyArray1<f32>> {
     PyArray1::from_slice(py, &obs)
+}
+
+/// The one value of a Gymnasium action: a float32 or float64 array of shape (1,) (what the
+/// action space samples and agents predict) or a Python float. The env converts anything else
+/// to a float first, with its own messages.
+pub fn action(obj: &Bound<'_, PyAny>) -> PyResult<f64> {
+    if let Ok(a) = obj.cast::<PyArray1<f32>>() {
+        if let (1, Some(v)) = (a.len(), a.get_owned(0)) {
+            return Ok(f64::from(v));
+        }
+    } else if let Ok(a) = obj.cast::<PyArray1<f64>>() {
+        if let (1, Some(v)) = (a.len(), a.get_owned(0)) {
+            return Ok(v);
+        }
+    } else if let Ok(f) = obj.cast_exact::<PyFloat>() {
+        return Ok(f.value());
+    } else if let Ok(a) = obj.cast::<PyUntypedArray>() {
+        // A float array of another byte order: numpy converts its one value.
+        if a.len() == 1 && a.dtype().kind() == b'f' {
+            return obj.call_method0(intern!(obj.py(), "item"))?.extract::<f64>();
+        }
+    }
+    Err(PyTypeError::new_err(format!(
+        "action must be a float or a float32/float64 array of shape (1,), got {}",
+        describe(obj)
+    )))
+}
+
+/// The per-step `info` of the single env: `phase`, `phase_ended`, `time_s` and
+/// `reward_terms` (`error`, `time`).
+pub fn step_info<'py>(
+    py: Python<'py>,
+    phase: usize,
+    phase_ended: bool,
+    time_s: f64,
+    reward: &RewardTerms,
+) -> PyResult<Bound<'py, PyDict>> {
+    let terms = PyDict::new(py);
+    terms.set_item(intern!(py, "error"), reward.error)?;
+    terms.set_item(intern!(py, "time"), reward.time)?;
+    let info = PyDict::new(py);
+    info.set_item(intern!(py, "phase"), phase)?;
+    info.set_item(intern!(py, "phase_ended"), phase_ended)?;
+    info.set_item(intern!(py, "time_s"), time_s)?;
+    info.set_item(intern!(py, "reward_terms"), terms)?;
+    Ok(info)
 }
 
 /// Describes what `obj` is, for error messages: dtype and shape of an array, else its type.

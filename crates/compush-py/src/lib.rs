@@ -144,6 +144,27 @@ impl Episode {
         ))
     }
 
+    /// One Gymnasium step: `(observation, reward, terminated, truncated, info)` with the
+    /// per-step info entries; the env adds the final-step entries.
+    #[allow(clippy::type_complexity)]
+    fn env_step<'py>(
+        &mut self,
+        py: Python<'py>,
+        action: &Bound<'py, PyAny>,
+        time_limit_s: f64,
+    ) -> PyResult<(Bound<'py, PyArray1<f32>>, f64, bool, bool, Bound<'py, PyDict>)> {
+        let out = core(self.inner.step_action(convert::action(action)?))?;
+        let truncated = self.inner.past_time_limit(time_limit_s);
+        let info = convert::step_info(py, self.inner.phase(), out.phase_ended, self.inner.time(), &out.reward)?;
+        Ok((
+            convert::observation(py, out.observation.to_array()),
+            out.reward.error + out.reward.time,
+            out.terminated,
+            truncated,
+            info,
+        ))
+    }
+
     fn result(&self) -> Option<convert::Outcome> {
         self.inner.result().map(|r| convert::result(self.inner.model(), r))
     }

@@ -37,7 +37,8 @@ def inward_normal(line: dict[str, Any]) -> npt.NDArray[np.float64]:
     d = np.asarray(line["direction"], dtype=float)
     h = -float(line["heading"])
     n = np.array([math.cos(h) * d[0] - math.sin(h) * d[1], math.sin(h) * d[0] + math.cos(h) * d[1]])
-    return n / max(float(np.linalg.norm(n)), 1e-12)
+    unit: npt.NDArray[np.float64] = n / max(float(np.linalg.norm(n)), 1e-12)
+    return unit
 
 
 def _axes(outline: npt.NDArray[np.float64]) -> tuple[Any, Any]:

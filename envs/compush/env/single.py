@@ -437,29 +437,17 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
                 bool, an object).
             ValueError: ``action`` is not one value, or not finite.
         """
-        if type(action) is np.ndarray and action.shape == (1,) and action.dtype.kind in "fiu":
-            # What the action space samples and SB3 predicts: item() gives a Python float
-            # directly (iterating the array would build a numpy scalar first, ~8x slower).
-            a = float(action.item())
-        else:
-            a = _action_value(action)
-        if not math.isfinite(a):
-            raise ValueError(f"action must be a finite number in [-1, 1], got {a}")
-        # Out-of-range actions are clipped (documented in the Action Space section).
-        a = -1.0 if a < -1.0 else 1.0 if a > 1.0 else a
+        value: ActArray | float = action
+        if type(action) is not np.ndarray or action.shape != (1,) or action.dtype.char not in "fd":
+            # What the action space samples and SB3 predicts (a float array of shape (1,)) goes
+            # to the core as it is; anything else is converted here, with this env's messages.
+            value = _action_value(action)
         with self._lock:
             if self._needs_reset is not None:
                 raise ResetNeeded(f"ComPushEnv.step() was called {self._needs_reset}: call reset() before step()")
-            episode = self._episode
-            obs, r_error, r_time, terminated, phase_ended = episode.step(a * HEADING_SCALE)
-            time_s = episode.time
-            truncated = not terminated and time_s > self.time_limit_s
-            info: dict[str, Any] = {
-                "phase": episode.phase,
-                "phase_ended": phase_ended,
-                "time_s": time_s,
-                "reward_terms": {"error": r_error, "time": r_time},
-            }
+            # The core checks the action (finite), clips it to [-1, 1], scales it to a heading,
+            # steps, applies the time limit and builds the per-step info.
+            obs, reward, terminated, truncated, info = self._episode.env_step(value, self.time_limit_s)
             if terminated or truncated:
                 info.update(self._final_info())
                 if self.payload_draws is not None and self.scenario_index is not None:
@@ -467,7 +455,7 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
                 self._needs_reset = "after the episode " + ("terminated" if terminated else "was truncated")
             if self.render_mode == "human":
                 self.render()
-            return obs, r_error + r_time, terminated, truncated, info
+            return obs, reward, terminated, truncated, info
 
     def _final_info(self) -> FinalInfo:
         """The end-of-episode entries of `info` (see Episode End)."""
