@@ -520,6 +520,25 @@ class Batch:
         runs ``model``, the other episodes keep theirs) and writes its observation and clock into
         row ``index`` (as :meth:`reset`)."""
 
+    def reset_lanes(
+        self,
+        lanes: Sequence[int],
+        seeds: Sequence[int],
+        observations: npt.NDArray[np.float32],
+        coms: Sequence[tuple[float, float] | None] | None = None,
+        models: Sequence[Model | None] | None = None,
+        *,
+        time: npt.NDArray[np.float64] | None = None,
+        phase: npt.NDArray[np.int64] | None = None,
+        steps: npt.NDArray[np.int64] | None = None,
+    ) -> None:
+        """Resets the episodes ``lanes`` (lane ``k`` with ``seeds[k]``, ``coms[k]`` and onto
+        ``models[k]`` when given and not None, else as :meth:`reset`), in parallel with the GIL
+        released, and writes their observations and every clock. Each lane ends as a lone
+        :meth:`reset` or :meth:`reset_on` leaves it. A lane named twice or outside the batch is
+        refused before anything is reset; a lane whose reset fails raises its error (the
+        first in lane order) and the other lanes stay reset."""
+
     def step(
         self,
         headings: npt.NDArray[np.float64],

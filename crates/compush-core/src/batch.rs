@@ -23,6 +23,20 @@ pub struct Batch {
     parallel_threshold: usize,
 }
 
+/// One lane of [`Batch::reset_lanes`]: episode `index` reset with `seed` (and `com`, when
+/// given), onto `model` when given (as [`Episode::reset_on`]), else on its own model.
+#[derive(Debug, Clone)]
+pub struct LaneReset {
+    /// Which episode of the batch.
+    pub index: usize,
+    /// The reset's seed (every RNG stream of the episode).
+    pub seed: u64,
+    /// The CoM \[m\], payload frame from the centroid; `None` draws or takes the scenario's.
+    pub com: Option<Vec2>,
+    /// The scenario to run from now on; `None` keeps the episode's.
+    pub model: Option<Arc<Model>>,
+}
+
 /// Output buffers of one batch step, borrowed from the caller (e.g. numpy arrays).
 pub struct BatchOutput<'a> {
     /// Observations, `N × OBS_SIZE`, row-major.
@@ -124,6 +138,53 @@ impl Batch {
         let episode = self.episodes.get_mut(i).ok_or(SimError::Index { index: i, len })?;
         let obs = episode.reset_on(model, seed, com)?;
         observations[i * OBS_SIZE..(i + 1) * OBS_SIZE].copy_from_slice(&obs.to_array());
+        Ok(())
+    }
+
+    /// Resets several episodes in one call, in parallel when there are two or more (a reset
+    /// rebuilds the payload's body: on the `cubature` tier it costs hundreds of steps, so a
+    /// vector env's autoresets and its first reset are worth spreading over the cores). Each
+    /// lane is reset exactly as [`Batch::reset`] or [`Batch::reset_on`] would reset it alone,
+    /// whatever the thread count. Indices are checked before any lane is reset; a lane whose
+    /// reset fails (a CoM outside the payload, say) is reported by its error, the first in
+    /// lane order, and leaves the other lanes reset.
+    pub fn reset_lanes(&mut self, lanes: &[LaneReset], observations: &mut [f32]) -> Result<(), BatchError> {
+        let n = self.episodes.len();
+        check_len("observations", observations.len(), n * OBS_SIZE)?;
+        let mut plan: Vec<Option<&LaneReset>> = vec![None; n];
+        for lane in lanes {
+            let slot = plan.get_mut(lane.index).ok_or(SimError::Index { index: lane.index, len: n })?;
+            if slot.is_some() {
+                let range = "the indices not yet named (each lane at most once)".to_string();
+                return Err(SimError::OutOfRange { what: "lanes", value: lane.index as f64, range }.into());
+            }
+            *slot = Some(lane);
+        }
+        let reset = |(e, o, lane): (&mut Episode, &mut [f32], Option<&LaneReset>)| -> Result<(), ConfigError> {
+            let Some(l) = lane else { return Ok(()) };
+            let obs = match &l.model {
+                Some(m) => e.reset_on(Arc::clone(m), l.seed, l.com)?,
+                None => e.reset(Some(l.seed), l.com)?,
+            };
+            o.copy_from_slice(&obs.to_array());
+            Ok(())
+        };
+        let results: Vec<Result<(), ConfigError>> = if lanes.len() >= 2 {
+            self.episodes
+                .par_iter_mut()
+                .zip(observations.par_chunks_mut(OBS_SIZE))
+                .zip(plan.into_par_iter())
+                .map(|((e, o), l)| reset((e, o, l)))
+                .collect()
+        } else {
+            self.episodes
+                .iter_mut()
+                .zip(observations.chunks_mut(OBS_SIZE))
+                .zip(plan)
+                .map(|((e, o), l)| reset((e, o, l)))
+                .collect()
+        };
+        results.into_iter().collect::<Result<(), _>>()?;
         Ok(())
     }
 

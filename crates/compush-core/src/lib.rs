@@ -48,7 +48,7 @@ mod support;
 pub mod task;
 mod window;
 
-pub use batch::{Batch, BatchClocks, BatchError, BatchOutput};
+pub use batch::{Batch, BatchClocks, BatchError, BatchOutput, LaneReset};
 pub use error::{ConfigError, SimError};
 pub use family::{PayloadFamily, PayloadFamilySpec, Split};
 pub use geometry::Vec2;

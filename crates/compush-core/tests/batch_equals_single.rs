@@ -165,3 +165,59 @@ fn a_seed_list_of_the_wrong_length_is_an_argument_error() {
     // One seed per model builds.
     assert!(matches!(Batch::new(models(2), &[0, 1]), Ok(b) if b.len() == 2));
 }
+
+/// `Batch::reset_lanes` (the vector env's resets, in parallel) leaves every lane it names as a
+/// lone `reset`/`reset_on` of the same episode would, bit for bit, and touches no other lane;
+/// a lane named twice or outside the batch is refused before anything is reset.
+#[test]
+fn reset_lanes_equals_resetting_each_episode_alone() {
+    use compush_core::{LaneReset, Vec2};
+    let n = 6;
+    let seeds: Vec<u64> = (0..n as u64).map(|i| 40 + i).collect();
+    let mut batch = Batch::new(models(n), &seeds).unwrap();
+    let mut lone: Vec<Episode> = models(n).into_iter().zip(&seeds).map(|(m, s)| Episode::new(m, *s).unwrap()).collect();
+    // Some steps first, so that a reset has state to discard.
+    let mut buffers = Buffers::new(n, 0.0, false);
+    for step in 0..20 {
+        let headings: Vec<f64> = (0..n).map(|i| heading(i, step)).collect();
+        batch.step(&headings, buffers.out()).unwrap();
+        for (i, e) in lone.iter_mut().enumerate() {
+            e.step(heading(i, step)).unwrap();
+        }
+    }
+    let lab = Arc::new(Model::new(Scenario::preset("paper-lab").unwrap()).unwrap());
+    let lanes = vec![
+        LaneReset { index: 4, seed: 7, com: Some(Vec2::new(0.01, -0.02)), model: None },
+        LaneReset { index: 0, seed: 8, com: None, model: Some(Arc::clone(&lab)) },
+        LaneReset { index: 2, seed: 9, com: None, model: None },
+    ];
+    let before: Vec<String> = batch.episodes().iter().map(Episode::snapshot).collect();
+    let mut obs = vec![f32::NAN; n * OBS_SIZE];
+    let twice = [lanes[0].clone(), lanes[0].clone()];
+    assert!(matches!(
+        batch.reset_lanes(&twice, &mut obs),
+        Err(BatchError::Sim(SimError::OutOfRange { what: "lanes", .. }))
+    ));
+    let outside = [lanes[1].clone(), LaneReset { index: n, seed: 1, com: None, model: None }];
+    assert!(matches!(batch.reset_lanes(&outside, &mut obs), Err(BatchError::Sim(SimError::Index { .. }))));
+    let unchanged: Vec<String> = batch.episodes().iter().map(Episode::snapshot).collect();
+    assert_eq!(before, unchanged, "a refused call reset nothing");
+    assert!(obs.iter().all(|v| v.is_nan()));
+
+    batch.reset_lanes(&lanes, &mut obs).unwrap();
+    for lane in &lanes {
+        let e = &mut lone[lane.index];
+        let expected = match &lane.model {
+            Some(m) => e.reset_on(Arc::clone(m), lane.seed, lane.com).unwrap(),
+            None => e.reset(Some(lane.seed), lane.com).unwrap(),
+        };
+        let row = &obs[lane.index * OBS_SIZE..(lane.index + 1) * OBS_SIZE];
+        assert_eq!(row.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), expected.to_array().map(f32::to_bits));
+    }
+    for (i, (b, e)) in batch.episodes().iter().zip(&lone).enumerate() {
+        assert_eq!(b.snapshot(), e.snapshot(), "lane {i}");
+        if !lanes.iter().any(|l| l.index == i) {
+            assert!(obs[i * OBS_SIZE..(i + 1) * OBS_SIZE].iter().all(|v| v.is_nan()), "row {i} was written");
+        }
+    }
+}

@@ -380,6 +380,58 @@ impl Batch {
         self.write_clocks(time, phase, steps, Some(i))
     }
 
+    /// Resets the episodes `lanes` (seeds, CoMs and models per lane), in parallel with the GIL
+    /// released, and writes their observations and clocks.
+    #[pyo3(signature = (lanes, seeds, observations, coms=None, models=None, *, time=None, phase=None, steps=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn reset_lanes(
+        &mut self,
+        py: Python<'_>,
+        lanes: Vec<isize>,
+        seeds: Vec<u64>,
+        observations: &Bound<'_, PyAny>,
+        coms: Option<Vec<Option<(f64, f64)>>>,
+        models: Option<Vec<Option<PyRef<'_, Model>>>>,
+        time: Option<&Bound<'_, PyAny>>,
+        phase: Option<&Bound<'_, PyAny>>,
+        steps: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<()> {
+        let k = lanes.len();
+        let per_lane = |what: &str, len: usize| {
+            if len == k {
+                Ok(())
+            } else {
+                Err(pyo3::exceptions::PyValueError::new_err(format!(
+                    "{what} must have one entry per lane ({k}), got {len}"
+                )))
+            }
+        };
+        per_lane("seeds", seeds.len())?;
+        if let Some(c) = &coms {
+            per_lane("coms", c.len())?;
+        }
+        if let Some(m) = &models {
+            per_lane("models", m.len())?;
+        }
+        self.clock_buffers(time, phase, steps)?;
+        let mut resets = Vec::with_capacity(k);
+        for (j, (lane, seed)) in lanes.iter().zip(seeds).enumerate() {
+            resets.push(compush_core::LaneReset {
+                index: self.index(*lane)?,
+                seed,
+                com: vec2(coms.as_ref().and_then(|c| c[j])),
+                model: models.as_ref().and_then(|m| m[j].as_ref().map(|m| Arc::clone(&m.inner))),
+            });
+        }
+        let mut obs = convert::observations_2d(observations, "observations", self.inner.len())?;
+        let slice =
+            obs.as_slice_mut().map_err(|e| pyo3::exceptions::PyValueError::new_err(format!("observations: {e}")))?;
+        let batch = &mut self.inner;
+        core(py.detach(move || batch.reset_lanes(&resets, slice)))?;
+        drop(obs);
+        self.write_clocks(time, phase, steps, None)
+    }
+
     #[pyo3(signature = (index, model, seed, com, observations, *, time=None, phase=None, steps=None))]
     #[allow(clippy::too_many_arguments)]
     fn reset_on(

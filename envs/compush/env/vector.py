@@ -248,23 +248,44 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
             self._env_rngs[i] = rng
         return rng
 
-    def _core_seed(self, i: int) -> int:
-        # As ComPushEnv.reset: one draw from the sub-env's generator seeds every core stream.
-        return int(self._rng(i).integers(2**63))
-
-    def _reset_one(self, i: int, com: tuple[float, float] | None, out: ObsArray, seed: int | None = None) -> None:
-        """Resets sub-env i (``seed``: the reset's seed, None for an unseeded reset), as
-        ComPushEnv.reset does: on a payload family, the scenario is drawn before the core's seed."""
-        draws = self.payload_draws[i]
-        if draws is None:
-            self._batch.reset(i, self._core_seed(i), com, out, time=self._time, phase=self._phase, steps=self._steps)
+    def _reset_lanes(
+        self,
+        lanes: Sequence[int],
+        coms: Sequence[tuple[float, float] | None] | None = None,
+        seeds: Sequence[int | None] | None = None,
+    ) -> None:
+        """Resets the sub-envs ``lanes`` in one core call (in parallel, the GIL released), each
+        as ComPushEnv.reset does: on a payload family the scenario is drawn before the core's
+        seed, both from the sub-env's own generator (``seeds``: each reset's seed, None for an
+        unseeded one). The generators are per sub-env, so drawing every lane's values first and
+        resetting after gives the values the lane-by-lane resets drew."""
+        if not lanes:
             return
-        index = draws.index(seed, self._rng(i))
-        model = draws.model(index)
-        self._batch.reset_on(
-            i, model, self._core_seed(i), com, out, time=self._time, phase=self._phase, steps=self._steps
+        core_seeds: list[int] = []
+        models: list[_core.Model | None] = []
+        drawn: list[tuple[int, int]] = []
+        for k, i in enumerate(lanes):
+            draws = self.payload_draws[i]
+            if draws is None:
+                models.append(None)
+            else:
+                index = draws.index(None if seeds is None else seeds[k], self._rng(i))
+                models.append(draws.model(index))
+                drawn.append((i, index))
+            # As ComPushEnv.reset: one draw from the sub-env's generator seeds every core stream.
+            core_seeds.append(int(self._rng(i).integers(2**63)))
+        self._batch.reset_lanes(
+            list(lanes),
+            core_seeds,
+            self._obs,
+            coms,
+            models if drawn else None,
+            time=self._time,
+            phase=self._phase,
+            steps=self._steps,
         )
-        self.scenario_index[i] = index
+        for i, index in drawn:
+            self.scenario_index[i] = index
 
     def _add_draw_info(self, infos: dict[str, Any], i: int) -> dict[str, Any]:
         """Adds sub-env i's draw (``scenario_index``, ``split``, ``payload``) to ``infos``, as
@@ -314,10 +335,11 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
         with self._lock:
             if base_seed is not None:
                 super().reset(seed=base_seed)
-            for i in np.flatnonzero(mask):
+            lanes = [int(i) for i in np.flatnonzero(mask)]
+            for i in lanes:
                 if seeds[i] is not None:
                     self._env_rngs[i], _ = seeding.np_random(seeds[i])
-                self._reset_one(int(i), coms[i], self._obs, seeds[i])
+            self._reset_lanes(lanes, [coms[i] for i in lanes], [seeds[i] for i in lanes])
             self._ended[mask] = False
             self._has_reset = True
             info = {
@@ -328,8 +350,8 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
                 "time_s": np.where(mask, self._time, 0.0),
                 "_time_s": mask.copy(),
             }
-            for i in np.flatnonzero(mask):
-                info = self._add_draw_info(info, int(i))
+            for i in lanes:
+                info = self._add_draw_info(info, i)
             return self._obs.copy(), info
 
     def _reset_mask(self, raw: Any) -> npt.NDArray[np.bool_]:
@@ -432,11 +454,11 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
             steps=self._steps,
         )
         term, pe = self._terminated, self._phase_ended
-        for i in resetting:
-            # NEXT_STEP: this step is the reset; the episode starts afresh.
-            self._reset_one(int(i), None, self._obs)
-            self._rewards[i] = self._reward_error[i] = self._reward_time[i] = 0.0
-            term[i] = pe[i] = False
+        if resetting.size:
+            # NEXT_STEP: this step is the reset; the episodes start afresh.
+            self._reset_lanes(resetting.tolist())
+            self._rewards[resetting] = self._reward_error[resetting] = self._reward_time[resetting] = 0.0
+            term[resetting] = pe[resetting] = False
 
         truncated = ~term & (self._time > self.time_limit_s)
         if self.max_episode_steps is not None:
@@ -454,11 +476,12 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
         if mode == AutoresetMode.SAME_STEP and any_ended:
             final_info = self._step_info(ended, zero_masked=True)
             final_obs = np.full(n, None, dtype=object)
-            for i in np.flatnonzero(ended):
+            lanes = np.flatnonzero(ended)
+            for i in lanes:
                 final_obs[i] = observations[i].copy()
                 final_info = self._add_info(final_info, self._final_info(int(i)), int(i))
-                self._reset_one(int(i), None, self._obs)
-                observations[i] = self._obs[i]
+            self._reset_lanes(lanes.tolist())
+            observations[lanes] = self._obs[lanes]
             # The top-level entries of the reset sub-envs are their reset infos.
             infos = self._step_info(~ended, reset_mask=ended)
             for i in np.flatnonzero(ended):
