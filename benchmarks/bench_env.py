@@ -5,9 +5,12 @@
 
 Measures, on this machine and in this process:
 
-1. ``gymnasium.make("ComPush-v0").step`` against ``gymnasium.make("CartPole-v1").step``
+For each ComPush id of ``--ids`` (default ComPush-v0, the ``ellipsoid`` tier, and ComPush-v1,
+the benchmark's ``cubature`` tier):
+
+1. ``gymnasium.make(id).step`` against ``gymnasium.make("CartPole-v1").step``
    (random actions, resetting when an episode ends, as a training loop would);
-2. ``gymnasium.make_vec("ComPush-v0", num_envs=N)`` (the native vector env) against
+2. ``gymnasium.make_vec(id, num_envs=N)`` (the native vector env) against
    Gymnasium's ``CartPoleVectorEnv(num_envs=N)``, in env-steps per second;
 3. where a ComPush step's time goes: the bare core call (``_core.Episode.step``,
    ``_core.Batch.step``), the Python env around it, and Gymnasium's wrappers.
@@ -56,6 +59,8 @@ class Args:
     repeats: int
     """Runs per figure; the fastest is reported."""
     seed: int
+    ids: list[str]
+    """The ComPush ids measured."""
     """Seed of the environments and the actions."""
 
 
@@ -67,10 +72,17 @@ def parse() -> Args:
     p.add_argument("--vector-steps", type=int, default=300, help="steps of the vector workloads (default 300)")
     p.add_argument("--repeats", type=int, default=3, help="runs per figure (default 3)")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument(
+        "--ids", default="ComPush-v0,ComPush-v1", help="comma-separated ComPush ids (default ComPush-v0,ComPush-v1)"
+    )
     a = p.parse_args()
+    ids = [i.strip() for i in a.ids.split(",") if i.strip()]
+    unknown = [i for i in ids if i not in compush.ENV_IDS]
+    if unknown or not ids:
+        p.error(f"--ids: unknown id(s) {unknown}; known: {sorted(compush.ENV_IDS)}")
     if a.quick:
-        return Args(True, min(a.num_envs, 64), 2_000, 50, 1, a.seed)
-    return Args(False, a.num_envs, a.steps, a.vector_steps, a.repeats, a.seed)
+        return Args(True, min(a.num_envs, 64), 2_000, 50, 1, a.seed, ids)
+    return Args(False, a.num_envs, a.steps, a.vector_steps, a.repeats, a.seed, ids)
 
 
 def cpu_model() -> str:
@@ -114,10 +126,10 @@ class Timed:
         self._inner = inner
         self.seconds = 0.0
 
-    def step(self, *args: Any) -> Any:
+    def step(self, *args: Any, **kwargs: Any) -> Any:
         t = time.perf_counter()
         try:
-            return self._inner.step(*args)
+            return self._inner.step(*args, **kwargs)
         finally:
             self.seconds += time.perf_counter() - t
 
@@ -125,6 +137,13 @@ class Timed:
         t = time.perf_counter()
         try:
             return self._inner.reset(*args, **kwargs)
+        finally:
+            self.seconds += time.perf_counter() - t
+
+    def reset_lanes(self, *args: Any, **kwargs: Any) -> Any:
+        t = time.perf_counter()
+        try:
+            return self._inner.reset_lanes(*args, **kwargs)
         finally:
             self.seconds += time.perf_counter() - t
 
@@ -177,37 +196,48 @@ def vector_workload(
 
 def main() -> None:
     args = parse()
-    rng = np.random.default_rng(args.seed)
-    n, w, k = args.num_envs, args.steps, args.vector_steps
     print("ComPush environment benchmark" + (" (--quick: smoke run, not for reporting)" if args.quick else ""))
     for line in machine():
         print("  " + line)
-    print(f"  single-env workloads {w} steps, vector workloads {k} steps x N = {n}; best of {args.repeats} runs")
+    print(
+        f"  single-env workloads {args.steps} steps, vector workloads {args.vector_steps} steps x N = "
+        f"{args.num_envs}; best of {args.repeats} runs"
+    )
     print()
-
-    # 1. Single env through gymnasium.make.
-    actions_c = held_actions(rng, w, (1,))
+    rng = np.random.default_rng(args.seed)
+    n, w, k = args.num_envs, args.steps, args.vector_steps
+    # The peers, measured once in this run: CartPole through gymnasium.make, CartPoleVectorEnv.
     actions_p = [int(a) for a in rng.integers(0, 2, w)]
-    t_make = best(single_workload(lambda: gym.make("ComPush-v0"), actions_c, args.seed), args.repeats)
     t_cp = best(single_workload(lambda: gym.make("CartPole-v1"), actions_p, args.seed), args.repeats)
-    single, single_cp = w / t_make, w / t_cp
-
-    # 2. Vector envs at N, env-steps per second.
-    vactions_c = held_actions(rng, k, (n, 1))
     vactions_p = rng.integers(0, 2, (k, n))
-    t_vec = best(vector_workload(lambda: gym.make_vec("ComPush-v0", num_envs=n), vactions_c, args.seed), args.repeats)
     t_vcp = best(vector_workload(lambda: CartPoleVectorEnv(num_envs=n), vactions_p, args.seed), args.repeats)
-    vec, vec_cp = n * k / t_vec, n * k / t_vcp
+    single_cp, vec_cp = w / t_cp, n * k / t_vcp
+    print(f"Peers: CartPole-v1 {single_cp:,.0f} steps/s ({1e6 / single_cp:.2f} us/step); ", end="")
+    print(f"CartPoleVectorEnv N = {n}: {vec_cp:,.0f} env-steps/s ({1e6 / vec_cp:.3f} us/env-step)")
+    print()
+    for env_id in args.ids:
+        measure(env_id, args, rng, single_cp, vec_cp)
+    print(f"load average at the end: {load()}")
+
+
+def measure(env_id: str, args: Args, rng: np.random.Generator, single_cp: float, vec_cp: float) -> None:
+    """Measures and prints one ComPush id against the peers' figures."""
+    n, w, k = args.num_envs, args.steps, args.vector_steps
+    scenario = compush.ENV_IDS[env_id]
+    actions_c = held_actions(rng, w, (1,))
+    vactions_c = held_actions(rng, k, (n, 1))
+
+    # 1. Single env through gymnasium.make; 2. the native vector env at N.
+    t_make = best(single_workload(lambda: gym.make(env_id), actions_c, args.seed), args.repeats)
+    t_vec = best(vector_workload(lambda: gym.make_vec(env_id, num_envs=n), vactions_c, args.seed), args.repeats)
+    single, vec = w / t_make, n * k / t_vec
 
     # 3. Where the time goes: the same workloads, the core's calls timed from outside.
-    t_env = best(
-        single_workload(lambda: compush.ComPushEnv(scenario=compush.ENV_IDS["ComPush-v0"]), actions_c, args.seed),
-        args.repeats,
-    )
+    t_env = best(single_workload(lambda: compush.ComPushEnv(scenario=scenario), actions_c, args.seed), args.repeats)
 
     # The core alone: the same episode driven by a bare loop (no env, no wrappers).
     def bare_run() -> float:
-        env = compush.ComPushEnv(scenario=compush.ENV_IDS["ComPush-v0"])
+        env = compush.ComPushEnv(scenario=scenario)
         env.reset(seed=args.seed)
         episode, limit = env._episode, env.time_limit_s
         headings = [float(a[0]) * HEADING_SCALE for a in actions_c]
@@ -220,74 +250,69 @@ def main() -> None:
 
     t_bare = best(bare_run, args.repeats)
 
-    def zero(timed: list[Timed]) -> Callable[[], None]:
-        def started() -> None:
-            timed[0].seconds = 0.0
-
-        return started
-
-    def split(run: Callable[[], float], timed: list[Timed]) -> tuple[float, float]:
-        """(total, in the core) [s] of the fastest of `args.repeats` runs."""
-        runs = []
-        for _ in range(args.repeats):
-            total = run()
-            runs.append((total, timed[0].seconds))
-        return min(runs)
-
     timed_batch: list[Timed] = []
 
+    def zero() -> None:
+        timed_batch[0].seconds = 0.0
+
     def make_timed_vector(threshold: int | None = None) -> Any:
-        env = ComPushVectorEnv(n, scenario=compush.ENV_IDS["ComPush-v0"])
+        env = ComPushVectorEnv(n, scenario=scenario)
         if threshold is not None:
             env._batch.set_parallel_threshold(threshold)
         timed_batch[:] = [Timed(env._batch)]
         env._batch = timed_batch[0]
         return env
 
-    t_vproxy, t_batch = split(vector_workload(make_timed_vector, vactions_c, args.seed, zero(timed_batch)), timed_batch)
+    runs = []
+    for _ in range(args.repeats):
+        total = vector_workload(make_timed_vector, vactions_c, args.seed, zero)()
+        runs.append((total, timed_batch[0].seconds))
+    t_vproxy, t_batch = min(runs)
     # A reset rebuilds the episode's body (mass properties, friction field) from its CoM.
-    probe = compush._core.Episode(compush.sim.scenario.scenario_json(compush.ENV_IDS["ComPush-v0"]), args.seed)
-    resets = 20 if args.quick else 200
+    probe = compush._core.Episode(compush.sim.scenario.scenario_json(scenario), args.seed)
+    resets = 5 if args.quick else 50
     t = time.perf_counter()
     for _ in range(resets):
         probe.reset()
     t_reset = (time.perf_counter() - t) / resets
+    # The first reset of a vector env: N resets in one parallel core call.
+    venv = ComPushVectorEnv(n, scenario=scenario)
+    t = time.perf_counter()
+    venv.reset(seed=args.seed)
+    t_vreset = time.perf_counter() - t
     t_serial = best(vector_workload(lambda: make_timed_vector(n + 1), vactions_c, args.seed), args.repeats)
 
     def us(seconds_per_item: float) -> str:
         return f"{1e6 * seconds_per_item:8.2f} us"
 
-    print("Single env: gymnasium.make(id).step, resets included")
-    print(f"  ComPush-v0   {single:12,.0f} steps/s  {us(1 / single)}/step")
-    print(f"  CartPole-v1  {single_cp:12,.0f} steps/s  {us(1 / single_cp)}/step")
-    print(f"  ratio ComPush / CartPole: {single / single_cp:.3f}  (target >= 10)")
-    print()
-    print(f"Vector env, N = {n}")
-    print(f"  ComPush native vector env  {vec:14,.0f} env-steps/s  {us(1 / vec)}/env-step")
-    print(f"  CartPoleVectorEnv          {vec_cp:14,.0f} env-steps/s  {us(1 / vec_cp)}/env-step")
-    print(f"  ratio ComPush / CartPole: {vec / vec_cp:.4f}  (target >= 1)")
-    print()
-    print("Where a ComPush step's time goes (same workloads)")
-    print(f"  gymnasium.make(id).step            {us(t_make / w)}/step")
-    print(f"  ComPushEnv.step, no wrappers       {us(t_env / w)}/step")
-    print(f"  core Episode.step in a bare loop   {us(t_bare / w)}/step")
+    print(f"{env_id}")
+    print(f"  single env, gymnasium.make(id).step   {single:12,.0f} steps/s  {us(1 / single)}/step")
+    print(f"    ratio to CartPole-v1: {single / single_cp:.3f}  (target >= 10)")
+    print(f"  native vector env, N = {n}           {vec:12,.0f} env-steps/s  {us(1 / vec)}/env-step")
+    print(f"    ratio to CartPoleVectorEnv: {vec / vec_cp:.4f}  (target >= 1)")
+    print("  where a step's time goes (same workloads)")
+    print(f"    gymnasium.make(id).step            {us(t_make / w)}/step")
+    print(f"    ComPushEnv.step, no wrappers       {us(t_env / w)}/step")
+    print(f"    core Episode.step in a bare loop   {us(t_bare / w)}/step")
     print(
-        f"    -> of a gymnasium.make step: core {100 * t_bare / t_make:.0f} %, "
+        f"      -> of a gymnasium.make step: core {100 * t_bare / t_make:.0f} %, "
         f"ComPushEnv's Python {100 * (t_env - t_bare) / t_make:.0f} %, "
         f"Gymnasium's wrappers {100 * (t_make - t_env) / t_make:.0f} %"
     )
-    print(f"  one core Episode.reset             {us(t_reset)}")
-    print(f"  vector env step, N = {n}            {us(t_vec / k)}/step  {us(t_vec / (k * n))}/env-step")
+    print(
+        f"    one core Episode.reset           {us(t_reset)} = {t_reset / (t_bare / w):.0f} bare steps (target <= 10)"
+    )
+    print(f"    vector env reset, N = {n}        {us(t_vreset)}  = {us(t_vreset / n)}/sub-env (parallel)")
+    print(f"    vector env step, N = {n}           {us(t_vec / k)}/step  {us(t_vec / (k * n))}/env-step")
     share = 100 * t_batch / t_vproxy
     print(
-        f"  timed run: {us(t_vproxy / k)}/step, of which in the core (Batch.step, reset) "
+        f"    timed run: {us(t_vproxy / k)}/step, of which in the core (Batch.step, resets) "
         f"{us(t_batch / k)}/step = {share:.1f} %"
     )
     print(
-        f"  vector env step on one thread      {us(t_serial / k)}/step  (thread pool speed-up {t_serial / t_vec:.2f}x)"
+        f"    vector env step on one thread    {us(t_serial / k)}/step (thread pool speed-up {t_serial / t_vec:.2f}x)"
     )
     print()
-    print(f"load average at the end: {load()}")
 
 
 if __name__ == "__main__":

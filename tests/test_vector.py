@@ -570,3 +570,31 @@ def test_default_time_limit_is_the_single_envs() -> None:
     vec = ComPushVectorEnv(2, scenario=scenario)
     single = ComPushEnv(scenario=scenario)
     assert list(vec.time_limit_s) == [single.time_limit_s] * 2 == [2 * 4.0 + 2.5 + 0.02] * 2
+
+
+@pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
+def test_copy_false_returns_the_envs_own_buffers_with_the_same_values(mode: AutoresetMode) -> None:
+    """``copy=False`` (as Gymnasium's ``SyncVectorEnv``) hands out the buffers the core writes in
+    place, no per-step allocation of them, and changes no value: the same run with copies agrees
+    bit for bit, across autoresets."""
+    fresh = ComPushVectorEnv(3, scenario=SHORT, time_limit_s=0.3, autoreset_mode=mode)
+    shared = ComPushVectorEnv(3, scenario=SHORT, time_limit_s=0.3, autoreset_mode=mode, copy=False)
+    obs_a, _ = fresh.reset(seed=5)
+    obs_b, _ = shared.reset(seed=5)
+    assert_same(obs_a, obs_b)
+    buffers = None
+    ended = 0
+    rng = np.random.default_rng(1)
+    for t in range(40):
+        actions = rng.uniform(-1, 1, (3, 1)).astype(np.float32)
+        a, b = fresh.step(actions), shared.step(actions)
+        for name, x, y in zip(("obs", "reward", "terminated", "truncated", "info"), a, b, strict=True):
+            assert_same(x, y, f"step {t} {name}")
+        if buffers is None:
+            buffers = b[:3]
+        # The same objects every step: nothing was allocated for them.
+        assert all(x is y for x, y in zip(b[:3], buffers, strict=True))
+        ended += int(a[2].sum() + a[3].sum())
+    assert ended >= 3, "the run covered autoresets"
+    with pytest.raises(TypeError, match="copy must be a bool"):
+        ComPushVectorEnv(2, copy="no")

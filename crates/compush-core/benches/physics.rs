@@ -31,8 +31,9 @@ fn model(tier: FrictionTier, grid_cells: usize, dt_physics: f64) -> Arc<Model> {
     Arc::new(Model::new(scenario(tier, grid_cells, dt_physics)).expect("the bench scenario is valid"))
 }
 
-fn tiers() -> [(&'static str, FrictionTier); 2] {
-    [("ellipsoid", FrictionTier::Ellipsoid), ("grid", FrictionTier::Grid)]
+/// The v0 fast tier, v1's fast tier (the presets' default) and the reference tier.
+fn tiers() -> [(&'static str, FrictionTier); 3] {
+    [("ellipsoid", FrictionTier::Ellipsoid), ("cubature", FrictionTier::Cubature), ("grid", FrictionTier::Grid)]
 }
 
 /// One physics substep (`dynamics::step`) on a payload pushed steadily through its first
@@ -147,8 +148,11 @@ fn step_batch(batch: &mut Batch, headings: &mut [f64], buffers: &mut Buffers) {
 /// `Batch::step` over N episodes (parallel on rayon's pool from 64 episodes), per episode.
 fn batch_step(c: &mut Criterion) {
     let mut group = c.benchmark_group("batch_step");
-    let cases: [(&str, FrictionTier, &[usize]); 2] =
-        [("ellipsoid", FrictionTier::Ellipsoid, &[1, 64, 1024, 16384]), ("grid", FrictionTier::Grid, &[1, 1024])];
+    let cases: [(&str, FrictionTier, &[usize]); 3] = [
+        ("ellipsoid", FrictionTier::Ellipsoid, &[1, 64, 1024, 16384]),
+        ("cubature", FrictionTier::Cubature, &[1, 64, 1024, 16384]),
+        ("grid", FrictionTier::Grid, &[1, 1024]),
+    ];
     for (name, tier, sizes) in cases {
         let m = model(tier, 16, 0.01);
         for &n in sizes {
@@ -216,6 +220,54 @@ fn substeps(c: &mut Criterion) {
     group.finish();
 }
 
+/// `Episode::reset` with a CoM drawn per reset (`task.com_sampling` 30 mm), so that every
+/// reset rebuilds the body (mass properties, pressure field and, on `cubature`, its compression).
+fn reset(c: &mut Criterion) {
+    let mut group = c.benchmark_group("reset");
+    group.throughput(Throughput::Elements(1));
+    for (name, tier) in tiers() {
+        let mut s = scenario(tier, 16, 0.01);
+        s.task.com_sampling = Some(compush_core::scenario::ComSampling { radius: 0.03 });
+        let m = Arc::new(Model::new(s).expect("the bench scenario is valid"));
+        let mut episode = Episode::new(m, 0).expect("the episode starts");
+        let mut seed = 0u64;
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                seed += 1;
+                episode.reset(Some(black_box(seed)), None).expect("reset works")
+            })
+        });
+    }
+    group.finish();
+}
+
+/// `Batch::reset_lanes` over all N lanes of a `cubature` batch (the vector env's first reset),
+/// parallel on rayon's pool; per lane.
+fn reset_lanes(c: &mut Criterion) {
+    let mut group = c.benchmark_group("reset_lanes");
+    let mut s = scenario(FrictionTier::Cubature, 16, 0.01);
+    s.task.com_sampling = Some(compush_core::scenario::ComSampling { radius: 0.03 });
+    let m = Arc::new(Model::new(s).expect("the bench scenario is valid"));
+    for n in [1usize, 64] {
+        let mut batch = Batch::uniform(Arc::clone(&m), n, 0).expect("the batch starts");
+        let mut observations = vec![0.0; n * OBS_SIZE];
+        let mut seed = 0u64;
+        group.throughput(Throughput::Elements(n as u64));
+        group.bench_function(BenchmarkId::new("cubature", n), |b| {
+            b.iter(|| {
+                let lanes: Vec<compush_core::LaneReset> = (0..n)
+                    .map(|index| {
+                        seed += 1;
+                        compush_core::LaneReset { index, seed, com: None, model: None }
+                    })
+                    .collect();
+                batch.reset_lanes(&lanes, &mut observations).expect("reset works")
+            })
+        });
+    }
+    group.finish();
+}
+
 fn config() -> Criterion {
     Criterion::default()
         .sample_size(10)
@@ -226,6 +278,6 @@ fn config() -> Criterion {
 criterion_group! {
     name = benches;
     config = config();
-    targets = physics_substep, env_step, batch_step, grid_resolution, near_breakaway, substeps
+    targets = physics_substep, env_step, batch_step, grid_resolution, near_breakaway, substeps, reset, reset_lanes
 }
 criterion_main!(benches);

@@ -92,6 +92,10 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
             ``reset(options={"reset_mask": mask})``); the enum or its string value.
         max_episode_steps: also truncate after this many steps, as ``gymnasium.make``'s
             ``TimeLimit`` would (``make_vec`` passes it when the spec has one); None: no limit.
+        copy: as Gymnasium's ``SyncVectorEnv(copy=...)``: True (default) returns fresh arrays
+            from ``reset`` and ``step``; False returns the env's own observation, reward and
+            terminated buffers, which the core writes in place and the next call overwrites (no
+            per-step allocation of them: copy what you keep).
         **overrides: top-level scenario sections deep-merged over every scenario, as for the
             single env.
 
@@ -132,9 +136,14 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
         time_limit_s: float | Sequence[float] | None = None,
         autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
         max_episode_steps: int | None = None,
+        copy: bool = True,
         **overrides: Any,
     ) -> None:
         n = integer(num_envs, "num_envs", 1)
+        if not isinstance(copy, bool | np.bool_):
+            raise TypeError(f"copy must be a bool, got {describe(copy)}")
+        #: Whether reset and step return copies of the env's buffers (see ``copy``).
+        self.copy = bool(copy)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
         if max_episode_steps is not None:
@@ -352,7 +361,7 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
             }
             for i in lanes:
                 info = self._add_draw_info(info, i)
-            return self._obs.copy(), info
+            return (self._obs.copy() if self.copy else self._obs), info
 
     def _reset_mask(self, raw: Any) -> npt.NDArray[np.bool_]:
         """The ``reset_mask`` option as a fresh bool array ``(N,)``; anything but bools (ints,
@@ -471,7 +480,7 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
         for i in resetting:
             # The reset info of a sub-env reset on this step, as ComPushEnv.reset gives it.
             infos = self._add_draw_info(infos, int(i))
-        observations = self._obs.copy()
+        observations = self._obs.copy() if self.copy else self._obs
         any_ended = bool(ended.any())
         if mode == AutoresetMode.SAME_STEP and any_ended:
             final_info = self._step_info(ended, zero_masked=True)
@@ -493,6 +502,8 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
             for i in np.flatnonzero(ended):
                 infos = self._add_info(infos, self._final_info(int(i)), int(i))
             self._ended = ended
+        if not self.copy:
+            return observations, self._rewards, term, truncated, infos
         return observations, self._rewards.copy(), term.copy(), truncated, infos
 
     def _step_info(
@@ -593,6 +604,8 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
         state = dict(state)
         state["_batch"] = _core.Batch.restore(state["_batch"])
         state["_lock"] = threading.Lock()
+        # A pickle from before the copy option returned copies.
+        state.setdefault("copy", True)
         self.__dict__.update(state)
 
     def __repr__(self) -> str:
