@@ -529,14 +529,8 @@ impl Episode {
     pub fn step_action(&mut self, action: f64) -> Result<StepOutcome, SimError> {
         let action = finite_input("action", action)?;
         // Clip, then scale: the same two operations, in this order, as every earlier release of
-        // the envs did in Python (bit for bit the same heading).
-        let clipped = if action < -1.0 {
-            -1.0
-        } else if action > 1.0 {
-            1.0
-        } else {
-            action
-        };
+        // the envs did in Python (bit for bit the same heading; the action is finite here).
+        let clipped = action.clamp(-1.0, 1.0);
         self.step(clipped * HEADING_LIMIT)
     }
 
