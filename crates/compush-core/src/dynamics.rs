@@ -24,6 +24,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
+use wide::f64x2;
 
 use crate::body::{Body, Contact};
 use crate::geometry::Vec2;
@@ -191,6 +192,99 @@ fn element_speed(xi: &Vector3<f64>, r: &Vec2) -> (f64, f64, f64) {
     (vx, vy, (vx * vx + vy * vy).sqrt())
 }
 
+/// Support elements per SIMD pass of the exact grid kernels: two, one SSE2 register of f64 on
+/// the default x86-64 target (four, in two registers each, spilled and cost more instructions).
+const LANES: usize = 2;
+
+/// [`LANES`] elements' values.
+type Lanes = f64x2;
+
+/// Calls `f(r_x, r_y, b, len)` on the support elements [`LANES`] at a time, in element order;
+/// `len` is how many lanes hold an element (fewer in the last pass only). Lanes past the end
+/// hold an element at the origin with a zero bound, which the callers never sum.
+#[inline]
+fn for_element_lanes(points: &[Vec2], bounds: &[f64], mut f: impl FnMut(Lanes, Lanes, Lanes, usize)) {
+    let n = points.len().min(bounds.len());
+    let (points, bounds) = (&points[..n], &bounds[..n]);
+    for (chunk, chunk_bounds) in points.chunks_exact(LANES).zip(bounds.chunks_exact(LANES)) {
+        let rx = Lanes::new(std::array::from_fn(|l| chunk[l].x));
+        let ry = Lanes::new(std::array::from_fn(|l| chunk[l].y));
+        let b = Lanes::new(std::array::from_fn(|l| chunk_bounds[l]));
+        f(rx, ry, b, LANES);
+    }
+    let tail = n % LANES;
+    if tail > 0 {
+        let (mut rx, mut ry, mut b) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
+        for (l, (r, bound)) in points[n - tail..].iter().zip(&bounds[n - tail..]).enumerate() {
+            (rx[l], ry[l], b[l]) = (r.x, r.y, *bound);
+        }
+        f(Lanes::new(rx), Lanes::new(ry), Lanes::new(b), tail);
+    }
+}
+
+/// [`element_speed`] of [`LANES`] elements at once. Each lane runs the scalar form's IEEE
+/// operations in the same order (`wide` maps them to packed mul, add, sub, sqrt, which round
+/// exactly as the scalar instructions do, and Rust contracts nothing to FMA), so every lane is
+/// bit for bit the scalar value.
+#[inline]
+fn element_speed_lanes(xi: &Vector3<f64>, rx: Lanes, ry: Lanes) -> (Lanes, Lanes, Lanes) {
+    let (ux, uy, omega) = (Lanes::splat(xi.x), Lanes::splat(xi.y), Lanes::splat(xi.z));
+    let vx = ux - omega * ry;
+    let vy = uy + omega * rx;
+    (vx, vy, (vx * vx + vy * vy).sqrt())
+}
+
+/// The exact grid tier's per-element terms of [`Problem::eval_grid_exact`] for [`LANES`]
+/// elements: the dissipation `b·s`, the gradient `b·n` (n = v/s) with its moment, and the
+/// Hessian's upper triangle `k·t·tᵀ` (t = ẑ × n through J, k = b / max(s, floor)).
+struct GridTerms {
+    dissipation: [f64; LANES],
+    g0: [f64; LANES],
+    g1: [f64; LANES],
+    g2: [f64; LANES],
+    h00: [f64; LANES],
+    h01: [f64; LANES],
+    h02: [f64; LANES],
+    h11: [f64; LANES],
+    h12: [f64; LANES],
+    h22: [f64; LANES],
+}
+
+impl GridTerms {
+    /// Each term with the scalar form's operations and grouping (x/s a division, `k * t * t`
+    /// as `(k·t)·t`), so each lane is bit for bit the scalar term. An element at rest (s = 0,
+    /// or NaN) contributed nothing but its `b·s` to the scalar sums (`if s > 0.0`); here its
+    /// gradient and Hessian terms are masked to +0.0 instead, which leaves each sum's bits
+    /// unchanged: these sums start at +0.0 and so are never -0.0 (under round-to-nearest a sum
+    /// is -0.0 only when both addends are), and `x + (+0.0)` is `x` for every other `x`,
+    /// NaN and infinities included.
+    #[inline]
+    fn new(xi: &Vector3<f64>, floor: Lanes, rx: Lanes, ry: Lanes, b: Lanes) -> GridTerms {
+        let (vx, vy, s) = element_speed_lanes(xi, rx, ry);
+        let moving = s.simd_gt(Lanes::ZERO);
+        let (nx, ny) = (vx / s, vy / s);
+        let minus_ry = -ry;
+        let (tx, ty) = (-ny, nx);
+        let t2 = minus_ry * tx + rx * ty;
+        // `fast_max` is `floor < s ? s : floor`, which is `f64::max` here: `floor` is positive
+        // and never NaN (a NaN `s` gives `floor` either way).
+        let k = b / s.fast_max(floor);
+        let masked = |term: Lanes| (term & moving).to_array();
+        GridTerms {
+            dissipation: (b * s).to_array(),
+            g0: masked(b * nx),
+            g1: masked(b * ny),
+            g2: masked(b * (minus_ry * nx + rx * ny)),
+            h00: masked(k * tx * tx),
+            h01: masked(k * tx * ty),
+            h02: masked(k * tx * t2),
+            h11: masked(k * ty * ty),
+            h12: masked(k * ty * t2),
+            h22: masked(k * t2 * t2),
+        }
+    }
+}
+
 impl Problem<'_> {
     fn dissipation(&self, xi: &Vector3<f64>) -> f64 {
         match self.contact {
@@ -208,7 +302,16 @@ impl Problem<'_> {
                     .sum()
             }
             Contact::Grid { points, bounds, .. } => {
-                points.iter().zip(bounds).map(|(r, b)| b * element_speed(xi, r).2).sum()
+                // The terms b·s lane-wise, summed in element order from -0.0 as the scalar
+                // `Iterator::sum` over the elements did: the same value, bit for bit.
+                let mut dissipation = -0.0;
+                for_element_lanes(points, bounds, |rx, ry, b, len| {
+                    let terms = (b * element_speed_lanes(xi, rx, ry).2).to_array();
+                    for term in &terms[..len] {
+                        dissipation += term;
+                    }
+                });
+                dissipation
             }
         }
     }
@@ -303,29 +406,25 @@ impl Problem<'_> {
         let mut dissipation = -0.0;
         let (mut g0, mut g1, mut g2) = (0.0, 0.0, 0.0);
         let (mut h00, mut h01, mut h02, mut h11, mut h12, mut h22) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
-        let n = points.len().min(bounds.len());
-        let (points, bounds) = (&points[..n], &bounds[..n]);
-        for i in 0..n {
-            let (r, b) = (&points[i], bounds[i]);
-            let (vx, vy, s) = element_speed(xi, r);
-            dissipation += b * s;
-            if s > 0.0 {
-                // As in `derivatives`, unsmoothed branch.
-                let (nx, ny) = (vx / s, vy / s);
-                g0 += b * nx;
-                g1 += b * ny;
-                g2 += b * (-r.y * nx + r.x * ny);
-                let (tx, ty) = (-ny, nx);
-                let t2 = -r.y * tx + r.x * ty;
-                let k = b / s.max(floor);
-                h00 += k * tx * tx;
-                h01 += k * tx * ty;
-                h02 += k * tx * t2;
-                h11 += k * ty * ty;
-                h12 += k * ty * t2;
-                h22 += k * t2 * t2;
+        // Every element's terms are computed LANES at a time (each lane bit for bit its scalar
+        // value, see `element_speed_lanes`), then summed one element after the other in
+        // element order, as the scalar loop over the elements did: the sums are unchanged.
+        let floor = Lanes::splat(floor);
+        for_element_lanes(points, bounds, |rx, ry, b, len| {
+            let terms = GridTerms::new(xi, floor, rx, ry, b);
+            for l in 0..len {
+                dissipation += terms.dissipation[l];
+                g0 += terms.g0[l];
+                g1 += terms.g1[l];
+                g2 += terms.g2[l];
+                h00 += terms.h00[l];
+                h01 += terms.h01[l];
+                h02 += terms.h02[l];
+                h11 += terms.h11[l];
+                h12 += terms.h12[l];
+                h22 += terms.h22[l];
             }
-        }
+        });
         grad += Vector3::new(g0, g1, g2) * self.h;
         hess += Matrix3::new(h00, h01, h02, h01, h11, h12, h02, h12, h22) * self.h;
         let d = xi - self.xi0;
