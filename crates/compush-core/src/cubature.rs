@@ -16,6 +16,7 @@
 //! itself a physical set of point supports, stepped by the grid tier's exact solver.
 
 use nalgebra::{DMatrix, DVector};
+use wide::f64x2;
 
 use crate::geometry::Vec2;
 
@@ -95,26 +96,49 @@ fn nnls(a: &DMatrix<f64>, b: &DVector<f64>) -> Option<DVector<f64>> {
     let mut passive = vec![false; cols];
     let scale = b.norm().max(f64::MIN_POSITIVE);
     let tolerance = 1e-13 * scale * (rows as f64);
+    // The passive columns in ascending order, as `(0..cols).filter(passive)` lists them.
+    let mut set: Vec<usize> = Vec::with_capacity(rows);
+    // Aᵀ·residual, two columns at a time: `column_pairs[p·rows + k]` holds row k of the
+    // columns 2p and 2p + 1 (a zero column pads an odd count).
+    let mut gradient = vec![0.0; cols];
+    let mut column_pairs = vec![f64x2::ZERO; cols.div_ceil(2) * rows];
+    for (p, pair) in column_pairs.chunks_exact_mut(rows).enumerate() {
+        let first = &a.as_slice()[2 * p * rows..(2 * p + 1) * rows];
+        let second = a.as_slice().get((2 * p + 1) * rows..(2 * p + 2) * rows);
+        for (k, lanes) in pair.iter_mut().enumerate() {
+            *lanes = f64x2::new([first[k], second.map_or(0.0, |c| c[k])]);
+        }
+    }
+    let mut residual_lanes = vec![f64x2::ZERO; rows];
     for _ in 0..NNLS_MAX_OUTER {
         // Only passive columns are non-zero in x.
         let mut residual = b.clone();
-        for (j, _) in passive.iter().enumerate().filter(|(_, p)| **p) {
-            residual.axpy(-x[j], &a.column(j), 1.0);
+        for j in &set {
+            residual.axpy(-x[*j], &a.column(*j), 1.0);
         }
         if residual.norm() <= 1e-12 * scale {
             break;
         }
-        let gradient = a.tr_mul(&residual);
+        for (lanes, r) in residual_lanes.iter_mut().zip(residual.iter()) {
+            *lanes = f64x2::splat(*r);
+        }
+        for (p, pair) in column_pairs.chunks_exact(rows).enumerate() {
+            let g = nalgebra_dot_pair(pair, &residual_lanes).to_array();
+            gradient[2 * p] = g[0];
+            if 2 * p + 1 < cols {
+                gradient[2 * p + 1] = g[1];
+            }
+        }
         let candidate = (0..cols).filter(|j| !passive[*j]).max_by(|i, j| gradient[*i].total_cmp(&gradient[*j]));
         let Some(j) = candidate else { break };
         if gradient[j] <= tolerance {
             break;
         }
         passive[j] = true;
+        set.insert(set.partition_point(|i| *i < j), j);
         // Inner loop: least squares on the passive set, stepping back towards x while any
         // passive coefficient would turn non-positive.
         for _ in 0..=cols {
-            let set: Vec<usize> = (0..cols).filter(|i| passive[*i]).collect();
             let z = least_squares(a, b, &set)?;
             if z.iter().all(|v| *v > 0.0) {
                 x.fill(0.0);
@@ -136,9 +160,37 @@ fn nnls(a: &DMatrix<f64>, b: &DVector<f64>) -> Option<DVector<f64>> {
                     passive[*i] = false;
                 }
             }
+            set.retain(|i| passive[*i]);
         }
     }
     x.iter().all(|v| v.is_finite()).then_some(x)
+}
+
+/// The dot products of two columns with one vector (`y`, each element in both lanes), each
+/// summed exactly as nalgebra 0.35's `Matrix::dot` sums a dynamically sized column (`dotx` in
+/// base/blas.rs), so that the gradient has the bits `a.tr_mul(&r)` gave: eight partial sums
+/// from +0.0 over the blocks of eight (partial `m` takes the elements `8p + m`), folded as
+/// `(s0 + s4), (s1 + s5), (s2 + s6), (s3 + s7)` into a sum from +0.0, then the tail one
+/// element at a time. The two lanes never mix, and packed mul and add round as the scalar ones.
+fn nalgebra_dot_pair(x: &[f64x2], y: &[f64x2]) -> f64x2 {
+    let n = x.len().min(y.len());
+    let (x, y) = (&x[..n], &y[..n]);
+    let blocks = n / 8 * 8;
+    let mut partial = [f64x2::ZERO; 8];
+    for (xb, yb) in x[..blocks].chunks_exact(8).zip(y[..blocks].chunks_exact(8)) {
+        for m in 0..8 {
+            partial[m] += xb[m] * yb[m];
+        }
+    }
+    let mut sum = f64x2::ZERO;
+    sum += partial[0] + partial[4];
+    sum += partial[1] + partial[5];
+    sum += partial[2] + partial[6];
+    sum += partial[3] + partial[7];
+    for (xk, yk) in x[blocks..].iter().zip(&y[blocks..]) {
+        sum += *xk * *yk;
+    }
+    sum
 }
 
 /// `argmin |A_S z − b|` over the columns `set` of `A`, by Householder QR (the columns of a
@@ -176,6 +228,28 @@ mod tests {
                 let rule_m = m(&mut rule.indices.iter().map(|i| points[*i]).zip(rule.weights.iter().copied()));
                 let size = m(&mut points.iter().map(|p| p.abs()).zip(weights.iter().copied()));
                 assert!((exact - rule_m).abs() <= 1e-9 * size.max(1e-300), "moment ({a}, {b}): {exact} vs {rule_m}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_paired_dot_has_the_bits_of_nalgebras_dot() {
+        // Lengths on both sides of the blocks of eight; values of mixed signs and magnitudes,
+        // so that any other summation order would round differently somewhere.
+        let value = |k: usize, salt: f64| ((k as f64 + salt) * 0.7548776662).sin() * 10f64.powi((k % 7) as i32 - 3);
+        for n in 0..=40 {
+            let (c0, c1, y): (Vec<f64>, Vec<f64>, Vec<f64>) = (
+                (0..n).map(|k| value(k, 0.1)).collect(),
+                (0..n).map(|k| value(k, 2.3)).collect(),
+                (0..n).map(|k| value(k, 5.9)).collect(),
+            );
+            let pairs: Vec<f64x2> = c0.iter().zip(&c1).map(|(a, b)| f64x2::new([*a, *b])).collect();
+            let y_lanes: Vec<f64x2> = y.iter().map(|v| f64x2::splat(*v)).collect();
+            let got = nalgebra_dot_pair(&pairs, &y_lanes).to_array();
+            let y = DVector::from_vec(y);
+            for (lane, column) in [c0, c1].into_iter().enumerate() {
+                let expected = DVector::from_vec(column).dot(&y);
+                assert_eq!(got[lane].to_bits(), expected.to_bits(), "length {n}, lane {lane}");
             }
         }
     }
