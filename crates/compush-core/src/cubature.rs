@@ -110,6 +110,7 @@ fn nnls(a: &DMatrix<f64>, b: &DVector<f64>) -> Option<DVector<f64>> {
         }
     }
     let mut residual_lanes = vec![f64x2::ZERO; rows];
+    let mut least_squares = LeastSquares::new(rows);
     for _ in 0..NNLS_MAX_OUTER {
         // Only passive columns are non-zero in x.
         let mut residual = b.clone();
@@ -139,7 +140,7 @@ fn nnls(a: &DMatrix<f64>, b: &DVector<f64>) -> Option<DVector<f64>> {
         // Inner loop: least squares on the passive set, stepping back towards x while any
         // passive coefficient would turn non-positive.
         for _ in 0..=cols {
-            let z = least_squares(a, b, &set)?;
+            let z = least_squares.solve(a, b, &set)?;
             if z.iter().all(|v| *v > 0.0) {
                 x.fill(0.0);
                 for (c, i) in set.iter().enumerate() {
@@ -193,17 +194,171 @@ fn nalgebra_dot_pair(x: &[f64x2], y: &[f64x2]) -> f64x2 {
     sum
 }
 
-/// `argmin |A_S z − b|` over the columns `set` of `A`, by Householder QR (the columns of a
-/// passive set are linearly independent, as Lawson and Hanson show).
-fn least_squares(a: &DMatrix<f64>, b: &DVector<f64>, set: &[usize]) -> Option<DVector<f64>> {
-    let rows = a.nrows();
-    if set.len() > rows {
-        return None;
+/// `x · y` summed as nalgebra 0.35's `Matrix::dot` sums a dynamically sized vector (`dotx` in
+/// base/blas.rs): [`nalgebra_dot_pair`]'s order, one lane.
+fn nalgebra_dot(x: &[f64], y: &[f64]) -> f64 {
+    let n = x.len().min(y.len());
+    let (x, y) = (&x[..n], &y[..n]);
+    let blocks = n / 8 * 8;
+    let mut partial = [0.0; 8];
+    for (xb, yb) in x[..blocks].chunks_exact(8).zip(y[..blocks].chunks_exact(8)) {
+        for m in 0..8 {
+            partial[m] += xb[m] * yb[m];
+        }
     }
-    let sub = DMatrix::from_fn(rows, set.len(), |r, c| a[(r, set[c])]);
-    let qr = sub.qr();
-    let qtb = qr.q().transpose() * b;
-    qr.r().solve_upper_triangular(&qtb)
+    let mut sum = 0.0;
+    sum += partial[0] + partial[4];
+    sum += partial[1] + partial[5];
+    sum += partial[2] + partial[6];
+    sum += partial[3] + partial[7];
+    for (xk, yk) in x[blocks..].iter().zip(&y[blocks..]) {
+        sum += xk * yk;
+    }
+    sum
+}
+
+/// nalgebra 0.35's `Reflection::reflect_with_sign` on one column: `col ← f·axis + sign·col`
+/// with `f = (axis · col − 0)·(sign·−2)` (its axpy computes `(f·axis)·1 + sign·col`, and the
+/// factor 1 is exact).
+fn reflect_column(axis: &[f64], column: &mut [f64], sign: f64) {
+    let factor = (nalgebra_dot(axis, column) - 0.0) * (sign * -2.0);
+    for (c, a) in column.iter_mut().zip(axis) {
+        *c = factor * a + sign * *c;
+    }
+}
+
+/// `argmin |A_S z − b|` over the columns `set` of `A` (in that order) by Householder QR, value
+/// for value what `sub.qr()`, `qr.q().transpose() * b` and `qr.r().solve_upper_triangular(..)`
+/// of nalgebra 0.35 compute on the sub-matrix (the columns of a passive set are linearly
+/// independent, as Lawson and Hanson show). Successive NNLS sets differ in one column and are
+/// kept in ascending order, so they share a leading run of columns; everything of the
+/// factorisation up to column `c` depends on the columns up to `c` only (column `c` of the
+/// factored matrix, its reflection, column `c` of Q, entry `c` of Qᵀb), and is kept from the
+/// previous call for that shared run. The result is the same bit for bit (a unit test compares
+/// it with nalgebra's).
+struct LeastSquares {
+    rows: usize,
+    /// The columns of `A` the state below belongs to.
+    columns: Vec<usize>,
+    /// `QR::new`'s working matrix, column-major, `rows` per column: R above the diagonal,
+    /// each column's Householder axis from the diagonal down.
+    factored: Vec<f64>,
+    /// `QR::new`'s diagonal: the signed norm each reflection leaves.
+    diag: Vec<f64>,
+    /// Whether each reflection was applied to the columns after it (its axis was not zero).
+    reflected: Vec<bool>,
+    /// The explicit Q of `QR::q`, column-major.
+    q: Vec<f64>,
+    /// Qᵀb.
+    qtb: Vec<f64>,
+}
+
+impl LeastSquares {
+    fn new(rows: usize) -> LeastSquares {
+        LeastSquares {
+            rows,
+            columns: Vec::new(),
+            factored: Vec::new(),
+            diag: Vec::new(),
+            reflected: Vec::new(),
+            q: Vec::new(),
+            qtb: Vec::new(),
+        }
+    }
+
+    fn solve(&mut self, a: &DMatrix<f64>, b: &DVector<f64>, set: &[usize]) -> Option<DVector<f64>> {
+        let rows = self.rows;
+        let k = set.len();
+        if k > rows {
+            return None;
+        }
+        let kept = self.columns.iter().zip(set).take_while(|(old, new)| old == new).count();
+        self.columns.truncate(kept);
+        self.columns.extend_from_slice(&set[kept..]);
+        self.factored.resize(k * rows, 0.0);
+        self.diag.truncate(kept);
+        self.reflected.truncate(kept);
+        self.q.resize(k * rows, 0.0);
+        self.qtb.truncate(kept);
+        // QR::new: the new columns, through the kept reflections, then factored on.
+        for (c, j) in set.iter().enumerate().skip(kept) {
+            self.factored[c * rows..(c + 1) * rows].copy_from_slice(&a.as_slice()[j * rows..(j + 1) * rows]);
+        }
+        for i in 0..k {
+            let (left, right) = self.factored.split_at_mut((i + 1) * rows);
+            let axis = &mut left[i * rows + i..];
+            if i >= kept {
+                let (norm, reflected) = reflection_axis(axis);
+                self.diag.push(norm);
+                self.reflected.push(reflected);
+            }
+            if self.reflected[i] {
+                let sign = self.diag[i].signum();
+                // Columns after i; the kept ones already went through reflection i.
+                let first_new = kept.max(i + 1) - (i + 1);
+                for column in right.chunks_exact_mut(rows).skip(first_new) {
+                    reflect_column(axis, &mut column[i..], sign);
+                }
+            }
+        }
+        // QR::q: column c of the identity through reflections c, c − 1, …, 0 (the later ones
+        // act on the columns from their own index on only).
+        for c in kept..k {
+            let column = &mut self.q[c * rows..(c + 1) * rows];
+            column.fill(0.0);
+            column[c] = 1.0;
+            for i in (0..=c).rev() {
+                let axis = &self.factored[i * rows + i..(i + 1) * rows];
+                reflect_column(axis, &mut column[i..], self.diag[i].signum());
+            }
+            // (Qᵀ b)_c as nalgebra's gemv sums it: q₀b₀, then q_j·b_j + sum row by row
+            // (its `(1·q)·b + 1·sum`, both factors 1 exact; IEEE addition commutes exactly).
+            let mut sum = column[0] * b[0];
+            for (qj, bj) in column.iter().zip(b.iter()).skip(1) {
+                sum += qj * bj;
+            }
+            self.qtb.push(sum);
+        }
+        // R (the factored upper triangle, |diag| on the diagonal) solved backwards, as
+        // `solve_upper_triangular` does: z_i = y_i / R_ii, then y_r ← (−z_i)·R_ri + y_r above.
+        let mut z = DVector::from_column_slice(&self.qtb);
+        for i in (0..k).rev() {
+            let diagonal = self.diag[i].abs();
+            if diagonal == 0.0 {
+                return None;
+            }
+            let coeff = z[i] / diagonal;
+            z[i] = coeff;
+            let column = &self.factored[i * rows..i * rows + i];
+            for (zr, r) in z.iter_mut().zip(column) {
+                *zr += -coeff * r;
+            }
+        }
+        Some(z)
+    }
+}
+
+/// nalgebra 0.35's `householder::reflection_axis_mut` on `axis` (a column from the diagonal
+/// down), operation for operation: the signed norm it returns and whether the axis is usable.
+fn reflection_axis(axis: &mut [f64]) -> (f64, bool) {
+    let square_norm = 0.0 + nalgebra_dot(axis, axis);
+    let norm = square_norm.sqrt();
+    let (modulus, sign) = if axis[0] >= 0.0 { (axis[0], 1.0) } else { (-axis[0], -1.0) };
+    let signed_norm = sign * norm;
+    let factor = (square_norm + modulus * norm) * 2.0;
+    axis[0] += signed_norm;
+    if factor == 0.0 {
+        return (signed_norm, false);
+    }
+    let scale = factor.sqrt();
+    for v in axis.iter_mut() {
+        *v /= scale;
+    }
+    let renorm = (0.0 + nalgebra_dot(axis, axis)).sqrt();
+    for v in axis.iter_mut() {
+        *v /= renorm;
+    }
+    (-signed_norm, true)
 }
 
 #[cfg(test)]
@@ -250,6 +405,43 @@ mod tests {
             for (lane, column) in [c0, c1].into_iter().enumerate() {
                 let expected = DVector::from_vec(column).dot(&y);
                 assert_eq!(got[lane].to_bits(), expected.to_bits(), "length {n}, lane {lane}");
+            }
+        }
+    }
+
+    /// The least-squares step as nalgebra computes it, which `LeastSquares` must match.
+    fn nalgebra_least_squares(a: &DMatrix<f64>, b: &DVector<f64>, set: &[usize]) -> Option<DVector<f64>> {
+        let sub = DMatrix::from_fn(a.nrows(), set.len(), |r, c| a[(r, set[c])]);
+        let qr = sub.qr();
+        let qtb = qr.q().transpose() * b;
+        qr.r().solve_upper_triangular(&qtb)
+    }
+
+    #[test]
+    fn the_incremental_least_squares_has_the_bits_of_nalgebras() {
+        // Sets of a Lawson–Hanson run's kind (sorted, one column in or out at a time) over
+        // moment-like columns, 28 and 15 rows (blocks of eight and a tail in every dot).
+        for rows in [28, 15, 9] {
+            let cols = 60;
+            let a =
+                DMatrix::from_fn(rows, cols, |r, c| ((r * 31 + c * 17) as f64 * 0.377).sin() * (1.0 + (c % 5) as f64));
+            let b = DVector::from_fn(rows, |r, _| ((r * 7) as f64 * 0.91).cos());
+            let mut solver = LeastSquares::new(rows);
+            let mut set: Vec<usize> = Vec::new();
+            for step in 0..200usize {
+                let j = (step * 37 + 11) % cols;
+                match set.binary_search(&j) {
+                    Ok(at) if set.len() > 1 && step % 3 == 0 => {
+                        set.remove(at);
+                    }
+                    Err(at) if set.len() < rows => set.insert(at, j),
+                    _ => continue,
+                }
+                let expected = nalgebra_least_squares(&a, &b, &set);
+                let got = solver.solve(&a, &b, &set);
+                let bits =
+                    |z: &Option<DVector<f64>>| z.as_ref().map(|z| z.iter().map(|v| v.to_bits()).collect::<Vec<_>>());
+                assert_eq!(bits(&got), bits(&expected), "rows {rows}, step {step}, set {set:?}");
             }
         }
     }
