@@ -269,7 +269,9 @@ impl GridTerms {
         // `fast_max` is `floor < s ? s : floor`, which is `f64::max` here: `floor` is positive
         // and never NaN (a NaN `s` gives `floor` either way).
         let k = b / s.fast_max(floor);
-        let masked = |term: Lanes| (term & moving).to_array();
+        // While sliding every element moves, the mask is all ones and the `and` a no-op.
+        let all_moving = moving.all();
+        let masked = |term: Lanes| if all_moving { term.to_array() } else { (term & moving).to_array() };
         GridTerms {
             dissipation: (b * s).to_array(),
             g0: masked(b * nx),
