@@ -589,3 +589,22 @@ def test_env_step_in_the_core_equals_clip_scale_and_step(env_id: str) -> None:
             assert "error_mm" in info
             break
         assert "error_mm" not in info
+
+
+def test_float_actions_of_any_width_and_byte_order_step_as_float32() -> None:
+    """The core takes native float32/float64 arrays of shape (1,) directly; other float arrays
+    (big-endian, float16) go through numpy's conversion. All step like the float32 action."""
+    value = 0.3
+    forms = [np.array([value], ">f4"), np.array([value], np.float16), np.array([value], ">f8"), value]
+    for form in forms:
+        env = ComPushEnv()
+        env.reset(seed=2)
+        want = float(np.asarray(form).astype(np.float64)[0]) if isinstance(form, np.ndarray) else value
+        got = env.step(form)[0]
+        twin = ComPushEnv()
+        twin.reset(seed=2)
+        assert got.tobytes() == twin.step(np.array([want]))[0].tobytes(), form
+    env = ComPushEnv()
+    env.reset(seed=2)
+    with pytest.raises(ValueError, match=r"shape \(1,\), got shape \(1, 1\)"):
+        env.step(np.array([[value]], ">f8"))

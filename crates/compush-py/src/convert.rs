@@ -257,8 +257,8 @@ pub fn action(obj: &Bound<'_, PyAny>) -> PyResult<f64> {
     } else if let Ok(f) = obj.cast_exact::<PyFloat>() {
         return Ok(f.value());
     } else if let Ok(a) = obj.cast::<PyUntypedArray>() {
-        // A float array of another byte order: numpy converts its one value.
-        if a.len() == 1 && a.dtype().kind() == b'f' {
+        // A float array of shape (1,) in another byte order: numpy converts its one value.
+        if a.shape() == [1] && a.dtype().kind() == b'f' {
             return obj.call_method0(intern!(obj.py(), "item"))?.extract::<f64>();
         }
     }

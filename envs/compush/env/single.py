@@ -437,25 +437,31 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
                 bool, an object).
             ValueError: ``action`` is not one value, or not finite.
         """
-        value: ActArray | float = action
-        if type(action) is not np.ndarray or action.shape != (1,) or action.dtype.char not in "fd":
-            # What the action space samples and SB3 predicts (a float array of shape (1,)) goes
-            # to the core as it is; anything else is converted here, with this env's messages.
-            value = _action_value(action)
         with self._lock:
             if self._needs_reset is not None:
                 raise ResetNeeded(f"ComPushEnv.step() was called {self._needs_reset}: call reset() before step()")
             # The core checks the action (finite), clips it to [-1, 1], scales it to a heading,
-            # steps, applies the time limit and builds the per-step info.
-            obs, reward, terminated, truncated, info = self._episode.env_step(value, self.time_limit_s)
+            # steps, applies the time limit and builds the per-step info. It takes what the
+            # action space samples and SB3 predicts (a float32/float64 array of shape (1,)) and
+            # Python floats; anything else it refuses with a TypeError before doing anything,
+            # and is converted here, with this env's messages, then stepped.
+            try:
+                result = self._episode.env_step(action, self.time_limit_s)
+            except TypeError:
+                result = None
+            if result is None:
+                # Outside the except block, so that a refusal here is not chained to the core's.
+                result = self._episode.env_step(_action_value(action), self.time_limit_s)
+            terminated, truncated = result[2], result[3]
             if terminated or truncated:
+                info = result[4]
                 info.update(self._final_info())
                 if self.payload_draws is not None and self.scenario_index is not None:
                     info.update(self.payload_draws.info(self.scenario_index))
                 self._needs_reset = "after the episode " + ("terminated" if terminated else "was truncated")
             if self.render_mode == "human":
                 self.render()
-            return obs, reward, terminated, truncated, info
+            return result
 
     def _final_info(self) -> FinalInfo:
         """The end-of-episode entries of `info` (see Episode End)."""
