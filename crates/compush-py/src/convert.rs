@@ -243,8 +243,8 @@ pub fn observation<'py>(py: Python<'py>, obs: [f32; OBS_SIZE]) -> Bound<'py, PyA
 }
 
 /// The one value of a Gymnasium action: a float32 or float64 array of shape (1,) (what the
-/// action space samples and agents predict) or a Python float. The env converts anything else
-/// to a float first, with its own messages.
+/// action space samples and agents predict) or a Python float. Anything else is a TypeError
+/// before anything is stepped; the env then converts it with its own messages and calls again.
 pub fn action(obj: &Bound<'_, PyAny>) -> PyResult<f64> {
     if let Ok(a) = obj.cast::<PyArray1<f32>>() {
         if let (1, Some(v)) = (a.len(), a.get_owned(0)) {
