@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::cubature::{compress, CUBATURE_DEGREE};
 use crate::error::ConfigError;
-use crate::geometry::{max_entropy_weights, Cell, GeometryError, Shape, Vec2};
+use crate::geometry::{Cell, GeometryError, MaxEntropyCells, Shape, Vec2};
 use crate::scenario::{FrictionTier, MuField, PayloadSpec, Scenario};
 use crate::support::{spring_normal_forces, SupportError, SupportSpec};
 
@@ -146,6 +146,11 @@ pub struct Grids {
     pub feet: Vec<Vec2>,
     /// μ under each point load.
     pub feet_mu: Vec<f64>,
+    /// The integration cells prepared for the body's maximum-entropy density (their hull and
+    /// areas, computed once per shape instead of at every reset).
+    pub integration_max_entropy: MaxEntropyCells,
+    /// The same for the support elements (the grid tier's own pressure field).
+    pub support_max_entropy: MaxEntropyCells,
 }
 
 impl Grids {
@@ -196,7 +201,18 @@ impl Grids {
                 format!("gives mu = {bad} somewhere on the shape; mu must stay > 0 over the whole patch"),
             ));
         }
-        Ok(Grids { integration, integration_mu, support, support_mu, feet, feet_mu })
+        let integration_max_entropy = MaxEntropyCells::new(&integration);
+        let support_max_entropy = MaxEntropyCells::new(&support);
+        Ok(Grids {
+            integration,
+            integration_mu,
+            support,
+            support_mu,
+            feet,
+            feet_mu,
+            integration_max_entropy,
+            support_max_entropy,
+        })
     }
 }
 
@@ -265,7 +281,7 @@ impl Body {
         }
         // Body: maximum-entropy areal density with mean `body_com`.
         let (density, _) =
-            max_entropy_weights(&grids.integration, body_com).map_err(|e| field_error(field, body_com, e))?;
+            grids.integration_max_entropy.weights(body_com).map_err(|e| field_error(field, body_com, e))?;
         for (i, pm) in p.point_masses.iter().enumerate() {
             let at = Vec2::new(pm.position[0], pm.position[1]);
             if !shape.contains(at) {
@@ -291,8 +307,8 @@ impl Body {
         let weight = mass * g;
 
         // The friction measure: points (from the centroid) and their Coulomb bounds μ·N [N].
-        let pressure_field = |cells: &[Cell], mean: Vec2| {
-            max_entropy_weights(cells, mean).map(|(w, _)| w).map_err(|e| field_error("payload", mean, e))
+        let pressure_field = |cells: &MaxEntropyCells, mean: Vec2| {
+            cells.weights(mean).map(|(w, _)| w).map_err(|e| field_error("payload", mean, e))
         };
         let cell_measure = |cells: &[Cell], share: &[f64], mu: &[f64], load: f64| -> Vec<(Vec2, f64)> {
             cells.iter().zip(share).zip(mu).map(|((c, w), m)| (c.center, m * w * load)).collect()
@@ -311,8 +327,11 @@ impl Body {
             // CoM; the maximum-entropy field is the least-assuming positive field with that mean.
             // Without point masses the total CoM is the body's: the pressure is the density.
             SupportSpec::MaxEntropy => {
-                let pressure =
-                    if p.point_masses.is_empty() { density.clone() } else { pressure_field(&grids.integration, com)? };
+                let pressure = if p.point_masses.is_empty() {
+                    density.clone()
+                } else {
+                    pressure_field(&grids.integration_max_entropy, com)?
+                };
                 cell_measure(&grids.integration, &pressure, &grids.integration_mu, weight)
             }
             SupportSpec::Points { points } => {
@@ -363,12 +382,12 @@ impl Body {
                     // The support grid gets its own field so that its discrete centre of
                     // pressure is the CoM exactly.
                     SupportSpec::MaxEntropy => {
-                        let pressure = pressure_field(&grids.support, com)?;
+                        let pressure = pressure_field(&grids.support_max_entropy, com)?;
                         cell_measure(&grids.support, &pressure, &grids.support_mu, weight)
                     }
                     SupportSpec::Points { .. } => measure.clone(),
                     SupportSpec::PlateAndPointMasses => {
-                        let density = pressure_field(&grids.support, body_com)?;
+                        let density = pressure_field(&grids.support_max_entropy, body_com)?;
                         let mut m = cell_measure(&grids.support, &density, &grids.support_mu, p.mass * g);
                         m.extend(point_mass_loads());
                         m

@@ -156,6 +156,8 @@ impl FloorMap {
             support_mu: scaled(&grids.support, &grids.support_mu),
             feet: grids.feet.clone(),
             feet_mu: grids.feet.iter().zip(&grids.feet_mu).map(|(f, m)| m * world(*f)).collect(),
+            integration_max_entropy: grids.integration_max_entropy.clone(),
+            support_max_entropy: grids.support_max_entropy.clone(),
         }
     }
 

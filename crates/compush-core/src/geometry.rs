@@ -733,23 +733,56 @@ fn dual_eval(areas: &[f64], d: &[Vec2], lambda: Vec2) -> (f64, Vec<f64>, Vec2, n
 /// hull's edge that Newton does not converge within 200 iterations or
 /// |λ|·extent exceeds 1e6.
 pub fn max_entropy_weights(cells: &[Cell], target: Vec2) -> Result<(Vec<f64>, Vec2), GeometryError> {
+    MaxEntropyCells::new(cells).weights(target)
+}
+
+/// A cell set prepared for [`max_entropy_weights`]: the cells it uses (finite centre, positive
+/// area), their centres and areas, and the convex hull of the centres. None of these depends on
+/// the target, and the hull alone costs about 385 000 instructions on ~850 cells, about 40 % of
+/// a v0 reset, so a model prepares them once per shape ([`crate::body::Grids`]). Solving from it
+/// runs the same operations as [`max_entropy_weights`], bit for bit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MaxEntropyCells {
+    n_cells: usize,
+    used: Vec<usize>,
+    centres: Vec<Vec2>,
+    areas: Vec<f64>,
+    hull: Vec<Vec2>,
+}
+
+impl MaxEntropyCells {
+    /// Prepares `cells`.
+    pub fn new(cells: &[Cell]) -> MaxEntropyCells {
+        let used: Vec<usize> = (0..cells.len())
+            .filter(|&i| {
+                let c = &cells[i];
+                c.area.is_finite() && c.area > 0.0 && c.center.x.is_finite() && c.center.y.is_finite()
+            })
+            .collect();
+        let centres: Vec<Vec2> = used.iter().map(|&i| cells[i].center).collect();
+        let hull = convex_hull(&centres);
+        let areas: Vec<f64> = used.iter().map(|&i| cells[i].area).collect();
+        MaxEntropyCells { n_cells: cells.len(), used, centres, areas, hull }
+    }
+
+    /// [`max_entropy_weights`] of the prepared cells (one weight per cell given to
+    /// [`MaxEntropyCells::new`], in order) and the multiplier λ.
+    pub fn weights(&self, target: Vec2) -> Result<(Vec<f64>, Vec2), GeometryError> {
+        max_entropy_weights_prepared(self, target)
+    }
+}
+
+fn max_entropy_weights_prepared(prepared: &MaxEntropyCells, target: Vec2) -> Result<(Vec<f64>, Vec2), GeometryError> {
     const MAX_ITER: usize = 200;
     const MAX_LAMBDA_SCALED: f64 = 1e6;
 
     if !(target.x.is_finite() && target.y.is_finite()) {
         return Err(GeometryError::TargetOutsideHull);
     }
-    let used: Vec<usize> = (0..cells.len())
-        .filter(|&i| {
-            let c = &cells[i];
-            c.area.is_finite() && c.area > 0.0 && c.center.x.is_finite() && c.center.y.is_finite()
-        })
-        .collect();
-    let centres: Vec<Vec2> = used.iter().map(|&i| cells[i].center).collect();
+    let MaxEntropyCells { n_cells, used, centres, areas, hull } = prepared;
 
     // Strict-interior test against the hull: the dual has a minimiser iff
     // the target is in the relative interior of the hull.
-    let hull = convex_hull(&centres);
     if hull.len() < 3 {
         return Err(GeometryError::TargetOutsideHull);
     }
@@ -761,13 +794,12 @@ pub fn max_entropy_weights(cells: &[Cell], target: Vec2) -> Result<(Vec<f64>, Ve
         }
     }
 
-    let areas: Vec<f64> = used.iter().map(|&i| cells[i].area).collect();
     let d: Vec<Vec2> = centres.iter().map(|c| c - target).collect();
     let scale = d.iter().map(|di| di.norm()).fold(0.0, f64::max);
     let tol = 1e-14 * scale;
 
     let spread = |w: Vec<f64>| {
-        let mut full = vec![0.0; cells.len()];
+        let mut full = vec![0.0; *n_cells];
         for (&i, wi) in used.iter().zip(w) {
             full[i] = wi;
         }
@@ -784,7 +816,7 @@ pub fn max_entropy_weights(cells: &[Cell], target: Vec2) -> Result<(Vec<f64>, Ve
     }
 
     let mut lambda = Vec2::zeros();
-    let (mut f, mut w, mut g, mut h) = dual_eval(&areas, &d, lambda);
+    let (mut f, mut w, mut g, mut h) = dual_eval(areas, &d, lambda);
     for _ in 0..MAX_ITER {
         if g.norm() <= tol {
             return Ok((spread(w), lambda));
@@ -800,7 +832,7 @@ pub fn max_entropy_weights(cells: &[Cell], target: Vec2) -> Result<(Vec<f64>, Ve
         let mut accepted = None;
         for _ in 0..60 {
             let cand = lambda + step * alpha;
-            let (fc, wc, gc, hc) = dual_eval(&areas, &d, cand);
+            let (fc, wc, gc, hc) = dual_eval(areas, &d, cand);
             // Armijo on f; near the optimum f changes only at rounding level,
             // so a decrease of |∇f| is accepted as well.
             if fc <= f + 1e-4 * alpha * slope || gc.norm() < g.norm() {
