@@ -55,7 +55,8 @@ pub struct Model {
 
 /// A maximum-entropy field that a sampled CoM must be able to solve: its cells, the disk of
 /// means it gets (centre, radius, what the mean is), and the field's name for errors.
-type SampledField<'a> = (&'a [crate::geometry::Cell], (Vec2, f64, &'a str), &'a str);
+type SampledField<'a> =
+    (&'a [crate::geometry::Cell], &'a crate::geometry::MaxEntropyCells, (Vec2, f64, &'a str), &'a str);
 
 /// Points on the sampling circle at which [`check_com_sampling`] solves the pressure fields.
 const SAMPLING_RING_POINTS: usize = 64;
@@ -81,23 +82,38 @@ fn check_com_sampling(scenario: &Scenario, shape: &Shape, grids: &Grids, radius:
     let total_disk = (centre, radius * p.mass / total, "total CoM");
     let grid_tier = scenario.floor.tier == FrictionTier::Grid;
     // (cells, disk of means, what the field is) for every maximum-entropy solve of Body::new.
-    let mut fields: Vec<SampledField<'_>> =
-        vec![(&grids.integration, body_disk, "the density on the integration grid (floor.integration_cells)")];
+    let mut fields: Vec<SampledField<'_>> = vec![(
+        &grids.integration,
+        &grids.integration_max_entropy,
+        body_disk,
+        "the density on the integration grid (floor.integration_cells)",
+    )];
     match &scenario.floor.support {
         SupportSpec::MaxEntropy => {
             if !p.point_masses.is_empty() {
                 fields.push((
                     &grids.integration,
+                    &grids.integration_max_entropy,
                     total_disk,
                     "the pressure on the integration grid (floor.integration_cells)",
                 ));
             }
             if grid_tier {
-                fields.push((&grids.support, total_disk, "the grid tier's pressure (floor.grid_cells)"));
+                fields.push((
+                    &grids.support,
+                    &grids.support_max_entropy,
+                    total_disk,
+                    "the grid tier's pressure (floor.grid_cells)",
+                ));
             }
         }
         SupportSpec::PlateAndPointMasses if grid_tier => {
-            fields.push((&grids.support, body_disk, "the grid tier's density (floor.grid_cells)"));
+            fields.push((
+                &grids.support,
+                &grids.support_max_entropy,
+                body_disk,
+                "the grid tier's density (floor.grid_cells)",
+            ));
         }
         SupportSpec::PlateAndPointMasses => {}
         SupportSpec::Points { .. } => {
@@ -113,7 +129,7 @@ fn check_com_sampling(scenario: &Scenario, shape: &Shape, grids: &Grids, radius:
     // The largest radius every field allows (each disk's radius scales with the radius).
     let mut largest = f64::INFINITY;
     let mut binding = "";
-    for (cells, (at, r, _), field) in &fields {
+    for (cells, _, (at, r, _), field) in &fields {
         let centres: Vec<Vec2> = cells.iter().map(|c| c.center).collect();
         let margin = hull_margin(&centres, *at).unwrap_or(f64::NEG_INFINITY);
         let allowed = margin * radius / r.max(f64::MIN_POSITIVE);
@@ -127,11 +143,11 @@ fn check_com_sampling(scenario: &Scenario, shape: &Shape, grids: &Grids, radius:
             largest.max(0.0)
         ));
     }
-    for (cells, (at, r, what), field) in fields {
+    for (_, prepared, (at, r, what), field) in fields {
         for k in 0..SAMPLING_RING_POINTS {
             let a = std::f64::consts::TAU * k as f64 / SAMPLING_RING_POINTS as f64;
             let mean = at + Vec2::new(r * a.cos(), r * a.sin());
-            if crate::geometry::max_entropy_weights(cells, mean).is_err() {
+            if prepared.weights(mean).is_err() {
                 return fail(format!(
                     "{field} cannot be solved for a {what} of [{}, {}] that the disk can draw; use a smaller radius",
                     mean.x, mean.y
