@@ -120,35 +120,28 @@ def held_actions(rng: np.random.Generator, steps: int, shape: tuple[int, ...], h
 
 
 class Timed:
-    """Delegates to `inner`, summing the time spent in its `step` and `reset` calls."""
+    """Delegates to `inner`, summing the time spent in the calls that reach the core's physics
+    (``step``, ``reset``, ``reset_lanes``); every other attribute passes through untimed."""
+
+    TIMED = frozenset({"step", "reset", "reset_lanes"})
 
     def __init__(self, inner: Any) -> None:
         self._inner = inner
         self.seconds = 0.0
 
-    def step(self, *args: Any, **kwargs: Any) -> Any:
-        t = time.perf_counter()
-        try:
-            return self._inner.step(*args, **kwargs)
-        finally:
-            self.seconds += time.perf_counter() - t
-
-    def reset(self, *args: Any, **kwargs: Any) -> Any:
-        t = time.perf_counter()
-        try:
-            return self._inner.reset(*args, **kwargs)
-        finally:
-            self.seconds += time.perf_counter() - t
-
-    def reset_lanes(self, *args: Any, **kwargs: Any) -> Any:
-        t = time.perf_counter()
-        try:
-            return self._inner.reset_lanes(*args, **kwargs)
-        finally:
-            self.seconds += time.perf_counter() - t
-
     def __getattr__(self, name: str) -> Any:
-        return getattr(self._inner, name)
+        method = getattr(self._inner, name)
+        if name not in self.TIMED:
+            return method
+
+        def timed(*args: Any, **kwargs: Any) -> Any:
+            t = time.perf_counter()
+            try:
+                return method(*args, **kwargs)
+            finally:
+                self.seconds += time.perf_counter() - t
+
+        return timed
 
 
 def best(run: Callable[[], float], repeats: int) -> float:
