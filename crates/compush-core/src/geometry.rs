@@ -768,93 +768,89 @@ impl MaxEntropyCells {
     /// [`max_entropy_weights`] of the prepared cells (one weight per cell given to
     /// [`MaxEntropyCells::new`], in order) and the multiplier λ.
     pub fn weights(&self, target: Vec2) -> Result<(Vec<f64>, Vec2), GeometryError> {
-        max_entropy_weights_prepared(self, target)
-    }
-}
+        const MAX_ITER: usize = 200;
+        const MAX_LAMBDA_SCALED: f64 = 1e6;
 
-fn max_entropy_weights_prepared(prepared: &MaxEntropyCells, target: Vec2) -> Result<(Vec<f64>, Vec2), GeometryError> {
-    const MAX_ITER: usize = 200;
-    const MAX_LAMBDA_SCALED: f64 = 1e6;
-
-    if !(target.x.is_finite() && target.y.is_finite()) {
-        return Err(GeometryError::TargetOutsideHull);
-    }
-    let MaxEntropyCells { n_cells, used, centres, areas, hull } = prepared;
-
-    // Strict-interior test against the hull: the dual has a minimiser iff
-    // the target is in the relative interior of the hull.
-    if hull.len() < 3 {
-        return Err(GeometryError::TargetOutsideHull);
-    }
-    for k in 0..hull.len() {
-        let a = hull[k];
-        let b = hull[(k + 1) % hull.len()];
-        if cross(b - a, target - a) <= 0.0 {
+        if !(target.x.is_finite() && target.y.is_finite()) {
             return Err(GeometryError::TargetOutsideHull);
         }
-    }
+        let MaxEntropyCells { n_cells, used, centres, areas, hull } = self;
 
-    let d: Vec<Vec2> = centres.iter().map(|c| c - target).collect();
-    let scale = d.iter().map(|di| di.norm()).fold(0.0, f64::max);
-    let tol = 1e-14 * scale;
-
-    let spread = |w: Vec<f64>| {
-        let mut full = vec![0.0; *n_cells];
-        for (&i, wi) in used.iter().zip(w) {
-            full[i] = wi;
+        // Strict-interior test against the hull: the dual has a minimiser iff
+        // the target is in the relative interior of the hull.
+        if hull.len() < 3 {
+            return Err(GeometryError::TargetOutsideHull);
         }
-        full
-    };
+        for k in 0..hull.len() {
+            let a = hull[k];
+            let b = hull[(k + 1) % hull.len()];
+            if cross(b - a, target - a) <= 0.0 {
+                return Err(GeometryError::TargetOutsideHull);
+            }
+        }
 
-    // λ = 0: weights A_i/ΣA exactly; return them if the target is the
-    // area-weighted mean already.
-    let total: f64 = areas.iter().sum();
-    let uniform: Vec<f64> = areas.iter().map(|a| a / total).collect();
-    let g0: Vec2 = uniform.iter().zip(&d).map(|(w, di)| di * *w).sum();
-    if g0.norm() <= tol {
-        return Ok((spread(uniform), Vec2::zeros()));
-    }
+        let d: Vec<Vec2> = centres.iter().map(|c| c - target).collect();
+        let scale = d.iter().map(|di| di.norm()).fold(0.0, f64::max);
+        let tol = 1e-14 * scale;
 
-    let mut lambda = Vec2::zeros();
-    let (mut f, mut w, mut g, mut h) = dual_eval(areas, &d, lambda);
-    for _ in 0..MAX_ITER {
+        let spread = |w: Vec<f64>| {
+            let mut full = vec![0.0; *n_cells];
+            for (&i, wi) in used.iter().zip(w) {
+                full[i] = wi;
+            }
+            full
+        };
+
+        // λ = 0: weights A_i/ΣA exactly; return them if the target is the
+        // area-weighted mean already.
+        let total: f64 = areas.iter().sum();
+        let uniform: Vec<f64> = areas.iter().map(|a| a / total).collect();
+        let g0: Vec2 = uniform.iter().zip(&d).map(|(w, di)| di * *w).sum();
+        if g0.norm() <= tol {
+            return Ok((spread(uniform), Vec2::zeros()));
+        }
+
+        let mut lambda = Vec2::zeros();
+        let (mut f, mut w, mut g, mut h) = dual_eval(areas, &d, lambda);
+        for _ in 0..MAX_ITER {
+            if g.norm() <= tol {
+                return Ok((spread(w), lambda));
+            }
+            // Newton direction; fall back to steepest descent if the covariance
+            // is numerically singular (target extremely close to the hull).
+            let step = match h.try_inverse() {
+                Some(hinv) if (hinv * g).dot(&g) > 0.0 => -(hinv * g),
+                _ => -g / h.trace().max(f64::MIN_POSITIVE),
+            };
+            let slope = g.dot(&step);
+            let mut alpha = 1.0;
+            let mut accepted = None;
+            for _ in 0..60 {
+                let cand = lambda + step * alpha;
+                let (fc, wc, gc, hc) = dual_eval(areas, &d, cand);
+                // Armijo on f; near the optimum f changes only at rounding level,
+                // so a decrease of |∇f| is accepted as well.
+                if fc <= f + 1e-4 * alpha * slope || gc.norm() < g.norm() {
+                    accepted = Some((cand, fc, wc, gc, hc));
+                    break;
+                }
+                alpha *= 0.5;
+            }
+            let Some((cand, fc, wc, gc, hc)) = accepted else {
+                break;
+            };
+            lambda = cand;
+            (f, w, g, h) = (fc, wc, gc, hc);
+            let scaled = lambda.norm() * scale;
+            if scaled.is_nan() || scaled > MAX_LAMBDA_SCALED {
+                break;
+            }
+        }
         if g.norm() <= tol {
             return Ok((spread(w), lambda));
         }
-        // Newton direction; fall back to steepest descent if the covariance
-        // is numerically singular (target extremely close to the hull).
-        let step = match h.try_inverse() {
-            Some(hinv) if (hinv * g).dot(&g) > 0.0 => -(hinv * g),
-            _ => -g / h.trace().max(f64::MIN_POSITIVE),
-        };
-        let slope = g.dot(&step);
-        let mut alpha = 1.0;
-        let mut accepted = None;
-        for _ in 0..60 {
-            let cand = lambda + step * alpha;
-            let (fc, wc, gc, hc) = dual_eval(areas, &d, cand);
-            // Armijo on f; near the optimum f changes only at rounding level,
-            // so a decrease of |∇f| is accepted as well.
-            if fc <= f + 1e-4 * alpha * slope || gc.norm() < g.norm() {
-                accepted = Some((cand, fc, wc, gc, hc));
-                break;
-            }
-            alpha *= 0.5;
-        }
-        let Some((cand, fc, wc, gc, hc)) = accepted else {
-            break;
-        };
-        lambda = cand;
-        (f, w, g, h) = (fc, wc, gc, hc);
-        let scaled = lambda.norm() * scale;
-        if scaled.is_nan() || scaled > MAX_LAMBDA_SCALED {
-            break;
-        }
+        Err(GeometryError::TargetOutsideHull)
     }
-    if g.norm() <= tol {
-        return Ok((spread(w), lambda));
-    }
-    Err(GeometryError::TargetOutsideHull)
 }
 
 #[cfg(test)]
