@@ -55,7 +55,7 @@ pub use geometry::Vec2;
 pub use limit_surface::{LimitSurface, Motion};
 pub use model::Model;
 pub use pusher::{Pusher, PusherState, KINEMATIC_STIFFNESS};
-pub use scenario::{PushResponse, PusherMode, PusherSpec, Scenario};
+pub use scenario::{PushResponse, PusherMode, PusherSpec, Scenario, StopRule};
 pub use sim::{SimState, Simulator, INTERRUPT_STEPS, SIM_SNAPSHOT_VERSION};
 pub use task::{
     Episode, EpisodeResult, LineOfAction, Observation, RewardTerms, StepOutcome, HEADING_LIMIT, OBS_HIGH, OBS_LOW,

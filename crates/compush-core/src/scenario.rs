@@ -475,6 +475,34 @@ pub struct TaskSpec {
     /// [`crate::family::PayloadFamily`]'s. An [`crate::Episode`] of this scenario itself runs its
     /// own payload.
     pub payload_family: Option<PayloadFamilyRef>,
+    /// Which heading the stop rule judges, and how still it must be: `"hold"` (the default) or
+    /// `"spread"` (see [`StopRule`]). The v2 presets (`paper-sim-v2`, `paper-lab-v2`) say
+    /// `"spread"`; every earlier preset keeps `"hold"`, so its trajectories are unchanged.
+    pub stop_rule: StopRule,
+}
+
+/// `task.stop_rule`: what "the heading held still" means over the trailing `t_check` window.
+///
+/// Both rules ask the measured rotation's range over the window to stay below `theta_min`;
+/// they differ in the heading they judge. For an agent that holds one heading exactly (every
+/// scripted agent) and a robot that delivers it at once (`pusher.response` none) they accept
+/// the same steps and record the same line, bit for bit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StopRule {
+    /// The commanded heading stays within `heading_tol_deg` of the current one over the
+    /// window; the line is the current commanded heading. A policy that re-decides its heading
+    /// every step from a noisy rotation rate rarely meets a 0.5° tolerance, however well it
+    /// pushes on average.
+    #[default]
+    Hold,
+    /// The heading the robot delivers (the commanded one after `pusher.response`, before slip
+    /// and attitude errors, which the robot does not know) spans at most `2·heading_tol_deg`
+    /// over the window: the v1 tolerance taken about the middle of the window's headings
+    /// instead of about the latest one. The line is the middle of that span. A policy that
+    /// re-decides its heading every step jitters around its choice; the payload, which did not
+    /// turn over the window, was pushed on average along the middle, and that is the line.
+    Spread,
 }
 
 /// `task.estimate_lines`: which phases' lines the CoM estimate uses.
@@ -503,6 +531,7 @@ impl Default for TaskSpec {
             rotation_observation_limit: None,
             estimate_lines: EstimateLines::Accepted,
             payload_family: None,
+            stop_rule: StopRule::Hold,
         }
     }
 }

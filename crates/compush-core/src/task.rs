@@ -24,7 +24,7 @@ use crate::geometry::Vec2;
 use crate::model::{rotate, Model};
 use crate::perturbation::{AttitudeCorrection, ForcePerturbation, WheelSlip};
 use crate::pusher::{point_speed_along, Pusher, PusherState};
-use crate::scenario::Scenario;
+use crate::scenario::{Scenario, StopRule};
 use crate::sensing::{Measurement, Mocap, Pose};
 use crate::window::StopWindow;
 
@@ -307,6 +307,7 @@ struct StepConstants {
     substeps: usize,
     heading_tol: f64,
     theta_min: f64,
+    stop_rule: StopRule,
     min_valid_fraction: f64,
     phase_time_limit: f64,
     pusher: Pusher,
@@ -324,8 +325,9 @@ impl StepConstants {
             dt: s.timing.dt_control,
             h: model.dt_physics(),
             substeps: model.substeps,
-            heading_tol: s.task.heading_tol_deg.to_radians(),
+            heading_tol: stop_rule_tolerance(s),
             theta_min: s.task.theta_min_deg.to_radians(),
+            stop_rule: s.task.stop_rule,
             min_valid_fraction: s.task.min_valid_fraction,
             phase_time_limit: s.task.phase_time_limit,
             pusher: Pusher::of(model),
@@ -335,7 +337,7 @@ impl StepConstants {
             tolerances: Tolerances {
                 theta_min: s.task.theta_min_deg.to_radians(),
                 window: s.task.t_check,
-                heading_tol: s.task.heading_tol_deg.to_radians(),
+                heading_tol: stop_rule_tolerance(s),
                 mu_map: s.floor.mu_map.as_ref().map(|m| (m.amplitude, m.correlation_length)),
             },
         }
@@ -550,22 +552,27 @@ impl Episode {
         let k = self.consts;
         let dt = k.dt;
         let heading = heading.clamp(-HEADING_LIMIT, HEADING_LIMIT);
-        let tol = k.heading_tol;
-        {
-            let st = &mut self.state;
-            st.heading = heading;
-            if (heading - st.hold_anchor).abs() > tol {
-                st.hold_anchor = heading;
-                st.hold_start = st.time;
-                st.hold_start_position = [st.measurement.pose.x, st.measurement.pose.y];
-            }
-        }
         let slip = self.state.slip.step(dt);
         let pusher = k.pusher;
         let perturbation = pusher.perturbation(slip, self.state.attitude_perturbation);
         // The direction the robot delivers trails the commanded heading (`pusher.response`);
         // with no response it is the commanded heading itself.
         let delivered = pusher.respond(&mut self.state.pusher, heading);
+        // The heading the stop rule judges: the command (`hold`) or what the robot delivers
+        // (`spread`), the same bits when the robot responds at once.
+        let judged = match k.stop_rule {
+            StopRule::Hold => heading,
+            StopRule::Spread => delivered,
+        };
+        {
+            let st = &mut self.state;
+            st.heading = heading;
+            if (judged - st.hold_anchor).abs() > k.heading_tol {
+                st.hold_anchor = judged;
+                st.hold_start = st.time;
+                st.hold_start_position = [st.measurement.pose.x, st.measurement.pose.y];
+            }
+        }
         let attachment = &self.model.attachments[self.state.phase];
         let point = attachment.point - self.body.mass.com;
         let direction =
@@ -592,7 +599,7 @@ impl Episode {
         st.measurement = st.mocap.measure(pose, dt);
         st.rate = if st.measurement.valid { (st.measurement.pose.yaw - previous_yaw) / dt } else { 0.0 };
         st.attitude_perturbation = st.attitude.step(st.payload.yaw - yaw_before, dt);
-        st.window.push(st.measurement.pose.yaw, heading, st.measurement.valid);
+        st.window.push(st.measurement.pose.yaw, judged, st.measurement.valid);
 
         let mut reward = RewardTerms { error: 0.0, time: -k.time_weight * dt };
         let converged = self.converged();
@@ -622,8 +629,32 @@ impl Episode {
             return false;
         }
         let (hi, lo) = w.heading_extrema();
-        let tol = k.heading_tol;
-        w.yaw_range() < k.theta_min && hi - self.state.heading <= tol && self.state.heading - lo <= tol
+        if w.yaw_range() >= k.theta_min {
+            return false;
+        }
+        match k.stop_rule {
+            StopRule::Hold => {
+                let tol = k.heading_tol;
+                hi - self.state.heading <= tol && self.state.heading - lo <= tol
+            }
+            StopRule::Spread => hi - lo <= 2.0 * k.heading_tol,
+        }
+    }
+
+    /// The heading of the line a phase ends on: the current command under `hold`; under
+    /// `spread`, the middle of the delivered heading's span over the window for a converged
+    /// phase ((h + h)/2 = h exactly, so a held heading is recorded as itself) and the last
+    /// delivered heading for a timed-out one.
+    fn line_heading(&self, converged: bool) -> f64 {
+        let st = &self.state;
+        match self.consts.stop_rule {
+            StopRule::Hold => st.heading,
+            StopRule::Spread if converged => {
+                let (hi, lo) = st.window.heading_extrema();
+                0.5 * (hi + lo)
+            }
+            StopRule::Spread => st.pusher.delivered_heading(),
+        }
     }
 
     /// Records the phase's line; settles the payload and re-attaches, or finishes the episode.
@@ -631,6 +662,7 @@ impl Episode {
     fn end_phase(&mut self, converged: bool) -> f64 {
         let model = Arc::clone(&self.model);
         let attachment = model.attachments[self.state.phase];
+        let line_heading = self.line_heading(converged);
         let st = &mut self.state;
         let held = st.time - st.hold_start;
         let moved = Vec2::new(
@@ -639,8 +671,8 @@ impl Episode {
         );
         st.lines.push(LineOfAction {
             point: attachment.point,
-            direction: attachment.direction(st.heading),
-            heading: st.heading,
+            direction: attachment.direction(line_heading),
+            heading: line_heading,
             converged,
             duration: st.time - st.phase_start_time,
             speed: if held > 0.0 { moved.norm() / held } else { 0.0 },
@@ -943,6 +975,12 @@ fn floor_state_consistent(model: &Model, state: &State) -> bool {
         }
         _ => false,
     }
+}
+
+/// How far the judged heading may move from its anchor and still count as held \[rad\]:
+/// `task.heading_tol_deg` under both rules (`spread` bounds the window's span by twice it).
+fn stop_rule_tolerance(s: &Scenario) -> f64 {
+    s.task.heading_tol_deg.to_radians()
 }
 
 fn window_capacity(s: &Scenario) -> usize {
