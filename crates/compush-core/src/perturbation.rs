@@ -187,11 +187,24 @@ pub struct AttitudeSpec {
     pub gain_c: f64,
     /// Cap on the corrective yaw rate \[deg/s\]; finite, `> 0`; default 180.
     pub max_rate_deg: f64,
+    /// Yaw rate the robot turns at per unit of the study's `u_r` \[deg/s\]; finite, `> 0`;
+    /// default 1 (`u_r` read as deg/s). The study gives Eqs. 3/5 without the unit of `u_r`,
+    /// which its firmware turned into wheel speeds: this is that unknown unit, identified for
+    /// `paper-lab-v2` (docs/fidelity.md). It scales both branches before the cap.
+    pub rate_scale: f64,
 }
 
 impl Default for AttitudeSpec {
     fn default() -> Self {
-        Self { enabled: false, linear_threshold_deg: 5.0, gain_a: 1.5, gain_b: 1.1, gain_c: 26.0, max_rate_deg: 180.0 }
+        Self {
+            enabled: false,
+            linear_threshold_deg: 5.0,
+            gain_a: 1.5,
+            gain_b: 1.1,
+            gain_c: 26.0,
+            max_rate_deg: 180.0,
+            rate_scale: 1.0,
+        }
     }
 }
 
@@ -204,14 +217,16 @@ impl AttitudeSpec {
         // The rate must not fall as the error grows.
         at_least(&join(path, "gain_b"), self.gain_b, 1.0, "")?;
         finite(&join(path, "gain_c"), self.gain_c, "deg")?;
-        positive(&join(path, "max_rate_deg"), self.max_rate_deg, "deg/s")
+        positive(&join(path, "max_rate_deg"), self.max_rate_deg, "deg/s")?;
+        positive(&join(path, "rate_scale"), self.rate_scale, "deg/s")
     }
 
     /// Corrective yaw rate \[deg/s\] for an error `e_deg` \[deg\] (Eq. 3/5), signed like the error.
     fn rate_deg(&self, e_deg: f64) -> f64 {
         let mag = e_deg.abs();
         let u = if mag <= self.linear_threshold_deg { mag } else { self.gain_a * self.gain_b.powf(mag + self.gain_c) };
-        u.min(self.max_rate_deg).copysign(e_deg)
+        // × 1.0 is exact, so the default leaves every earlier preset's bits as they were.
+        (u * self.rate_scale).min(self.max_rate_deg).copysign(e_deg)
     }
 }
 

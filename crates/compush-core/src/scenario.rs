@@ -610,6 +610,7 @@ pub const PHYSICAL_RANGES: &[(&str, f64, f64, &str)] = &[
     ("attitude.gain_b", 0.0, 10.0, "1"),
     ("attitude.gain_c", -1e3, 1e3, "deg"),
     ("attitude.max_rate_deg", 0.0, 1e5, "deg/s"),
+    ("attitude.rate_scale", 1e-3, 1e3, "1"),
 ];
 
 /// Most feet `floor.support.points` may list.
@@ -962,6 +963,7 @@ impl Scenario {
             ("attitude.gain_b", self.attitude.gain_b),
             ("attitude.gain_c", self.attitude.gain_c),
             ("attitude.max_rate_deg", self.attitude.max_rate_deg),
+            ("attitude.rate_scale", self.attitude.rate_scale),
         ] {
             one(key.into(), key, v);
         }
