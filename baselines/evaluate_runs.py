@@ -72,13 +72,24 @@ def evaluate_run(run: Path, track: str, *, episodes: int, seed: int, force: bool
 
         from compush.integrations.sb3 import ComPushVecEnv
 
-        stats = VecNormalize.load(str(run / "vecnormalize.pkl"), ComPushVecEnv(track, num_envs=1, **env_kwargs))
+        venv: Any = ComPushVecEnv(track, num_envs=1, **env_kwargs)
+        stack = int(config.get("frame_stack", 1))
+        if stack > 1:
+            from stable_baselines3.common.vec_env import VecFrameStack
+
+            venv = VecFrameStack(venv, n_stack=stack)
+        stats = VecNormalize.load(str(run / "vecnormalize.pkl"), venv)
         stats.training = False
         agent = train.NormalizedAgent(agent, stats)
+    if int(config.get("frame_stack", 1)) > 1:
+        # Stacked as in training: the normalisation (if any) applies to the stack.
+        agent = train.StackedAgent(agent, int(config["frame_stack"]))
     records = run_suite(agent, scenario, episodes=episodes, seed=seed, env_kwargs=env_kwargs or None)
     training = {key: config[key] for key in ("algo", "env_id", "total_timesteps", "seed")}
     doc = {
-        "agent": train.agent_label(config["algo"], config["total_timesteps"], env_kwargs),
+        "agent": train.agent_label(
+            config["algo"], config["total_timesteps"], env_kwargs, int(config.get("frame_stack", 1))
+        ),
         "scenario": track,
         "seed": seed,
         "episodes": episodes,

@@ -146,6 +146,14 @@ class Args:
         True,
         help=("VecNormalize the rewards during training (the evaluation scores the env's reward)"),
     )
+    frame_stack: int = _arg(
+        1,
+        help=(
+            "observations the policy sees at once, the newest last (SB3's VecFrameStack; the evaluation "
+            "stacks the same way): 1 is the current observation alone; a few give a feed-forward policy a "
+            "short memory, enough to average the rotation rate's noise in the lab"
+        ),
+    )
 
 
 def parse_args(argv: list[str] | None = None) -> Args:
@@ -228,6 +236,34 @@ def with_penalties(venv: Any, rotation: float, heading_change: float = 0.0) -> A
 RATE = OBS_NAMES.index("rotation_rate")
 
 
+class StackedAgent:
+    """An agent that sees the last ``n`` observations side by side, oldest first, as SB3's
+    VecFrameStack hands them to a policy during training: zeros before an episode's first
+    observation. Wraps anything with SB3's ``predict`` (a model, a :class:`NormalizedAgent`)."""
+
+    def __init__(self, agent: Any, n: int) -> None:
+        self.agent = agent
+        self.n = n
+        self.stack: Any = None
+
+    def predict(
+        self, observation: Any, state: Any = None, episode_start: Any = None, deterministic: bool = True
+    ) -> Any:
+        import numpy as np
+
+        obs = np.asarray(observation, dtype=np.float32)
+        width = obs.shape[-1]
+        rows = obs.reshape(-1, width)
+        if self.stack is None or self.stack.shape[0] != rows.shape[0]:
+            self.stack = np.zeros((rows.shape[0], width * self.n), dtype=np.float32)
+        if episode_start is not None:
+            self.stack[np.asarray(episode_start, dtype=bool).reshape(-1)] = 0.0
+        self.stack = np.roll(self.stack, -width, axis=1)
+        self.stack[:, -width:] = rows
+        stacked = self.stack.reshape(*obs.shape[:-1], width * self.n)
+        return self.agent.predict(stacked, state=state, episode_start=episode_start, deterministic=deterministic)
+
+
 class NormalizedAgent:
     """A trained model behind the training's VecNormalize observation statistics, as an agent
     with SB3's ``predict`` for :func:`compush.bench.suite.run_suite` (which steps a raw env)."""
@@ -288,12 +324,13 @@ def make_run_dir(parent: Path, name: str) -> Path:
     raise FileExistsError(f"{parent / name}: 999 runs of this name already exist")
 
 
-def agent_label(algo: str, total_timesteps: int, env_kwargs: dict[str, Any]) -> str:
+def agent_label(algo: str, total_timesteps: int, env_kwargs: dict[str, Any], frame_stack: int = 1) -> str:
     """A run's ``agent`` label: the recipe, not the seed (``compush compare`` puts the seeds of one
     recipe in one row, and says the decision period through the board when it is not the env's)."""
     timing = env_kwargs.get("timing") or {}
     decision = f", decision every {timing['dt_control']} s" if "dt_control" in timing else ""
-    return f"{algo} ({total_timesteps} steps{decision})"
+    stacked = f", {frame_stack} stacked observations" if frame_stack > 1 else ""
+    return f"{algo} ({total_timesteps} steps{stacked}{decision})"
 
 
 def training_fields(args: Args) -> dict[str, Any]:
@@ -316,6 +353,10 @@ def main(argv: list[str] | None = None) -> Path:
     venv.seed(args.seed)
     if args.rotation_penalty or args.heading_change_penalty:
         venv = with_penalties(venv, args.rotation_penalty, args.heading_change_penalty)
+    if args.frame_stack > 1:
+        from stable_baselines3.common.vec_env import VecFrameStack
+
+        venv = VecFrameStack(venv, n_stack=args.frame_stack)
     normalized = args.norm_obs or args.norm_reward
     if normalized:
         from stable_baselines3.common.vec_env import VecNormalize
@@ -331,6 +372,8 @@ def main(argv: list[str] | None = None) -> Path:
         venv.save(str(run / "vecnormalize.pkl"))
         venv.training = False  # freeze the statistics the evaluation normalises with
         agent = NormalizedAgent(model, venv)
+    if args.frame_stack > 1:
+        agent = StackedAgent(agent, args.frame_stack)
     venv.close()
 
     scenario = dict(compush.ENV_IDS[args.env_id])
@@ -341,7 +384,7 @@ def main(argv: list[str] | None = None) -> Path:
     (run / "eval.json").write_text(
         json.dumps(
             {
-                "agent": agent_label(args.algo, args.total_timesteps, env_kwargs),
+                "agent": agent_label(args.algo, args.total_timesteps, env_kwargs, args.frame_stack),
                 "scenario": args.env_id,
                 "seed": args.eval_seed,
                 "episodes": args.eval_episodes,

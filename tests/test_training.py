@@ -223,3 +223,39 @@ def test_a_run_is_scored_on_another_track_with_its_training_fields(
         boards = [line for line in capsys.readouterr().out.splitlines() if line.startswith(("## ", "| ppo"))]
         assert len(boards) == 4 and boards[0].startswith("## ComPush-v1 with ") and "ComPushLab-v1 with" in boards[2]
         assert boards[3].startswith("| ppo (256 steps) | ComPush-v1 | 1 | 2 |"), "trained on v1, scored on the lab"
+
+
+def test_the_evaluation_stacks_observations_as_vecframestack_did_in_training() -> None:
+    # A frame-stacked policy trains on VecFrameStack's stacks (zeros before an episode's first
+    # observation, newest last); run_suite steps a raw env, so StackedAgent must rebuild the
+    # same stack, across an episode boundary too.
+    pytest.importorskip("stable_baselines3")
+    import gymnasium as gym
+    import numpy as np
+    from stable_baselines3.common.vec_env.stacked_observations import StackedObservations
+
+    train = _train_module()
+    space = gym.spaces.Box(-10.0, 10.0, (3,), np.float32)
+    reference = StackedObservations(1, 4, space)
+    seen: list[np.ndarray] = []
+
+    class Recorder:
+        def predict(self, observation, state=None, episode_start=None, deterministic=True):  # type: ignore[no-untyped-def]
+            seen.append(np.array(observation))
+            return np.zeros(1, np.float32), state
+
+    agent = train.StackedAgent(Recorder(), 4)
+    rng = np.random.default_rng(0)
+    obs = rng.normal(size=(1, 3)).astype(np.float32)
+    expected = [reference.reset(obs)[0]]
+    agent.predict(obs[0], episode_start=np.array([True]))
+    for k in range(1, 12):
+        obs = rng.normal(size=(1, 3)).astype(np.float32)
+        done = np.array([k == 6])  # the step that ends episode one returns episode two's first obs
+        stacked, _ = reference.update(obs, done, [{"terminal_observation": obs[0]}])
+        expected.append(stacked[0])
+        agent.predict(obs[0], episode_start=done)
+    assert len(seen) == len(expected)
+    for k, (got, want) in enumerate(zip(seen, expected, strict=True)):
+        assert np.array_equal(got, want), f"step {k}: {got} != {want}"
+    assert train.agent_label("ppo", 1000, {}, 4) == "ppo (1000 steps, 4 stacked observations)"
