@@ -47,7 +47,7 @@ TRACKS = ("ComPush-v1", "ComPushLab-v1", "ComPushUnseenTest-v1")
 #: Episodes per track when ``--episodes`` is not given: 50, and on the unseen test split one
 #: per test payload (64: seeds s..s+63 run each test scenario once; docs/protocol.md).
 DEFAULT_EPISODES = 50
-TRACK_EPISODES = {"ComPushUnseenTest-v1": 64}
+TRACK_EPISODES = {"ComPushUnseenTest-v1": 64, "ComPushUnseenTest-v2": 64, "ComPushLabUnseenTest-v2": 64}
 #: The three-attachment preset of each suite's version, for the multipoint agent.
 #: (The lab presets have none, so a lab track has no multipoint board.)
 THREE_POINT = {"paper-sim": "paper-sim-3pt", "fast-push": "fast-push-3pt"}

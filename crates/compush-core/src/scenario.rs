@@ -627,6 +627,8 @@ pub const MAX_STEPS_PER_PHASE: f64 = 1e7;
 pub const PRESETS: &[(&str, &str)] = &[
     ("paper-sim", include_str!("../presets/paper-sim.json")),
     ("paper-lab", include_str!("../presets/paper-lab.json")),
+    ("paper-sim-v2", include_str!("../presets/paper-sim-v2.json")),
+    ("paper-lab-v2", include_str!("../presets/paper-lab-v2.json")),
     ("paper-sim-3pt", include_str!("../presets/paper-sim-3pt.json")),
     ("fast-push", include_str!("../presets/fast-push.json")),
     ("fast-push-lab", include_str!("../presets/fast-push-lab.json")),

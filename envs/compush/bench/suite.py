@@ -154,6 +154,7 @@ def run_suite(
     deterministic: bool = True,
     progress: Callable[[int, int], None] | None = None,
     env_kwargs: Mapping[str, Any] | None = None,
+    on_reset: Callable[[ComPushEnv], None] | None = None,
 ) -> list[EpisodeRecord]:
     """Runs ``agent`` on the suite and returns one record per episode.
 
@@ -166,6 +167,9 @@ def run_suite(
         deterministic: passed to ``predict``.
         progress: called with (done, total) after each episode.
         env_kwargs: extra keyword arguments of :class:`~compush.env.single.ComPushEnv`.
+        on_reset: called with the env after each reset, before the first step: a reference
+            that reads hidden state (the ablations' true-line pusher) binds to it there. No agent
+            scored on a board gets one.
     """
     base = load_scenario(scenario)
     total = episodes if episodes is not None else (len(positions) if positions else 10)
@@ -182,6 +186,8 @@ def run_suite(
         env, reset_com = envs[key]
         options = {"com": reset_com} if reset_com is not None else None
         obs, info = env.reset(seed=seed + k, options=options)
+        if on_reset is not None:
+            on_reset(env)
         state: Any = None
         start = np.ones((1,), dtype=bool)
         ret = 0.0

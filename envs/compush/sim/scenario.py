@@ -307,11 +307,11 @@ def _study_com_sampling() -> dict[str, Any]:
     return {"com_sampling": {"radius": radius / 3}}
 
 
-def _unseen(split: str) -> dict[str, Any]:
-    """The unseen-payloads ids' scenario: the study's simulation (``paper-sim``: robot, timing,
-    task, sensing) with the payload and floor of the ``unseen-v1`` family's ``split`` each reset
-    (:mod:`compush.sim.family`)."""
-    return {"preset": "paper-sim", "task": {"payload_family": {"name": "unseen-v1", "split": split}}}
+def _unseen(split: str, preset: str = "paper-sim") -> dict[str, Any]:
+    """The unseen-payloads ids' scenario: ``preset``'s robot, timing, task and sensing (the
+    study's simulation, ``paper-sim``, by default) with the payload and floor (μ, μ field,
+    support) of the ``unseen-v1`` family's ``split`` each reset (:mod:`compush.sim.family`)."""
+    return {"preset": preset, "task": {"payload_family": {"name": "unseen-v1", "split": split}}}
 
 
 #: The registered env ids (:mod:`compush.env.registry` registers them with Gymnasium) and the
@@ -323,6 +323,12 @@ ENV_IDS: dict[str, dict[str, Any]] = {
     "ComPushLab-v0": {"preset": "fast-push-lab", "task": _study_com_sampling()},
     "ComPushUnseen-v1": _unseen("train"),
     "ComPushUnseenTest-v1": _unseen("test"),
+    "ComPush-v2": {"preset": "paper-sim-v2", "task": _study_com_sampling()},
+    "ComPushLab-v2": {"preset": "paper-lab-v2", "task": _study_com_sampling()},
+    "ComPushUnseen-v2": _unseen("train", "paper-sim-v2"),
+    "ComPushUnseenTest-v2": _unseen("test", "paper-sim-v2"),
+    "ComPushLabUnseen-v2": _unseen("train", "paper-lab-v2"),
+    "ComPushLabUnseenTest-v2": _unseen("test", "paper-lab-v2"),
 }
 
 #: What a scenario spec that means an env id looks like (`Name-v3`).
