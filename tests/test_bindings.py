@@ -39,7 +39,10 @@ def headings(n: int, seed: int = 0) -> list[float]:
 
 
 def test_constants() -> None:
-    assert _core.PRESETS == ["paper-sim", "paper-lab", "paper-sim-3pt", "fast-push", "fast-push-lab", "fast-push-3pt"]
+    assert _core.PRESETS == [
+        "paper-sim", "paper-lab", "paper-sim-v2", "paper-lab-v2",
+        "paper-sim-3pt", "fast-push", "fast-push-lab", "fast-push-3pt",
+    ]  # fmt: skip
     assert len(_core.OBS_NAMES) == 8
     assert _core.OBS_NAMES[0] == "rotation_since_phase_start"
     for bound in (_core.OBS_LOW, _core.OBS_HIGH):

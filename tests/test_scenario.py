@@ -29,8 +29,9 @@ def test_every_preset_loads(name: str) -> None:
 
 def test_presets_are_the_cores() -> None:
     assert set(compush.PRESETS) == set(
-        ["paper-sim", "paper-lab", "paper-sim-3pt", "fast-push", "fast-push-lab", "fast-push-3pt"]
-    )
+        ["paper-sim", "paper-lab", "paper-sim-v2", "paper-lab-v2", "paper-sim-3pt", "fast-push", "fast-push-lab",
+         "fast-push-3pt"]
+    )  # fmt: skip
 
 
 def test_mapping_is_deep_merged_over_paper_sim() -> None:

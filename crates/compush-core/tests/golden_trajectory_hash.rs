@@ -4,7 +4,8 @@
 //! printed value AND bump the environment version (v1 → v2): published results are only
 //! comparable within one version. The v0 hash must never change (its ids stay registered).
 //! v1 bumped it (cubature tier, PI regulator, identified push speed, unbounded rotation
-//! observation: docs/fidelity.md). The hash covers x86-64 Linux builds; another libm
+//! observation: docs/fidelity.md); v2 has its own (the spread stop rule, the lab's slip and
+//! floor as identified in docs/fidelity.md), and v1's stays. The hash covers x86-64 Linux builds; another libm
 //! (sin, cos, exp) may differ in the last bit.
 
 mod common;
@@ -17,6 +18,9 @@ use compush_core::{Episode, Model, Scenario, Vec2};
 const GOLDEN_V0: u64 = 0xd2de_5baa_0a37_4f41;
 /// `paper-lab` of v1 (`ComPushLab-v1`): the identified regime (cubature tier, PI regulator).
 const GOLDEN_V1: u64 = 0x2fa6_366a_db42_49a1;
+/// `paper-lab-v2` (`ComPushLab-v2`): the spread stop rule, no floor map, μ jitter, the
+/// identified slip (docs/fidelity.md).
+const GOLDEN_V2: u64 = 0xe6ab_9fc7_257b_3e9a;
 
 fn hash_of(preset: &str) -> u64 {
     let model = Arc::new(Model::new(Scenario::preset(preset).unwrap()).unwrap());
@@ -42,5 +46,14 @@ fn seeded_v1_lab_episode_matches_the_golden_hash() {
     assert_eq!(
         hash, GOLDEN_V1,
         "paper-lab golden trajectory changed: got {hash:#018x}. If the change is deliberate, set GOLDEN_V1 to it and bump the env version (ComPushLab-v1 -> -v2)."
+    );
+}
+
+#[test]
+fn seeded_v2_lab_episode_matches_the_golden_hash() {
+    let hash = hash_of("paper-lab-v2");
+    assert_eq!(
+        hash, GOLDEN_V2,
+        "paper-lab-v2 golden trajectory changed: got {hash:#018x}. If the change is deliberate, set GOLDEN_V2 to it and bump the env version (ComPushLab-v2 -> -v3)."
     );
 }

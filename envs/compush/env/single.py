@@ -174,14 +174,24 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
     μ field and support kinds for analysis, not for a scored policy). Errors are a percentage
     of each payload's own diameter.
 
+    The v2 ids (``ComPush-v2``, ``ComPushLab-v2``, ``ComPushUnseen-v2``,
+    ``ComPushUnseenTest-v2``, ``ComPushLabUnseen-v2``, ``ComPushLabUnseenTest-v2``) run the v2
+    presets (``paper-sim-v2``, ``paper-lab-v2``): the v2 stop rule (``task.stop_rule =
+    "spread"``: the heading the robot delivers must span at most 2 × ``heading_tol`` over the
+    window, and the line is the middle of that span), and in the lab a floor without a fitted
+    friction map (μ varies per episode by the spread read off real pushes) and a wheel slip
+    identified from the experiment's error, pushed at 12.8 mm/s (docs/fidelity.md). The
+    lab-unseen ids run the unseen family's payloads under ``paper-lab-v2``'s robot and sensing.
+
     **Benchmark protocol** (docs/protocol.md). Each v1 id is one leaderboard track, scored as
     registered: the decision period is part of the id (``timing.dt_control`` = 0.02 s on every
-    v1 id), and a run under another period or any other override is on a board of its own. A
+    v1 and v2 id), and a run under another period or any other override is on a board of its own. A
     scored agent may use the observation and the public scenario values (the payload's outline,
     the attachment points, ``timing.dt_control`` and the stop rule's ``task`` thresholds); the
     CoM, the masses, the floor's friction, the support, the robot's parameters and the sensing
     and perturbation models are hidden, and an agent that reads one is not on the board. The
-    suites: episode k reset with seed 10000 + k, 50 episodes (64 on ``ComPushUnseenTest-v1``).
+    suites: episode k reset with seed 10000 + k, 50 episodes (64 on the unseen test ids, one per
+    held-out payload).
 
     ## Action Space
 
@@ -327,6 +337,12 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
 
     ## Version History
 
+    - v2: tracks that measure the agent. The stop rule judges the delivered heading by its span
+      over the window (a policy that jitters about its choice can end a phase; held headings
+      are judged as under v1); ``paper-lab-v2`` replaces v1's floor friction map (fitted to the
+      study's error, an error no agent could act on) by a per-episode μ factor of the size the
+      real pushes show, and identifies the wheel slip's event length from the experiment's error
+      and the push speed from its time per line; new lab-unseen ids. The v1 ids are unchanged.
     - v1: the study's regime. The `cubature` friction tier (v0's `ellipsoid` turned 1.78× too
       slowly per millimetre of moment arm near pure translation), a PI speed regulator that
       reaches its target (v0's proportional one fell short by μmg/k and never broke away below
