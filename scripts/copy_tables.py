@@ -1,14 +1,15 @@
-"""Copies the generated result tables into the README, so that no published number is typed by hand.
+"""Copies the generated result tables into the README and the docs pages, so that no published number is typed by hand.
 
-A README table stands between two markers that name the generated file and the section it
+A page's table stands between two markers that name the generated file and the section it
 comes from (the heading's text; empty for the file's first table)::
 
     <!-- table: docs/results/v1/leaderboard.md#ComPush-v1 -->
     | agent | ... |
     <!-- /table -->
 
-``python scripts/copy_tables.py`` rewrites every such table from its file; ``--check`` only
-says which ones differ (exit status 1), which ``tests/test_readme.py`` runs.
+``python scripts/copy_tables.py`` rewrites every such table of :data:`PAGES` (or of the pages
+named on the command line) from its file; ``--check`` only says which ones differ (exit status
+1), which ``tests/test_readme.py`` runs.
 """
 
 from __future__ import annotations
@@ -20,6 +21,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
+#: The pages whose tables are copies: the README and the docs that publish generated tables.
+PAGES = (README, ROOT / "docs" / "fidelity.md")
 BLOCK = re.compile(r"(<!-- table: (?P<source>[^#\s]+)#(?P<section>[^>]*?) -->\n)(?P<table>.*?)(<!-- /table -->)", re.S)
 
 
@@ -59,14 +62,20 @@ def copied(readme: str) -> tuple[str, list[str]]:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--check", action="store_true", help="only report stale tables (exit 1 if any)")
+    parser.add_argument(
+        "pages", nargs="*", type=Path, help="pages to update (default: the README and docs/fidelity.md)"
+    )
     args = parser.parse_args(argv)
-    text = README.read_text()
-    new, stale = copied(text)
-    for name in stale:
-        print(f"README table from {name} {'differs from its source' if args.check else 'updated'}")
-    if not args.check and new != text:
-        README.write_text(new)
-    return 1 if args.check and stale else 0
+    any_stale = False
+    for page in args.pages or PAGES:
+        text = page.read_text()
+        new, stale = copied(text)
+        for name in stale:
+            print(f"{page.name}: table from {name} {'differs from its source' if args.check else 'updated'}")
+        any_stale = any_stale or bool(stale)
+        if not args.check and new != text:
+            page.write_text(new)
+    return 1 if args.check and any_stale else 0
 
 
 if __name__ == "__main__":

@@ -57,3 +57,15 @@ def test_readme_result_tables_are_the_generated_ones() -> None:
     tampered = text.replace("| secant | — | 1 | 50 |", "| secant | — | 1 | 49 |", 1)
     assert tampered != text
     assert copy_tables.copied(tampered)[1] != []
+
+
+def test_fidelity_tables_are_the_generated_ones() -> None:
+    # docs/fidelity.md's ablation tables are copies of docs/results/v2/ablation/ablation.md too.
+    copy_tables = _copy_tables()
+    page = README.parent / "docs" / "fidelity.md"
+    assert page in copy_tables.PAGES
+    text = page.read_text()
+    sources = [m["source"] for m in copy_tables.BLOCK.finditer(text)]
+    assert sources.count("docs/results/v2/ablation/ablation.md") == 4
+    _, stale = copy_tables.copied(text)
+    assert stale == [], f"stale docs/fidelity.md tables (run `python scripts/copy_tables.py`): {stale}"
