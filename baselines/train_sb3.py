@@ -126,6 +126,16 @@ class Args:
             "env's reward alone; the evaluation always scores the env's own error, time and reward"
         ),
     )
+    rotation_signal: str = _arg(
+        "step",
+        help=(
+            "what the rotation penalty charges: 'step', the rotation rate over the last decision (observation "
+            "entry 2; in the lab its noise, ~7 deg/s, swamps a slow turn, so the penalty barely changes with "
+            "the heading), or 'window', the measured rotation over the stop rule's trailing window over its "
+            "length (entry 1 / t_check: the mean rate over 3 s, with the noise of two samples), charged per "
+            "decision like 'step'"
+        ),
+    )
     heading_change_penalty: float = _arg(
         0.0,
         help=(
@@ -199,15 +209,20 @@ def env_kwargs_of(args: Args) -> dict[str, Any]:
     return kwargs
 
 
-def with_penalties(venv: Any, rotation: float, heading_change: float = 0.0) -> Any:
+def with_penalties(venv: Any, rotation: float, heading_change: float = 0.0, signal: str = "step") -> Any:
     """``venv`` with two training-only terms taken off every step's reward: ``rotation *
-    |rotation rate| * dt_control`` (the rate the step's own observation reports) and
-    ``heading_change * |heading - previous heading|`` [rad] (the clipped actions, 0 on an
+    |rotation rate| * dt_control``, the rate being the step's own (``signal`` "step":
+    observation entry 2) or the window's mean (``"window"``: entry 1 over ``task.t_check``),
+    and ``heading_change * |heading - previous heading|`` [rad] (the clipped actions, 0 on an
     episode's first step). The env's own reward is kept in ``info["env_reward"]``."""
     import numpy as np
     from stable_baselines3.common.vec_env import VecEnvWrapper
 
-    dt = float(venv.get_attr("scenarios", [0])[0]["timing"]["dt_control"])
+    if signal not in ("step", "window"):
+        raise ValueError(f"rotation signal {signal!r}: 'step' or 'window'")
+    scenario = venv.get_attr("scenarios", [0])[0]
+    dt = float(scenario["timing"]["dt_control"])
+    entry, scale = (RATE, 1.0) if signal == "step" else (WINDOW, 1.0 / float(scenario["task"]["t_check"]))
 
     class Penalties(VecEnvWrapper):  # type: ignore[misc]
         def reset(self) -> Any:
@@ -220,8 +235,8 @@ def with_penalties(venv: Any, rotation: float, heading_change: float = 0.0) -> A
 
         def step_wait(self) -> Any:
             obs, rewards, dones, infos = self.venv.step_wait()
-            rate = np.array([info["terminal_observation"][RATE] if done else o[RATE]
-                             for o, done, info in zip(obs, dones, infos, strict=True)])  # fmt: skip
+            rate = scale * np.array([info["terminal_observation"][entry] if done else o[entry]
+                                     for o, done, info in zip(obs, dones, infos, strict=True)])  # fmt: skip
             turn = np.nan_to_num(np.abs(self.heading - self.previous)) * HEADING_SCALE
             self.previous = np.where(dones, np.nan, self.heading)
             for i, info in enumerate(infos):
@@ -234,6 +249,8 @@ def with_penalties(venv: Any, rotation: float, heading_change: float = 0.0) -> A
 
 #: Index of the rotation rate [rad/s] in the observation (the core names the entries).
 RATE = OBS_NAMES.index("rotation_rate")
+#: Index of the measured rotation over the stop rule's window [rad].
+WINDOW = OBS_NAMES.index("rotation_over_window")
 
 
 class StackedAgent:
@@ -352,7 +369,7 @@ def main(argv: list[str] | None = None) -> Path:
     venv: Any = ComPushVecEnv(args.env_id, num_envs=args.num_envs, **env_kwargs)
     venv.seed(args.seed)
     if args.rotation_penalty or args.heading_change_penalty:
-        venv = with_penalties(venv, args.rotation_penalty, args.heading_change_penalty)
+        venv = with_penalties(venv, args.rotation_penalty, args.heading_change_penalty, args.rotation_signal)
     if args.frame_stack > 1:
         from stable_baselines3.common.vec_env import VecFrameStack
 

@@ -177,6 +177,34 @@ def test_penalties_charge_each_steps_rotation_and_heading_change() -> None:
         assert [i["env_reward"] for i in infos] == pytest.approx(list(reward))
 
 
+def test_the_window_signal_charges_the_windows_mean_rate() -> None:
+    # --rotation-signal window charges the measured rotation over the stop rule's window over
+    # its length (observation entry 1 / t_check) instead of the step's rate, whose noise in the
+    # lab swamps a slow turn.
+    pytest.importorskip("stable_baselines3")
+    import numpy as np
+
+    from compush.integrations.sb3 import ComPushVecEnv
+
+    train = _train_module()
+    plain = ComPushVecEnv("ComPushLab-v2", num_envs=2)
+    penalised = train.with_penalties(ComPushVecEnv("ComPushLab-v2", num_envs=2), 0.3, 0.0, "window")
+    plain.seed(5)
+    penalised.seed(5)
+    plain.reset()
+    penalised.reset()
+    t_check = plain.get_attr("scenarios", [0])[0]["task"]["t_check"]
+    for _ in range(60):
+        actions = np.full((2, 1), 0.4, dtype=np.float32)
+        obs, reward, _, _ = plain.step(actions)
+        _, reward_p, _, _ = penalised.step(actions)
+        expected = reward - 0.3 * 0.02 * np.abs(obs[:, 1]) / t_check
+        np.testing.assert_allclose(reward_p, expected, rtol=1e-5, atol=1e-7)
+    assert np.all(np.abs(obs[:, 1]) > 0.01)  # the off-line push turned the payload
+    with pytest.raises(ValueError, match="'step' or 'window'"):
+        train.with_penalties(ComPushVecEnv("ComPush-v0", num_envs=1), 0.3, 0.0, "rate")
+
+
 def _script(name: str):  # type: ignore[no-untyped-def]
     spec = importlib.util.spec_from_file_location(name, ROOT / "baselines" / f"{name}.py")
     assert spec is not None and spec.loader is not None
