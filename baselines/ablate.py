@@ -13,8 +13,10 @@ sensing's imperfections turned off in turn, and with all of them off:
   each step and pushes along the line through them from the start. On a uniform floor that line
   does not turn the payload, so what it scores is what the stop rule, the sensing and the robot
   leave when the agent's choice is perfect; where the floor's friction field moves the centre of
-  friction off the CoM the line through the CoM turns the payload and the phase runs out: no
-  agent can find the CoM there by this rule.
+  friction off the CoM the line through the CoM turns the payload (if faster than the stop rule
+  allows, the phase runs out), and the line that does not turn it misses the CoM: on the
+  payload-family tracks the registered row is also split by the payloads' μ-field kind, since
+  on a non-uniform field part of every agent's error is that physical offset.
 
 The error an agent could remove is (agent − true-line); the error no agent can remove is the
 true-line's. Writes ``ablation.md`` (the tables, the command) and ``ablation.json`` (every
@@ -35,9 +37,10 @@ from typing import Any
 
 import numpy as np
 
-from compush import ENV_IDS
+from compush import ENV_IDS, _core
 from compush.agents.loading import load_agent
 from compush.bench.suite import EpisodeRecord, run_suite, summarize
+from compush.sim.family import payload_draws
 from compush.sim.scenario import load_scenario
 
 #: The scored v2 tracks.
@@ -103,6 +106,17 @@ def variants(track: str) -> list[tuple[str, dict[str, Any]]]:
     return out
 
 
+def field_kinds(track: str) -> list[str] | None:
+    """The μ-field kind of each scenario of a payload-family track (by scenario index), else None:
+    on a non-uniform field the centre of friction is off the CoM, and the line the stop rule
+    accepts through it misses the CoM by a physical offset no agent controls."""
+    scenario = load_scenario(ENV_IDS[track])
+    draws = payload_draws(_core.Model(json.dumps(scenario)))
+    if draws is None:
+        return None
+    return [str(draws.info(i)["payload"]["mu_field"]) for i in range(draws.n)]
+
+
 def score(
     agent_name: str, track: str, overrides: Mapping[str, Any], *, episodes: int, seed: int
 ) -> list[EpisodeRecord]:
@@ -165,13 +179,25 @@ def main(argv: Sequence[str] | None = None) -> int:
         table: dict[str, dict[str, Any]] = {}
         lines += [f"## {track} ({episodes} episodes from seed {args.seed})", ""]
         lines += ["| variant | " + " | ".join(AGENTS) + " |", "|---" * (len(AGENTS) + 1) + "|"]
+        kinds = field_kinds(track)
         for label, overrides in variants(track):
             cells = {}
+            split: dict[str, dict[str, Any]] = {}
             for agent in AGENTS:
-                cells[agent] = row(score(agent, track, overrides, episodes=episodes, seed=args.seed))
+                records = score(agent, track, overrides, episodes=episodes, seed=args.seed)
+                cells[agent] = row(records)
                 print(f"{track} | {label} | {agent}: {_cell(cells[agent])}", file=sys.stderr, flush=True)
+                if kinds and not overrides:
+                    for name, uniform in (("uniform", True), ("non-uniform", False)):
+                        part = [r for r in records if (kinds[r.scenario_index] == "uniform") == uniform]
+                        split.setdefault(name, {})[agent] = row(part)
             table[label] = {"overrides": overrides, "agents": cells}
             lines.append(f"| {label} | " + " | ".join(_cell(cells[a]) for a in AGENTS) + " |")
+            for name, part_cells in split.items():
+                n = part_cells[AGENTS[0]]["episodes"]
+                table[f"{label}, {name} μ field"] = {"overrides": overrides, "agents": part_cells}
+                lines.append(f"| {label}: the {n} payloads on a {name} μ field | "
+                             + " | ".join(_cell(part_cells[a]) for a in AGENTS) + " |")  # fmt: skip
         results["tracks"][track] = {"episodes": episodes, "variants": table}
         lines.append("")
     results["seconds"] = time.perf_counter() - started
