@@ -325,7 +325,7 @@ impl StepConstants {
             dt: s.timing.dt_control,
             h: model.dt_physics(),
             substeps: model.substeps,
-            heading_tol: stop_rule_tolerance(s),
+            heading_tol: s.task.heading_tol_deg.to_radians(),
             theta_min: s.task.theta_min_deg.to_radians(),
             stop_rule: s.task.stop_rule,
             min_valid_fraction: s.task.min_valid_fraction,
@@ -337,7 +337,7 @@ impl StepConstants {
             tolerances: Tolerances {
                 theta_min: s.task.theta_min_deg.to_radians(),
                 window: s.task.t_check,
-                heading_tol: stop_rule_tolerance(s),
+                heading_tol: s.task.heading_tol_deg.to_radians(),
                 mu_map: s.floor.mu_map.as_ref().map(|m| (m.amplitude, m.correlation_length)),
             },
         }
@@ -975,12 +975,6 @@ fn floor_state_consistent(model: &Model, state: &State) -> bool {
         }
         _ => false,
     }
-}
-
-/// How far the judged heading may move from its anchor and still count as held \[rad\]:
-/// `task.heading_tol_deg` under both rules (`spread` bounds the window's span by twice it).
-fn stop_rule_tolerance(s: &Scenario) -> f64 {
-    s.task.heading_tol_deg.to_radians()
 }
 
 fn window_capacity(s: &Scenario) -> usize {
