@@ -70,7 +70,10 @@ def test_every_v1_id_decides_every_0_02_s() -> None:
 
 
 @pytest.mark.parametrize("agent", sorted(AGENTS))
-@pytest.mark.parametrize("env_id", ["ComPush-v1", "ComPushLab-v1", "ComPushUnseenTest-v1"])
+@pytest.mark.parametrize(
+    "env_id",
+    ["ComPush-v1", "ComPushLab-v1", "ComPushUnseenTest-v1", "ComPushLab-v2", "ComPushLabUnseenTest-v2"],
+)
 def test_the_built_in_agents_read_only_public_scenario_values(agent: str, env_id: str) -> None:
     read: set[str] = set()
     load_agent(agent, _Recording(load_scenario(compush.ENV_IDS[env_id]), read))
