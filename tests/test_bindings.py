@@ -64,7 +64,9 @@ def test_preset_json_and_validation() -> None:
     text = _core.preset_json("paper-lab")
     assert json.loads(text)["name"] == "paper-lab"
     assert json.loads(_core.validate_scenario("{}"))["name"] == "paper-sim"
-    with pytest.raises(ConfigError, match="known presets: paper-sim, paper-lab, paper-sim-v2, paper-lab-v2, paper-sim-3pt"):
+    with pytest.raises(
+        ConfigError, match="known presets: paper-sim, paper-lab, paper-sim-v2, paper-lab-v2, paper-sim-3pt"
+    ):
         _core.preset_json("nope")
     with pytest.raises(ConfigError, match=r"`floor\.mu` = 0"):
         _core.validate_scenario('{"floor": {"mu": 0}}')

@@ -123,7 +123,9 @@ def test_unknown_override_names_its_path() -> None:
 
 
 def test_unknown_preset_lists_the_known_ones() -> None:
-    with pytest.raises(ConfigError, match=r"paper-simm.*paper-sim, paper-lab, paper-sim-v2, paper-lab-v2, paper-sim-3pt"):
+    with pytest.raises(
+        ConfigError, match=r"paper-simm.*paper-sim, paper-lab, paper-sim-v2, paper-lab-v2, paper-sim-3pt"
+    ):
         load_scenario("paper-simm")
     with pytest.raises(ConfigError, match="paper-nope"):
         load_scenario({"preset": "paper-nope"})
