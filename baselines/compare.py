@@ -72,6 +72,23 @@ def _on_suite(path: Path, seed: int, episodes: int) -> bool:
     return bool(doc.get("seed") == seed and doc.get("episodes") == episodes)
 
 
+def reusable(path: Path, *, agent: str, scenario: str, seed: int, episodes: int) -> str | None:
+    """Why the built-in run file ``path`` cannot stand for ``agent`` on ``scenario``'s suite
+    (``None`` when it can): a board must never be built from a run of another agent, id, set of
+    env overrides, seed or episode count, whatever the file is called."""
+    try:
+        doc = json.loads(path.read_text())
+    except (OSError, ValueError) as e:
+        return f"it cannot be read as a run file ({e})"
+    if not isinstance(doc, dict):
+        return "it is not a run file (no JSON object)"
+    wanted = {"agent": agent, "scenario": scenario, "env_kwargs": {}, "seed": seed, "episodes": episodes}
+    for key, value in wanted.items():
+        if doc.get(key, {} if key == "env_kwargs" else None) != value:
+            return f"its {key} is {doc.get(key)!r}, not {value!r}"
+    return None
+
+
 def run_file(run_dir: Path, track: str, *, seed: int, episodes: int, evaluate: bool) -> Path | None:
     """The file that scores ``run_dir`` on ``track``'s suite: ``eval-<track>.json``, else
     ``eval.json`` when the run was scored on ``track``; scored now with ``evaluate``; else None
@@ -138,14 +155,20 @@ def run(argv: list[str] | None = None) -> int:
         episodes = args.episodes if args.episodes is not None else TRACK_EPISODES.get(track, DEFAULT_EPISODES)
         for agent in args.agents:
             path = out / f"eval-{track}-{agent}.json"
-            if args.reuse and path.is_file() and _on_suite(path, args.seed, episodes):
-                files.append(str(path))
-                continue
             scenario = ["--scenario", track]
+            label = track
             if agent == "multipoint":
                 if str(suite["preset"]) not in THREE_POINT:
                     print(f"note: {track} has no three-point preset; no multipoint board for it", file=sys.stderr)
                     continue
+                label = f"{THREE_POINT[str(suite['preset'])]} (CoM within R/3)"
+            if args.reuse and path.is_file():
+                why = reusable(path, agent=agent, scenario=label, seed=args.seed, episodes=episodes)
+                if why is None:
+                    files.append(str(path))
+                    continue
+                print(f"note: not reusing {path}: {why}; scoring {agent} on {track} again", file=sys.stderr)
+            if agent == "multipoint":
                 # Three attachment points: the suite's 3-point preset with the suite's CoM draw.
                 scenario = [
                     "--scenario",
@@ -158,7 +181,7 @@ def run(argv: list[str] | None = None) -> int:
             if agent == "multipoint":
                 # Label the suite as the eval of a preset would, not by the inline JSON that set it.
                 doc = json.loads(path.read_text())
-                doc["scenario"] = f"{THREE_POINT[str(suite['preset'])]} (CoM within R/3)"
+                doc["scenario"] = label
                 path.write_text(json.dumps(doc, indent=1) + "\n")
             files.append(str(path))
         for run_dir in args.runs:

@@ -497,6 +497,56 @@ def test_the_compare_script_reuses_a_built_in_run_only_on_request_and_only_on_th
     assert script.run(argv) == 0 and len(scored) == 3, "without --reuse every built-in is scored"
 
 
+def test_reuse_never_builds_a_board_from_another_agents_or_ids_run(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # Regression: --reuse kept any file with the right seed and episode count, so a random-agent
+    # run on ComPush-v1 saved as eval-ComPushUnseenTest-v1-secant.json replaced the secant row on
+    # the unseen board. The file's agent, id and env overrides must be the row's too.
+    _rliable()
+    pytest.importorskip("matplotlib")
+    script = _compare_script()
+    scored: list[list[str]] = []
+    real = script.compush
+
+    def counting(argv: list[str]) -> int:
+        if argv[0] == "eval":
+            scored.append(argv)
+        return int(real(argv))
+
+    monkeypatch.setattr(script, "compush", counting)
+    out = tmp_path / "out"
+    out.mkdir()
+    impostor = out / "eval-ComPush-v0-binary-search.json"
+    assert real(["eval", "--agent", "random", "--scenario", "ComPush-v0", "--episodes", "2", "--seed", "10000",
+                 "--json", str(impostor)]) == 0  # fmt: skip
+    argv = ["--track", "ComPush-v0", "--agents", "binary-search", "--episodes", "2", "--out", str(out),
+            "--reps", str(REPS), "--reuse"]  # fmt: skip
+    assert script.run(argv) == 0
+    assert len(scored) == 1, "the impostor was reused"
+    assert "not reusing" in capsys.readouterr().err
+    assert json.loads(impostor.read_text())["agent"] == "binary-search"
+    for doc, why in (
+        ({"agent": "binary-search", "scenario": "ComPushLab-v0", "seed": 10000, "episodes": 2}, "scenario"),
+        (
+            {
+                "agent": "binary-search",
+                "scenario": "ComPush-v0",
+                "seed": 10000,
+                "episodes": 2,
+                "env_kwargs": {"floor": {"mu": 0.2}},
+            },
+            "env_kwargs",
+        ),  # fmt: skip
+    ):
+        path = tmp_path / "other.json"
+        path.write_text(json.dumps(doc))
+        reason = script.reusable(path, agent="binary-search", scenario="ComPush-v0", seed=10000, episodes=2)
+        assert reason is not None and why in reason
+    path.write_text("[1, 2]")
+    assert "not a run file" in script.reusable(path, agent="a", scenario="b", seed=0, episodes=1)
+
+
 def test_the_unseen_test_track_defaults_to_one_episode_per_test_payload() -> None:
     script = _compare_script()
     assert "ComPushUnseenTest-v1" in script.TRACKS
