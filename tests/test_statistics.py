@@ -526,19 +526,9 @@ def test_reuse_never_builds_a_board_from_another_agents_or_ids_run(
     assert len(scored) == 1, "the impostor was reused"
     assert "not reusing" in capsys.readouterr().err
     assert json.loads(impostor.read_text())["agent"] == "binary-search"
-    for doc, why in (
-        ({"agent": "binary-search", "scenario": "ComPushLab-v0", "seed": 10000, "episodes": 2}, "scenario"),
-        (
-            {
-                "agent": "binary-search",
-                "scenario": "ComPush-v0",
-                "seed": 10000,
-                "episodes": 2,
-                "env_kwargs": {"floor": {"mu": 0.2}},
-            },
-            "env_kwargs",
-        ),  # fmt: skip
-    ):
+    other_id = {"agent": "binary-search", "scenario": "ComPushLab-v0", "seed": 10000, "episodes": 2}
+    overridden = {**other_id, "scenario": "ComPush-v0", "env_kwargs": {"floor": {"mu": 0.2}}}
+    for doc, why in ((other_id, "scenario"), (overridden, "env_kwargs")):
         path = tmp_path / "other.json"
         path.write_text(json.dumps(doc))
         reason = script.reusable(path, agent="binary-search", scenario="ComPush-v0", seed=10000, episodes=2)
@@ -572,3 +562,38 @@ def test_the_time_budget_plot_labels_each_seed_and_board(
         "ppo (1000 steps), trained on ComPush-v1, seed 1 on ComPush-v1",
         "binary-search on ComPushLab-v1",
     ]
+
+
+def test_compare_counts_a_file_once_and_refuses_a_baseline_no_board_has(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # Regression: `compush compare a.json a.json` counted one run as two, and `--baseline nosuch`
+    # printed a column of dashes.
+    from compush.cli.commands import main
+
+    a = _write(tmp_path / "a.json", _run("binary-search", [1.0, 2.0]))
+    b = _write(tmp_path / "b.json", _run("secant", [0.5, 0.7]))
+    assert main(["compare", str(a), str(tmp_path / "." / "a.json")]) == 2
+    err = capsys.readouterr().err
+    assert "given twice" in err and "a.json" in err
+    assert main(["compare", str(a), str(b), "--baseline", "nosuch", "--reps", str(REPS)]) == 2
+    err = capsys.readouterr().err
+    assert "--baseline 'nosuch'" in err and "binary-search, secant" in err
+
+
+def test_an_agent_label_cannot_break_its_boards_table(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    # Regression: a `--name` holding `|` or a line break split the markdown row. `compush eval`
+    # refuses a label with a line break; a run file from elsewhere is escaped cell by cell.
+    _rliable()
+    from compush.cli.commands import main
+
+    with pytest.raises(SystemExit) as exit_:
+        main(["eval", "--agent", "random", "--episodes", "1", "--name", "two\nlines"])
+    assert exit_.value.code == 2
+    assert "argument --name: expected one line of printable text" in capsys.readouterr().err
+    piped = _write(tmp_path / "p.json", _run("a | b\nc", [1.0, 2.0]))
+    md = tmp_path / "board.md"
+    assert main(["compare", str(piped), "--markdown", str(md), "--reps", str(REPS)]) == 0
+    rows = [line for line in md.read_text().splitlines() if line.startswith("| a \\|")]
+    assert rows and rows[0].startswith("| a \\| b c |")
+    assert rows[0].count(" | ") == 9  # ten cells, as in the header

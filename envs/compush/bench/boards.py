@@ -47,8 +47,10 @@ __all__ = [
     "Training",
     "board_markdown",
     "board_name",
+    "check_baseline",
     "compare_command",
     "group_boards",
+    "markdown_cell",
     "profile_file_name",
     "read_runs",
     "relative_to",
@@ -119,10 +121,33 @@ def read_runs(paths: Sequence[str]) -> list[RunFile]:
     """Every run file read and checked (with its records) and its training found, before any
     figure is computed; a UsageError naming the first file that is not a run."""
     runs = []
+    seen: dict[Path, str] = {}
     for path in paths:
+        # The same file twice would count its episodes twice, as two runs of the agent.
+        resolved = Path(path).resolve()
+        if resolved in seen:
+            raise UsageError(f"run file {path!r} is given twice (also as {seen[resolved]!r}): each run counts once")
+        seen[resolved] = path
         doc = read_run(path, records=True)
         runs.append(RunFile(path, doc, training_of(doc, path)))
     return runs
+
+
+def check_baseline(grouped: Sequence[Board], baseline: str) -> None:
+    """A UsageError when no board has a built-in row named ``baseline`` (its P(improvement)
+    column would be dashes on every board), naming the rows there are."""
+    rows = {r.label for b in grouped for r in b.rows if r.trained_on is None}
+    if baseline not in rows:
+        raise UsageError(
+            f"--baseline {baseline!r}: no board has a row of that name; rows: {', '.join(sorted(rows)) or 'none'}"
+        )
+
+
+def markdown_cell(text: str) -> str:
+    """``text`` as one markdown table cell: ``|`` escaped, line breaks and other control
+    characters as spaces, so an agent's label cannot break its board's table."""
+    flat = "".join(" " if ord(c) < 32 or ord(c) == 127 else c for c in text)
+    return flat.replace("|", "\\|")
 
 
 @dataclass
@@ -371,7 +396,8 @@ def board_markdown(
             improvement = _ci(s.improvement)
         coverage = NONE if s.coverage is None else str(s.coverage)
         lines.append(
-            f"| {s.row.label} | {s.row.trained_on or NONE} | {e.runs} | {e.episodes} | {_ci(e.iqm_error_pct)} | "
+            f"| {markdown_cell(s.row.label)} | {markdown_cell(s.row.trained_on or NONE)} | {e.runs} | {e.episodes} | "
+            f"{_ci(e.iqm_error_pct)} | "
             f"{e.mean_error_pct.value:.2f} | {e.success_rate.value:.2f} | {_ci(e.mean_time_s, '.1f')} | "
             f"{improvement} | {coverage} |"
         )

@@ -164,8 +164,10 @@ def cmd_compare(args: argparse.Namespace) -> int:
     # printed or written.
     runs = boards.read_runs(args.runs)
     grouped = boards.group_boards(runs)
+    if args.baseline is not None:
+        boards.check_baseline(grouped, args.baseline)
     require_rliable()
-    options = {"baseline": args.baseline, "reps": args.reps, "seed": args.seed}
+    options = {"baseline": args.baseline or boards.DEFAULT_BASELINE, "reps": args.reps, "seed": args.seed}
     scored = [boards.score_board(b, **options) for b in grouped]
     print("\n\n".join(boards.board_markdown(b, s, **options) for b, s in zip(grouped, scored, strict=True)))
     profiles: list[Path] = []

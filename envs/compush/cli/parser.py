@@ -50,6 +50,14 @@ _SCENARIO = "env id (ComPush-v1, ...), preset name (paper-sim, paper-lab, paper-
 _AGENT_SPECS = "built-in name, SB3 .zip (compush[sb3]), rllib:CHECKPOINT_DIR (compush[ray]) or module:factory"
 
 
+def agent_label(text: str) -> str:
+    """``eval --name``: one line of printable text (a line break or control character would
+    break the boards' tables and the printed summary)."""
+    if not text.strip() or any(ord(c) < 32 or ord(c) == 127 for c in text):
+        raise argparse.ArgumentTypeError(f"expected one line of printable text, got {text!r}")
+    return text
+
+
 def _whole_number(text: str) -> int:
     # Bounded before int(): a 5000-digit argument would raise Python's int-string limit error.
     if len(text) > 40:
@@ -149,7 +157,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="'paper' or 'random:N' to fix the CoM positions (default: drawn per episode)",
     )
     e.add_argument("--json", metavar="PATH", help="write summary and records as JSON (what `compush compare` reads)")
-    e.add_argument("--name", help="the agent's label in tables and the leaderboard (default: --agent)")
+    e.add_argument(
+        "--name", type=agent_label, help="the agent's label in tables and the leaderboard (default: --agent)"
+    )
 
     c = command(
         "compare",
@@ -168,9 +178,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     c.add_argument(
         "--baseline",
-        default="binary-search",
+        default=None,
         metavar="AGENT",
-        help="the row every other is compared with, P(improvement over it) (default binary-search)",
+        help="the row every other is compared with, P(improvement over it) (default binary-search, where a board "
+        "has it; a name given here must be a row of some board)",
     )
     c.add_argument(
         "--profile-dir",
