@@ -281,3 +281,30 @@ def test_ray_without_ray_names_the_extra_before_any_work(
         assert main(argv) == 2, argv
         assert "pip install 'compush[ray]'" in _error_line(capsys, command)
     assert not out.exists()
+
+
+@pytest.mark.parametrize("value", ["nan", "inf", "1e999"])
+def test_render_refuses_a_com_that_is_not_finite_in_one_line(value: str, tmp_path: Path) -> None:
+    # Regression: `compush render --com nan 0` ended in the core's ValueError traceback.
+    done = subprocess.run(
+        [sys.executable, "-m", "compush", "render", "--out", str(tmp_path / "x.png"), "--com", value, "0"],
+        capture_output=True,
+        text=True,
+    )
+    assert done.returncode == 2
+    assert "Traceback" not in done.stderr
+    assert f"argument --com: expected a finite number, got {value!r}" in done.stderr
+
+
+@pytest.mark.parametrize(
+    ("spec", "why"),
+    [("builtins:print", "is not an agent factory"), ("builtins:dict", "has no predict()")],
+)
+def test_eval_refuses_a_factory_that_makes_no_agent_in_one_line(
+    spec: str, why: str, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # Regression: `compush eval --agent builtins:print` ended in print()'s TypeError traceback.
+    _no_work(monkeypatch)
+    assert main(["eval", "--agent", spec, "--episodes", "1"]) == 2
+    line = _error_line(capsys, "eval")
+    assert spec in line and why in line

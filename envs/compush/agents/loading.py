@@ -84,7 +84,16 @@ def load_agent(spec: str, scenario: Mapping[str, Any], seed: int = 0, *, payload
     if is_factory(spec):
         module, _, attr = spec.partition(":")
         factory = getattr(importlib.import_module(module), attr)
-        return factory(scenario=dict(scenario), seed=seed)  # type: ignore[no-any-return]
+        try:
+            agent = factory(scenario=dict(scenario), seed=seed)
+        except TypeError as e:
+            raise UsageError(
+                f"agent {spec!r}: {spec} is not an agent factory (it must take scenario= and seed= and return an "
+                f"agent): {e}"
+            ) from e
+        if not callable(getattr(agent, "predict", None)):
+            raise UsageError(f"agent {spec!r}: the factory returned {type(agent).__name__}, which has no predict()")
+        return agent  # type: ignore[no-any-return]
     raise UsageError(f"agent {spec!r} is neither {_FORMS} (no such file)")
 
 

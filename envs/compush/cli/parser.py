@@ -50,6 +50,17 @@ _SCENARIO = "env id (ComPush-v1, ...), preset name (paper-sim, paper-lab, paper-
 _AGENT_SPECS = "built-in name, SB3 .zip (compush[sb3]), rllib:CHECKPOINT_DIR (compush[ray]) or module:factory"
 
 
+def finite_float(text: str) -> float:
+    """A finite number (``render --com``: NaN or inf reached the core as a traceback)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if value != value or value in (float("inf"), float("-inf")):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
+    return value
+
+
 def agent_label(text: str) -> str:
     """``eval --name``: one line of printable text (a line break or control character would
     break the boards' tables and the printed summary)."""
@@ -268,7 +279,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument(
         "--com",
         nargs=2,
-        type=float,
+        type=finite_float,
         metavar=("X_MM", "Y_MM"),
         default=(22.68, -15.12),
         help="true CoM [mm from the centroid] (default: the study's second position, 22.68 -15.12)",
