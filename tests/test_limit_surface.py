@@ -113,3 +113,12 @@ def test_an_episode_runs_on_feet_and_repeats_bit_for_bit(tier: str) -> None:
     assert len(steps) > 1, "the observation never changed"
     if tier != "decoupled":  # the decoupled tier does not turn below its spin friction
         assert max(abs(x) for x in first[8::8]) > 0.0, "the payload turned"
+
+
+def test_a_path_that_starts_inside_the_payload_is_refused_naming_it() -> None:
+    # Regression: replay((0, 0, 0), [[0, 0], [0.01, 0]]) started the pin at the CoM, inside the
+    # disk, and moved the payload 8.6 cm the wrong way; a pin inside pushes on no edge.
+    with pytest.raises(ValueError, match=r"path\[0\].s depth inside the payload.*start the path outside"):
+        PointPusher("paper-sim").replay((0.0, 0.0, 0.0), [[0.0, 0.0], [0.01, 0.0]])
+    replay = PointPusher("paper-sim").replay((0.0, 0.0, 0.0), [[-0.0861, 0.0], [-0.0761, 0.0]])
+    assert replay.poses[-1][0] > 0.0  # from outside the edge it pushes along +x

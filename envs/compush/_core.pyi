@@ -680,4 +680,4 @@ class PointPusher:
         """Moves the pusher along ``path`` (world positions [m], float64 ``(n, 2)``) from the
         payload's CoM pose ``start`` ``(x, y, yaw)`` [m, m, rad]: the pose after each path point,
         float64 ``(n, 3)``, and the contact mode of the segment ending there (0 free, 1 sticking,
-        2 sliding)."""
+        2 sliding). ``ValueError`` when ``path[0]`` lies more than 1 mm inside the payload."""

@@ -26,6 +26,11 @@ use crate::model::{rotate, Model};
 /// the data's millimetre (halving it moves Zhou et al.'s replays by under 0.01 mm).
 pub const MAX_STEP: f64 = 1e-4;
 
+/// How far inside the payload a replay's first path point may lie and still count as in
+/// contact with the edge \[m\]: the real pushes' logged pin starts up to a few micrometres
+/// inside their objects, and 1 mm is the motion capture's resolution there.
+pub const START_INSIDE_TOLERANCE: f64 = 1e-3;
+
 /// Most quasi-static steps one replay may take (a path of 1 km at [`MAX_STEP`]); keeps a call
 /// bounded whatever path it is given.
 pub const MAX_REPLAY_STEPS: f64 = 1e7;
@@ -93,6 +98,9 @@ impl PointPusher {
     /// returns the pose after each path point (the first is `start`, the pusher placed there)
     /// and the contact mode of the segment that ended there (`Free` for the first). A path
     /// needing more than [`MAX_REPLAY_STEPS`] steps, or with a non-finite point, is refused.
+    ///
+    /// The path must start outside the payload at `start`, or on its edge (at most
+    /// [`START_INSIDE_TOLERANCE`] inside): a pin deeper inside pushes on no edge.
     pub fn replay(&self, start: Pose, path: &[Vec2]) -> Result<Vec<(Pose, ContactMode)>, SimError> {
         self.replay_interruptible(start, path, &mut || false)
     }
@@ -126,6 +134,22 @@ impl PointPusher {
         let mut pose = start;
         if path.is_empty() {
             return Ok(out);
+        }
+        // A pin placed inside the payload has no edge it is pushing on: the nearest edge's
+        // "contact" moved the payload the wrong way (a path from the CoM along +x carried the
+        // payload 8.6 cm along −x). The replay starts outside the payload or on its edge.
+        let first = rotate(path[0] - Vec2::new(start.x, start.y), -start.yaw);
+        if let Some((_, depth)) = self.penetration(first) {
+            if depth > START_INSIDE_TOLERANCE {
+                return Err(SimError::OutOfRange {
+                    what: "path[0]'s depth inside the payload at `start` [m]",
+                    value: depth,
+                    range: format!(
+                        "[0, {START_INSIDE_TOLERANCE:e}] (a pin deeper inside pushes on no edge: start the path \
+                         outside the payload or on its edge)"
+                    ),
+                });
+            }
         }
         out.push((pose, ContactMode::Free));
         let mut taken = 0usize;

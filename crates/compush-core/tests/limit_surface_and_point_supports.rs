@@ -289,6 +289,19 @@ mod point_pusher {
     }
 
     #[test]
+    fn a_path_that_starts_inside_the_payload_is_refused() {
+        // Regression: a pin placed at the CoM and moved 1 cm along +x "pushed" on the nearest
+        // edge from inside and carried the payload 8.6 cm along -x.
+        let p = square(0.5);
+        let start = Pose { x: 0.0, y: 0.0, yaw: 0.0 };
+        let err = p.replay(start, &[Vec2::new(0.0, 0.0), Vec2::new(0.01, 0.0)]).unwrap_err();
+        assert!(err.to_string().contains("path[0]'s depth inside the payload"), "{err}");
+        // On the edge (within rounding) and outside are fine.
+        let edge = p.replay(start, &[Vec2::new(-0.05, 0.0), Vec2::new(-0.04, 0.0)]).unwrap();
+        assert!(edge.last().unwrap().0.x > 0.0, "the pin pushes the payload along +x");
+    }
+
+    #[test]
     fn a_sticking_contact_follows_the_pusher() {
         // With a very sticky pin the payload's contact point stays under the pusher: the
         // pusher's end position, seen in the payload frame, is the first contact point.

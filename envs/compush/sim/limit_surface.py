@@ -136,10 +136,12 @@ class PointPusher:
         """Moves the pin along ``path`` (world positions [m], ``(n, 2)``) from the payload's CoM
         pose ``start`` ``(x, y, yaw)`` [m, m, rad]; returns the pose after each path point (the
         first is ``start``) and each segment's contact mode. Segments longer than 0.1 mm are
-        split into quasi-static steps of at most that.
+        split into quasi-static steps of at most that. The path starts outside the payload at
+        ``start`` or on its edge (at most 1 mm inside): a pin inside pushes on no edge.
 
         Raises:
-            ValueError: ``path`` is not ``(n, 2)``, or a value is not finite.
+            ValueError: ``path`` is not ``(n, 2)``, a value is not finite, or ``path[0]`` lies
+                more than 1 mm inside the payload.
         """
         rows, _ = _rows(path, 2, "path")
         x, y, yaw = (float(v) for v in start)
