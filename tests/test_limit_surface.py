@@ -3,11 +3,14 @@ bad input named, and the environments run on feet."""
 
 from __future__ import annotations
 
+import re
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import compush
 from compush import ConfigError, LimitSurface, PointPusher
@@ -122,3 +125,115 @@ def test_a_path_that_starts_inside_the_payload_is_refused_naming_it() -> None:
         PointPusher("paper-sim").replay((0.0, 0.0, 0.0), [[0.0, 0.0], [0.01, 0.0]])
     replay = PointPusher("paper-sim").replay((0.0, 0.0, 0.0), [[-0.0861, 0.0], [-0.0761, 0.0]])
     assert replay.poses[-1][0] > 0.0  # from outside the edge it pushes along +x
+
+
+@pytest.mark.parametrize("tier", ["grid", "cubature", "ellipsoid"])
+def test_a_twists_direction_not_its_magnitude_decides_the_load(tier: str) -> None:
+    # Regression: wrench([1e-200, 0, 0]) gave 0 where 1e-10 gave 0.212 N, and twists or loads
+    # beyond about 1e±155 went wrong (their squares overflow or vanish). Scaling by a power of
+    # two is exact, so the answers must be equal to the bit.
+    surface = LimitSurface("paper-sim", com=[0.01, -0.005], floor={"tier": tier})
+    twist = np.array([0.003, -0.001, 0.02])
+    load = surface.wrench(twist)
+    motion = surface.twist(load * 0.7)
+    for k in (-700, -200, 200, 700):
+        scale = 2.0**k
+        np.testing.assert_array_equal(surface.wrench(twist * scale), load)
+        assert surface.dissipation(twist * scale) == surface.dissipation(twist) * scale
+        scaled = surface.twist(load * 0.7 * scale)
+        np.testing.assert_array_equal(scaled.twist, motion.twist)
+        assert scaled.load_factor == motion.load_factor * scale
+        assert bool(scaled.sticks) == (motion.load_factor * scale < 1.0)
+        assert bool(scaled.pivots) == bool(motion.pivots)
+
+
+def test_a_non_finite_or_non_real_input_is_an_error_naming_it() -> None:
+    # Regression: wrench([nan, 0, 0]) returned [0, 0, 0], wrench([inf, 0, 0]) NaN, twist([nan,
+    # 0, 0]) "stuck"; strings, bools and complex numbers were read as numbers.
+    surface = LimitSurface("paper-sim")
+    for bad in ([np.nan, 0.0, 0.0], [np.inf, 0.0, 0.0], [0.0, -np.inf, 1.0]):
+        with pytest.raises(ValueError, match="twists must be finite"):
+            surface.wrench(bad)
+        with pytest.raises(ValueError, match="twists must be finite"):
+            surface.dissipation(bad)
+        with pytest.raises(ValueError, match="wrenches must be finite"):
+            surface.twist(bad)
+    for bad in (["1", "0", "0"], [True, False, False], [1j, 0.0, 0.0], [None, 0.0, 0.0]):
+        with pytest.raises(TypeError, match="twist must hold real numbers"):
+            surface.wrench(bad)
+    with pytest.raises(TypeError, match="wrench must hold real numbers"):
+        surface.twist(["a", "b", "c"])
+
+
+def test_the_com_is_any_two_numbers_and_a_bad_one_is_named() -> None:
+    # Regression: LimitSurface("paper-sim", com=[0.01, 0.0]) raised a TypeError that did not
+    # name `com`; Simulator and env resets take lists.
+    as_list = LimitSurface("paper-sim", com=[0.01, 0.0])
+    as_tuple = LimitSurface("paper-sim", com=(0.01, 0.0))
+    assert as_list.max_moment == as_tuple.max_moment == LimitSurface("paper-sim", com=np.array([0.01, 0.0])).max_moment
+    with pytest.raises(ValueError, match=r"com must have shape \(2,\)"):
+        LimitSurface("paper-sim", com=[0.01, 0.0, 0.0])
+    with pytest.raises(TypeError, match="com must hold real numbers"):
+        LimitSurface("paper-sim", com=["0.01", "0"])
+
+
+def test_a_signal_stops_a_long_limit_surface_call(alarm: Any) -> None:
+    # Regression: Ctrl-C and SIGALRM arrived only when the call returned (twist on 400 k rows
+    # ran past 150 s); every row is now preceded by a signal check (at most every 20 ms).
+    surface = LimitSurface("paper-sim", floor={"tier": "grid", "grid_cells": 32})
+    loads = np.tile([[0.2, 0.01, 0.001]], (200_000, 1))
+    with alarm(0.2):
+        surface.twist(loads)
+    with alarm(0.2):
+        surface.wrench(loads)
+
+
+_SURFACES: dict[str, LimitSurface] = {}
+
+
+def _surface(tier: str) -> LimitSurface:
+    if tier not in _SURFACES:
+        _SURFACES[tier] = LimitSurface("paper-sim", com=[0.012, -0.02], floor={"tier": tier})
+    return _SURFACES[tier]
+
+
+_finite = st.floats(min_value=-1e300, max_value=1e300, allow_nan=False, allow_infinity=False)
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.sampled_from(["cubature", "ellipsoid", "decoupled"]), st.lists(_finite, min_size=3, max_size=3))
+def test_any_finite_input_gives_finite_output(tier: str, values: list[float]) -> None:
+    surface = _surface(tier)
+    assert np.all(np.isfinite(surface.wrench(values)))
+    assert np.isfinite(surface.dissipation(values))
+    motion = surface.twist(values)
+    assert np.all(np.isfinite(motion.twist)) and np.isfinite(motion.load_factor)
+
+
+@settings(max_examples=100, deadline=None)
+@given(
+    st.sampled_from(["cubature", "ellipsoid"]),
+    # Components 0 or of magnitude 1e-3 to 1, so that every 2^k multiple stays a normal float
+    # (a subnormal drops bits of the input itself).
+    st.lists(st.one_of(st.just(0.0), st.floats(1e-3, 1.0), st.floats(-1.0, -1e-3)), min_size=3, max_size=3).filter(any),
+    st.integers(min_value=-900, max_value=900),
+)
+def test_the_twist_for_a_load_does_not_depend_on_its_magnitude(tier: str, load: list[float], k: int) -> None:
+    surface = _surface(tier)
+    base = np.array(load)
+    scaled = surface.twist(base * 2.0**k)
+    np.testing.assert_array_equal(scaled.twist, surface.twist(base).twist)
+    np.testing.assert_array_equal(surface.wrench(base * 2.0**k), surface.wrench(base))
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.floats(allow_nan=True, allow_infinity=True, width=64), min_size=2, max_size=8))
+def test_a_replay_returns_finite_poses_or_a_named_error(xs: list[float]) -> None:
+    # A path from the left of the disk, then anywhere: finite poses, or a ValueError naming the input.
+    path = [[-0.09, 0.0]] + [[x, 0.5 * x] for x in xs]
+    try:
+        replay = PointPusher("paper-sim").replay((0.0, 0.0, 0.0), path)
+    except ValueError as e:
+        assert re.search(r"path|finite", str(e)), str(e)
+        return
+    assert np.all(np.isfinite(replay.poses))

@@ -24,6 +24,7 @@
 use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
 
 use crate::body::{Body, Contact};
+use crate::error::SimError;
 use crate::geometry::Vec2;
 
 /// The limit surface of one body on the floor (one CoM, one μ distribution).
@@ -151,6 +152,109 @@ impl LimitSurface {
         let wx = w.dot(&xi);
         let (twist, load_factor) = if d > 0.0 && wx > 0.0 { (xi / d, wx / d) } else { (Vector3::zeros(), 0.0) };
         Motion { twist: [twist.x, twist.y, twist.z], load_factor, sticks: load_factor < 1.0, pivots }
+    }
+}
+
+/// The exponent `k` with `2^k ≤ max|v_i| < 2^(k+1)`, `None` for a zero or non-finite vector.
+/// [`LimitSurface::wrench_of`], [`LimitSurface::dissipation_of`] and [`LimitSurface::twist_of`]
+/// scale their input by `2^-k` (exact) before solving: squares of 1e±155 overflow or vanish,
+/// and the solvers' tolerances are absolute, so without it the direction of a twist depended
+/// on its magnitude (by 1e-6 between a load and 2^31 times it on the cubature tier).
+fn scale_exponent(v: &[f64; 3]) -> Option<i32> {
+    let m = v.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+    if !(m.is_finite() && m > 0.0) {
+        return None;
+    }
+    Some(m.log2().floor() as i32)
+}
+
+/// `x · 2^k`, exact where the result is representable (two factors, each within range).
+fn times_pow2(x: f64, k: i32) -> f64 {
+    let half = k / 2;
+    x * 2f64.powi(half) * 2f64.powi(k - half)
+}
+
+/// `f` over `rows`, refusing a non-finite entry (`what` names the array) and asking `interrupt`
+/// before each row whether to stop: a grid-tier row takes up to half a second, so a long call
+/// must stop on Ctrl-C ([`SimError::Interrupted`]).
+fn map_rows<R>(
+    rows: &[[f64; 3]],
+    what: &'static str,
+    interrupt: &mut dyn FnMut() -> bool,
+    f: impl Fn([f64; 3]) -> R,
+) -> Result<Vec<R>, SimError> {
+    if let Some(bad) = rows.iter().flatten().find(|x| !x.is_finite()) {
+        return Err(SimError::NonFinite { what, value: *bad });
+    }
+    let mut out = Vec::with_capacity(rows.len());
+    for row in rows {
+        if interrupt() {
+            return Err(SimError::Interrupted);
+        }
+        out.push(f(*row));
+    }
+    Ok(out)
+}
+
+impl LimitSurface {
+    /// [`LimitSurface::wrench_of`] over rows of twists: a non-finite entry is refused, and
+    /// `interrupt` is asked before each row whether to stop ([`SimError::Interrupted`]).
+    pub fn wrench_rows(
+        &self,
+        twists: &[[f64; 3]],
+        interrupt: &mut dyn FnMut() -> bool,
+    ) -> Result<Vec<[f64; 3]>, SimError> {
+        map_rows(twists, "twists", interrupt, |xi| self.wrench_of(xi))
+    }
+
+    /// [`LimitSurface::dissipation_of`] over rows of twists, as [`LimitSurface::wrench_rows`].
+    pub fn dissipation_rows(
+        &self,
+        twists: &[[f64; 3]],
+        interrupt: &mut dyn FnMut() -> bool,
+    ) -> Result<Vec<f64>, SimError> {
+        map_rows(twists, "twists", interrupt, |xi| self.dissipation_of(xi))
+    }
+
+    /// [`LimitSurface::twist_of`] over rows of loads, as [`LimitSurface::wrench_rows`].
+    pub fn twist_rows(
+        &self,
+        wrenches: &[[f64; 3]],
+        interrupt: &mut dyn FnMut() -> bool,
+    ) -> Result<Vec<Motion>, SimError> {
+        map_rows(wrenches, "wrenches", interrupt, |w| self.twist_of(w))
+    }
+
+    /// [`LimitSurface::wrench`] for a twist of any finite magnitude: the load depends on the
+    /// twist's direction only, so the twist is first scaled by an exact power of two to a
+    /// largest component in [1, 2) (1e-200 and 1e-10 along x give the same load, bit for bit).
+    pub fn wrench_of(&self, xi: [f64; 3]) -> [f64; 3] {
+        match scale_exponent(&xi) {
+            None => self.wrench(xi),
+            Some(k) => self.wrench(xi.map(|x| times_pow2(x, -k))),
+        }
+    }
+
+    /// [`LimitSurface::dissipation`] for a twist of any finite magnitude (it is homogeneous of
+    /// degree one: computed on the scaled twist and scaled back).
+    pub fn dissipation_of(&self, xi: [f64; 3]) -> f64 {
+        match scale_exponent(&xi) {
+            None => self.dissipation(xi),
+            Some(k) => times_pow2(self.dissipation(xi.map(|x| times_pow2(x, -k))), k),
+        }
+    }
+
+    /// [`LimitSurface::twist`] for a load of any finite magnitude: the twist's direction and
+    /// the pivot do not depend on it, the load factor scales with it.
+    pub fn twist_of(&self, w: [f64; 3]) -> Motion {
+        match scale_exponent(&w) {
+            None => self.twist(w),
+            Some(k) => {
+                let m = self.twist(w.map(|x| times_pow2(x, -k)));
+                let load_factor = times_pow2(m.load_factor, k);
+                Motion { load_factor, sticks: load_factor < 1.0, ..m }
+            }
+        }
     }
 }
 

@@ -120,6 +120,19 @@ pub fn signal_pending() -> bool {
     })
 }
 
+/// An interrupt check for calls made of many short steps: [`signal_pending`] at most every
+/// 20 ms (it takes the GIL), so Ctrl-C stops the call within about that.
+pub fn signal_check() -> impl FnMut() -> bool {
+    let mut last = std::time::Instant::now();
+    move || {
+        if last.elapsed() < std::time::Duration::from_millis(20) {
+            return false;
+        }
+        last = std::time::Instant::now();
+        signal_pending()
+    }
+}
+
 /// Shorthand for `Result<T, CoreError>` converted at the boundary.
 pub fn py<T, E: Into<CoreError>>(r: Result<T, E>) -> pyo3::PyResult<T> {
     r.map_err(|e| PyErr::from(e.into()))

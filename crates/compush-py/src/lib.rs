@@ -696,13 +696,14 @@ impl LimitSurface {
 
     fn wrench<'py>(&self, py: Python<'py>, twists: &Bound<'py, PyAny>) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
         let xs = convert::rows::<3>(twists, "twists")?;
-        let out: Vec<Vec<f64>> = py.detach(|| xs.iter().map(|x| self.inner.wrench(*x).to_vec()).collect());
+        let out = core(py.detach(|| self.inner.wrench_rows(&xs, &mut errors::signal_check())))?;
+        let out: Vec<Vec<f64>> = out.iter().map(|w| w.to_vec()).collect();
         Ok(numpy::PyArray2::from_vec2(py, &out)?)
     }
 
     fn dissipation<'py>(&self, py: Python<'py>, twists: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let xs = convert::rows::<3>(twists, "twists")?;
-        let out: Vec<f64> = py.detach(|| xs.iter().map(|x| self.inner.dissipation(*x)).collect());
+        let out = core(py.detach(|| self.inner.dissipation_rows(&xs, &mut errors::signal_check())))?;
         Ok(PyArray1::from_vec(py, out))
     }
 
@@ -718,7 +719,7 @@ impl LimitSurface {
         Bound<'py, PyArray1<bool>>,
     )> {
         let ws = convert::rows::<3>(wrenches, "wrenches")?;
-        let motions: Vec<compush_core::Motion> = py.detach(|| ws.iter().map(|w| self.inner.twist(*w)).collect());
+        let motions = core(py.detach(|| self.inner.twist_rows(&ws, &mut errors::signal_check())))?;
         let twists: Vec<Vec<f64>> = motions.iter().map(|m| m.twist.to_vec()).collect();
         Ok((
             numpy::PyArray2::from_vec2(py, &twists)?,

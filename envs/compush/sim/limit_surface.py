@@ -25,8 +25,15 @@ CONTACT_MODES: tuple[str, ...] = ("free", "sticking", "sliding")
 
 
 def _rows(values: npt.ArrayLike, width: int, name: str) -> tuple[npt.NDArray[np.float64], tuple[int, ...]]:
-    """``values`` as a C-contiguous float64 ``(n, width)`` array and the leading shape to restore."""
-    array = np.asarray(values, dtype=np.float64)
+    """``values`` as a C-contiguous float64 ``(n, width)`` array and the leading shape to restore.
+    Real numbers only: strings, bools and complex numbers are a TypeError naming ``name``
+    (NumPy would have read ``"1"`` as 1.0, ``True`` as 1.0 and dropped an imaginary part)."""
+    raw = np.asarray(values)
+    if raw.dtype == object:
+        raw = np.asarray(raw.tolist())  # a list of arrays, or of Python numbers of mixed types
+    if raw.dtype.kind not in "iuf":
+        raise TypeError(f"{name} must hold real numbers, got {raw.dtype.name} values")
+    array = raw.astype(np.float64)
     if array.ndim == 0 or array.shape[-1] != width:
         raise ValueError(f"{name} must have shape ({width},) or (..., {width}), got {array.shape}")
     lead = array.shape[:-1]
@@ -55,17 +62,29 @@ class LimitSurface:
             :mod:`compush.sim.scenario`); ``None`` is ``"paper-sim"``. ``floor.tier`` chooses the
             friction model, ``floor.support`` the normal forces, ``floor.mu`` and
             ``floor.mu_field`` the friction.
-        com: the body CoM [m, payload frame, from the centroid]; ``payload.com`` when ``None``.
+        com: the body CoM [m, payload frame, from the centroid], any two numbers (a tuple, a list,
+            an array); ``payload.com`` when ``None``.
         **overrides: top-level scenario sections deep-merged last, e.g. ``floor={"tier": "grid"}``.
 
-    Every method takes one vector of 3 or an array ``(..., 3)`` and keeps the leading shape.
+    Every method takes one vector of 3 or an array ``(..., 3)`` of finite real numbers, of any
+    magnitude (each row is first scaled by an exact power of two, so a twist's direction, not
+    its size, decides the answer, to the bit), and keeps the leading shape. Each row checks for
+    a pending signal first: Ctrl-C stops a long call.
 
     Raises:
         ConfigError: the scenario or the CoM is invalid; the message names the field.
+        ValueError: an input holds NaN or an infinity (named), or has the wrong shape.
+        TypeError: an input holds strings, bools or complex numbers.
     """
 
-    def __init__(self, scenario: ScenarioLike = None, com: tuple[float, float] | None = None, **overrides: Any) -> None:
-        self._surface = _core.LimitSurface(load_model(scenario, **overrides), com)
+    def __init__(self, scenario: ScenarioLike = None, com: npt.ArrayLike | None = None, **overrides: Any) -> None:
+        point = None
+        if com is not None:
+            values, _ = _rows(com, 2, "com")
+            if values.shape != (1, 2):
+                raise ValueError(f"com must be two numbers [m], got shape {np.shape(com)}")
+            point = (float(values[0, 0]), float(values[0, 1]))
+        self._surface = _core.LimitSurface(load_model(scenario, **overrides), point)
 
     @property
     def max_force(self) -> float:
