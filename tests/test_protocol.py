@@ -16,6 +16,7 @@ import compush
 from compush import _core
 from compush.agents.loading import load_agent
 from compush.agents.scripted import AGENTS
+from compush.sim.args import UsageError
 from compush.sim.family import PayloadDraws, payload_draws
 from compush.sim.scenario import load_scenario
 
@@ -23,6 +24,7 @@ ROOT = Path(__file__).resolve().parents[1]
 V1_IDS = [env_id for env_id in compush.ENV_IDS if env_id.endswith("-v1")]
 #: What the protocol says an agent may read from the scenario (docs/protocol.md, section 2).
 PUBLIC = {
+    "attachments_deg",  # the attachment points are public (multipoint checks it has three)
     "timing.dt_control",
     "task.t_check",
     "task.theta_min_deg",
@@ -76,7 +78,12 @@ def test_every_v1_id_decides_every_0_02_s() -> None:
 )
 def test_the_built_in_agents_read_only_public_scenario_values(agent: str, env_id: str) -> None:
     read: set[str] = set()
-    load_agent(agent, _Recording(load_scenario(compush.ENV_IDS[env_id]), read))
+    scenario = load_scenario(compush.ENV_IDS[env_id])
+    if agent == "multipoint" and len(scenario["attachments_deg"]) < 3:
+        with pytest.raises(UsageError, match="three or more"):
+            load_agent(agent, _Recording(scenario, read))
+    else:
+        load_agent(agent, _Recording(scenario, read))
     assert read, "the recording scenario saw no read at all"
     assert read <= PUBLIC, f"{agent} reads hidden values: {sorted(read - PUBLIC)}"
 

@@ -13,6 +13,7 @@ import copy
 import json
 import math
 import pickle
+import re
 from pathlib import Path
 from typing import Any
 
@@ -23,12 +24,14 @@ from gymnasium.utils.env_checker import check_env
 from gymnasium.vector import AutoresetMode, SyncVectorEnv
 
 import compush
-from compush import ComPushEnv, _core
+from compush import ComPushEnv, ConfigError, _core
+from compush.agents.loading import load_agent
 from compush.agents.secant import SecantSearchAgent
 from compush.baselines import BinarySearchAgent
 from compush.cli.commands import main
 from compush.env.vector import ComPushVectorEnv
-from compush.sim.scenario import load_model
+from compush.sim.args import UsageError
+from compush.sim.scenario import load_model, load_scenario
 
 TRAIN, TEST = "ComPushUnseen-v1", "ComPushUnseenTest-v1"
 
@@ -279,3 +282,53 @@ def test_a_scenario_naming_an_unknown_family_or_split_is_refused() -> None:
     assert _core.FAMILIES == ["unseen-v1"]
     spec = json.loads(_core.family_json("unseen-v1"))
     assert (spec["n_train"], spec["n_test"]) == (256, 64)
+
+
+@pytest.mark.parametrize("env_id", ["ComPushUnseenTest-v1", "ComPushLabUnseenTest-v2"])
+@pytest.mark.parametrize(
+    ("override", "field"),
+    [
+        ({"floor": {"mu": 0.2}}, "floor.mu"),
+        ({"floor": {"mu_field": {"kind": "linear", "gradient": [0.5, 0.0]}}}, "floor.mu_field"),
+        ({"floor": {"support": {"kind": "plate_and_point_masses"}}}, "floor.support"),
+        ({"payload": {"mass": 0.3}}, "payload.mass"),
+        ({"task": {"com_sampling": {"radius": 0.01}}}, "task.com_sampling"),
+    ],
+)
+def test_an_override_the_family_would_overwrite_is_refused_naming_it(
+    env_id: str, override: dict[str, Any], field: str
+) -> None:
+    # Regression: these were dropped silently, since the family draws them at every reset.
+    with pytest.raises(ConfigError, match=re.escape(f"`{field}`")) as caught:
+        gym.make(env_id, **override)
+    assert caught.value.field == field
+
+
+def test_what_the_family_leaves_alone_still_overrides_and_an_envs_scenario_loads_again() -> None:
+    env = gym.make(TEST, floor={"tier": "grid"}, task={"phase_time_limit": 30.0})
+    scenario = env.unwrapped.scenario
+    assert scenario["floor"]["tier"] == "grid"
+    ComPushEnv(scenario=scenario).close()  # the preset's own values of the drawn fields pass
+
+
+def test_render_and_baseline_show_the_drawn_payload_and_name_the_id(tmp_path: Path) -> None:
+    # Regression: `compush render --scenario ComPushUnseenTest-v1 --seed 1` drew the 86 mm disk
+    # of paper-sim while the run was a 237 mm rectangle, and `compush baseline` labelled it
+    # "on paper-sim".
+    from compush.bench.episode import run_episode
+
+    env = gym.make(TEST)
+    _, info = env.reset(seed=1)
+    trace = run_episode(BinarySearchAgent(), compush.ENV_IDS[TEST], seed=1)
+    assert trace.diameter == pytest.approx(info["payload"]["diameter_m"])
+    assert trace.scenario["name"].startswith("unseen-v1:")
+    out = tmp_path / "b.json"
+    assert main(["baseline", "--scenario", TEST, "--seeds", "1", "--json", str(out)]) == 0
+    assert json.loads(out.read_text())["scenario"] == f"{TEST} (payloads of unseen-v1, test split)"
+
+
+def test_multipoint_on_two_attachment_points_is_refused() -> None:
+    # Regression: it ran the binary search under another name.
+    with pytest.raises(UsageError, match="three or more lines"):
+        load_agent("multipoint", load_scenario("paper-sim"))
+    load_agent("multipoint", load_scenario("paper-sim-3pt"))

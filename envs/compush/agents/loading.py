@@ -55,9 +55,16 @@ def agent_payload(spec: str) -> bytes | None:
 
 def load_agent(spec: str, scenario: Mapping[str, Any], seed: int = 0, *, payload: bytes | None = None) -> Agent:
     """The agent ``spec`` names, made for ``scenario`` (the built-in agents read its public
-    values: ``timing.dt_control`` and the stop rule's ``task.theta_max_deg``,
+    values: ``attachments_deg`` (``multipoint`` needs three or more), ``timing.dt_control`` and
+    the stop rule's ``task.theta_max_deg``,
     ``task.heading_tol_deg``, ``task.theta_min_deg`` and ``task.t_check``) with ``seed``. ``payload``: the SB3 model's
     bytes from :func:`agent_payload`, when the spec's path may not exist here."""
+    if spec == "multipoint" and len(scenario["attachments_deg"]) < 3:
+        # Without a third point it is the binary search under another name.
+        raise UsageError(
+            f"agent 'multipoint' intersects three or more lines; this scenario has {len(scenario['attachments_deg'])} "
+            "attachment points (`attachments_deg`): use a three-point scenario such as paper-sim-3pt, or binary-search"
+        )
     if spec in AGENTS:
         return make_agent(
             spec,

@@ -107,10 +107,14 @@ def run_episode(
                 break
         frames.append(_frame(env))
         fps = float(env.metadata["render_fps"])
+        # The payload the episode ran: on a payload-family id the one drawn at the reset, not
+        # the base scenario's (which drew the 86 mm disk for a 237 mm rectangle).
+        outline, diameter = env.payload_outline()
         scenario_done = env.scenario
+        if env.payload_draws is not None and env.scenario_index is not None:
+            scenario_done = json.loads(env.payload_draws.model(env.scenario_index).scenario_json)
     finally:
         env.close()
-    outline, diameter = payload_outline(scenario_done)
     return EpisodeTrace(
         info=info,
         scenario=scenario_done,

@@ -35,7 +35,7 @@ from compush.cli.files import (
     image_sequence_clip,
     writing,
 )
-from compush.cli.inputs import overrides, positions, resolve_scenario
+from compush.cli.inputs import overrides, positions, resolve_scenario, scenario_label
 from compush.cli.parser import SEED_LIMIT, build_parser
 from compush.cli.progress import Progress
 from compush.sim.args import UsageError
@@ -81,6 +81,7 @@ def cmd_baseline(args: argparse.Namespace) -> int:
     json_out = check_output_file("--json", args.json)
     plot_out = check_plot_file("--plot", args.plot)
     scenario = resolve_scenario(args.scenario, args.agent, sampled=False)
+    label = scenario_label(args.scenario, scenario)
     where = positions(args.positions, scenario, args.seed)
     agent = load_agent(args.agent, scenario, args.seed)
     records = run_suite(
@@ -89,22 +90,20 @@ def cmd_baseline(args: argparse.Namespace) -> int:
         positions=where,
         episodes=len(where) * args.seeds,
         seed=args.seed,
-        progress=Progress(f"baseline {args.agent} on {scenario['name']}"),
+        progress=Progress(f"baseline {args.agent} on {label}"),
     )
     records.sort(key=lambda r: (r.position, r.seed))
-    print(f"{args.agent} on {scenario['name']} ({len(where)} CoM positions x {args.seeds} seeds)")
+    print(f"{args.agent} on {label} ({len(where)} CoM positions x {args.seeds} seeds)")
     print(baseline_table(records))
     if json_out is not None:
         rows = [r.as_dict() for r in records]
         with writing("--json", json_out):
-            json_out.write_text(
-                json.dumps({"agent": args.agent, "scenario": scenario["name"], "rows": rows}, indent=2) + "\n"
-            )
+            json_out.write_text(json.dumps({"agent": args.agent, "scenario": label, "rows": rows}, indent=2) + "\n")
         _wrote("baseline", json_out, f"{len(rows)} rows")
     if plot_out is not None:
         outline, _ = payload_outline(load_scenario(scenario))
         with writing("--plot", plot_out):
-            figures.plot_baseline(records, outline, str(scenario.get("name", "")), plot_out)
+            figures.plot_baseline(records, outline, label, plot_out)
         _wrote("baseline", plot_out, "the figure")
     return 0
 
@@ -275,7 +274,7 @@ def cmd_render(args: argparse.Namespace) -> int:
             traces.append(run_episode(agent, scenario, com=com, seed=args.seed + trial))
             progress(trial + 1, args.trials)
         with writing("--out", out):
-            mean = figures.plot_trials(traces, com, str(scenario["name"]), out)
+            mean = figures.plot_trials(traces, com, scenario_label(args.scenario, scenario), out)
         _wrote("render", out, f"{args.trials} trials, mean error {mean:.2f} mm")
         return 0
     agent = load_agent(args.agent, scenario, args.seed)

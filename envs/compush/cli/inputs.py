@@ -77,3 +77,14 @@ def positions(spec: str, scenario: Mapping[str, Any], seed: int) -> list[tuple[f
 def overrides(text: str) -> dict[str, Any]:
     """``--overrides``: scenario sections as a JSON object."""
     return parse_json_object(text, f"--overrides {quote(text)}")
+
+
+def scenario_label(spec: str | None, scenario: Mapping[str, Any]) -> str:
+    """How a table, a JSON file or a figure names the scenario a command ran: the preset's name,
+    or for a scenario that draws its payload from a family (the unseen ids) the id or spec asked
+    for and the family, since the preset's payload is not what ran."""
+    family = (scenario.get("task") or {}).get("payload_family")
+    if family is None:
+        return str(scenario.get("name", ""))
+    asked = spec if spec is not None and spec.strip() in ENV_IDS else str(scenario.get("name", ""))
+    return f"{asked} (payloads of {family['name']}, {family['split']} split)"

@@ -485,6 +485,13 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
 
     # Some Gymnasium releases (1.2.2, which Ray pins) type render's frame as an unbound TypeVar
     # that no concrete override matches; others (1.4.0) accept this signature.
+    def payload_outline(self) -> tuple[npt.NDArray[np.float64], float]:
+        """The outline [m, payload frame, from the centroid] and diameter [m] of the payload this
+        episode runs: on a payload-family id the one drawn at the last reset (the outline is
+        public, as the rendered scene shows; the CoM and masses are not)."""
+        scene = self._episode.scene()
+        return np.asarray(scene.outline, dtype=np.float64), float(scene.diameter)
+
     def render(self) -> npt.NDArray[np.uint8] | None:  # type: ignore[override, unused-ignore]
         if self.render_mode is None:
             gym.logger.warn(

@@ -121,7 +121,43 @@ def load_model(scenario: ScenarioLike = None, **overrides: Any) -> _core.Model:
         _check_values(overrides, "scenario overrides")  # before merging: the merge recurses
         merged = _merge(merged, overrides, "")
     _check_values(merged, "scenario")
+    _check_family_fields(merged)
     return _core.Model(json.dumps(merged))
+
+
+#: The fields a payload family draws for every reset (``family.rs``): a scenario that names a
+#: family and sets one of them would have it silently replaced.
+FAMILY_DRAWN = ("payload", "floor.mu", "floor.mu_field", "floor.support", "task.com_sampling")
+
+
+def _check_family_fields(merged: Mapping[str, Any]) -> None:
+    """A ConfigError naming the first field a payload family would overwrite that the scenario
+    sets to something other than its preset's value (the preset's own values pass, so a
+    scenario read back from an env of the family loads again)."""
+    family = (merged.get("task") or {}).get("payload_family")
+    name = merged.get("name")
+    if family is None or name not in PRESETS:
+        return
+    preset = _preset(str(name))
+
+    def at(doc: Mapping[str, Any], path: str) -> Any:
+        value: Any = doc
+        for key in path.split("."):
+            value = value.get(key) if isinstance(value, Mapping) else None
+        return value
+
+    for path in FAMILY_DRAWN:
+        if at(merged, path) != at(preset, path):
+            fields = at(merged, path)
+            where = path
+            if path == "payload" and isinstance(fields, Mapping):
+                changed = [k for k, v in fields.items() if v != preset["payload"].get(k)]
+                where = f"payload.{changed[0]}" if changed else path
+            raise config_error(
+                f"scenario field `{where}`: the payload family `{family.get('name')}` draws it at every reset, "
+                "so a value set here would be ignored; leave it out, or drop `task.payload_family`",
+                where,
+            )
 
 
 def scenario_json(scenario: ScenarioLike = None, **overrides: Any) -> str:
