@@ -279,9 +279,23 @@ impl Body {
                 "the CoM must lie strictly inside the shape",
             ));
         }
-        // Body: maximum-entropy areal density with mean `body_com`.
-        let (density, _) =
-            grids.integration_max_entropy.weights(body_com).map_err(|e| field_error(field, body_com, e))?;
+        // Body: maximum-entropy areal density with mean `body_com`. The CoM is inside the shape
+        // (checked above), so a failure here is the integration grid's: a shape too thin for
+        // `floor.integration_cells` cells across its widest extent, or a CoM within a cell of the
+        // edge, leaves no cell centres around it (a 2 mm × 70 mm rectangle at 32 cells).
+        let (density, _) = grids.integration_max_entropy.weights(body_com).map_err(|e| match e {
+            GeometryError::TargetOutsideHull => ConfigError::invalid(
+                field,
+                format!("[{}, {}]", body_com.x, body_com.y),
+                format!(
+                    "the CoM is inside the shape, but the integration grid's cells (floor.integration_cells = {}) \
+                     do not surround it: the shape is too thin there for the grid, or the CoM too close to its \
+                     edge; raise floor.integration_cells",
+                    scenario.floor.integration_cells
+                ),
+            ),
+            other => field_error(field, body_com, other),
+        })?;
         for (i, pm) in p.point_masses.iter().enumerate() {
             let at = Vec2::new(pm.position[0], pm.position[1]);
             if !shape.contains(at) {

@@ -58,6 +58,12 @@ impl ConfigError {
         if field != "scenario" && text.starts_with("trailing characters") {
             return ConfigError::Parse { field, message: "too many elements for this fixed-length array".into() };
         }
+        if let Some((_, names)) = crate::scenario::NAMED_VALUES.iter().find(|(f, _)| *f == field) {
+            if text.starts_with("expected value") || text.starts_with("invalid type") {
+                let names: Vec<String> = names.iter().map(|n| format!("\"{n}\"")).collect();
+                return ConfigError::Parse { field, message: format!("expected one of {}", names.join(", ")) };
+            }
+        }
         let message = match error.classify() {
             serde_json::error::Category::Syntax
             | serde_json::error::Category::Eof

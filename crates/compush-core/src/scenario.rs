@@ -635,6 +635,16 @@ pub const PRESETS: &[(&str, &str)] = &[
     ("fast-push-3pt", include_str!("../presets/fast-push-3pt.json")),
 ];
 
+/// The fields whose value is one of a few names, and the names (a unit test keeps them equal
+/// to the enums'): a value of another JSON type gets a message that lists them, not serde's
+/// "expected value at line 1 column 358" of text the Python package built.
+pub const NAMED_VALUES: &[(&str, &[&str])] = &[
+    ("floor.tier", &["grid", "ellipsoid", "cubature", "decoupled"]),
+    ("pusher.mode", &["proportional", "regulated", "constant", "kinematic"]),
+    ("task.estimate_lines", &["accepted", "all"]),
+    ("task.stop_rule", &["hold", "spread"]),
+];
+
 impl Scenario {
     /// Parses a scenario from JSON (unknown fields are errors) without validating values.
     pub fn from_json(text: &str) -> Result<Scenario, ConfigError> {

@@ -157,3 +157,54 @@ fn every_shipped_preset_is_valid_and_round_trips_through_json() {
     // The defaults are the paper-sim preset (with its name).
     assert_eq!(Scenario::default(), Scenario::preset("paper-sim").unwrap());
 }
+
+#[test]
+fn a_named_value_of_another_type_lists_the_names() {
+    // (And a thin rectangle is refused for its integration grid, named as such.)
+    let thin = common::scenario(
+        serde_json::json!({"payload": {"shape": {"kind": "rectangle", "width": 0.002, "height": 0.07}}}),
+    );
+    let err = compush_core::Model::new(thin).unwrap_err().to_string();
+    assert!(err.contains("raise floor.integration_cells") && err.contains("inside the shape, but"), "{err}");
+    // Regression: `pusher.mode: 3`, `floor.tier: null` and `task.estimate_lines: true` said
+    // "expected value at line 1 column 358", a column of JSON the user never wrote.
+    for (field, value) in [
+        ("pusher.mode", serde_json::json!(3)),
+        ("floor.tier", serde_json::Value::Null),
+        ("task.estimate_lines", serde_json::json!(true)),
+        ("task.stop_rule", serde_json::json!([1])),
+    ] {
+        let (section, key) = field.split_once('.').unwrap();
+        let mut doc = serde_json::to_value(compush_core::Scenario::preset("paper-sim").unwrap()).unwrap();
+        doc[section][key] = value.clone();
+        let err = compush_core::Scenario::from_json(&doc.to_string()).unwrap_err();
+        let text = err.to_string();
+        assert_eq!(err.field(), Some(field), "{text}");
+        assert!(text.contains("expected one of \""), "{field} = {value}: {text}");
+        assert!(!text.contains("line 1"), "{text}");
+    }
+}
+
+#[test]
+fn the_listed_names_are_the_enums_names() {
+    // NAMED_VALUES is a copy of the enums' serde names: each name parses, and serde's own
+    // message for an unknown name lists exactly them.
+    for (field, names) in compush_core::scenario::NAMED_VALUES {
+        let (section, key) = field.split_once('.').unwrap();
+        let base = serde_json::to_value(compush_core::Scenario::preset("paper-sim").unwrap()).unwrap();
+        for name in *names {
+            let mut doc = base.clone();
+            doc[section][key] = serde_json::json!(name);
+            assert!(compush_core::Scenario::from_json(&doc.to_string()).is_ok(), "{field} = {name}");
+        }
+        let mut doc = base.clone();
+        doc[section][key] = serde_json::json!("no-such-name");
+        let text = compush_core::Scenario::from_json(&doc.to_string()).unwrap_err().to_string();
+        for name in *names {
+            assert!(text.contains(&format!("`{name}`")), "{field}: {text} does not list {name}");
+        }
+        let listed = text.matches('`').count() / 2;
+        // The field, the unknown name and every variant: as many names as the table, no more.
+        assert_eq!(listed, names.len() + 2, "{field}: {text}");
+    }
+}
