@@ -76,7 +76,11 @@ pub struct MuMap {
     /// ℓ: correlation length of the field \[m\], ≥ 1 mm: μ at two points ℓ apart is correlated
     /// by `exp(−1/2)` in `ln μ`. Required.
     pub correlation_length: f64,
-    /// K: number of random Fourier features, 1..=1024. Default 64.
+    /// K: number of random Fourier features, 1..=1024. Default 64. Cost: the map is
+    /// re-evaluated at the support cells as the payload moves, K cosines a cell, more often the
+    /// shorter ℓ is. Measured on `ComPush-v1` (a 2-core AMD EPYC VM, one `env.step`): 0.010 ms a
+    /// step without a map, 0.045 ms with `paper-lab`'s (ℓ = 0.1 m, K = 64), 7.9 ms with ℓ = 2 mm
+    /// and K = 1024.
     #[serde(default = "default_features")]
     pub features: usize,
 }

@@ -96,7 +96,10 @@ class Simulator:
     def push(self, heading: float, force: float, duration: float) -> None:
         """Pushes with a constant ``force`` [N] (negative pulls) at the attachment point along
         ``heading`` [rad] from its inward normal (counter-clockwise), advancing the physics by
-        ``duration`` [s], 0 to 3600, rounded to whole physics steps.
+        ``duration`` [s], 0 to 3600, rounded to whole physics steps; and at most 1e7 physics
+        steps a call (3600 s takes 360 000 at the presets' ``timing.dt_physics`` of 0.01 s; a
+        ``dt_physics`` below 0.36 ms lowers the longest duration, and a longer one is refused
+        naming the limit).
 
         Raises:
             ValueError: a value is NaN or infinite, or ``duration`` is out of range.
