@@ -645,6 +645,63 @@ pub const NAMED_VALUES: &[(&str, &[&str])] = &[
     ("task.stop_rule", &["hold", "spread"]),
 ];
 
+/// The scenario's fields that are structs (sections), which JSON must write as objects: serde
+/// would also read one from an array, element by element (`floor.mu_map: [0.3, 0.1]`). A test
+/// checks that every object of the presets is listed.
+pub const STRUCT_FIELDS: &[&str] = &[
+    "payload",
+    "payload.shape",
+    "floor",
+    "floor.mu_field",
+    "floor.mu_map",
+    "floor.support",
+    "pusher",
+    "pusher.response",
+    "timing",
+    "task",
+    "task.com_sampling",
+    "task.payload_family",
+    "reward",
+    "sensing",
+    "sensing.occlusion",
+    "slip",
+    "attitude",
+];
+
+/// The field inside an internally tagged section (`pusher.response`, `floor.mu_field`, ...)
+/// that a type error at `path` is about: serde buffers such a section and reports the section
+/// itself (`pusher.response` for `"time_constant": "x"`). The one entry besides `kind` whose
+/// JSON value is the one the message quotes; `None` when it is not exactly one.
+fn tagged_field(root: &serde_json::Value, path: &str, message: &str) -> Option<String> {
+    let quoted = message.strip_prefix("invalid type: ")?.split(", expected").next()?;
+    let mut section = Some(root);
+    for key in path.split('.') {
+        section = section.and_then(|v| v.get(key));
+    }
+    let object = section?.as_object()?;
+    object.get("kind")?;
+    let describe = |v: &serde_json::Value| match v {
+        serde_json::Value::String(s) => format!("string {s:?}"),
+        serde_json::Value::Bool(b) => format!("boolean `{b}`"),
+        serde_json::Value::Null => "null".into(),
+        serde_json::Value::Array(_) => "sequence".into(),
+        serde_json::Value::Object(_) => "map".into(),
+        serde_json::Value::Number(n) => {
+            if n.is_f64() {
+                format!("floating point `{n}`")
+            } else {
+                format!("integer `{n}`")
+            }
+        }
+    };
+    let mut hits = object.iter().filter(|(k, v)| k.as_str() != "kind" && describe(v) == quoted);
+    let (key, _) = hits.next()?;
+    if hits.next().is_some() {
+        return None;
+    }
+    Some(format!("{path}.{key}"))
+}
+
 impl Scenario {
     /// Parses a scenario from JSON (unknown fields are errors) without validating values.
     pub fn from_json(text: &str) -> Result<Scenario, ConfigError> {
@@ -656,10 +713,42 @@ impl Scenario {
             });
         }
         let mut reader = serde_json::Deserializer::from_str(text);
-        let scenario: Scenario = serde_path_to_error::deserialize(&mut reader)
-            .map_err(|e| ConfigError::parse(&e.path().to_string(), e.inner()))?;
+        let parsed: Result<Scenario, _> = serde_path_to_error::deserialize(&mut reader);
+        let scenario = match parsed {
+            Ok(scenario) => scenario,
+            Err(e) => {
+                let path = e.path().to_string();
+                let value: Option<serde_json::Value> = serde_json::from_str(text).ok();
+                let inner = value.as_ref().and_then(|v| tagged_field(v, &path, &e.inner().to_string()));
+                return Err(ConfigError::parse(inner.as_deref().unwrap_or(&path), e.inner()));
+            }
+        };
         // Trailing characters after the object (serde_json's `end`).
         reader.end().map_err(|e| ConfigError::parse("", &e))?;
+        // serde reads a struct from a JSON array too, field by field in order; a section that
+        // is a struct must be written as an object (or null where it is optional).
+        if let Ok(value) = serde_json::from_str::<serde_json::Value>(text) {
+            for path in STRUCT_FIELDS {
+                let mut at = Some(&value);
+                for key in path.split('.') {
+                    at = at.and_then(|v| v.get(key));
+                }
+                if let Some(v) = at.filter(|v| !(v.is_object() || v.is_null())) {
+                    return Err(ConfigError::Parse {
+                        field: (*path).into(),
+                        message: format!("must be a JSON object ({{...}}), got {v}"),
+                    });
+                }
+            }
+            if let Some(masses) = value.pointer("/payload/point_masses").and_then(|v| v.as_array()) {
+                if let Some(i) = masses.iter().position(|m| !m.is_object()) {
+                    return Err(ConfigError::Parse {
+                        field: format!("payload.point_masses[{i}]"),
+                        message: format!("must be a JSON object ({{...}}), got {}", masses[i]),
+                    });
+                }
+            }
+        }
         Ok(scenario)
     }
 

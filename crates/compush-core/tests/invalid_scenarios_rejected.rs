@@ -208,3 +208,55 @@ fn the_listed_names_are_the_enums_names() {
         assert_eq!(listed, names.len() + 2, "{field}: {text}");
     }
 }
+
+#[test]
+fn a_section_written_as_an_array_is_refused() {
+    // Regression: `floor.mu_map: [0.3, 0.1]` was read as a struct from an array, field by
+    // field, which the top level refuses for good reason.
+    for (patch, field) in [
+        (json!({"floor": {"mu_map": [0.3, 0.1]}}), "floor.mu_map"),
+        (json!({"sensing": {"occlusion": [8.0, 0.3]}}), "sensing.occlusion"),
+        (json!({"slip": [0.2, 0.15, 0.5, 5.0]}), "slip"),
+        (json!({"payload": {"point_masses": [[0.1, [0.0, 0.0], 0.01]]}}), "payload.point_masses[0]"),
+    ] {
+        let mut doc = serde_json::to_value(Scenario::preset("paper-sim").unwrap()).unwrap();
+        common::merge(&mut doc, patch.clone());
+        let err = Scenario::from_json(&doc.to_string()).unwrap_err();
+        assert_eq!(err.field(), Some(field), "{patch}: {err}");
+        assert!(err.to_string().contains("must be a JSON object"), "{err}");
+    }
+}
+
+#[test]
+fn every_section_of_the_presets_is_listed_as_one() {
+    // STRUCT_FIELDS must name every object a scenario holds, or an array there slips through.
+    fn objects(value: &Value, path: &str, out: &mut Vec<String>) {
+        if let Value::Object(map) = value {
+            if !path.is_empty() {
+                out.push(path.to_string());
+            }
+            for (k, v) in map {
+                let p = if path.is_empty() { k.clone() } else { format!("{path}.{k}") };
+                objects(v, &p, out);
+            }
+        }
+    }
+    for preset in ["paper-sim", "paper-lab", "paper-lab-v2", "fast-push-lab"] {
+        let doc = serde_json::to_value(Scenario::preset(preset).unwrap()).unwrap();
+        let mut found = Vec::new();
+        objects(&doc, "", &mut found);
+        for path in found {
+            assert!(compush_core::scenario::STRUCT_FIELDS.contains(&path.as_str()), "{preset}: {path} not listed");
+        }
+    }
+}
+
+#[test]
+fn a_type_error_inside_a_tagged_section_names_the_field() {
+    // Regression: `pusher.response.time_constant: "x"` was reported as `pusher.response`.
+    let mut doc = serde_json::to_value(Scenario::preset("paper-sim").unwrap()).unwrap();
+    common::merge(&mut doc, json!({"pusher": {"response": {"kind": "lag", "time_constant": "x"}}}));
+    let err = Scenario::from_json(&doc.to_string()).unwrap_err();
+    assert_eq!(err.field(), Some("pusher.response.time_constant"), "{err}");
+    assert!(err.to_string().contains("invalid type: string \"x\""), "{err}");
+}
