@@ -467,9 +467,8 @@ def _compare_script() -> Any:
     return script
 
 
-def test_the_compare_script_reuses_a_built_in_run_only_on_request_and_only_on_the_same_suite(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
-) -> None:
+def _counting_compare_script(monkeypatch: pytest.MonkeyPatch) -> tuple[Any, list[list[str]]]:
+    """compare.py with its `compush` calls counted: the list of the `compush eval` argv it ran."""
     _rliable()
     pytest.importorskip("matplotlib")
     script = _compare_script()
@@ -482,6 +481,13 @@ def test_the_compare_script_reuses_a_built_in_run_only_on_request_and_only_on_th
         return int(real(argv))
 
     monkeypatch.setattr(script, "compush", counting)
+    return script, scored
+
+
+def test_the_compare_script_reuses_a_built_in_run_only_on_request_and_only_on_the_same_suite(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    script, scored = _counting_compare_script(monkeypatch)
     out = tmp_path / "out"
     argv = ["--track", "ComPush-v0", "--agents", "binary-search", "--episodes", "2", "--out", str(out),
             "--reps", str(REPS)]  # fmt: skip
@@ -503,22 +509,13 @@ def test_reuse_never_builds_a_board_from_another_agents_or_ids_run(
     # Regression: --reuse kept any file with the right seed and episode count, so a random-agent
     # run on ComPush-v1 saved as eval-ComPushUnseenTest-v1-secant.json replaced the secant row on
     # the unseen board. The file's agent, id and env overrides must be the row's too.
-    _rliable()
-    pytest.importorskip("matplotlib")
-    script = _compare_script()
-    scored: list[list[str]] = []
-    real = script.compush
-
-    def counting(argv: list[str]) -> int:
-        if argv[0] == "eval":
-            scored.append(argv)
-        return int(real(argv))
-
-    monkeypatch.setattr(script, "compush", counting)
+    script, scored = _counting_compare_script(monkeypatch)
     out = tmp_path / "out"
     out.mkdir()
     impostor = out / "eval-ComPush-v0-binary-search.json"
-    assert real(["eval", "--agent", "random", "--scenario", "ComPush-v0", "--episodes", "2", "--seed", "10000",
+    from compush.cli.commands import main
+
+    assert main(["eval", "--agent", "random", "--scenario", "ComPush-v0", "--episodes", "2", "--seed", "10000",
                  "--json", str(impostor)]) == 0  # fmt: skip
     argv = ["--track", "ComPush-v0", "--agents", "binary-search", "--episodes", "2", "--out", str(out),
             "--reps", str(REPS), "--reuse"]  # fmt: skip
