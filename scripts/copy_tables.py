@@ -1,15 +1,17 @@
 """Copies the generated result tables into the README and the docs pages, so that no published number is typed by hand.
 
 A page's table stands between two markers that name the generated file and the section it
-comes from (the heading's text; empty for the file's first table)::
+comes from (the heading's text; empty for the file's first table), each on a line of its own::
 
     <!-- table: docs/results/v1/leaderboard.md#ComPush-v1 -->
     | agent | ... |
     <!-- /table -->
 
-``python scripts/copy_tables.py`` rewrites every such table of :data:`PAGES` (or of the pages
-named on the command line) from its file; ``--check`` only says which ones differ (exit status
-1), which ``tests/test_readme.py`` runs.
+The source path is relative to the repository root, whichever page the marker is on.
+
+``python scripts/copy_tables.py [PAGE ...]`` rewrites every such table of the pages named (by
+default every page that carries a marker: :func:`marked_pages`); ``--check`` only says which
+tables differ from their source (exit status 1), which ``tests/test_readme.py`` runs.
 """
 
 from __future__ import annotations
@@ -21,9 +23,23 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
-#: The pages whose tables are copies: the README and the docs that publish generated tables.
-PAGES = (README, ROOT / "docs" / "fidelity.md")
-BLOCK = re.compile(r"(<!-- table: (?P<source>[^#\s]+)#(?P<section>[^>]*?) -->\n)(?P<table>.*?)(<!-- /table -->)", re.S)
+#: Where a page's tables are copied from: generated output, never a page to copy into.
+RESULTS = ROOT / "docs" / "results"
+OPENING = re.compile(r"^<!-- table: ", re.M)
+BLOCK = re.compile(
+    r"^(<!-- table: (?P<source>[^#\s]+)#(?P<section>[^>]*?) -->\n)(?P<table>.*?)^(<!-- /table -->)", re.S | re.M
+)
+
+
+def markdown_pages() -> list[Path]:
+    """The hand-written Markdown pages: those at the repository's top and under ``docs/``, but not ``docs/results``."""
+    pages = sorted(ROOT.glob("*.md")) + sorted((ROOT / "docs").rglob("*.md"))
+    return [page for page in pages if RESULTS not in page.parents]
+
+
+def marked_pages() -> list[Path]:
+    """The pages that carry at least one table marker: what a bare ``copy_tables.py`` updates."""
+    return [page for page in markdown_pages() if OPENING.search(page.read_text())]
 
 
 def source_table(path: Path, section: str) -> str:
@@ -46,8 +62,14 @@ def source_table(path: Path, section: str) -> str:
     return "\n".join(table) + "\n"
 
 
-def copied(readme: str) -> tuple[str, list[str]]:
-    """The README with every marked table replaced by its source's, and the sources that differed."""
+def copied(page: str) -> tuple[str, list[str]]:
+    """The page with every marked table replaced by its source's, and the sources that differed.
+
+    A marker that opens a table and never closes it is refused: its table would go unchecked.
+    """
+    opened, blocks = len(OPENING.findall(page)), len(BLOCK.findall(page))
+    if opened != blocks:
+        raise ValueError(f"{opened - blocks} table marker(s) without a '<!-- /table -->' that closes them")
     stale: list[str] = []
 
     def replace(match: re.Match[str]) -> str:
@@ -56,22 +78,32 @@ def copied(readme: str) -> tuple[str, list[str]]:
             stale.append(f"{match['source']}#{match['section']}")
         return match[1] + table + match[5]
 
-    return BLOCK.sub(replace, readme), stale
+    return BLOCK.sub(replace, page), stale
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--check", action="store_true", help="only report stale tables (exit 1 if any)")
     parser.add_argument(
-        "pages", nargs="*", type=Path, help="pages to update (default: the README and docs/fidelity.md)"
+        "pages", nargs="*", type=Path, help="pages to update (default: every page that carries a table marker)"
     )
     args = parser.parse_args(argv)
+    pages: list[Path] = args.pages or marked_pages()
+    missing = [str(page) for page in pages if not page.is_file()]
+    if missing:
+        parser.error(f"no such page: {', '.join(missing)}")
+    unmarked = [str(page) for page in pages if not OPENING.search(page.read_text())]
+    if unmarked:
+        parser.error(f"no table markers in {', '.join(unmarked)}")
     any_stale = False
-    for page in args.pages or PAGES:
+    for page in pages:
         text = page.read_text()
-        new, stale = copied(text)
+        try:
+            new, stale = copied(text)
+        except ValueError as err:
+            parser.exit(2, f"{page}: {err}\n")
         for name in stale:
-            print(f"{page.name}: table from {name} {'differs from its source' if args.check else 'updated'}")
+            print(f"{page}: table from {name} {'differs from its source' if args.check else 'updated'}")
         any_stale = any_stale or bool(stale)
         if not args.check and new != text:
             page.write_text(new)
