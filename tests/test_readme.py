@@ -41,6 +41,13 @@ def test_readme_python_examples_run_and_print_the_stated_figures() -> None:
     assert f"{float(first[2]):.1f}" == stated[3]
 
 
+def test_environments_page_example_runs_the_test_split_in_order() -> None:
+    # docs/environments.md says sub-env i of the test split's vector env runs test scenario i.
+    blocks, printed = _run_blocks(ROOT / "docs" / "environments.md")
+    assert len(blocks) == 1
+    assert printed[0].startswith("[0 1 2]"), printed
+
+
 def _section(page: Path, heading: str) -> str:
     text = page.read_text()
     start = text.index(f"\n## {heading}\n")
@@ -70,13 +77,18 @@ def _copy_tables() -> Any:
 
 #: Which page publishes which generated tables (each source of a page, with how many times).
 PUBLISHED = {
-    "README.md": {
+    "README.md": {"docs/results/v1/leaderboard.md#ComPush-v1": 1},
+    "docs/leaderboards.md": {
+        "docs/results/v2/leaderboard.md#ComPush-v2": 1,
         "docs/results/v2/leaderboard.md#ComPushLab-v2": 1,
+        "docs/results/v2/leaderboard.md#ComPushUnseenTest-v2": 1,
         "docs/results/v2/leaderboard.md#ComPushLabUnseenTest-v2": 1,
         "docs/results/v1/leaderboard.md#ComPush-v1": 1,
         "docs/results/v1/leaderboard.md#ComPushLab-v1": 1,
         "docs/results/v1/leaderboard.md#ComPushUnseenTest-v1": 1,
         "docs/results/v1/decision-period/decision-period.md#": 1,
+    },
+    "docs/leaderboards-v0.md": {
         "docs/results/leaderboard.md#ComPush-v0": 1,
         'docs/results/leaderboard.md#ComPush-v0 with {"timing": {"dt_control": 0.25}}': 1,
         "docs/results/leaderboard.md#fast-push-3pt (CoM within R/3)": 1,
@@ -113,7 +125,7 @@ def test_an_edited_number_is_noticed() -> None:
     text = README.read_text()
     tampered = text.replace("| secant | — | 1 | 50 |", "| secant | — | 1 | 49 |", 1)
     assert tampered != text
-    assert len(copy_tables.copied(tampered)[1]) == 1
+    assert copy_tables.copied(tampered)[1] == ["docs/results/v1/leaderboard.md#ComPush-v1"]
 
 
 STALE_PAGE = """# A page
