@@ -1,4 +1,4 @@
-"""Copies the generated result tables into the README and the docs pages, so that no published number is typed by hand.
+"""Copies the generated result tables and outputs into the README and the docs pages: no number is typed by hand.
 
 A page's table stands between two markers that name the generated file and the section it
 comes from (the heading's text; empty for the file's first table), each on a line of its own::
@@ -7,11 +7,20 @@ comes from (the heading's text; empty for the file's first table), each on a lin
     | agent | ... |
     <!-- /table -->
 
+A command's printed output (a text file of ``docs/results``) is copied the same way into a
+``text`` block, whole or its last lines::
+
+    <!-- output: docs/results/baseline-paper-lab.txt#last 2 lines -->
+    ```text
+    ...
+    ```
+    <!-- /output -->
+
 The source path is relative to the repository root, whichever page the marker is on.
 
-``python scripts/copy_tables.py [PAGE ...]`` rewrites every such table of the pages named (by
+``python scripts/copy_tables.py [PAGE ...]`` rewrites every such block of the pages named (by
 default every page that carries a marker: :func:`marked_pages`); ``--check`` only says which
-tables differ from their source (exit status 1), which ``tests/test_readme.py`` runs.
+blocks differ from their source (exit status 1), which ``tests/test_readme.py`` runs.
 """
 
 from __future__ import annotations
@@ -25,9 +34,14 @@ ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
 #: Where a page's tables are copied from: generated output, never a page to copy into.
 RESULTS = ROOT / "docs" / "results"
-OPENING = re.compile(r"^<!-- table: ", re.M)
+OPENING = re.compile(r"^<!-- (table|output): ", re.M)
 BLOCK = re.compile(
     r"^(<!-- table: (?P<source>[^#\s]+)#(?P<section>[^>]*?) -->\n)(?P<table>.*?)^(<!-- /table -->)", re.S | re.M
+)
+OUTPUT = re.compile(
+    r"^(<!-- output: (?P<source>[^#\s]+)(?:#last (?P<last>[1-9]\d*) lines)? -->\n```text\n)"
+    r"(?P<text>.*?)^(```\n<!-- /output -->)",
+    re.S | re.M,
 )
 
 
@@ -38,7 +52,7 @@ def markdown_pages() -> list[Path]:
 
 
 def marked_pages() -> list[Path]:
-    """The pages that carry at least one table marker: what a bare ``copy_tables.py`` updates."""
+    """The pages that carry at least one table or output marker: what a bare ``copy_tables.py`` updates."""
     return [page for page in markdown_pages() if OPENING.search(page.read_text())]
 
 
@@ -62,30 +76,44 @@ def source_table(path: Path, section: str) -> str:
     return "\n".join(table) + "\n"
 
 
-def copied(page: str) -> tuple[str, list[str]]:
-    """The page with every marked table replaced by its source's, and the sources that differed.
+def source_output(path: Path, last: int | None) -> str:
+    """The text of ``path``, or its ``last`` lines."""
+    lines = path.read_text().splitlines()
+    return "\n".join(lines[-last:] if last else lines) + "\n"
 
-    A marker that opens a table and never closes it is refused: its table would go unchecked.
+
+def copied(page: str) -> tuple[str, list[str]]:
+    """The page with every marked table and output replaced by its source's, and the sources that differed.
+
+    A marker that opens a block and never closes it is refused: its block would go unchecked.
     """
-    opened, blocks = len(OPENING.findall(page)), len(BLOCK.findall(page))
-    if opened != blocks:
-        raise ValueError(f"{opened - blocks} table marker(s) without a '<!-- /table -->' that closes them")
+    for kind, pattern, closing in (("table", BLOCK, "<!-- /table -->"), ("output", OUTPUT, "```\n<!-- /output -->")):
+        opened = len(re.findall(f"^<!-- {kind}: ", page, flags=re.M))
+        if opened != len(pattern.findall(page)):
+            raise ValueError(f"{kind} marker(s) without a {closing!r} that closes them")
     stale: list[str] = []
 
-    def replace(match: re.Match[str]) -> str:
+    def replace_table(match: re.Match[str]) -> str:
         table = source_table(ROOT / match["source"], match["section"])
         if table != match["table"]:
             stale.append(f"{match['source']}#{match['section']}")
         return match[1] + table + match[5]
 
-    return BLOCK.sub(replace, page), stale
+    def replace_output(match: re.Match[str]) -> str:
+        last = int(match["last"]) if match["last"] else None
+        text = source_output(ROOT / match["source"], last)
+        if text != match["text"]:
+            stale.append(match["source"] + (f"#last {last} lines" if last else ""))
+        return match[1] + text + match[5]
+
+    return OUTPUT.sub(replace_output, BLOCK.sub(replace_table, page)), stale
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--check", action="store_true", help="only report stale tables (exit 1 if any)")
     parser.add_argument(
-        "pages", nargs="*", type=Path, help="pages to update (default: every page that carries a table marker)"
+        "pages", nargs="*", type=Path, help="pages to update (default: every page that carries a marker)"
     )
     args = parser.parse_args(argv)
     pages: list[Path] = args.pages or marked_pages()
@@ -94,7 +122,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"no such page: {', '.join(missing)}")
     unmarked = [str(page) for page in pages if not OPENING.search(page.read_text())]
     if unmarked:
-        parser.error(f"no table markers in {', '.join(unmarked)}")
+        parser.error(f"no table or output markers in {', '.join(unmarked)}")
     any_stale = False
     for page in pages:
         text = page.read_text()
@@ -103,7 +131,7 @@ def main(argv: list[str] | None = None) -> int:
         except ValueError as err:
             parser.exit(2, f"{page}: {err}\n")
         for name in stale:
-            print(f"{page}: table from {name} {'differs from its source' if args.check else 'updated'}")
+            print(f"{page}: copy of {name} {'differs from its source' if args.check else 'updated'}")
         any_stale = any_stale or bool(stale)
         if not args.check and new != text:
             page.write_text(new)

@@ -106,14 +106,21 @@ def test_every_page_with_table_markers_is_found_and_publishes_its_boards() -> No
         found = [m["source"] + "#" + m["section"] for m in copy_tables.BLOCK.finditer(text)]
         for source, count in sources.items():
             assert found.count(source) == count, f"{name}: {source}"
+    leaderboards = (ROOT / "docs" / "leaderboards.md").read_text()
+    outputs = [
+        m["source"] + (f"#last {m['last']} lines" if m["last"] else "")
+        for m in copy_tables.OUTPUT.finditer(leaderboards)
+    ]
+    assert outputs == ["docs/results/baseline-paper-sim.txt", "docs/results/baseline-paper-lab.txt#last 2 lines"]
     fidelity = (ROOT / "docs" / "fidelity.md").read_text()
     sources = [m["source"] for m in copy_tables.BLOCK.finditer(fidelity)]
     assert sources.count("docs/results/v2/ablation/ablation.md") == 4
 
 
-def test_every_marked_table_is_the_generated_one() -> None:
-    # A page's boards are copies of the generated files (`python scripts/copy_tables.py`); a
-    # number typed or edited by hand, or a board regenerated without copying, fails here.
+def test_every_marked_table_and_output_is_the_generated_one() -> None:
+    # A page's boards and printed outputs are copies of the generated files (`python
+    # scripts/copy_tables.py`); a number typed or edited by hand, or a board regenerated
+    # without copying, fails here.
     copy_tables = _copy_tables()
     for page in copy_tables.marked_pages():
         _, stale = copy_tables.copied(page.read_text())
@@ -126,6 +133,14 @@ def test_an_edited_number_is_noticed() -> None:
     tampered = text.replace("| secant | — | 1 | 50 |", "| secant | — | 1 | 49 |", 1)
     assert tampered != text
     assert copy_tables.copied(tampered)[1] == ["docs/results/v1/leaderboard.md#ComPush-v1"]
+    page = (ROOT / "docs" / "leaderboards.md").read_text()
+    tampered = page.replace(
+        "off-centre mean (the study reports this)            9.32",
+        "off-centre mean (the study reports this)            9.31",
+        1,
+    )
+    assert tampered != page
+    assert copy_tables.copied(tampered)[1] == ["docs/results/baseline-paper-lab.txt#last 2 lines"]
 
 
 STALE_PAGE = """# A page
@@ -133,6 +148,12 @@ STALE_PAGE = """# A page
 <!-- table: docs/results/v1/leaderboard.md#ComPush-v1 -->
 | agent | made up |
 <!-- /table -->
+
+<!-- output: docs/results/baseline-paper-sim.txt#last 1 lines -->
+```text
+made up
+```
+<!-- /output -->
 """
 
 
@@ -145,7 +166,9 @@ def test_copy_tables_updates_the_page_it_is_given(tmp_path: Path, capsys: pytest
     assert copy_tables.main([str(page)]) == 0
     assert "updated" in capsys.readouterr().out
     board = copy_tables.source_table(ROOT / "docs/results/v1/leaderboard.md", "ComPush-v1")
-    assert page.read_text() == STALE_PAGE.replace("| agent | made up |\n", board)
+    last_line = (ROOT / "docs/results/baseline-paper-sim.txt").read_text().splitlines()[-1]
+    assert last_line.startswith("off-centre mean")
+    assert page.read_text() == STALE_PAGE.replace("| agent | made up |\n", board).replace("made up\n", last_line + "\n")
     assert copy_tables.main(["--check", str(page)]) == 0
 
 
@@ -157,8 +180,9 @@ def test_copy_tables_refuses_a_page_without_markers_or_with_an_unclosed_one(tmp_
         copy_tables.main([str(plain)])
     assert refused.value.code == 2
     unclosed = tmp_path / "unclosed.md"
-    unclosed.write_text(STALE_PAGE + "\n<!-- table: docs/results/v1/leaderboard.md#ComPush-v1 -->\n| a |\n")
-    with pytest.raises(SystemExit) as refused:
-        copy_tables.main([str(unclosed)])
-    assert refused.value.code == 2
-    assert unclosed.read_text().startswith(STALE_PAGE), "a refused page is left as it was"
+    for opening in ("<!-- table: docs/results/v1/leaderboard.md#ComPush-v1 -->\n| a |\n", "<!-- output: x.txt -->\n"):
+        unclosed.write_text(STALE_PAGE + "\n" + opening)
+        with pytest.raises(SystemExit) as refused:
+            copy_tables.main([str(unclosed)])
+        assert refused.value.code == 2
+        assert unclosed.read_text() == STALE_PAGE + "\n" + opening, "a refused page is left as it was"
