@@ -1,6 +1,6 @@
 """What a reset costs on the unseen-payloads ids against ``ComPush-v1``, single env and vector env.
 
-    python benchmarks/bench_reset.py            # the figures the README's unseen section quotes
+    python benchmarks/bench_reset.py            # the figures docs/environments.md quotes (its Cost bullet)
     python benchmarks/bench_reset.py --quick    # a smoke run
 
 A reset of ``ComPush-v1`` draws the CoM and solves the body's maximum-entropy density for it;
