@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 
 from compush import ENV_IDS, _core
-from compush.agents.loading import load_agent
+from compush.bench.agent_specs import load_agent
 from compush.bench.suite import EpisodeRecord, run_suite, summarize
 from compush.sim.family import payload_draws
 from compush.sim.scenario import load_scenario

@@ -3,7 +3,7 @@
     python baselines/evaluate_runs.py --track ComPushLab-v1 docs/results/v1/runs/*/ --episodes 50 --seed 10000
 
 For each run directory ``train_sb3.py`` wrote, loads ``model.zip`` as ``compush eval --agent
-RUN/model.zip`` does (:func:`compush.agents.loading.load_agent`; behind the saved observation
+RUN/model.zip`` does (:func:`compush.bench.agent_specs.load_agent`; behind the saved observation
 statistics, ``vecnormalize.pkl``, when the run normalised its observations) and scores it on the
 env id ``--track`` with ``compush eval``'s suite (episode k reset with ``--seed`` + k, the CoM
 drawn per episode) and the run's own env kwargs (its decision period: ``env_kwargs`` of its
@@ -26,7 +26,7 @@ from types import ModuleType
 from typing import Any
 
 from compush import ENV_IDS
-from compush.agents.loading import load_agent
+from compush.bench.agent_specs import load_agent
 from compush.bench.suite import run_suite, summarize
 from compush.sim.scenario import load_scenario
 

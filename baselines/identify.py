@@ -40,7 +40,7 @@ from typing import Any
 import numpy as np
 
 import compush
-from compush.agents.scripted import BinarySearchAgent
+from compush.agents import BinarySearchAgent
 from compush.bench.suite import PAPER_POSITIONS_MM, EpisodeRecord, run_suite
 
 #: The payload's diameter [mm] (the study's 172 mm disk).

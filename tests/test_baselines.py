@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from compush.agents.scripted import BinarySearchAgent, RandomAgent, RestingBinarySearchAgent, make_agent
+from compush.agents import BinarySearchAgent, RandomAgent, RestingBinarySearchAgent, make_agent
 from compush.bench.suite import PAPER_POSITIONS_MM, interquartile_mean, run_suite, summarize
 
 

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import compush
-from compush.agents.scripted import BinarySearchAgent
+from compush.agents import BinarySearchAgent
 from compush.bench.suite import run_suite
 from compush.cli.commands import BASELINE_KEYS, main
 
@@ -123,7 +123,7 @@ def test_render_writes_a_png(tmp_path: Path) -> None:
     assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 1000
     # The frame itself, pixel for pixel: the episode's last frame.
     plt = pytest.importorskip("matplotlib.pyplot")
-    from compush.agents.scripted import BinarySearchAgent as Agent
+    from compush.agents import BinarySearchAgent as Agent
     from compush.bench.episode import run_episode
 
     frame = run_episode(Agent(), "paper-sim", com=(0.010, -0.005), seed=0).frames[-1]

@@ -165,7 +165,7 @@ def test_a_video_plays_at_the_simulated_speed(
 
 # -- figures of any shape --------------------------------------------------------------------
 def test_the_search_figure_uses_each_lines_own_normal() -> None:
-    from compush.agents.loading import load_agent
+    from compush.bench.agent_specs import load_agent
     from compush.bench.episode import run_episode
 
     disk = load_scenario("paper-sim")

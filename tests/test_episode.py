@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from compush.agents.loading import load_agent
+from compush.bench.agent_specs import load_agent
 from compush.bench.episode import payload_outline, reset_for_com, run_episode
 from compush.bench.suite import run_suite
 from compush.sim.scenario import load_scenario

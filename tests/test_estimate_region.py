@@ -10,7 +10,7 @@ import pytest
 
 import compush  # noqa: F401  (registers the ids)
 from compush._core import REGION_CHI2_95
-from compush.agents.loading import load_agent
+from compush.bench.agent_specs import load_agent
 from compush.bench.suite import run_suite, summarize
 from compush.sim.scenario import ENV_IDS, load_scenario
 

@@ -24,15 +24,13 @@ ALLOWED: dict[str, set[str]] = {
     "_core": set(),
     "sim": {"_core"},
     "env": {"_core", "sim"},
-    "agents": {"_core", "sim", "integrations"},
+    "agents": {"_core", "sim"},
     "integrations": {"_core", "sim", "env"},
     "bench": {"_core", "sim", "env", "agents", "integrations"},
     "cli": {"_core", "sim", "env", "agents", "integrations", "bench"},
     "public": {"_core", "sim", "env", "agents", "integrations", "bench"},
     "main": {"cli"},
 }
-#: `agents` may import `integrations` only lazily (an RLlib agent is an adapter); checked below.
-LAZY_ONLY = {("agents", "integrations")}
 
 
 def layer_of_module(module: str) -> str | None:
@@ -90,7 +88,7 @@ def test_the_package_has_its_layers() -> None:
 def test_imports_point_down(path: Path) -> None:
     here = layer_of_file(path)
     tree = ast.parse(path.read_text(), str(path))
-    for line, module, at_top in imports(tree):
+    for line, module, _at_top in imports(tree):
         target = layer_of_module(module)
         where = f"{path.relative_to(PACKAGE)}:{line} imports {module}"
         if path.name == "__init__.py" and len(path.relative_to(PACKAGE).parts) == 1:
@@ -100,5 +98,3 @@ def test_imports_point_down(path: Path) -> None:
         if target == here:
             continue
         assert target in ALLOWED[here], f"{where}: layer {here!r} may import only {sorted(ALLOWED[here])}"
-        if (here, target) in LAZY_ONLY:
-            assert not at_top, f"{where}: {here!r} may import {target!r} only inside the function that needs it"

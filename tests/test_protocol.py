@@ -14,8 +14,8 @@ import pytest
 
 import compush
 from compush import _core
-from compush.agents.loading import load_agent
-from compush.agents.scripted import AGENTS
+from compush.agents import AGENTS
+from compush.bench.agent_specs import load_agent
 from compush.sim.args import UsageError
 from compush.sim.family import PayloadDraws, payload_draws
 from compush.sim.scenario import load_scenario

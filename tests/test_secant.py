@@ -14,7 +14,7 @@ import pytest
 
 import compush  # noqa: F401  (registers the ids)
 from compush._core import OBS_NAMES
-from compush.agents.scripted import BinarySearchAgent, make_agent
+from compush.agents import BinarySearchAgent, make_agent
 from compush.agents.secant import SecantSearchAgent, _t_critical
 
 #: The stop rule's floor on the v1 presets: one window (151 samples at 0.02 s) per phase.

@@ -70,7 +70,7 @@ FAULTY = textwrap.dedent(
     """
     from pathlib import Path
 
-    from compush.agents.scripted import BinarySearchAgent
+    from compush.agents import BinarySearchAgent
 
     FLAKY_MARK = Path(__file__).with_name("flaky.started")
 
@@ -260,7 +260,7 @@ def test_records_without_a_region_pool_after_their_json_round_trip() -> None:
     # Regression: the sweep rebuilt its records from JSON converting only some NaN fields back,
     # so an episode without a 95 % region (region_major_mm None in JSON) crashed `summarize`
     # with "must be real number, not NoneType" and every sweep holding a random agent failed.
-    from compush.agents.loading import load_agent
+    from compush.bench.agent_specs import load_agent
     from compush.bench.suite import EpisodeRecord, run_suite, summarize
     from compush.sim.scenario import ENV_IDS, load_scenario
 

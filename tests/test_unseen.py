@@ -25,9 +25,9 @@ from gymnasium.vector import AutoresetMode, SyncVectorEnv
 
 import compush
 from compush import ComPushEnv, ConfigError, _core
-from compush.agents.loading import load_agent
 from compush.agents.secant import SecantSearchAgent
 from compush.baselines import BinarySearchAgent
+from compush.bench.agent_specs import load_agent
 from compush.cli.commands import main
 from compush.env.vector import ComPushVectorEnv
 from compush.sim.args import UsageError

@@ -17,7 +17,7 @@ from gymnasium.utils.env_checker import check_env
 
 import compush
 from compush import _core
-from compush.agents.scripted import BinarySearchAgent
+from compush.agents import BinarySearchAgent
 from compush.bench.suite import run_suite
 from compush.sim.family import payload_draws
 from compush.sim.scenario import load_scenario

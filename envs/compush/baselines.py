@@ -1,7 +1,7 @@
-"""The public name of the scripted agents (``compush.baselines``); they live in :mod:`compush.agents.scripted`."""
+"""The public name of the scripted agents (``compush.baselines``); they live in :mod:`compush.agents`."""
 
 from __future__ import annotations
 
-from compush.agents.scripted import AGENTS, Agent, BinarySearchAgent, RandomAgent, RestingBinarySearchAgent, make_agent
+from compush.agents import AGENTS, Agent, BinarySearchAgent, RandomAgent, RestingBinarySearchAgent, make_agent
 
 __all__ = ["AGENTS", "Agent", "BinarySearchAgent", "RandomAgent", "RestingBinarySearchAgent", "make_agent"]

@@ -1,6 +1,6 @@
 """A scripted searcher that uses the turning rate the binary search throws away: secant steps on the measured rate.
 
-The binary search (:class:`compush.agents.scripted.BinarySearchAgent`) learns one bit per
+The binary search (:class:`compush.agents.binary_search.BinarySearchAgent`) learns one bit per
 bound update: on which side of the line of action the heading lies. But the payload's turning
 rate ω(φ) at a push heading φ is a smooth function that crosses zero at the line of action φ*,
 and it is measured continuously. This agent measures it, steps towards its zero and holds
@@ -64,7 +64,7 @@ import numpy as np
 import numpy.typing as npt
 
 from compush import _core
-from compush.agents.scripted import RowStateAgent
+from compush.agents.base import RowStateAgent
 
 __all__ = ["SecantSearchAgent"]
 

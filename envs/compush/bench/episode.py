@@ -19,7 +19,7 @@ import numpy as np
 import numpy.typing as npt
 
 from compush import _core
-from compush.agents.scripted import Agent
+from compush.agents import Agent
 from compush.bench.suite import scenario_for_com
 from compush.env.single import ComPushEnv
 from compush.sim.scenario import ScenarioLike, load_scenario

@@ -1,6 +1,6 @@
 """The evaluator: scores any agent on a fixed suite of seeds and CoM positions, in the study's units.
 
-Every agent (a built-in one from :mod:`compush.agents.scripted` or a trained SB3 model) is run on the
+Every agent (a built-in one from :mod:`compush.agents` or a trained SB3 model) is run on the
 same episodes: episode k of a suite is reset with ``seed + k`` and, when the suite has fixed
 positions, the CoM of position ``k mod len(positions)``. Positions are the *true* CoM
 [m, payload frame, from the centroid]: on a scenario with a point mass (``paper-lab``) the
@@ -20,7 +20,7 @@ import numpy as np
 
 from compush import _core
 from compush._core import REGION_CHI2_95
-from compush.agents.scripted import Agent
+from compush.agents import Agent
 from compush.env.single import ComPushEnv
 from compush.sim.scenario import ScenarioLike, load_scenario
 

@@ -40,7 +40,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from compush.agents.loading import agent_payload, load_agent
+from compush.bench.agent_specs import agent_payload, load_agent
 from compush.sim.args import UsageError
 
 __all__ = [

@@ -17,8 +17,8 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from compush.agents.loading import load_agent
 from compush.bench import boards
+from compush.bench.agent_specs import load_agent
 from compush.bench.episode import payload_outline, run_episode
 from compush.bench.leaderboard import baseline_table, plot_runs, pyplot, summary_table
 from compush.bench.statistics import plot_profiles, require_rliable

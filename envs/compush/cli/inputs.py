@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from compush.agents.scripted import AGENTS
+from compush.agents import AGENTS
 from compush.bench.episode import payload_outline
 from compush.bench.suite import PAPER_POSITIONS_MM, random_positions
 from compush.cli.files import CliError
@@ -18,7 +18,7 @@ __all__ = ["default_preset", "overrides", "positions", "random_com_radius", "res
 
 def default_preset(agent: str) -> str:
     """The preset ``agent`` runs on when --scenario is not given: a built-in agent's own
-    (:class:`compush.agents.scripted.AgentEntry`), else ``paper-sim``."""
+    (:class:`compush.agents.AgentEntry`), else ``paper-sim``."""
     entry = AGENTS.get(agent)
     return "paper-sim" if entry is None else entry.preset
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from compush.agents.scripted import AGENTS
+from compush.agents import AGENTS
 from compush.sim.scenario import quote
 
 #: The scenario each built-in agent runs on by default, in words.

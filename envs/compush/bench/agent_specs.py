@@ -15,7 +15,8 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from compush.agents.scripted import AGENTS, Agent, make_agent
+from compush.agents import AGENTS, Agent, make_agent
+from compush.integrations.rllib import RLlibAgent
 from compush.sim.args import UsageError
 
 __all__ = ["RLLIB_PREFIX", "agent_payload", "is_factory", "load_agent"]
@@ -77,8 +78,6 @@ def load_agent(spec: str, scenario: Mapping[str, Any], seed: int = 0, *, payload
         )
     if spec.startswith(RLLIB_PREFIX):
         _require_ray(spec)
-        from compush.integrations.rllib import RLlibAgent
-
         return RLlibAgent(spec.removeprefix(RLLIB_PREFIX))
     if payload is not None:
         with tempfile.TemporaryDirectory() as tmp:
