@@ -108,7 +108,7 @@ def run_episode(
         frames.append(_frame(env))
         fps = float(env.metadata["render_fps"])
         # The payload the episode ran: on a payload-family id the one drawn at the reset, not
-        # the base scenario's (which drew the 86 mm disk for a 237 mm rectangle).
+        # the base scenario's (whose disk may be another shape and size than the draw).
         outline, diameter = env.payload_outline()
         scenario_done = env.scenario
         if env.payload_draws is not None and env.scenario_index is not None:

@@ -140,10 +140,6 @@ def scenario_for_com(
     return json.loads(text), reset_com
 
 
-#: The name the CLI used before :func:`scenario_for_com` was public.
-_scenario_for_position = scenario_for_com
-
-
 def run_suite(
     agent: Agent,
     scenario: ScenarioLike = "paper-sim",

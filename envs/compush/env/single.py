@@ -38,7 +38,7 @@ class ResetNeeded(gym.error.ResetNeeded, SimulationError):
 
     Both Gymnasium's error for that order violation (what ``gymnasium.make``'s
     ``OrderEnforcing`` raises) and a :class:`compush.SimulationError` (a ``RuntimeError``), which
-    is what stepping an ended core episode raised before this check: either ``except`` works.
+    is what the core raises for a step of an ended episode: either ``except`` works.
     """
 
 
@@ -535,7 +535,7 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
         state["_episode"] = _core.Episode.restore(state["_episode"])
         state["_window"] = None
         state["_lock"] = threading.RLock()
-        # A pickle from before the order check steps on as it did.
+        # A pickle that holds no order state may step: the env it was taken from kept none.
         state.setdefault("_needs_reset", None)
         self.__dict__.update(state)
 

@@ -241,8 +241,8 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
         self._env_rngs: list[np.random.Generator | None] = [None] * n
         self._has_reset = False
         # One call at a time. The core steps with the GIL released, and every call reads and
-        # writes the buffers above: unserialised, a second thread's step either hit PyO3's
-        # "Already borrowed" or overwrote the first's observations before they were copied
+        # writes the buffers above: unserialised, a second thread's step would hit PyO3's
+        # "Already borrowed" or overwrite the first's observations before they are copied
         # out. Calls are serialised rather than refused (threads sharing an env take turns);
         # one acquire per call, not per sub-env. Not re-entrant: helpers called with it held
         # use self._batch directly.
@@ -604,7 +604,7 @@ class ComPushVectorEnv(VectorEnv[ObsArray, ActArray, npt.NDArray[Any]]):
         state = dict(state)
         state["_batch"] = _core.Batch.restore(state["_batch"])
         state["_lock"] = threading.Lock()
-        # A pickle from before the copy option returned copies.
+        # A pickle that holds no `copy` setting returns copies, the default.
         state.setdefault("copy", True)
         self.__dict__.update(state)
 
