@@ -1,4 +1,4 @@
-"""The study's binary search for a line of action (the baseline learned policies are scored against), and a variant.
+"""The study's binary search for a line of action (what learned policies are scored against) and its resting variant.
 
 Observation entries used (see the env card; found by name in ``compush._core.OBS_NAMES``):
 ``rotation_since_phase_start`` [rad], and ``phase_fraction``, the phase's place in the episode
