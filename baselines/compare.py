@@ -34,81 +34,11 @@ import json
 import shlex
 import sys
 from pathlib import Path
-from typing import Any
 
 from compush import ENV_IDS
+from compush.bench.runs import reusable, run_file
+from compush.bench.tracks import BUILT_IN, DEFAULT_EPISODES, THREE_POINT, TRACK_EPISODES, TRACKS, track_episodes
 from compush.cli.commands import main as compush
-
-#: The built-in agents every track scores by default.
-BUILT_IN = ("random", "binary-search", "rest", "secant")
-#: The default tracks: the study's simulation, its experiment (sim-to-lab), and the unseen
-#: payloads' held-out test split.
-TRACKS = ("ComPush-v1", "ComPushLab-v1", "ComPushUnseenTest-v1")
-#: Episodes per track when ``--episodes`` is not given: 50, and on the unseen test split one
-#: per test payload (64: seeds s..s+63 run each test scenario once; docs/protocol.md).
-DEFAULT_EPISODES = 50
-TRACK_EPISODES = {"ComPushUnseenTest-v1": 64, "ComPushUnseenTest-v2": 64, "ComPushLabUnseenTest-v2": 64}
-#: The three-attachment preset of each suite's version, for the multipoint agent.
-#: (The lab presets have none, so a lab track has no multipoint board.)
-THREE_POINT = {"paper-sim": "paper-sim-3pt", "fast-push": "fast-push-3pt"}
-
-
-def _evaluate_runs() -> Any:
-    """``evaluate_runs.py`` beside this file, imported by path (``baselines/`` is not a package)."""
-    import importlib.util
-
-    if "evaluate_runs" in sys.modules:
-        return sys.modules["evaluate_runs"]
-    spec = importlib.util.spec_from_file_location("evaluate_runs", Path(__file__).with_name("evaluate_runs.py"))
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["evaluate_runs"] = module
-    spec.loader.exec_module(module)
-    return module
-
-
-def _on_suite(path: Path, seed: int, episodes: int) -> bool:
-    doc = json.loads(path.read_text())
-    return bool(doc.get("seed") == seed and doc.get("episodes") == episodes)
-
-
-def reusable(path: Path, *, agent: str, scenario: str, seed: int, episodes: int) -> str | None:
-    """Why the built-in run file ``path`` cannot stand for ``agent`` on ``scenario``'s suite
-    (``None`` when it can): a board must never be built from a run of another agent, id, set of
-    env overrides, seed or episode count, whatever the file is called."""
-    try:
-        doc = json.loads(path.read_text())
-    except (OSError, ValueError) as e:
-        return f"it cannot be read as a run file ({e})"
-    if not isinstance(doc, dict):
-        return "it is not a run file (no JSON object)"
-    wanted = {"agent": agent, "scenario": scenario, "env_kwargs": {}, "seed": seed, "episodes": episodes}
-    for key, value in wanted.items():
-        if doc.get(key, {} if key == "env_kwargs" else None) != value:
-            return f"its {key} is {doc.get(key)!r}, not {value!r}"
-    return None
-
-
-def run_file(run_dir: Path, track: str, *, seed: int, episodes: int, evaluate: bool) -> Path | None:
-    """The file that scores ``run_dir`` on ``track``'s suite: ``eval-<track>.json``, else
-    ``eval.json`` when the run was scored on ``track``; scored now with ``evaluate``; else None
-    (with a note)."""
-    candidates = [run_dir / f"eval-{track}.json"]
-    trained = run_dir / "eval.json"
-    if trained.is_file() and json.loads(trained.read_text()).get("scenario") == track:
-        candidates.append(trained)
-    for path in candidates:
-        if path.is_file() and _on_suite(path, seed, episodes):
-            return path
-    if evaluate:
-        print(f"scoring {run_dir} on {track} ({episodes} episodes from seed {seed})", file=sys.stderr)
-        return Path(_evaluate_runs().evaluate_run(run_dir, track, episodes=episodes, seed=seed, force=True))
-    print(
-        f"note: {run_dir} has no score on {track} for {episodes} episodes from seed {seed}, left off "
-        f"(--evaluate, or `python baselines/evaluate_runs.py --track {track} {run_dir}`, scores it)",
-        file=sys.stderr,
-    )
-    return None
 
 
 def run(argv: list[str] | None = None) -> int:
@@ -152,7 +82,7 @@ def run(argv: list[str] | None = None) -> int:
     files = []
     for track in tracks:
         suite = ENV_IDS[track]
-        episodes = args.episodes if args.episodes is not None else TRACK_EPISODES.get(track, DEFAULT_EPISODES)
+        episodes = args.episodes if args.episodes is not None else track_episodes(track)
         for agent in args.agents:
             path = out / f"eval-{track}-{agent}.json"
             scenario = ["--scenario", track]

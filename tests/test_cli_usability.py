@@ -7,6 +7,7 @@ import argparse
 import importlib.util
 import io
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -108,16 +109,29 @@ def test_the_sb3_adapter_without_sb3_says_which_extra_to_install() -> None:
 
 
 def test_train_sb3_without_sb3_says_which_extra_to_install(tmp_path: Path) -> None:
-    script = ROOT / "baselines" / "train_sb3.py"
-    code = f"import runpy; sys.argv = ['train_sb3.py', '--run-dir', {str(tmp_path)!r}]; "
-    code += f"runpy.run_path({str(script)!r}, run_name='__main__')"
-    done = _missing_sb3(code)
+    # The script runs as a user runs it, where importing stable-baselines3 fails: a package of
+    # that name first on the path that raises as a missing module does.
+    shadow = tmp_path / "shadow" / "stable_baselines3"
+    shadow.mkdir(parents=True)
+    (shadow / "__init__.py").write_text(
+        "raise ModuleNotFoundError(\"No module named 'stable_baselines3'\", name='stable_baselines3')\n"
+    )
+    path = os.pathsep.join([str(shadow.parent), *filter(None, [os.environ.get("PYTHONPATH")])])
+    runs = tmp_path / "runs"
+    script = [sys.executable, str(ROOT / "baselines" / "train_sb3.py")]
+
+    def train(*argv: str) -> subprocess.CompletedProcess[str]:
+        return subprocess.run([*script, *argv], capture_output=True, text=True, timeout=120, cwd=ROOT,
+                              env={**os.environ, "PYTHONPATH": path})  # fmt: skip
+
+    done = train("--run-dir", str(runs))
     last = done.stderr.strip().splitlines()[-1]
     assert last.startswith("ImportError: ") and "pip install 'compush[sb3]'" in last, done.stderr
-    assert not list(tmp_path.iterdir()), "no run directory is made before the check"
+    assert not runs.exists(), "no run directory is made before the check"
     # --help needs no SB3.
-    done = _missing_sb3(code.replace("'--run-dir'", "'--help', '--run-dir'"))
+    done = train("--help", "--run-dir", str(runs))
     assert done.returncode == 0 and "--total-timesteps" in done.stdout
+    assert done.stdout.count("Train a stable-baselines3 agent on ComPush") == 1, "the script's docstring heads --help"
 
 
 # -- help ------------------------------------------------------------------------------------

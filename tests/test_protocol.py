@@ -3,11 +3,8 @@ values only for the built-in agents, the suites compare.py scores."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
-import sys
 from collections.abc import Iterator, Mapping
-from pathlib import Path
 from typing import Any
 
 import pytest
@@ -16,11 +13,11 @@ import compush
 from compush import _core
 from compush.agents.loading import load_agent
 from compush.agents.scripted import AGENTS
+from compush.bench import tracks
 from compush.sim.args import UsageError
 from compush.sim.family import PayloadDraws, payload_draws
 from compush.sim.scenario import load_scenario
 
-ROOT = Path(__file__).resolve().parents[1]
 V1_IDS = [env_id for env_id in compush.ENV_IDS if env_id.endswith("-v1")]
 #: What the protocol says an agent may read from the scenario (docs/protocol.md, section 2).
 PUBLIC = {
@@ -32,15 +29,6 @@ PUBLIC = {
     "task.heading_tol_deg",
     "task.phase_time_limit",
 }
-
-
-def _compare() -> Any:
-    spec = importlib.util.spec_from_file_location("compare", ROOT / "baselines" / "compare.py")
-    assert spec and spec.loader
-    module = importlib.util.module_from_spec(spec)
-    sys.modules.setdefault("compare", module)
-    spec.loader.exec_module(module)
-    return module
 
 
 class _Recording(Mapping[str, Any]):
@@ -96,9 +84,8 @@ def test_the_recording_scenario_notices_a_hidden_read() -> None:
 
 
 def test_compare_scores_the_three_tracks_and_the_whole_test_split() -> None:
-    compare = _compare()
-    assert compare.TRACKS == ("ComPush-v1", "ComPushLab-v1", "ComPushUnseenTest-v1")
+    assert tracks.TRACKS == ("ComPush-v1", "ComPushLab-v1", "ComPushUnseenTest-v1")
     draws = payload_draws(_core.Model(json.dumps(load_scenario(compush.ENV_IDS["ComPushUnseenTest-v1"]))))
     assert isinstance(draws, PayloadDraws) and draws.split == "test"
     # One episode per held-out payload: seeds 10000 .. 10000 + n - 1 run each test scenario once.
-    assert compare.TRACK_EPISODES["ComPushUnseenTest-v1"] == draws.n == 64
+    assert tracks.track_episodes("ComPushUnseenTest-v1") == draws.n == 64

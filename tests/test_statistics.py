@@ -17,7 +17,8 @@ import pytest
 import compush
 import compush.sim.scenario
 from compush import _core
-from compush.bench import boards, statistics
+from compush.bench import boards, statistics, tracks
+from compush.bench.runs import reusable
 from compush.cli.commands import main
 from compush.sim.args import UsageError
 
@@ -423,17 +424,15 @@ def test_compare_groups_the_published_v1_runs_into_one_ppo_row(capsys: pytest.Ca
     ]
 
 
-def test_the_compare_script_makes_a_board_per_track_from_built_ins_and_runs(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
+def _compare_script(*argv: str) -> subprocess.CompletedProcess[str]:
+    """``python baselines/compare.py ARGV``, as its command line runs it."""
     _rliable()
     pytest.importorskip("matplotlib")
-    import importlib.util
+    script = ROOT / "baselines" / "compare.py"
+    return subprocess.run([sys.executable, str(script), *argv], capture_output=True, text=True, timeout=600, cwd=ROOT)
 
-    spec = importlib.util.spec_from_file_location("compare_script", ROOT / "baselines" / "compare.py")
-    assert spec is not None and spec.loader is not None
-    script = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(script)
+
+def test_the_compare_script_makes_a_board_per_track_from_built_ins_and_runs(tmp_path: Path) -> None:
     # A run trained and scored on ComPush-v0 (its eval.json, on the suite), and none on the lab.
     fields = {"algo": "ppo", "env_id": "ComPush-v0", "total_timesteps": 1000, "seed": 0}
     run = tmp_path / "runs" / "ComPush-v0__ppo__0"
@@ -441,9 +440,9 @@ def test_the_compare_script_makes_a_board_per_track_from_built_ins_and_runs(
     out = tmp_path / "out"
     argv = ["--track", "ComPush-v0", "--track", "ComPushLab-v0", "--agents", "binary-search",
             "--episodes", "2", "--runs", str(run), "--out", str(out), "--reps", str(REPS)]  # fmt: skip
-    assert script.run(argv) == 0
-    err = capsys.readouterr().err
-    assert f"note: {run} has no score on ComPushLab-v0" in err, "a run without the track's file is left off"
+    done = _compare_script(*argv)
+    assert done.returncode == 0, done.stderr
+    assert f"note: {run} has no score on ComPushLab-v0" in done.stderr, "a run without the track's file is left off"
     text = (out / "leaderboard.md").read_text()
     assert text.startswith("# Leaderboards\n\nMade by `python baselines/compare.py --track ComPush-v0")
     assert [line for line in text.splitlines() if line.startswith("## ")] == ["## ComPush-v0", "## ComPushLab-v0"]
@@ -453,92 +452,75 @@ def test_the_compare_script_makes_a_board_per_track_from_built_ins_and_runs(
         assert json.loads((out / name).read_text())["scenario"] == name[5:-19]
     assert (out / "profile-ComPushLab-v0.png").is_file()
     # A run scored on another suite is left off too, not refused by compare.
-    assert script.run([*argv[:-4], "--episodes", "3", "--out", str(out), "--reps", str(REPS)]) == 0
-    assert "has no score on ComPush-v0 for 3 episodes" in capsys.readouterr().err
+    done = _compare_script(*argv[:-4], "--episodes", "3", "--out", str(out), "--reps", str(REPS))
+    assert done.returncode == 0, done.stderr
+    assert "has no score on ComPush-v0 for 3 episodes" in done.stderr
 
 
-def _compare_script() -> Any:
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location("compare_script", ROOT / "baselines" / "compare.py")
-    assert spec is not None and spec.loader is not None
-    script = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(script)
-    return script
+def _mark(path: Path) -> None:
+    """Adds a key no scoring writes to the run file ``path``: it survives only if the file is kept."""
+    path.write_text(json.dumps({**json.loads(path.read_text()), "kept": True}))
 
 
-def _counting_compare_script(monkeypatch: pytest.MonkeyPatch) -> tuple[Any, list[list[str]]]:
-    """compare.py with its `compush` calls counted: the list of the `compush eval` argv it ran."""
-    _rliable()
-    pytest.importorskip("matplotlib")
-    script = _compare_script()
-    scored: list[list[str]] = []
-    real = script.compush
-
-    def counting(argv: list[str]) -> int:
-        if argv[0] == "eval":
-            scored.append(argv)
-        return int(real(argv))
-
-    monkeypatch.setattr(script, "compush", counting)
-    return script, scored
+def _kept(path: Path) -> bool:
+    return bool(json.loads(path.read_text()).get("kept"))
 
 
-def test_the_compare_script_reuses_a_built_in_run_only_on_request_and_only_on_the_same_suite(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    script, scored = _counting_compare_script(monkeypatch)
+def test_the_compare_script_reuses_a_built_in_run_only_on_request_and_only_on_the_same_suite(tmp_path: Path) -> None:
     out = tmp_path / "out"
+    built_in = out / "eval-ComPush-v0-binary-search.json"
     argv = ["--track", "ComPush-v0", "--agents", "binary-search", "--episodes", "2", "--out", str(out),
             "--reps", str(REPS)]  # fmt: skip
-    assert script.run(argv) == 0 and len(scored) == 1
-    assert script.run([*argv, "--reuse"]) == 0 and len(scored) == 1, "the run on the same suite is kept"
+    assert _compare_script(*argv).returncode == 0
+    _mark(built_in)
+    assert _compare_script(*argv, "--reuse").returncode == 0
+    assert _kept(built_in), "the run on the same suite is kept"
     # The printed command is the one that makes the same board without the cache.
     assert "Made by `python baselines/compare.py --track ComPush-v0 --agents binary-search --episodes 2 --out" in (
         (out / "leaderboard.md").read_text()
     )
     assert "--reuse" not in (out / "leaderboard.md").read_text()
     argv[argv.index("--episodes") + 1] = "3"
-    assert script.run([*argv, "--reuse"]) == 0 and len(scored) == 2, "another suite is scored again"
-    assert script.run(argv) == 0 and len(scored) == 3, "without --reuse every built-in is scored"
+    assert _compare_script(*argv, "--reuse").returncode == 0
+    assert not _kept(built_in) and json.loads(built_in.read_text())["episodes"] == 3, "another suite is scored again"
+    _mark(built_in)
+    assert _compare_script(*argv).returncode == 0
+    assert not _kept(built_in), "without --reuse every built-in is scored"
 
 
-def test_reuse_never_builds_a_board_from_another_agents_or_ids_run(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
-) -> None:
+def test_reuse_never_builds_a_board_from_another_agents_or_ids_run(tmp_path: Path) -> None:
     # Regression: --reuse kept any file with the right seed and episode count, so a random-agent
     # run on ComPush-v1 saved as eval-ComPushUnseenTest-v1-secant.json replaced the secant row on
     # the unseen board. The file's agent, id and env overrides must be the row's too.
-    script, scored = _counting_compare_script(monkeypatch)
     out = tmp_path / "out"
     out.mkdir()
     impostor = out / "eval-ComPush-v0-binary-search.json"
-    from compush.cli.commands import main
-
     assert main(["eval", "--agent", "random", "--scenario", "ComPush-v0", "--episodes", "2", "--seed", "10000",
                  "--json", str(impostor)]) == 0  # fmt: skip
     argv = ["--track", "ComPush-v0", "--agents", "binary-search", "--episodes", "2", "--out", str(out),
             "--reps", str(REPS), "--reuse"]  # fmt: skip
-    assert script.run(argv) == 0
-    assert len(scored) == 1, "the impostor was reused"
-    assert "not reusing" in capsys.readouterr().err
-    assert json.loads(impostor.read_text())["agent"] == "binary-search"
+    done = _compare_script(*argv)
+    assert done.returncode == 0, done.stderr
+    assert "not reusing" in done.stderr
+    assert json.loads(impostor.read_text())["agent"] == "binary-search", "the impostor was reused"
     other_id = {"agent": "binary-search", "scenario": "ComPushLab-v0", "seed": 10000, "episodes": 2}
     overridden = {**other_id, "scenario": "ComPush-v0", "env_kwargs": {"floor": {"mu": 0.2}}}
     for doc, why in ((other_id, "scenario"), (overridden, "env_kwargs")):
         path = tmp_path / "other.json"
         path.write_text(json.dumps(doc))
-        reason = script.reusable(path, agent="binary-search", scenario="ComPush-v0", seed=10000, episodes=2)
+        reason = reusable(path, agent="binary-search", scenario="ComPush-v0", seed=10000, episodes=2)
         assert reason is not None and why in reason
     path.write_text("[1, 2]")
-    assert "not a run file" in script.reusable(path, agent="a", scenario="b", seed=0, episodes=1)
+    assert "not a run file" in str(reusable(path, agent="a", scenario="b", seed=0, episodes=1))
+    assert reusable(path.with_name("missing.json"), agent="a", scenario="b", seed=0, episodes=1) is not None
 
 
 def test_the_unseen_test_track_defaults_to_one_episode_per_test_payload() -> None:
-    script = _compare_script()
-    assert "ComPushUnseenTest-v1" in script.TRACKS
+    assert "ComPushUnseenTest-v1" in tracks.TRACKS
     family = _core.PayloadFamily(_core.family_json("unseen-v1"), compush.sim.scenario.scenario_json("paper-sim"))
-    assert script.TRACK_EPISODES["ComPushUnseenTest-v1"] == family.n_test
+    assert tracks.TRACK_EPISODES["ComPushUnseenTest-v1"] == tracks.track_episodes("ComPushUnseenTest-v1")
+    assert tracks.track_episodes("ComPushUnseenTest-v1") == family.n_test
+    assert tracks.track_episodes("ComPush-v1") == tracks.DEFAULT_EPISODES
 
 
 def test_the_time_budget_plot_labels_each_seed_and_board(

@@ -14,27 +14,25 @@ from pathlib import Path
 
 import pytest
 
+from compush.bench import training
+from compush.bench.runs import evaluate_run
+
 ROOT = Path(__file__).resolve().parents[1]
 SHORT = '{"task": {"phase_time_limit": 6.0, "t_check": 1.0}}'
 
 pytestmark = pytest.mark.slow
 
 
-def _train_module():  # type: ignore[no-untyped-def]
-    spec = importlib.util.spec_from_file_location("train_sb3", ROOT / "baselines" / "train_sb3.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["train_sb3"] = module  # dataclasses look their module up there
-    spec.loader.exec_module(module)
-    return module
+def _train(argv: list[str]) -> Path:
+    """Trains as ``python baselines/train_sb3.py ARGV`` does; returns the run directory."""
+    return training.train(training.parse_args(argv))
 
 
 def test_runs_started_in_the_same_second_get_their_own_directories(tmp_path: Path) -> None:
     # Regression: two runs started together (PPO at two decision periods) named their directory
     # env__algo__seed__time alike; the second died with FileExistsError before training.
-    train = _train_module()
-    first = train.make_run_dir(tmp_path, "ComPush-v1__ppo__0__20261217-081710")
-    second = train.make_run_dir(tmp_path, "ComPush-v1__ppo__0__20261217-081710")
+    first = training.make_run_dir(tmp_path, "ComPush-v1__ppo__0__20261217-081710")
+    second = training.make_run_dir(tmp_path, "ComPush-v1__ppo__0__20261217-081710")
     assert first != second and first.is_dir() and second.is_dir()
     assert second.name == "ComPush-v1__ppo__0__20261217-081710-2"
 
@@ -44,8 +42,7 @@ def test_train_sb3_smoke(algo: str, tmp_path: Path) -> None:
     pytest.importorskip("stable_baselines3")
     if algo == "recurrent-ppo":
         pytest.importorskip("sb3_contrib")
-    train = _train_module()
-    run = train.main([
+    run = _train([
         "--algo", algo, "--total-timesteps", "300", "--num-envs", "2", "--eval-episodes", "2",
         "--run-dir", str(tmp_path), "--env-kwargs", SHORT,
     ])  # fmt: skip
@@ -95,7 +92,6 @@ def test_decision_period_reaches_training_and_evaluation(tmp_path: Path, monkeyp
 
     import compush.integrations.sb3
 
-    train = _train_module()
     seen: dict[str, object] = {}
 
     class SpyVecEnv(compush.integrations.sb3.ComPushVecEnv):  # type: ignore[misc]
@@ -103,7 +99,7 @@ def test_decision_period_reaches_training_and_evaluation(tmp_path: Path, monkeyp
             super().__init__(*a, **kw)
             seen["train_dt"] = self.get_attr("scenarios", [0])[0]["timing"]["dt_control"]
 
-    real_suite = train.run_suite
+    real_suite = training.run_suite
 
     def spy_suite(agent, scenario, **kw):  # type: ignore[no-untyped-def]
         seen["eval_kwargs"] = kw["env_kwargs"]
@@ -111,8 +107,8 @@ def test_decision_period_reaches_training_and_evaluation(tmp_path: Path, monkeyp
         return real_suite(agent, scenario, **kw)
 
     monkeypatch.setattr(compush.integrations.sb3, "ComPushVecEnv", SpyVecEnv)
-    monkeypatch.setattr(train, "run_suite", spy_suite)
-    run = train.main([
+    monkeypatch.setattr(training, "run_suite", spy_suite)
+    run = _train([
         "--total-timesteps", "256", "--num-envs", "2", "--n-steps", "64", "--batch-size", "64", "--eval-episodes", "2",
         "--run-dir", str(tmp_path), "--env-kwargs", SHORT, "--dt-control", "0.5", "--norm-obs", "true", "--seed", "3",
     ])  # fmt: skip
@@ -127,27 +123,26 @@ def test_decision_period_reaches_training_and_evaluation(tmp_path: Path, monkeyp
     # Every training seed is scored on the leaderboard's suite, seeds 10000, 10001, ...
     assert run.name.startswith("ComPush-v1__ppo__3__") and evaluation["seed"] == 10_000
     # The evaluated agent is the model behind the saved (frozen) observation statistics.
-    assert isinstance(seen["agent"], train.NormalizedAgent)
+    assert isinstance(seen["agent"], training.NormalizedAgent)
     stats = VecNormalize.load(
         str(run / "vecnormalize.pkl"), compush.integrations.sb3.ComPushVecEnv("ComPush-v1", **eval_kwargs)
     )
-    agent = train.NormalizedAgent(PPO.load(run / "model.zip", device="cpu"), stats)
+    agent = training.NormalizedAgent(PPO.load(run / "model.zip", device="cpu"), stats)
 
     again = real_suite(agent, dict(compush.ENV_IDS["ComPush-v1"]), episodes=2, seed=10_000, env_kwargs=eval_kwargs)
     assert [r.as_dict() for r in again] == evaluation["records"]
 
 
 def test_dt_control_zero_keeps_env_kwargs_and_booleans_parse() -> None:
-    train = _train_module()
-    args = train.parse_args(
+    args = training.parse_args(
         ["--dt-control", "0", "--env-kwargs", '{"timing": {"dt_control": 0.1}}', "--use-sde", "false"]
     )
-    assert train.env_kwargs_of(args) == {"timing": {"dt_control": 0.1}}
-    assert args.use_sde is False and train.parse_args(["--norm-reward", "no"]).norm_reward is False
+    assert training.env_kwargs_of(args) == {"timing": {"dt_control": 0.1}}
+    assert args.use_sde is False and training.parse_args(["--norm-reward", "no"]).norm_reward is False
     # By default the agent trains and is scored on the env as registered: no hidden override.
-    assert train.env_kwargs_of(train.parse_args([])) == {}
+    assert training.env_kwargs_of(training.parse_args([])) == {}
     with pytest.raises(SystemExit):
-        train.parse_args(["--use-sde", "maybe"])
+        training.parse_args(["--use-sde", "maybe"])
 
 
 def test_penalties_charge_each_steps_rotation_and_heading_change() -> None:
@@ -156,9 +151,8 @@ def test_penalties_charge_each_steps_rotation_and_heading_change() -> None:
 
     from compush.integrations.sb3 import ComPushVecEnv
 
-    train = _train_module()
     plain = ComPushVecEnv("ComPush-v0", num_envs=2, timing={"dt_control": 0.5})
-    penalised = train.with_penalties(ComPushVecEnv("ComPush-v0", num_envs=2, timing={"dt_control": 0.5}), 0.3, 0.7)
+    penalised = training.with_penalties(ComPushVecEnv("ComPush-v0", num_envs=2, timing={"dt_control": 0.5}), 0.3, 0.7)
     plain.seed(3)
     penalised.seed(3)
     plain.reset()
@@ -186,9 +180,8 @@ def test_the_window_signal_charges_the_windows_mean_rate() -> None:
 
     from compush.integrations.sb3 import ComPushVecEnv
 
-    train = _train_module()
     plain = ComPushVecEnv("ComPushLab-v2", num_envs=2)
-    penalised = train.with_penalties(ComPushVecEnv("ComPushLab-v2", num_envs=2), 0.3, 0.0, "window")
+    penalised = training.with_penalties(ComPushVecEnv("ComPushLab-v2", num_envs=2), 0.3, 0.0, "window")
     plain.seed(5)
     penalised.seed(5)
     plain.reset()
@@ -202,15 +195,7 @@ def test_the_window_signal_charges_the_windows_mean_rate() -> None:
         np.testing.assert_allclose(reward_p, expected, rtol=1e-5, atol=1e-7)
     assert np.all(np.abs(obs[:, 1]) > 0.01)  # the off-line push turned the payload
     with pytest.raises(ValueError, match="'step' or 'window'"):
-        train.with_penalties(ComPushVecEnv("ComPush-v0", num_envs=1), 0.3, 0.0, "rate")
-
-
-def _script(name: str):  # type: ignore[no-untyped-def]
-    spec = importlib.util.spec_from_file_location(name, ROOT / "baselines" / f"{name}.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+        training.with_penalties(ComPushVecEnv("ComPush-v0", num_envs=1), 0.3, 0.0, "rate")
 
 
 def test_a_run_is_scored_on_another_track_with_its_training_fields(
@@ -218,12 +203,16 @@ def test_a_run_is_scored_on_another_track_with_its_training_fields(
 ) -> None:
     # Sim-to-lab: a model trained on ComPush-v1, scored on ComPushLab-v1 beside its eval.json.
     pytest.importorskip("stable_baselines3")
-    run = _train_module().main([
+    run = _train([
         "--total-timesteps", "256", "--num-envs", "2", "--n-steps", "64", "--batch-size", "64", "--eval-episodes", "2",
         "--run-dir", str(tmp_path), "--env-kwargs", SHORT, "--seed", "4",
     ])  # fmt: skip
-    evaluate = _script("evaluate_runs")
-    assert evaluate.run(["--track", "ComPushLab-v1", "--episodes", "2", str(run)]) == 0
+    # The command line scores it and says where the score went.
+    script = ROOT / "baselines" / "evaluate_runs.py"
+    done = subprocess.run([sys.executable, str(script), "--track", "ComPushLab-v1", "--episodes", "2", str(run)],
+                          capture_output=True, text=True, timeout=600, cwd=ROOT)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.startswith(f"{run / 'eval-ComPushLab-v1.json'}: IQM error ")
     lab = json.loads((run / "eval-ComPushLab-v1.json").read_text())
     trained = json.loads((run / "eval.json").read_text())
     assert lab["scenario"] == "ComPushLab-v1" and lab["training"] == trained["training"]
@@ -240,9 +229,9 @@ def test_a_run_is_scored_on_another_track_with_its_training_fields(
     assert json.loads(again.read_text())["records"] == lab["records"]
     # A file on the same suite is kept; --force scores again.
     (run / "eval-ComPushLab-v1.json").write_text(json.dumps({**lab, "marker": 1}))
-    evaluate.run(["--track", "ComPushLab-v1", "--episodes", "2", str(run)])
+    evaluate_run(run, "ComPushLab-v1", episodes=2, seed=10_000)
     assert json.loads((run / "eval-ComPushLab-v1.json").read_text())["marker"] == 1
-    evaluate.run(["--track", "ComPushLab-v1", "--episodes", "2", "--force", str(run)])
+    evaluate_run(run, "ComPushLab-v1", episodes=2, seed=10_000, force=True)
     assert "marker" not in json.loads((run / "eval-ComPushLab-v1.json").read_text())
     if importlib.util.find_spec("rliable"):
         capsys.readouterr()
@@ -262,7 +251,6 @@ def test_the_evaluation_stacks_observations_as_vecframestack_did_in_training() -
     import numpy as np
     from stable_baselines3.common.vec_env.stacked_observations import StackedObservations
 
-    train = _train_module()
     space = gym.spaces.Box(-10.0, 10.0, (3,), np.float32)
     reference = StackedObservations(1, 4, space)
     seen: list[np.ndarray] = []
@@ -272,7 +260,7 @@ def test_the_evaluation_stacks_observations_as_vecframestack_did_in_training() -
             seen.append(np.array(observation))
             return np.zeros(1, np.float32), state
 
-    agent = train.StackedAgent(Recorder(), 4)
+    agent = training.StackedAgent(Recorder(), 4)
     rng = np.random.default_rng(0)
     obs = rng.normal(size=(1, 3)).astype(np.float32)
     expected = [reference.reset(obs)[0]]
@@ -286,4 +274,4 @@ def test_the_evaluation_stacks_observations_as_vecframestack_did_in_training() -
     assert len(seen) == len(expected)
     for k, (got, want) in enumerate(zip(seen, expected, strict=True)):
         assert np.array_equal(got, want), f"step {k}: {got} != {want}"
-    assert train.agent_label("ppo", 1000, {}, 4) == "ppo (1000 steps, 4 stacked observations)"
+    assert training.agent_label("ppo", 1000, {}, 4) == "ppo (1000 steps, 4 stacked observations)"

@@ -3,12 +3,8 @@ lab-unseen track's split, and the ablation's true-line reference."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import math
-import sys
-from pathlib import Path
-from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -18,22 +14,13 @@ from gymnasium.utils.env_checker import check_env
 import compush
 from compush import _core
 from compush.agents.scripted import BinarySearchAgent
+from compush.bench import ablation, tracks
 from compush.bench.suite import run_suite
 from compush.sim.family import payload_draws
 from compush.sim.scenario import load_scenario
 
-ROOT = Path(__file__).resolve().parents[1]
 V2_IDS = [env_id for env_id in compush.ENV_IDS if env_id.endswith("-v2")]
 SCORED_V2 = ("ComPush-v2", "ComPushLab-v2", "ComPushUnseenTest-v2", "ComPushLabUnseenTest-v2")
-
-
-def _script(name: str) -> Any:
-    spec = importlib.util.spec_from_file_location(name, ROOT / "baselines" / f"{name}.py")
-    assert spec and spec.loader
-    module = importlib.util.module_from_spec(spec)
-    sys.modules.setdefault(name, module)
-    spec.loader.exec_module(module)
-    return module
 
 
 def test_every_v2_id_is_registered_and_decides_every_0_02_s() -> None:
@@ -75,7 +62,7 @@ def test_lab_unseen_runs_the_unseen_payloads_under_the_lab_robot() -> None:
     noise_free = payload_draws(_core.Model(json.dumps(load_scenario(compush.ENV_IDS["ComPushUnseenTest-v1"]))))
     # The same held-out payloads as the noise-free unseen track.
     assert draws.n == noise_free.n == 64
-    assert _script("compare").TRACK_EPISODES["ComPushLabUnseenTest-v2"] == 64
+    assert tracks.track_episodes("ComPushLabUnseenTest-v2") == 64
 
 
 def test_same_seed_same_trajectory_on_the_lab_v2_ids() -> None:
@@ -115,8 +102,7 @@ def test_the_true_line_reference_pushes_through_the_hidden_com() -> None:
     # On the ideal simulation the line through the CoM does not turn the payload: the reference
     # ends each phase at the stop rule's floor with no error, which is what the ablation says a
     # perfect choice of heading reaches.
-    ablate = _script("ablate")
-    records = ablate.score("true-line", "ComPush-v2", {}, episodes=3, seed=10_000)
+    records = ablation.score("true-line", "ComPush-v2", {}, episodes=3, seed=10_000)
     for r in records:
         assert r.phases_converged == 2
         assert r.error_mm < 0.05
@@ -124,9 +110,8 @@ def test_the_true_line_reference_pushes_through_the_hidden_com() -> None:
 
 
 def test_the_ablation_variants_turn_off_what_the_preset_has() -> None:
-    ablate = _script("ablate")
-    sim = [label for label, _ in ablate.variants("ComPush-v2")]
-    lab = [label for label, _ in ablate.variants("ComPushLab-v2")]
+    sim = [label for label, _ in ablation.variants("ComPush-v2")]
+    lab = [label for label, _ in ablation.variants("ComPushLab-v2")]
     assert sim == ["as registered"]  # the ideal simulation has none of the lab's imperfections
     assert lab[0] == "as registered" and lab[-1] == "ideal robot and sensing"
-    assert len(lab) == 2 + len(ablate.IMPERFECTIONS)
+    assert len(lab) == 2 + len(ablation.IMPERFECTIONS)

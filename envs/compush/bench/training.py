@@ -1,0 +1,414 @@
+"""Training a stable-baselines3 agent on ComPush: the recipe's arguments, its training-only reward penalties, its run.
+
+:func:`train` is what ``baselines/train_sb3.py`` runs (its docstring says what a run writes);
+:mod:`compush.bench.runs` scores a saved run on another env id. Everything that imports
+stable-baselines3 does so inside a function, so this module imports without it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import dataclasses
+import json
+import sys
+import time
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+from compush._core import OBS_NAMES
+from compush.bench.suite import run_suite, summarize
+from compush.env.single import HEADING_SCALE
+from compush.sim.scenario import ENV_IDS
+
+
+def _arg(default: Any, *, help: str) -> Any:
+    """A field of :class:`Args`: its default and its --help text."""
+    return field(default=default, metadata={"help": help})
+
+
+@dataclass
+class Args:
+    """Command-line arguments: one flag per field (``--total-timesteps`` for ``total_timesteps``),
+    each with its help text."""
+
+    env_id: str = _arg(
+        "ComPush-v1",
+        help=("registered env id (ComPush-v1, ComPushLab-v1; the v0 ids reproduce the v0 leaderboard)"),
+    )
+    algo: str = _arg("ppo", help="ppo, sac, or recurrent-ppo (needs sb3-contrib; the task needs memory)")
+    total_timesteps: int = _arg(200_000, help="environment steps to train for")
+    seed: int = _arg(0, help="seed of the training envs, the networks and the scores' bootstrap CIs")
+    num_envs: int = _arg(8, help="parallel environments (the native vector env)")
+    eval_episodes: int = _arg(50, help="episodes of the final evaluation")
+    eval_seed: int = _arg(
+        10_000,
+        help=(
+            "first seed of the evaluation suite (episode k is reset with eval_seed + k): the same for every "
+            "training seed, so that all runs are scored on the CoMs compare.py scores the built-in agents on; "
+            "training resets are seeded from --seed, far below it"
+        ),
+    )
+    run_dir: str = _arg("runs", help="where run directories are created")
+    learning_rate: float = _arg(3e-4, help="optimizer step size")
+    anneal_lr: bool = _arg(
+        True,
+        help=(
+            "decay the step size linearly to 0 over the run (the final policy must hold a heading to within "
+            "0.5 deg, which late large updates keep undoing)"
+        ),
+    )
+    device: str = _arg("cpu", help="torch device; the policies are small, cpu is usually fastest")
+    env_kwargs: dict[str, Any] = field(
+        default_factory=dict,
+        metadata={"help": 'extra env keyword arguments as JSON, e.g. \'{"task": {"phase_time_limit": 30}}\''},
+    )
+    dt_control: float = _arg(
+        0.0,
+        help=(
+            "decision period [s] of training and evaluation (the scenario's timing.dt_control: a whole "
+            "multiple of its dt_physics, 0.01 s, at most 1 s; the physics step is unchanged); 0, the "
+            "default, keeps the registered env's own (0.02 s on ComPush-v1), so that the agent is scored "
+            "on the env as registered. PPO learns there with these defaults (docs/results/v1/decision-period)"
+        ),
+    )
+    gamma: float = _arg(0.995, help="discount factor (the runs of docs/results/v1 used it at 0.02, 0.1 and 0.25 s)")
+    gae_lambda: float = _arg(0.95, help="GAE lambda (ppo, recurrent-ppo)")
+    n_steps: int = _arg(512, help="rollout length per env per update (ppo, recurrent-ppo)")
+    batch_size: int = _arg(512, help="minibatch size (ppo, recurrent-ppo, sac)")
+    n_epochs: int = _arg(10, help="optimisation epochs per rollout (ppo, recurrent-ppo)")
+    ent_coef: float = _arg(0.0, help="entropy bonus (ppo, recurrent-ppo)")
+    use_sde: bool = _arg(
+        True,
+        help=(
+            "state-dependent exploration (gSDE): the exploration noise is a function of the state, redrawn "
+            "every sde_sample_freq steps, so a converged heading holds still, as the stop rule needs (0.5 deg "
+            "over 3 s); independent Gaussian noise on every step never lets a phase end"
+        ),
+    )
+    sde_sample_freq: int = _arg(
+        -1,
+        help=("steps between gSDE noise redraws; -1 redraws only at the start of each rollout"),
+    )
+    log_std_init: float = _arg(
+        -5.0,
+        help=(
+            "initial log standard deviation of the exploration noise (per latent feature with gSDE). Small on "
+            "purpose: the stop rule accepts a line only when the heading holds within 0.5 deg for 3 s, and "
+            "with -2 or -3 the noise moved the heading by degrees, no phase ended during training, and PPO "
+            "never learned to end one; the rotation penalty's signal is smooth in the heading, so little "
+            "noise suffices"
+        ),
+    )
+    rotation_penalty: float = _arg(
+        0.1,
+        help=(
+            "weight of a training-only reward term, -w per radian the payload turns (-w*|rotation "
+            "rate|*dt_control each decision, from observation entry 2): the env's reward says only at the end "
+            "whether the lines were good, this one at every decision whether the heading is nearer the line "
+            "of action, where the payload stops turning and the stop rule ends the phase. 0 trains on the "
+            "env's reward alone; the evaluation always scores the env's own error, time and reward"
+        ),
+    )
+    rotation_signal: str = _arg(
+        "step",
+        help=(
+            "what the rotation penalty charges: 'step', the rotation rate over the last decision (observation "
+            "entry 2; in the lab its noise, ~7 deg/s, swamps a slow turn, so the penalty barely changes with "
+            "the heading), or 'window', the measured rotation over the stop rule's trailing window over its "
+            "length (entry 1 / t_check: the mean rate over 3 s, with the noise of two samples), charged per "
+            "decision like 'step'"
+        ),
+    )
+    heading_change_penalty: float = _arg(
+        0.0,
+        help=(
+            "weight of a second training-only term, -w per radian the heading changes between decisions: the "
+            "stop rule also needs the heading held within 0.5 deg for 3 s"
+        ),
+    )
+    norm_obs: bool = _arg(
+        False,
+        help=(
+            "VecNormalize the observations (the evaluation then uses the training's statistics, saved in "
+            "vecnormalize.pkl beside model.zip). Off by default: the entries are already of order one, and "
+            "the held-heading fraction, which rarely grows during noisy training, gets a tiny variance that "
+            "blows up exactly when a deterministic policy holds a heading"
+        ),
+    )
+    norm_reward: bool = _arg(
+        True,
+        help=("VecNormalize the rewards during training (the evaluation scores the env's reward)"),
+    )
+    frame_stack: int = _arg(
+        1,
+        help=(
+            "observations the policy sees at once, the newest last (SB3's VecFrameStack; the evaluation "
+            "stacks the same way): 1 is the current observation alone; a few give a feed-forward policy a "
+            "short memory, enough to average the rotation rate's noise in the lab"
+        ),
+    )
+
+
+def parse_args(argv: list[str] | None = None, *, description: str | None = None) -> Args:
+    """Args from the command line, one flag per dataclass field, with its help and default
+    (``description`` heads ``--help``, as written)."""
+    parser = argparse.ArgumentParser(description=description, formatter_class=argparse.RawDescriptionHelpFormatter)
+    for f in fields(Args):
+        flag = "--" + f.name.replace("_", "-")
+        default = _default(f)
+        if f.name == "env_kwargs":
+            parser.add_argument(flag, type=json.loads, default=default, help=_help(f))
+        elif isinstance(default, bool):
+            parser.add_argument(flag, type=_boolean, default=default, metavar="BOOL", help=_help(f))
+        else:
+            parser.add_argument(flag, type=type(default), default=default, help=_help(f))
+    return Args(**vars(parser.parse_args(argv)))
+
+
+def _default(f: dataclasses.Field[Any]) -> Any:
+    """A field's default: its value, or what its factory makes (every field of :class:`Args` has one)."""
+    if f.default_factory is not dataclasses.MISSING:
+        return f.default_factory()
+    return f.default
+
+
+def _help(f: dataclasses.Field[Any]) -> str:
+    """A field's help text with its default, as --help prints it."""
+    default = _default(f)
+    shown = json.dumps(default) if isinstance(default, dict) else default
+    return f"{f.metadata['help']} (default: {shown})".replace("%", "%%")
+
+
+def _boolean(text: str) -> bool:
+    """A command-line boolean: true/false, yes/no, 1/0, on/off."""
+    value = text.strip().lower()
+    if value in ("1", "true", "yes", "on"):
+        return True
+    if value in ("0", "false", "no", "off"):
+        return False
+    raise argparse.ArgumentTypeError(f"expected a boolean (true/false), got {text!r}")
+
+
+def env_kwargs_of(args: Args) -> dict[str, Any]:
+    """The env keyword arguments of training and evaluation: --env-kwargs with --dt-control
+    (when > 0) set as ``timing.dt_control``."""
+    kwargs = copy.deepcopy(args.env_kwargs)
+    if args.dt_control > 0:
+        timing = dict(kwargs.get("timing") or {})
+        timing["dt_control"] = args.dt_control
+        kwargs["timing"] = timing
+    return kwargs
+
+
+def with_penalties(venv: Any, rotation: float, heading_change: float = 0.0, signal: str = "step") -> Any:
+    """``venv`` with two training-only terms taken off every step's reward: ``rotation *
+    |rotation rate| * dt_control``, the rate being the step's own (``signal`` "step":
+    observation entry 2) or the window's mean (``"window"``: entry 1 over ``task.t_check``),
+    and ``heading_change * |heading - previous heading|`` [rad] (the clipped actions, 0 on an
+    episode's first step). The env's own reward is kept in ``info["env_reward"]``."""
+    import numpy as np
+    from stable_baselines3.common.vec_env import VecEnvWrapper
+
+    if signal not in ("step", "window"):
+        raise ValueError(f"rotation signal {signal!r}: 'step' or 'window'")
+    scenario = venv.get_attr("scenarios", [0])[0]
+    dt = float(scenario["timing"]["dt_control"])
+    entry, scale = (RATE, 1.0) if signal == "step" else (WINDOW, 1.0 / float(scenario["task"]["t_check"]))
+
+    class Penalties(VecEnvWrapper):
+        def reset(self) -> Any:
+            self.previous = np.full(self.num_envs, np.nan)
+            return self.venv.reset()
+
+        def step_async(self, actions: Any) -> None:
+            self.heading = np.clip(np.asarray(actions, dtype=np.float64).reshape(self.num_envs), -1.0, 1.0)
+            self.venv.step_async(actions)
+
+        def step_wait(self) -> Any:
+            obs, rewards, dones, infos = self.venv.step_wait()
+            rate = scale * np.array([info["terminal_observation"][entry] if done else o[entry]
+                                     for o, done, info in zip(obs, dones, infos, strict=True)])  # fmt: skip
+            turn = np.nan_to_num(np.abs(self.heading - self.previous)) * HEADING_SCALE
+            self.previous = np.where(dones, np.nan, self.heading)
+            for i, info in enumerate(infos):
+                info["env_reward"] = float(rewards[i])
+            penalty = rotation * dt * np.abs(rate) + heading_change * turn
+            return obs, (rewards - penalty).astype(np.float32), dones, infos
+
+    return Penalties(venv)
+
+
+#: Index of the rotation rate [rad/s] in the observation (the core names the entries).
+RATE = OBS_NAMES.index("rotation_rate")
+#: Index of the measured rotation over the stop rule's window [rad].
+WINDOW = OBS_NAMES.index("rotation_over_window")
+
+
+class StackedAgent:
+    """An agent that sees the last ``n`` observations side by side, oldest first, as SB3's
+    VecFrameStack hands them to a policy during training: zeros before an episode's first
+    observation. Wraps anything with SB3's ``predict`` (a model, a :class:`NormalizedAgent`)."""
+
+    def __init__(self, agent: Any, n: int) -> None:
+        self.agent = agent
+        self.n = n
+        self.stack: Any = None
+
+    def predict(
+        self, observation: Any, state: Any = None, episode_start: Any = None, deterministic: bool = True
+    ) -> Any:
+        import numpy as np
+
+        obs = np.asarray(observation, dtype=np.float32)
+        width = obs.shape[-1]
+        rows = obs.reshape(-1, width)
+        if self.stack is None or self.stack.shape[0] != rows.shape[0]:
+            self.stack = np.zeros((rows.shape[0], width * self.n), dtype=np.float32)
+        if episode_start is not None:
+            self.stack[np.asarray(episode_start, dtype=bool).reshape(-1)] = 0.0
+        self.stack = np.roll(self.stack, -width, axis=1)
+        self.stack[:, -width:] = rows
+        stacked = self.stack.reshape(*obs.shape[:-1], width * self.n)
+        return self.agent.predict(stacked, state=state, episode_start=episode_start, deterministic=deterministic)
+
+
+class NormalizedAgent:
+    """A trained model behind the training's VecNormalize observation statistics, as an agent
+    with SB3's ``predict`` for :func:`compush.bench.suite.run_suite` (which steps a raw env)."""
+
+    def __init__(self, model: Any, vecnormalize: Any) -> None:
+        self.model = model
+        self.vecnormalize = vecnormalize
+
+    def predict(
+        self, observation: Any, state: Any = None, episode_start: Any = None, deterministic: bool = True
+    ) -> Any:
+        obs = self.vecnormalize.normalize_obs(observation)
+        return self.model.predict(obs, state=state, episode_start=episode_start, deterministic=deterministic)
+
+
+def make_model(args: Args, venv: Any) -> Any:
+    """The SB3 model for ``args.algo``."""
+    import stable_baselines3 as sb3
+
+    common: dict[str, Any] = {
+        "seed": args.seed,
+        "device": args.device,
+        "learning_rate": (lambda progress: progress * args.learning_rate) if args.anneal_lr else args.learning_rate,
+        "gamma": args.gamma,
+        "batch_size": args.batch_size,
+        "use_sde": args.use_sde,
+        "sde_sample_freq": args.sde_sample_freq,
+        "policy_kwargs": {"log_std_init": args.log_std_init},
+        "verbose": 0,
+    }
+    on_policy: dict[str, Any] = {"n_steps": args.n_steps, "n_epochs": args.n_epochs, "gae_lambda": args.gae_lambda,
+                 "ent_coef": args.ent_coef}  # fmt: skip
+    if args.algo == "ppo":
+        return sb3.PPO("MlpPolicy", venv, **on_policy, **common)
+    if args.algo == "sac":
+        return sb3.SAC("MlpPolicy", venv, learning_starts=1000, **common)
+    if args.algo == "recurrent-ppo":
+        try:
+            from sb3_contrib import RecurrentPPO
+        except ImportError:
+            sys.exit("recurrent-ppo needs sb3-contrib: pip install sb3-contrib")
+        return RecurrentPPO("MlpLstmPolicy", venv, **on_policy, **common)
+    sys.exit(f"unknown --algo {args.algo!r}: ppo, sac or recurrent-ppo")
+
+
+def make_run_dir(parent: Path, name: str) -> Path:
+    """Creates and returns ``parent/name``, or ``parent/name-2``, ``-3``, ... when a run started in
+    the same second took the name (two runs that differ only in other flags, say
+    ``--dt-control``, started together): mkdir is the claim, so concurrent runs never share one."""
+    parent.mkdir(parents=True, exist_ok=True)
+    for k in range(1, 1000):
+        run = parent / (name if k == 1 else f"{name}-{k}")
+        try:
+            run.mkdir()
+        except FileExistsError:
+            continue
+        return run
+    raise FileExistsError(f"{parent / name}: 999 runs of this name already exist")
+
+
+def agent_label(algo: str, total_timesteps: int, env_kwargs: dict[str, Any], frame_stack: int = 1) -> str:
+    """A run's ``agent`` label: the recipe, not the seed (``compush compare`` puts the seeds of one
+    recipe in one row, and says the decision period through the board when it is not the env's)."""
+    timing = env_kwargs.get("timing") or {}
+    decision = f", decision every {timing['dt_control']} s" if "dt_control" in timing else ""
+    stacked = f", {frame_stack} stacked observations" if frame_stack > 1 else ""
+    return f"{algo} ({total_timesteps} steps{stacked}{decision})"
+
+
+def training_fields(args: Args) -> dict[str, Any]:
+    """The ``training`` field of eval.json: what ``compush compare`` groups a learned agent's
+    runs by (algo, env id, total timesteps) and the seed that tells the runs apart."""
+    return {"algo": args.algo, "env_id": args.env_id, "total_timesteps": args.total_timesteps, "seed": args.seed}
+
+
+def train(args: Args) -> Path:
+    """Trains, saves and evaluates the recipe ``args``; returns the run directory."""
+    # Raises an ImportError naming `pip install 'compush[sb3]'` where stable-baselines3 is missing.
+    from compush.integrations.sb3 import ComPushVecEnv
+
+    run = make_run_dir(Path(args.run_dir), f"{args.env_id}__{args.algo}__{args.seed}__{time.strftime('%Y%m%d-%H%M%S')}")
+    (run / "args.json").write_text(json.dumps(dataclasses.asdict(args), indent=2) + "\n")
+
+    env_kwargs = env_kwargs_of(args)
+    venv: Any = ComPushVecEnv(args.env_id, num_envs=args.num_envs, **env_kwargs)
+    venv.seed(args.seed)
+    if args.rotation_penalty or args.heading_change_penalty:
+        venv = with_penalties(venv, args.rotation_penalty, args.heading_change_penalty, args.rotation_signal)
+    if args.frame_stack > 1:
+        from stable_baselines3.common.vec_env import VecFrameStack
+
+        venv = VecFrameStack(venv, n_stack=args.frame_stack)
+    normalized = args.norm_obs or args.norm_reward
+    if normalized:
+        from stable_baselines3.common.vec_env import VecNormalize
+
+        venv = VecNormalize(venv, norm_obs=args.norm_obs, norm_reward=args.norm_reward, gamma=args.gamma)
+    model = make_model(args, venv)
+    started = time.perf_counter()
+    model.learn(total_timesteps=args.total_timesteps)
+    train_s = time.perf_counter() - started
+    model.save(run / "model.zip")
+    agent: Any = model
+    if normalized:
+        venv.save(str(run / "vecnormalize.pkl"))
+        venv.training = False  # freeze the statistics the evaluation normalises with
+        agent = NormalizedAgent(model, venv)
+    if args.frame_stack > 1:
+        agent = StackedAgent(agent, args.frame_stack)
+    venv.close()
+
+    scenario = dict(ENV_IDS[args.env_id])
+    records = run_suite(
+        agent, scenario, episodes=args.eval_episodes, seed=args.eval_seed, env_kwargs=env_kwargs or None
+    )
+    summary = summarize(records, seed=args.seed)
+    (run / "eval.json").write_text(
+        json.dumps(
+            {
+                "agent": agent_label(args.algo, args.total_timesteps, env_kwargs, args.frame_stack),
+                "scenario": args.env_id,
+                "seed": args.eval_seed,
+                "episodes": args.eval_episodes,
+                "env_kwargs": env_kwargs,
+                "training": training_fields(args),
+                "train_seconds": train_s,
+                "summary": summary.as_dict(),
+                "records": [r.as_dict() for r in records],
+            },
+            indent=2,
+        )
+        + "\n"
+    )
+    print(
+        f"{run}: mean error {summary.mean_error_pct:.2f} % D, success {summary.success_rate:.2f}, "
+        f"trained {args.total_timesteps} steps in {train_s:.0f} s"
+    )
+    return run
