@@ -7,14 +7,15 @@ physics change that makes the model fit the real pushes worse fails wherever the
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import os
+import subprocess
 import sys
 from pathlib import Path
-from types import ModuleType
 
 import pytest
+
+from compush.bench import validation
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = ROOT / "baselines" / "validate_real.py"
@@ -25,17 +26,9 @@ PUBLISHED = ROOT / "docs" / "results" / "validation" / "validation.json"
 SLACK = 1e-6
 
 
-def _load() -> ModuleType:
-    spec = importlib.util.spec_from_file_location("validate_real", SCRIPT)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["validate_real"] = module
-    spec.loader.exec_module(module)
-    return module
-
-
-validate_real = _load()
-DATA = Path(os.environ.get("COMPUSH_ZHOU_DATA", validate_real.DEFAULT_DATA))
+#: Where baselines/validate_real.py looks for the data by default.
+DEFAULT_DATA = ROOT.parent / "shared" / "data" / "zhou-pushing"
+DATA = Path(os.environ.get("COMPUSH_ZHOU_DATA", DEFAULT_DATA))
 needs_data = pytest.mark.skipif(not (DATA / "zhou_pushes.csv").is_file(), reason=f"no pushing data at {DATA}")
 
 
@@ -46,16 +39,16 @@ def published() -> dict:
 
 @pytest.fixture(scope="module")
 def dataset():  # type: ignore[no-untyped-def]
-    return validate_real.load_dataset(DATA)
+    return validation.load_dataset(DATA)
 
 
 @needs_data
-@pytest.mark.parametrize("tier", validate_real.TIERS)
+@pytest.mark.parametrize("tier", validation.TIERS)
 def test_limit_surface_angles_do_not_get_worse(tier: str, published: dict, dataset) -> None:  # type: ignore[no-untyped-def]
-    errors = validate_real.limit_surface_errors(dataset, dataset.pushes, tier)
-    for name, members in validate_real.groups(dataset.pushes)[:2]:  # icra_eval and clean
+    errors = validation.limit_surface_errors(dataset, dataset.pushes, tier)
+    for name, members in validation.groups(dataset.pushes)[:2]:  # icra_eval and clean
         for key, column in (("twist", "twist_deg"), ("load", "load_deg")):
-            median = validate_real.stats(errors[p.uid][column] for p in members)["median"]
+            median = validation.stats(errors[p.uid][column] for p in members)["median"]
             bound = published["limit_surface"][key][tier][name]["median"]
             assert median <= bound + SLACK, f"{tier} {name} {key}: median {median:.3f}° > published {bound:.3f}°"
 
@@ -64,9 +57,9 @@ def test_limit_surface_angles_do_not_get_worse(tier: str, published: dict, datas
 def test_replay_end_poses_do_not_get_worse(published: dict, dataset) -> None:  # type: ignore[no-untyped-def]
     tier = "cubature"
     pushes = [p for p in dataset.pushes if p.subset == "icra_eval"]
-    errors = validate_real.replay_errors(dataset, pushes, tier, published["replay"]["contact_mu"])
+    errors = validation.replay_errors(dataset, pushes, tier, published["replay"]["contact_mu"])
     for key in ("position_mm", "yaw_deg"):
-        median = validate_real.stats(e[key] for e in errors.values())["median"]
+        median = validation.stats(e[key] for e in errors.values())["median"]
         bound = published["replay"][key][tier]["icra_eval"]["median"]
         assert median <= bound + SLACK, f"replay {key}: median {median:.3f} > published {bound:.3f}"
 
@@ -74,17 +67,31 @@ def test_replay_end_poses_do_not_get_worse(published: dict, dataset) -> None:  #
 @needs_data
 def test_the_script_writes_its_report_and_the_doc_block(tmp_path: Path) -> None:
     doc = tmp_path / "doc.md"
-    doc.write_text(f"# prose\n\n{validate_real.DOC_BEGIN}\nold\n{validate_real.DOC_END}\n\nmore prose\n")
-    code = validate_real.main(
-        ["--data", str(DATA), "--out", str(tmp_path), "--limit", "30", "--no-sensitivity", "--doc", str(doc)]
-    )
-    assert code == 0
+    doc.write_text(f"# prose\n\n{validation.DOC_BEGIN}\nold\n{validation.DOC_END}\n\nmore prose\n")
+    done = _script("--data", str(DATA), "--out", str(tmp_path), "--limit", "30", "--no-sensitivity", "--doc", str(doc))
+    assert done.returncode == 0, done.stderr
     report = json.loads((tmp_path / "validation.json").read_text())
     assert report["pushes"] == 30
     text = doc.read_text()
     assert "old" not in text and "more prose" in text and "#### Twist predicted" in text
 
 
-def test_missing_data_is_a_clear_error(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    assert validate_real.main(["--data", str(tmp_path / "nowhere"), "--out", str(tmp_path)]) == 2
-    assert "--data" in capsys.readouterr().err
+def test_missing_data_is_a_clear_error(tmp_path: Path) -> None:
+    done = _script("--data", str(tmp_path / "nowhere"), "--out", str(tmp_path))
+    assert done.returncode == 2
+    assert done.stderr.startswith("Zhou et al.'s pushing data not found (") and "; pass --data DIR" in done.stderr
+    with pytest.raises(validation.MissingData, match=r"zhou_pushes\.csv"):
+        validation.load_dataset(tmp_path / "nowhere")
+
+
+def test_a_doc_without_the_generated_block_is_refused(tmp_path: Path) -> None:
+    doc = tmp_path / "doc.md"
+    doc.write_text("# prose only\n")
+    with pytest.raises(ValueError, match="has no generated block"):
+        validation.update_doc(doc, "tables")
+    assert doc.read_text() == "# prose only\n"
+
+
+def _script(*argv: str) -> subprocess.CompletedProcess[str]:
+    """``python baselines/validation.py ARGV``, as its command line runs it."""
+    return subprocess.run([sys.executable, str(SCRIPT), *argv], capture_output=True, text=True, timeout=600, cwd=ROOT)
