@@ -19,7 +19,9 @@ gave, sets the error. This script identifies, it does not tune:
 
 Nothing is set per position or per seed. Fields the installed core rejects (probed with
 ``compush.load_scenario``) are skipped with a message. Writes ``identify.json`` (every run),
-``identify.md`` (the tables) and PNG figures into ``--out``.
+``identify.md`` (the tables) and PNG figures into ``--out``. The fits are
+:mod:`compush.bench.identification`'s (they run nothing themselves: this script's runner measures
+for them), the report :mod:`compush.bench.identification_report`'s.
 """
 
 from __future__ import annotations
@@ -27,7 +29,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import math
 import shlex
 import sys
 import time
@@ -37,14 +38,21 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 import compush
-from compush.agents.scripted import BinarySearchAgent
-from compush.bench.suite import PAPER_POSITIONS_MM, EpisodeRecord, run_suite
-
-#: The payload's diameter [mm] (the study's 172 mm disk).
-DIAMETER_MM = 172.0
+from compush.baselines import BinarySearchAgent
+from compush.bench.identification import (
+    Measure,
+    aggregate,
+    fit_field,
+    fit_speed,
+    lag_response,
+    nested,
+    parse_sweep,
+    speed_grid,
+    speed_override,
+)
+from compush.bench.identification_report import write_report
+from compush.bench.suite import PAPER_POSITIONS_MM, run_suite
 
 #: The (field path, values) sweeps run around the lab preset at v_lab. ``pusher.response.lag``
 #: is the first-order lag's time constant [s] (0 = no lag). The friction map's amplitude is not
@@ -128,43 +136,6 @@ def parse_args(argv: Sequence[str] | None = None) -> Args:
 # -- scenarios -----------------------------------------------------------------------------------
 
 
-def deep_merge(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:
-    """``override`` merged into ``base`` key by key (a tagged mapping whose ``kind`` changes is
-    replaced, as :func:`compush.load_scenario` does)."""
-    out = dict(base)
-    for key, value in override.items():
-        old = out.get(key)
-        if isinstance(value, dict) and isinstance(old, dict) and value.get("kind", old.get("kind")) == old.get("kind"):
-            out[key] = deep_merge(old, value)
-        else:
-            out[key] = value
-    return out
-
-
-def nested(path: str, value: Any) -> dict[str, Any]:
-    """``{"a": {"b": value}}`` for the path ``"a.b"``; ``pusher.response.lag`` is the lag's
-    time constant (0 = no lag)."""
-    if path == "pusher.response.lag":
-        return {"pusher": {"response": lag_response(float(value))}}
-    out: dict[str, Any] = {}
-    node = out
-    *head, last = path.split(".")
-    for key in head:
-        node[key] = {}
-        node = node[key]
-    node[last] = value
-    return out
-
-
-def lag_response(tau: float) -> dict[str, Any]:
-    """The ``pusher.response`` of a first-order lag of time constant ``tau`` [s] (0 = none)."""
-    return {"kind": "none"} if tau == 0 else {"kind": "lag", "time_constant": tau}
-
-
-def speed_override(v_mm_s: float) -> dict[str, Any]:
-    return {"pusher": {"speed": v_mm_s / 1e3}}
-
-
 def accepts(base: str, overrides: Sequence[dict[str, Any]]) -> str | None:
     """``None`` when the installed core accepts the scenario, else the ConfigError's message."""
     try:
@@ -175,59 +146,14 @@ def accepts(base: str, overrides: Sequence[dict[str, Any]]) -> str | None:
 
 
 def resolve(base: str, overrides: Sequence[dict[str, Any]]) -> dict[str, Any]:
-    merged: dict[str, Any] = {"preset": base}
+    """The preset ``base`` with ``overrides`` deep-merged over it in order, validated."""
+    scenario = compush.load_scenario(base)
     for o in overrides:
-        merged = deep_merge(merged, o)
-    return compush.load_scenario(merged)
+        scenario = compush.load_scenario(scenario, **o)
+    return scenario
 
 
 # -- one suite -----------------------------------------------------------------------------------
-
-
-def _mean(values: Sequence[float]) -> float:
-    finite = [v for v in values if not math.isnan(v)]
-    return float(np.mean(finite)) if finite else math.nan
-
-
-def aggregate(records: Sequence[EpisodeRecord]) -> tuple[dict[str, Any], list[dict[str, Any]]]:
-    """The study's metrics: mean error over positions 1-4, times over positions 0-4 (each
-    position's trials averaged first), and the per-position values."""
-    per: list[dict[str, Any]] = []
-    for p in range(len(PAPER_POSITIONS_MM)):
-        rs = [r for r in records if r.position == p]
-        per.append(
-            {
-                "position": p,
-                "com_mm": list(PAPER_POSITIONS_MM[p]),
-                "trials": len(rs),
-                "error_mm": _mean([r.error_mm for r in rs]),
-                "error_pct": _mean([r.error_pct for r in rs]),
-                "line_s": _mean([t for r in rs for t in r.phase_times_s]),
-                "total_s": _mean([r.time_s for r in rs]),
-                "degenerate": sum(math.isnan(r.error_mm) for r in rs),
-                "at_centroid": sum(p > 0 and _at_centroid(r) for r in rs),
-                "phases_converged": sum(r.phases_converged for r in rs),
-                "phases": sum(r.phases for r in rs),
-            }
-        )
-    off = per[1:]
-    agg = {
-        "error_mm": _mean([q["error_mm"] for q in off]),
-        "error_pct": _mean([q["error_pct"] for q in off]),
-        "line_s": _mean([q["line_s"] for q in per]),
-        "total_s": _mean([q["total_s"] for q in per]),
-        "phases_converged": sum(q["phases_converged"] for q in per),
-        "phases": sum(q["phases"] for q in per),
-        "degenerate": sum(q["degenerate"] for q in per),
-        "at_centroid": sum(q["at_centroid"] for q in per),
-    }
-    return agg, per
-
-
-def _at_centroid(r: EpisodeRecord) -> bool:
-    """The estimate within 1 mm of the centroid: the symptom of a push that never broke the payload
-    away (every line then passes through the attachment's inward normal), reported, not corrected."""
-    return bool(math.hypot(*r.com_estimate_mm) < 1.0)
 
 
 class Runner:
@@ -268,195 +194,21 @@ class Runner:
         )
         return entry
 
+    def at_speed(self, label: str, base: str, overrides: Sequence[dict[str, Any]], trials: int) -> Measure:
+        """The fits' measure: push speed [mm/s] -> the run of ``base`` with ``overrides`` at that speed."""
+        return lambda v: self.run(label, base, [*overrides, speed_override(v)], trials)
 
-# -- fitting -------------------------------------------------------------------------------------
-
-
-def crossings(speeds: Sequence[float], values: Sequence[float], target: float) -> list[tuple[int, float]]:
-    """Every bracket ``(i, v)`` where the sweep curve crosses ``target`` between speeds[i] and
-    speeds[i + 1], with ``v`` interpolated in log-log, fastest first (the branch the acceptance
-    band's 1/v law describes; the slowest speeds are where the known no-breakaway bug sits)."""
-    found = []
-    for i in range(len(speeds) - 2, -1, -1):
-        a, b = values[i], values[i + 1]
-        if math.isnan(a) or math.isnan(b) or a <= 0 or b <= 0:
-            continue
-        if (a - target) * (b - target) <= 0 and a != b:
-            la, lb, lt = math.log(a), math.log(b), math.log(target)
-            frac = (lt - la) / (lb - la)
-            found.append((i, math.exp(math.log(speeds[i]) + frac * (math.log(speeds[i + 1]) - math.log(speeds[i])))))
-    return found
-
-
-def fit_speed(
-    runner: Runner,
-    label: str,
-    base: str,
-    overrides: Sequence[dict[str, Any]],
-    trials: int,
-    sweep: Sequence[dict[str, Any]],
-    metric: str,
-    target: float,
-) -> dict[str, Any]:
-    """Fits the push speed so that ``metric`` meets ``target``: log-log interpolation of the
-    sweep at its fastest crossing, then a bisection (geometric midpoints) with fresh runs until
-    the metric is within the tolerance of the target or the bracket is narrower than it (a jump)."""
-    args = runner.args
-    speeds = [r["speed_mm_s"] for r in sweep]
-    values = [r["aggregate"][metric] for r in sweep]
-    # For the time fit, the working branch starts at the slowest speed at which no trial ended at
-    # the centroid: slower, the first heading is accepted (the acceptance band is wider than the
-    # CoM's offset), the search never searches, and short lines say nothing about the study.
-    first = 0
-    if metric == "line_s":
-        first = next((k for k in range(len(speeds)) if not sweep[k]["aggregate"]["at_centroid"]), 0)
-    found = crossings(speeds[first:], values[first:], target)
-    found = [(i + first, v) for i, v in found]
-    if not found and metric == "line_s" and len(speeds) - first >= 1:
-        # The target is not reached on the working branch: the closest speed there, refined
-        # between its neighbours (the time curve has a minimum on that branch).
-        k = min(range(first, len(speeds)), key=lambda j: abs(values[j] - target))
-        candidates = [sweep[k]]
-        for j in (k - 1, k + 1):
-            if first <= j < len(speeds):
-                v = math.sqrt(speeds[j] * speeds[k])
-                candidates.append(runner.run(f"{label} refine", base, [*overrides, speed_override(v)], trials))
-        closest = min(candidates, key=lambda r: abs(r["aggregate"][metric] - target))
-        residual = (closest["aggregate"][metric] - target) / target
-        print(
-            f"[{label}] {metric} never reaches {target} on the working branch (>= {speeds[first]:.2f} mm/s); "
-            f"closest {closest['aggregate'][metric]:.2f} at {closest['speed_mm_s']:.2f} mm/s",
-            flush=True,
-        )
-        return {
-            "fitted": True,
-            "metric": metric,
-            "target": target,
-            "crossings_mm_s": [],
-            "closest_only": True,
-            "speed_mm_s": closest["speed_mm_s"],
-            "residual": residual,
-            "within_tol": abs(residual) <= args.refine_tol,
-            "jump": False,
-            "refine_runs": len(candidates) - 1,
-            "bracket": {"speed_mm_s": [speeds[first], speeds[-1]], metric: [values[first], values[-1]]},
-            "run": closest,
-        }
-    if not found:
-        print(f"[{label}] {metric} never crosses {target} on the sweep: no fit", flush=True)
-        return {"fitted": False, "metric": metric, "target": target, "crossings_mm_s": []}
-    if len(found) > 1:
-        others = ", ".join(f"{v:.2f}" for _, v in found[1:])
-        print(
-            f"[{label}] {metric} crosses {target} {len(found)} times; refining the fastest (others near {others} mm/s)"
-        )
-    i, guess = found[0]
-    # Bracket ends: (speed, metric, run), lo being the end whose metric lies on the sweep's slow side.
-    lo = (speeds[i], values[i], sweep[i])
-    hi = (speeds[i + 1], values[i + 1], sweep[i + 1])
-    v = guess
-    final: dict[str, Any] | None = None
-    iterations = 0
-    for _ in range(args.refine_max_iter):
-        iterations += 1
-        run = runner.run(f"{label} refine", base, [*overrides, speed_override(v)], trials)
-        value = run["aggregate"][metric]
-        if math.isnan(value) or abs(value - target) <= args.refine_tol * target:
-            final = run
-            break
-        if (value - target) * (lo[1] - target) > 0:
-            lo = (v, value, run)
-        else:
-            hi = (v, value, run)
-        if max(lo[0], hi[0]) / min(lo[0], hi[0]) < 1 + args.refine_tol:
-            break  # the bracket is narrower than the tolerance: the curve jumps across the target
-        v = math.sqrt(lo[0] * hi[0])
-    jump = final is None and max(lo[0], hi[0]) / min(lo[0], hi[0]) < 1 + args.refine_tol
-    if final is None:
-        # The bracket end nearer the target (both ends are runs made at that speed).
-        final = min(lo[2], hi[2], key=lambda r: abs(r["aggregate"][metric] - target))
-    residual = (final["aggregate"][metric] - target) / target
-    within = abs(residual) <= args.refine_tol
-    if jump:
-        print(
-            f"[{label}] {metric} jumps across {target} between {lo[0]:.3f} mm/s ({lo[1]:.2f}) and "
-            f"{hi[0]:.3f} mm/s ({hi[1]:.2f}): no speed meets the target to {args.refine_tol:.0%}",
-            flush=True,
-        )
-    elif not within:
-        print(f"[{label}] not within {args.refine_tol:.0%} after {iterations} runs; raise --refine-max-iter")
-    return {
-        "fitted": True,
-        "metric": metric,
-        "target": target,
-        "crossings_mm_s": [c for _, c in found],
-        "interpolated_mm_s": guess,
-        "speed_mm_s": final["speed_mm_s"],
-        "residual": residual,
-        "within_tol": within,
-        "jump": jump,
-        "refine_runs": iterations,
-        "bracket": {"speed_mm_s": [lo[0], hi[0]], metric: [lo[1], hi[1]]},
-        "run": final,
-    }
-
-
-def fit_field(
-    runner: Runner,
-    base: str,
-    overrides: Sequence[dict[str, Any]],
-    trials: int,
-    path: str,
-    values: Sequence[float],
-    metric: str,
-    target: float,
-) -> dict[str, Any]:
-    """Fits one scenario field so that ``metric`` meets ``target``: a sweep over ``values``,
-    linear interpolation at the first crossing, and one fresh run at the interpolated value."""
-    err = accepts(base, [*overrides, nested(path, values[-1])])
-    if err is not None:
-        print(f"[lab fit {path}] skipped: the core rejects it ({err})", flush=True)
-        return {"fitted": False, "field": path, "reason": err}
-    sweep = [runner.run(f"lab fit {path}={v:g}", base, [*overrides, nested(path, v)], trials) for v in values]
-    got = [r["aggregate"][metric] for r in sweep]
-    for i in range(len(values) - 1):
-        a, b = got[i], got[i + 1]
-        if (a - target) * (b - target) <= 0 and a != b:
-            value = values[i] + (target - a) / (b - a) * (values[i + 1] - values[i])
-            value = round(value, 3)
-            run = runner.run(f"lab fit {path}={value:g}", base, [*overrides, nested(path, value)], trials)
-            return {
-                "fitted": True,
-                "field": path,
-                "metric": metric,
-                "target": target,
-                "value": value,
-                "sweep": [{"value": v, "run": r} for v, r in zip(values, sweep, strict=True)],
-                "run": run,
-            }
-    print(f"[lab fit {path}] {metric} never crosses {target} over {list(values)}: no fit", flush=True)
-    return {
-        "fitted": False,
-        "field": path,
-        "sweep": [{"value": v, "run": r} for v, r in zip(values, sweep, strict=True)],
-    }
+    def at_field(self, label: str, base: str, overrides: Sequence[dict[str, Any]], trials: int, path: str) -> Measure:
+        """The fits' measure: value -> the run with the field ``path`` set to it (labelled ``label=value``)."""
+        return lambda v: self.run(f"{label}={v:g}", base, [*overrides, nested(path, v)], trials)
 
 
 # -- the study -----------------------------------------------------------------------------------
 
 
-def speed_grid(args: Args) -> list[float]:
-    return [float(v) for v in np.geomspace(args.speed_min_mm_s, args.speed_max_mm_s, args.speed_points)]
-
-
-def parse_sweep(spec: str) -> tuple[str, list[int | float]]:
-    """``"a.b=1,2.5"`` as ``("a.b", [1, 2.5])``; integer literals stay integers (``latency_steps``)."""
-    path, _, values = spec.partition("=")
-    items = [x.strip() for x in values.split(",") if x.strip()]
-    return path.strip(), [int(x) if x.lstrip("-").isdigit() else float(x) for x in items]
-
-
 def apply_quick(args: Args) -> Args:
+    """``args`` cut down for ``--quick``: at most 5 speeds, 1 trial per position, the first and last
+    lag and value of each sensitivity sweep."""
     if not args.quick:
         return args
     sens = []
@@ -503,14 +255,22 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
             modes.append(m)
         else:
             note(f"pusher.mode {m!r} skipped ({err})")
-    speeds = speed_grid(args)
+    speeds = speed_grid(args.speed_min_mm_s, args.speed_max_mm_s, args.speed_points)
 
     sim: dict[str, Any] = {"tiers": {}}
     for t in tiers:
         tier_o = [*sim_o, {"floor": {"tier": t}}]
         label = f"sim {t}"
         sweep = [runner.run(f"{label} speed", args.sim_preset, [*tier_o, speed_override(v)], 1) for v in speeds]
-        fit = fit_speed(runner, label, args.sim_preset, tier_o, 1, sweep, "error_mm", args.target_error_mm)
+        fit = fit_speed(
+            runner.at_speed(f"{label} refine", args.sim_preset, tier_o, 1),
+            sweep,
+            "error_mm",
+            args.target_error_mm,
+            tol=args.refine_tol,
+            max_iter=args.refine_max_iter,
+            label=label,
+        )
         entry: dict[str, Any] = {"sweep": sweep, "fit": fit, "lag": [], "modes": []}
         if fit["fitted"]:
             at_v = [*tier_o, speed_override(fit["speed_mm_s"])]
@@ -534,7 +294,15 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     if args.lab_preset:
         label = "lab"
         sweep = [runner.run(f"{label} speed", args.lab_preset, [*lab_o, speed_override(v)], args.seeds) for v in speeds]
-        fit = fit_speed(runner, label, args.lab_preset, lab_o, args.seeds, sweep, "line_s", args.lab_target_line_s)
+        fit = fit_speed(
+            runner.at_speed(f"{label} refine", args.lab_preset, lab_o, args.seeds),
+            sweep,
+            "line_s",
+            args.lab_target_line_s,
+            tol=args.refine_tol,
+            max_iter=args.refine_max_iter,
+            label=label,
+        )
         lab = {"sweep": sweep, "fit": fit, "sensitivity": [], "modes": []}
         if fit["fitted"]:
             at_v = [*lab_o, speed_override(fit["speed_mm_s"])]
@@ -564,16 +332,7 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
                 for m in modes
             ]
             if args.lab_error_field:
-                lab["error_fit"] = fit_field(
-                    runner,
-                    args.lab_preset,
-                    at_v,
-                    args.seeds,
-                    args.lab_error_field,
-                    args.lab_error_values,
-                    "error_mm",
-                    args.lab_target_error_mm,
-                )
+                lab["error_fit"] = fit_lab_error(runner, args, at_v)
 
     doc = {
         "command": command,
@@ -595,352 +354,27 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
         "lab": lab,
         "runs": runner.runs,
     }
-    (out / "identify.json").write_text(json.dumps(_json_safe(doc), indent=1) + "\n", encoding="utf-8")
-    figures = write_figures(doc, out)
-    summary = summary_lines(doc)
-    (out / "identify.md").write_text(markdown(doc, figures, summary), encoding="utf-8")
+    summary = write_report(doc, out)
     print("\n".join(summary), flush=True)
     return doc
 
 
-def _json_safe(v: Any) -> Any:
-    if isinstance(v, float):
-        return None if math.isnan(v) else v
-    if isinstance(v, dict):
-        return {k: _json_safe(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [_json_safe(x) for x in v]
-    return v
-
-
-# -- report --------------------------------------------------------------------------------------
-
-
-def _f(v: Any, digits: int = 2) -> str:
-    return "n/a" if v is None or (isinstance(v, float) and math.isnan(v)) else f"{v:.{digits}f}"
-
-
-def fit_caveats(fit: dict[str, Any], aggregate: dict[str, Any]) -> list[str]:
-    """The indented lines that qualify a fit: not within tolerance, other crossings, trials that
-    ended at the centroid."""
-    lines = []
-    if not fit["within_tol"]:
-        lines.append("    " + jump_text(fit))
-    if crossings_text(fit):
-        lines.append("    " + crossings_text(fit))
-    if aggregate["at_centroid"]:
-        lines.append(f"    {aggregate['at_centroid']} off-centre trial(s) at the centroid (first heading accepted)")
-    return lines
-
-
-def summary_lines(doc: dict[str, Any]) -> list[str]:
-    t = doc["targets"]
-    lines = ["summary (fitted = matched to the study's number; predicted = what the fit gives):"]
-    for tier, entry in doc["sim"]["tiers"].items():
-        fit = entry["fit"]
-        if not fit["fitted"]:
-            lines.append(f"  sim {tier}: error never crosses {t['sim']['error_mm']} mm on the sweep; no fit")
-            continue
-        a = fit["run"]["aggregate"]
-        lines.append(
-            f"  sim {tier}: v = {fit['speed_mm_s']:.2f} mm/s fitted (error {a['error_mm']:.2f} mm = "
-            f"{a['error_pct']:.2f} %D, target {t['sim']['error_mm']}); predicted line {a['line_s']:.1f} s "
-            f"(study {t['sim']['line_s']}, x{a['line_s'] / t['sim']['line_s']:.2f}), total {a['total_s']:.1f} s "
-            f"(study {t['sim']['total_s']}, x{a['total_s'] / t['sim']['total_s']:.2f}), LoAs "
-            f"{a['phases_converged']}/{a['phases']}"
-        )
-        lines += fit_caveats(fit, a)
-    lab = doc["lab"]
-    if lab:
-        fit = lab["fit"]
-        if not fit["fitted"]:
-            lines.append(f"  lab: time per line never crosses {t['lab']['line_s']} s on the sweep; no fit")
-        else:
-            a = fit["run"]["aggregate"]
-            lines.append(
-                f"  lab: v_lab = {fit['speed_mm_s']:.2f} mm/s fitted (line {a['line_s']:.2f} s, target "
-                f"{t['lab']['line_s']}); predicted error {a['error_mm']:.2f} mm = {a['error_pct']:.2f} %D "
-                f"(study {t['lab']['error_mm']}, x{a['error_mm'] / t['lab']['error_mm']:.2f}), total "
-                f"{a['total_s']:.1f} s (study {t['lab']['total_s']}), LoAs {a['phases_converged']}/{a['phases']}"
-            )
-            lines += fit_caveats(fit, a)
-            best: dict[str, dict[str, Any]] = {}
-            for s in lab["sensitivity"]:
-                if s["field"] not in best or s["toward_target_mm"] > best[s["field"]]["toward_target_mm"]:
-                    best[s["field"]] = s
-            efit = lab.get("error_fit")
-            if efit and efit.get("fitted"):
-                e = efit["run"]["aggregate"]
-                lines.append(
-                    f"  lab: {efit['field']} = {efit['value']:g} fitted at v_lab (error {e['error_mm']:.2f} mm, target "
-                    f"{t['lab']['error_mm']}); predicted line {e['line_s']:.1f} s (study {t['lab']['line_s']}, "
-                    f"x{e['line_s'] / t['lab']['line_s']:.2f}), total {e['total_s']:.1f} s "
-                    f"(study {t['lab']['total_s']}), "
-                    f"LoAs {e['phases_converged']}/{e['phases']}"
-                )
-            elif efit:
-                lines.append(
-                    f"  lab: {efit['field']} not fitted ({efit.get('reason', 'the error never crosses the target')})"
-                )
-            lines.append("  lab sensitivity, each field's value that moves the error most toward the study's:")
-            for s in sorted(best.values(), key=lambda s: -s["toward_target_mm"]):
-                lines.append(
-                    f"    {s['field']} = {s['value']:g}: error {s['run']['aggregate']['error_mm']:.2f} mm "
-                    f"({s['delta_error_mm']:+.2f} mm; {s['toward_target_mm']:+.2f} mm toward the target)"
-                )
-    lines += [f"  note: {n}" for n in doc["notes"]]
-    return lines
-
-
-def jump_text(fit: dict[str, Any]) -> str:
-    """Why the fit is not within tolerance (a jump across the target, or too few runs)."""
-    b = fit["bracket"]
-    lo, hi = b["speed_mm_s"]
-    vlo, vhi = b[fit["metric"]]
-    if fit.get("closest_only"):
-        return (
-            f"the target is not reached on the working branch ({lo:.2f}-{hi:.2f} mm/s): the closest "
-            f"{fit['metric']} there, residual {fit['residual'] * 100:+.1f} %"
-        )
-    if not fit["jump"]:
-        return (
-            f"not met to tolerance after {fit['refine_runs']} runs (bracket {lo:.3f}-{hi:.3f} mm/s, "
-            f"{fit['metric']} {vlo:.2f}-{vhi:.2f}; residual {fit['residual'] * 100:+.1f} %)"
-        )
-    return (
-        f"not met to tolerance: {fit['metric']} jumps from {vlo:.2f} to {vhi:.2f} between {lo:.3f} and "
-        f"{hi:.3f} mm/s, across the target {fit['target']} (residual at the fit {fit['residual'] * 100:+.1f} %)"
+def fit_lab_error(runner: Runner, args: Args, at_v: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """``--lab-error-field`` fitted to the experimental error at v_lab; not fitted, with the
+    reason, where the installed core rejects the field."""
+    path = args.lab_error_field
+    err = accepts(args.lab_preset, [*at_v, nested(path, args.lab_error_values[-1])])
+    if err is not None:
+        print(f"[lab fit {path}] skipped: the core rejects it ({err})", flush=True)
+        return {"fitted": False, "field": path, "reason": err}
+    return fit_field(
+        runner.at_field(f"lab fit {path}", args.lab_preset, at_v, args.seeds, path),
+        args.lab_error_values,
+        "error_mm",
+        args.lab_target_error_mm,
+        field=path,
+        label=f"lab fit {path}",
     )
-
-
-def crossings_text(fit: dict[str, Any]) -> str:
-    """Names the other crossings of the sweep curve (the fit is then not unique)."""
-    others = fit["crossings_mm_s"][1:]
-    if not others:
-        return ""
-    return (
-        f"the sweep also crosses the target near {', '.join(f'{v:.2f}' for v in others)} mm/s: "
-        "the fit is not unique (the fastest crossing is the one refined)"
-    )
-
-
-def _table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
-    return [
-        "| " + " | ".join(header) + " |",
-        "|" + "---|" * len(header),
-        *("| " + " | ".join(r) + " |" for r in rows),
-        "",
-    ]
-
-
-def _run_row(run: dict[str, Any], first: str) -> list[str]:
-    a = run["aggregate"]
-    return [
-        first,
-        _f(a["error_mm"]),
-        _f(a["error_pct"]),
-        _f(a["line_s"], 1),
-        _f(a["total_s"], 1),
-        f"{a['phases_converged']}/{a['phases']}",
-        " ".join(_f(p["error_mm"], 1) for p in run["positions"]),
-    ]
-
-
-RUN_HEADER = ["", "error (mm)", "error (%D)", "line (s)", "total (s)", "LoAs", "error per position 0-4 (mm)"]
-
-
-def markdown(doc: dict[str, Any], figures: list[str], summary: list[str]) -> str:
-    t = doc["targets"]
-    md = [
-        "# Identifying the parameters the study did not give",
-        "",
-        "```sh",
-        doc["command"],
-        "```",
-        "",
-        f"compush {doc['compush_version']}; every number below is from this command (identify.json has every run).",
-        "Error: mean over the four off-centre positions (1-4); times: mean over all five (0-4). A line's time "
-        "is its phase's duration; the total is the episode's elapsed time (phases, settling and moves).",
-        "",
-        "```text",
-        *summary,
-        "```",
-        "",
-        "## Fits: what was fitted, what is predicted",
-        "",
-    ]
-    rows = []
-    for tier, entry in doc["sim"]["tiers"].items():
-        fit = entry["fit"]
-        if fit["fitted"]:
-            a = fit["run"]["aggregate"]
-            rows.append(
-                [
-                    f"sim, {tier}",
-                    f"pusher.speed = {fit['speed_mm_s']:.2f} mm/s",
-                    f"error {a['error_mm']:.2f} mm vs {t['sim']['error_mm']} ({fit['residual'] * 100:+.1f} %)"
-                    + ("" if fit["within_tol"] else "; " + jump_text(fit))
-                    + ("; " + crossings_text(fit) if crossings_text(fit) else ""),
-                    f"line {a['line_s']:.1f} s vs {t['sim']['line_s']} (x{a['line_s'] / t['sim']['line_s']:.2f}); "
-                    f"total {a['total_s']:.1f} s vs {t['sim']['total_s']} (x{a['total_s'] / t['sim']['total_s']:.2f})",
-                ]
-            )
-    lab = doc["lab"]
-    if lab and lab["fit"]["fitted"]:
-        fit = lab["fit"]
-        a = fit["run"]["aggregate"]
-        rows.append(
-            [
-                "lab",
-                f"pusher.speed = {fit['speed_mm_s']:.2f} mm/s",
-                f"line {a['line_s']:.2f} s vs {t['lab']['line_s']} ({fit['residual'] * 100:+.1f} %)"
-                + ("" if fit["within_tol"] else "; " + jump_text(fit))
-                + ("; " + crossings_text(fit) if crossings_text(fit) else ""),
-                f"error {a['error_mm']:.2f} mm ({a['error_pct']:.2f} %D) vs {t['lab']['error_mm']} "
-                f"(x{a['error_mm'] / t['lab']['error_mm']:.2f}); total {a['total_s']:.1f} s vs {t['lab']['total_s']}",
-            ]
-        )
-    md += _table(["scenario", "free parameter (fitted)", "fitted to", "predictions"], rows)
-    for tier, entry in doc["sim"]["tiers"].items():
-        md += [f"## Simulation, tier `{tier}`: push-speed sweep", ""]
-        md += _table(["speed (mm/s)", *RUN_HEADER[1:]], [_run_row(r, _f(r["speed_mm_s"])) for r in entry["sweep"]])
-        if entry["lag"]:
-            md += [f"Response lag at the fitted speed ({entry['fit']['speed_mm_s']:.2f} mm/s):", ""]
-            md += _table(
-                ["lag (s)", *RUN_HEADER[1:]],
-                [_run_row(r, f"{lag:g}") for lag, r in zip(doc["args"]["lags_s"], entry["lag"], strict=True)],
-            )
-        if entry["modes"]:
-            md += ["Pusher modes at the fitted speed:", ""]
-            md += _table(["mode", *RUN_HEADER[1:]], [_run_row(r, r["mode"]) for r in entry["modes"]])
-    if lab:
-        md += [f"## Experiment: push-speed sweep ({doc['args']['seeds']} trials per position)", ""]
-        md += _table(["speed (mm/s)", *RUN_HEADER[1:]], [_run_row(r, _f(r["speed_mm_s"])) for r in lab["sweep"]])
-        if lab["sensitivity"]:
-            base = lab["fit"]["run"]["aggregate"]
-            md += [
-                f"## Experiment: one-at-a-time sensitivity at v_lab = {lab['fit']['speed_mm_s']:.2f} mm/s",
-                "",
-                f"Baseline (the lab preset at v_lab): error {base['error_mm']:.2f} mm, line {base['line_s']:.1f} s; "
-                f"the study: {t['lab']['error_mm']} mm, {t['lab']['line_s']} s. 'Toward target' is how much closer "
-                "(+) or farther (-) the error is from the study's.",
-                "",
-            ]
-            md += _table(
-                ["field = value", *RUN_HEADER[1:3], "Δ error (mm)", "toward target (mm)", *RUN_HEADER[3:]],
-                [
-                    [
-                        *_run_row(s["run"], f"{s['field']} = {s['value']:g}")[:3],
-                        f"{s['delta_error_mm']:+.2f}",
-                        f"{s['toward_target_mm']:+.2f}",
-                        *_run_row(s["run"], "")[3:],
-                    ]
-                    for s in lab["sensitivity"]
-                ],
-            )
-        if lab["modes"]:
-            md += ["Pusher modes at v_lab:", ""]
-            md += _table(["mode", *RUN_HEADER[1:]], [_run_row(r, r["mode"]) for r in lab["modes"]])
-        efit = lab.get("error_fit")
-        if efit and efit.get("sweep"):
-            md += [f"## Experiment: `{efit['field']}` fitted to the error at v_lab", ""]
-            rows = [_run_row(e["run"], f"{e['value']:g}") for e in efit["sweep"]]
-            if efit.get("fitted"):
-                rows.append(_run_row(efit["run"], f"**{efit['value']:g}** (fit)"))
-            md += _table([efit["field"], *RUN_HEADER[1:]], rows)
-    if figures:
-        md += ["## Figures", "", *(f"![{name}]({name})" for name in figures), ""]
-    if doc["notes"]:
-        md += ["## Skipped", "", *(f"- {n}" for n in doc["notes"]), ""]
-    return "\n".join(md)
-
-
-def write_figures(doc: dict[str, Any], out: Path) -> list[str]:
-    """speed.png, lag.png (where the lag was swept) and lab-sensitivity.png; [] without matplotlib."""
-    try:
-        import matplotlib
-        import matplotlib.ticker
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        print("note: matplotlib is absent; no figures", flush=True)
-        return []
-    t = doc["targets"]
-    names = []
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
-    curves: list[tuple[str, list[dict[str, Any]], dict[str, Any], str]] = [
-        (f"sim {tier}", e["sweep"], e["fit"], "-") for tier, e in doc["sim"]["tiers"].items()
-    ]
-    if doc["lab"]:
-        curves.append(("lab", doc["lab"]["sweep"], doc["lab"]["fit"], "--"))
-    all_speeds = [r["speed_mm_s"] for _, sweep, _, _ in curves for r in sweep]
-    x_lo, x_hi = min(all_speeds, default=1.0), max(all_speeds, default=100.0)
-    for ax, metric, ylabel in (
-        (axes[0], "error_mm", "mean error, positions 1-4 (mm)"),
-        (axes[1], "line_s", "mean time per line (s)"),
-    ):
-        for name, sweep, fit, style in curves:
-            x = [r["speed_mm_s"] for r in sweep]
-            y = [r["aggregate"][metric] for r in sweep]
-            (line,) = ax.plot(x, y, style, marker="o", ms=3, label=name)
-            if fit["fitted"]:
-                ax.plot([fit["speed_mm_s"]], [fit["run"]["aggregate"][metric]], "*", ms=12, color=line.get_color())
-        ax.axhline(t["sim"][metric], color="k", lw=0.8, label="study, simulation")
-        if doc["lab"]:
-            ax.axhline(t["lab"][metric], color="k", lw=0.8, ls=":", label="study, experiment")
-        ax.set_xscale("log")
-        ax.xaxis.set_major_formatter(matplotlib.ticker.FormatStrFormatter("%g"))
-        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
-        ax.set_xticks([t for t in (1, 2, 5, 10, 20, 50, 100) if x_lo <= t <= x_hi])
-        ax.set_xlabel("push speed (mm/s)")
-        ax.set_ylabel(ylabel)
-        ax.grid(True, which="both", alpha=0.3)
-    axes[0].legend(fontsize=8)
-    fig.suptitle("binary search against push speed (stars: fitted points)")
-    fig.tight_layout()
-    fig.savefig(out / "speed.png", dpi=110)
-    plt.close(fig)
-    names.append("speed.png")
-
-    lagged = {tier: e for tier, e in doc["sim"]["tiers"].items() if e["lag"]}
-    if lagged:
-        fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
-        for tier, e in lagged.items():
-            lags = doc["args"]["lags_s"]
-            axes[0].plot(lags, [r["aggregate"]["error_mm"] for r in e["lag"]], marker="o", label=f"sim {tier}")
-            axes[1].plot(lags, [r["aggregate"]["line_s"] for r in e["lag"]], marker="o", label=f"sim {tier}")
-        axes[0].axhline(t["sim"]["error_mm"], color="k", lw=0.8)
-        axes[1].axhline(t["sim"]["line_s"], color="k", lw=0.8)
-        axes[0].set_ylabel("mean error, positions 1-4 (mm)")
-        axes[1].set_ylabel("mean time per line (s)")
-        for ax in axes:
-            ax.set_xlabel("response lag time constant (s)")
-            ax.grid(True, alpha=0.3)
-        axes[0].legend(fontsize=8)
-        fig.tight_layout()
-        fig.savefig(out / "lag.png", dpi=110)
-        plt.close(fig)
-        names.append("lag.png")
-
-    sens = doc["lab"].get("sensitivity", []) if doc["lab"] else []
-    if sens:
-        base = doc["lab"]["fit"]["run"]["aggregate"]["error_mm"]
-        fig, ax = plt.subplots(figsize=(8, 0.3 * len(sens) + 1.5))
-        labels = [f"{s['field']} = {s['value']:g}" for s in sens]
-        errors = [s["run"]["aggregate"]["error_mm"] for s in sens]
-        ax.barh(range(len(sens)), [e - base for e in errors], left=base, color="tab:blue")
-        ax.axvline(base, color="tab:gray", lw=1, label=f"lab preset at v_lab ({base:.2f} mm)")
-        ax.axvline(t["lab"]["error_mm"], color="k", lw=1, ls=":", label=f"study ({t['lab']['error_mm']} mm)")
-        ax.set_yticks(range(len(sens)), labels, fontsize=8)
-        ax.invert_yaxis()
-        ax.set_xlabel("mean error, positions 1-4 (mm)")
-        ax.legend(fontsize=8)
-        fig.tight_layout()
-        fig.savefig(out / "lab-sensitivity.png", dpi=110)
-        plt.close(fig)
-        names.append("lab-sensitivity.png")
-    return names
 
 
 if __name__ == "__main__":
