@@ -51,7 +51,7 @@ def run(argv: list[str] | None = None) -> int:
         dest="tracks",
         action="append",
         metavar="ENV_ID",
-        help=f"env id of a board, repeatable (default {' and '.join(TRACKS)}; --scenario is the old name)",
+        help=f"env id of a board, repeatable (default {' and '.join(TRACKS)}; --scenario is the same flag)",
     )
     parser.add_argument("--agents", nargs="+", default=list(BUILT_IN), help="built-in agents scored on every track")
     parser.add_argument("--runs", nargs="*", default=[], help="train_sb3.py run directories (see the docstring)")

@@ -62,7 +62,7 @@ def test_train_sb3_smoke(algo: str, tmp_path: Path) -> None:
     if importlib.util.find_spec("rliable"):  # compare's statistics (compush[stats])
         assert main(["compare", str(run / "eval.json"), "--reps", "100"]) == 0
     again = tmp_path / "again.json"
-    # The training script's env id (its default is still v0, whose published runs it made).
+    # The env id the run trained on, as its args.json records it.
     env_id = json.loads((run / "args.json").read_text())["env_id"]
     argv = ["eval", "--agent", str(run / "model.zip"), "--scenario", env_id,
             "--overrides", json.dumps(evaluation["env_kwargs"]),
