@@ -9,8 +9,8 @@ use std::hint::black_box;
 use std::sync::Arc;
 use std::time::Duration;
 
-use compush_core::dynamics::{self, PayloadState, Push};
-use compush_core::scenario::FrictionTier;
+use compush_core::friction::dynamics::{self, PayloadState, Push};
+use compush_core::spec::FrictionTier;
 use compush_core::{Batch, BatchOutput, Episode, Model, Scenario, OBS_SIZE};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 
@@ -181,9 +181,10 @@ fn grid_resolution(c: &mut Criterion) {
     group.finish();
 }
 
-/// The grid tier at rest near breakaway against the same tier sliding (issue 10, item 9): at
-/// `floor.mu` 0.3 a push 0.3·π/2 off the normal cannot break the payload loose, one 0.6 off
-/// slides it. Each step of the first used to cost ~150× one of the second.
+/// The grid tier at rest near breakaway against the same tier sliding: at `floor.mu` 0.3 a
+/// push 0.3·π/2 off the normal cannot break the payload loose, one 0.6 off slides it. Deciding
+/// stick by the load factor keeps a step of the first near the cost of one of the second
+/// (Newton alone would take ~150× as long).
 fn near_breakaway(c: &mut Criterion) {
     let mut group = c.benchmark_group("grid_near_breakaway");
     group.throughput(Throughput::Elements(1));
@@ -227,7 +228,7 @@ fn reset(c: &mut Criterion) {
     group.throughput(Throughput::Elements(1));
     for (name, tier) in tiers() {
         let mut s = scenario(tier, 16, 0.01);
-        s.task.com_sampling = Some(compush_core::scenario::ComSampling { radius: 0.03 });
+        s.task.com_sampling = Some(compush_core::spec::ComSampling { radius: 0.03 });
         let m = Arc::new(Model::new(s).expect("the bench scenario is valid"));
         let mut episode = Episode::new(m, 0).expect("the episode starts");
         let mut seed = 0u64;
@@ -246,7 +247,7 @@ fn reset(c: &mut Criterion) {
 fn reset_lanes(c: &mut Criterion) {
     let mut group = c.benchmark_group("reset_lanes");
     let mut s = scenario(FrictionTier::Cubature, 16, 0.01);
-    s.task.com_sampling = Some(compush_core::scenario::ComSampling { radius: 0.03 });
+    s.task.com_sampling = Some(compush_core::spec::ComSampling { radius: 0.03 });
     let m = Arc::new(Model::new(s).expect("the bench scenario is valid"));
     for n in [1usize, 64] {
         let mut batch = Batch::uniform(Arc::clone(&m), n, 0).expect("the batch starts");

@@ -13,7 +13,7 @@
 use std::hint::black_box;
 use std::sync::Arc;
 
-use compush_core::scenario::FrictionTier;
+use compush_core::spec::FrictionTier;
 use compush_core::{Episode, Model, Scenario};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -35,7 +35,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     s.task.phase_time_limit = 1e5;
     if reset {
         // A CoM drawn per episode, so that every reset rebuilds the body.
-        s.task.com_sampling = Some(compush_core::scenario::ComSampling { radius: 0.03 });
+        s.task.com_sampling = Some(compush_core::spec::ComSampling { radius: 0.03 });
     }
     let model = Arc::new(Model::new(s)?);
     let mut episode = Episode::new(model, 0)?;

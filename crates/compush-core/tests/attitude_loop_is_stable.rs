@@ -7,13 +7,13 @@
 //! over above the threshold, and since its rate there, A·B^(threshold + C) ≈ 28.8 °/s, exceeds
 //! ω, it pins the error in [threshold − A·B^(threshold + C)·dt, threshold].
 
-use compush_core::perturbation::AttitudeCorrection;
+use compush_core::robot::perturbation::AttitudeCorrection;
 use compush_core::Scenario;
 
 const STEPS: usize = 3000;
 
 /// The attitude error [deg] after each control step at a steady turn of `rate_deg` [deg/s].
-fn errors(rate_deg: f64) -> (Vec<f64>, compush_core::perturbation::AttitudeSpec, f64) {
+fn errors(rate_deg: f64) -> (Vec<f64>, compush_core::spec::AttitudeSpec, f64) {
     let s = Scenario::preset("paper-lab").unwrap();
     let dt = s.timing.dt_control;
     let mut a = AttitudeCorrection::new(&s.attitude);

@@ -6,7 +6,7 @@ mod common;
 
 use std::sync::Arc;
 
-use compush_core::batch::BatchOutput;
+use compush_core::runners::batch::BatchOutput;
 use compush_core::{Batch, BatchError, Episode, Model, Scenario, SimError, OBS_SIZE};
 
 fn models(n: usize) -> Vec<Arc<Model>> {

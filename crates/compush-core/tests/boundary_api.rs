@@ -3,10 +3,10 @@
 
 use std::sync::Arc;
 
-use compush_core::batch::{BatchClocks, BatchOutput};
-use compush_core::body::{composite_com, first_point_mass_for_com};
+use compush_core::friction::body::{composite_com, first_point_mass_for_com};
 use compush_core::model::scenario_for_com;
-use compush_core::scenario::EstimateLines;
+use compush_core::runners::batch::{BatchClocks, BatchOutput};
+use compush_core::spec::EstimateLines;
 use compush_core::{Batch, Episode, Model, Scenario, Vec2, HEADING_LIMIT, OBS_SIZE};
 
 #[test]

@@ -9,8 +9,8 @@
 //!   better), for the regulated pusher too, where the force is found by a scalar root;
 //! - sliding from rest decelerates at μg and spinning at `m_spin / I`, and both stop exactly.
 
-use compush_core::body::Contact;
-use compush_core::dynamics::{solve_twist, step_objective, Push};
+use compush_core::friction::body::Contact;
+use compush_core::friction::dynamics::{solve_twist, step_objective, Push};
 use compush_core::{Model, Vec2};
 use nalgebra::Vector3;
 use serde_json::json;
@@ -99,7 +99,7 @@ fn the_closed_form_step_minimises_the_objective() {
 }
 
 /// Time [s] until a free payload starting with twist `xi` stops exactly, in steps of `h`.
-fn time_to_rest(body: &compush_core::body::Body, mut xi: Vector3<f64>, h: f64) -> f64 {
+fn time_to_rest(body: &compush_core::friction::body::Body, mut xi: Vector3<f64>, h: f64) -> f64 {
     let mut steps = 0;
     while xi != Vector3::zeros() && steps < 10_000 {
         xi = solve_twist(body, xi, Push::None, h);

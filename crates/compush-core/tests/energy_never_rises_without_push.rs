@@ -2,9 +2,8 @@
 //! seeded scenes (shapes, CoM offsets, μ fields, tiers, initial twists, time steps). The
 //! implicit friction step is a proximal step of a convex dissipation, which is non-expansive in
 //! the mass norm; this test guards that property against solver changes, on every tier. It
-//! asserts the solver itself: the step applies no energy clamp (an earlier one rescaled the
-//! twist whenever round-off raised the energy; with it removed this test and the golden hash
-//! still pass, so it hid nothing).
+//! asserts the solver itself: the step applies no energy clamp (no rescaling of the twist when
+//! round-off raises the energy), so a solver that added energy would fail here.
 
 mod common;
 

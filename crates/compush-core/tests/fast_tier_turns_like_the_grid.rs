@@ -16,7 +16,7 @@
 //! twist under a stiff speed regulator until it no longer changes gives the twist at which the
 //! floor's friction balances the push wrench, whatever the step length.
 
-use compush_core::dynamics::{solve_twist, Push};
+use compush_core::friction::dynamics::{solve_twist, Push};
 use compush_core::model::rotate;
 use compush_core::{Model, Vec2};
 use nalgebra::Vector3;

@@ -14,9 +14,10 @@ mod common;
 use std::sync::Arc;
 use std::time::Instant;
 
-use compush_core::body::Body;
-use compush_core::floor_map::{FloorMap, MuMap};
-use compush_core::sensing::Pose;
+use compush_core::friction::body::Body;
+use compush_core::friction::floor_map::FloorMap;
+use compush_core::geometry::CentroidPose;
+use compush_core::spec::MuMap;
 use compush_core::task::{stream, streams};
 use compush_core::{Episode, Model, Scenario, Vec2};
 use serde_json::{json, Value};
@@ -277,14 +278,14 @@ fn refresh_cost() {
         let reps = 300;
         let t0 = Instant::now();
         for i in 0..reps {
-            let pose = Pose { x: 0.001 * i as f64, y: 0.0, yaw: 0.0 };
+            let pose = CentroidPose { x: 0.001 * i as f64, y: 0.0, yaw: 0.0 };
             let grids = map.world_grids(&model.grids, pose);
             std::hint::black_box(Body::new(&model.scenario, &model.shape, &grids, Vec2::zeros(), "com").unwrap());
         }
         let per = t0.elapsed().as_secs_f64() / reps as f64;
         let t0 = Instant::now();
         for i in 0..reps {
-            let pose = Pose { x: 0.001 * i as f64, y: 0.0, yaw: 0.0 };
+            let pose = CentroidPose { x: 0.001 * i as f64, y: 0.0, yaw: 0.0 };
             std::hint::black_box(map.world_grids(&model.grids, pose));
         }
         let grids_only = t0.elapsed().as_secs_f64() / reps as f64;

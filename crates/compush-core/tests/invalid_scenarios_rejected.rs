@@ -59,8 +59,8 @@ fn each_invalid_field_is_named_in_the_error() {
         (json!({"sensing": {"occlusion": {"mean_time_between": 0.0, "mean_duration": 0.2}}}), "sensing.occlusion"),
         (json!({"slip": {"force_loss": 1.5}}), "slip.force_loss"),
         (json!({"reward": {"time_weight": -1.0}}), "reward.time_weight"),
-        // Regression: these used to be accepted and then abort the process (a window of 1e9
-        // samples allocated up front) or hang (1e300 physics steps in one call).
+        // Accepted, these would abort the process (a window of 1e9 samples allocated up front)
+        // or hang (1e300 physics steps in one call).
         (json!({"task": {"t_check": 1e9, "phase_time_limit": 2e9}}), "task.t_check"),
         (json!({"timing": {"dt_control": 1e-300, "dt_physics": 1e-300}}), "timing.dt_control"),
         (json!({"timing": {"dt_control": 0.02, "dt_physics": 1e-7}}), "timing.dt_physics"),
@@ -149,7 +149,7 @@ fn unknown_preset_lists_the_known_ones() {
 
 #[test]
 fn every_shipped_preset_is_valid_and_round_trips_through_json() {
-    for (name, _) in compush_core::scenario::PRESETS {
+    for (name, _) in compush_core::spec::PRESETS {
         let scenario = Scenario::preset(name).unwrap();
         Model::new(scenario.clone()).unwrap_or_else(|e| panic!("preset {name} invalid: {e}"));
         assert_eq!(Scenario::from_json(&scenario.to_json()).unwrap(), scenario, "preset {name} does not round-trip");
@@ -189,7 +189,7 @@ fn a_named_value_of_another_type_lists_the_names() {
 fn the_listed_names_are_the_enums_names() {
     // NAMED_VALUES is a copy of the enums' serde names: each name parses, and serde's own
     // message for an unknown name lists exactly them.
-    for (field, names) in compush_core::scenario::NAMED_VALUES {
+    for (field, names) in compush_core::spec::NAMED_VALUES {
         let (section, key) = field.split_once('.').unwrap();
         let base = serde_json::to_value(compush_core::Scenario::preset("paper-sim").unwrap()).unwrap();
         for name in *names {
@@ -246,7 +246,7 @@ fn every_section_of_the_presets_is_listed_as_one() {
         let mut found = Vec::new();
         objects(&doc, "", &mut found);
         for path in found {
-            assert!(compush_core::scenario::STRUCT_FIELDS.contains(&path.as_str()), "{preset}: {path} not listed");
+            assert!(compush_core::spec::STRUCT_FIELDS.contains(&path.as_str()), "{preset}: {path} not listed");
         }
     }
 }

@@ -3,7 +3,7 @@
 mod common;
 
 use common::scenario_from;
-use compush_core::body::Contact;
+use compush_core::friction::body::Contact;
 use compush_core::{ConfigError, LimitSurface, Model};
 use serde_json::json;
 
@@ -227,7 +227,7 @@ fn point_masses_press_where_they_stand_with_plate_and_point_masses() {
 
 mod point_pusher {
     use super::*;
-    use compush_core::point_pusher::{ContactMode, PointPusher, Pose};
+    use compush_core::robot::point_pusher::{ComPose, ContactMode, PointPusher};
     use compush_core::Vec2;
 
     /// A 100 mm square (CoM at its centre) on the max-entropy (uniform) face, cubature tier.
@@ -242,9 +242,9 @@ mod point_pusher {
     }
 
     /// The pusher moves +x from 1 mm outside the left edge (x = −0.05) at height `y` for `travel`.
-    fn push(p: &PointPusher, y: f64, travel: f64) -> Vec<(Pose, ContactMode)> {
+    fn push(p: &PointPusher, y: f64, travel: f64) -> Vec<(ComPose, ContactMode)> {
         let path: Vec<Vec2> = (0..=100).map(|i| Vec2::new(-0.051 + (travel + 0.001) * i as f64 / 100.0, y)).collect();
-        p.replay(Pose { x: 0.0, y: 0.0, yaw: 0.0 }, &path).unwrap()
+        p.replay(ComPose { x: 0.0, y: 0.0, yaw: 0.0 }, &path).unwrap()
     }
 
     #[test]
@@ -255,7 +255,7 @@ mod point_pusher {
         assert!((end.x - 0.01).abs() < 1e-9 && end.y.abs() < 1e-9 && end.yaw.abs() < 1e-8, "{end:?}");
         // Before it reaches the edge the pusher moves freely.
         assert_eq!(out[1].1, ContactMode::Free);
-        assert_eq!(out[1].0, Pose { x: 0.0, y: 0.0, yaw: 0.0 });
+        assert_eq!(out[1].0, ComPose { x: 0.0, y: 0.0, yaw: 0.0 });
     }
 
     #[test]
@@ -282,7 +282,7 @@ mod point_pusher {
     #[test]
     fn an_endless_or_broken_path_is_refused_not_run() {
         let p = square(0.5);
-        let start = Pose { x: 0.0, y: 0.0, yaw: 0.0 };
+        let start = ComPose { x: 0.0, y: 0.0, yaw: 0.0 };
         assert!(p.replay(start, &[Vec2::new(0.0, 0.0), Vec2::new(1e6, 0.0)]).is_err(), "a 1000 km path");
         assert!(p.replay(start, &[Vec2::new(0.0, 0.0), Vec2::new(f64::NAN, 0.0)]).is_err());
         assert_eq!(p.replay(start, &[]).unwrap().len(), 0);
@@ -293,7 +293,7 @@ mod point_pusher {
         // Regression: a pin placed at the CoM and moved 1 cm along +x "pushed" on the nearest
         // edge from inside and carried the payload 8.6 cm along -x.
         let p = square(0.5);
-        let start = Pose { x: 0.0, y: 0.0, yaw: 0.0 };
+        let start = ComPose { x: 0.0, y: 0.0, yaw: 0.0 };
         let err = p.replay(start, &[Vec2::new(0.0, 0.0), Vec2::new(0.01, 0.0)]).unwrap_err();
         assert!(err.to_string().contains("path[0]'s depth inside the payload"), "{err}");
         // On the edge (within rounding) and outside are fine.

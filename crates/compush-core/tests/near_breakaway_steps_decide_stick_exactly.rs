@@ -1,14 +1,14 @@
-//! Regression (issue 10, item 9): on the grid tier, a payload at rest pushed just below
-//! breakaway made every step run Newton to its cap and then the smoothed fallback (~1600 passes
-//! over the grid, 3 ms a step against 20 µs while sliding): its cheap stick bounds could not
-//! decide, and Newton only approaches the kink at ξ = 0. The step now decides that band by the
-//! limit surface's load factor. This test pushes a payload at rest across the whole band, from
+//! On the grid tier, a payload at rest pushed just below breakaway is a band the step's cheap
+//! stick bounds cannot decide, and Newton only approaches the kink at ξ = 0 (left to Newton,
+//! every step would run it to its cap and then the smoothed fallback: ~1600 passes over the
+//! grid, 3 ms a step against 20 µs while sliding). The step decides that band by the limit
+//! surface's load factor. This test pushes a payload at rest across the whole band, from
 //! well inside the limit surface to well outside, and checks that the step's answer is still
 //! the minimiser of its convex problem, zero included, and that both answers occur.
 
 mod common;
 
-use compush_core::dynamics::{solve_twist, step_objective, Push};
+use compush_core::friction::dynamics::{solve_twist, step_objective, Push};
 use compush_core::Vec2;
 use nalgebra::Vector3;
 use rand::{RngExt, SeedableRng};

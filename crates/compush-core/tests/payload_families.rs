@@ -11,10 +11,10 @@ use std::collections::HashMap;
 use std::sync::Arc;
 use std::time::Instant;
 
-use compush_core::batch::BatchOutput;
-use compush_core::family::{PayloadFamilyRef, FAMILIES};
 use compush_core::geometry::{Shape, Vec2};
-use compush_core::scenario::{MuField, ShapeSpec, SupportSpec};
+use compush_core::runners::batch::BatchOutput;
+use compush_core::spec::{MuField, ShapeSpec, SupportSpec};
+use compush_core::spec::{PayloadFamilyRef, FAMILIES};
 use compush_core::{Batch, Episode, Model, PayloadFamily, PayloadFamilySpec, Scenario, Split, OBS_SIZE};
 
 fn base() -> Scenario {

@@ -1,14 +1,14 @@
-//! Regression: the friction step must return the minimiser of its convex problem. The general
-//! Newton solver used to stall at a kink of the dissipation (an element of the grid at rest, or
-//! the ellipsoid's origin under strong off-axis pushes) and then return zero velocity although
-//! the payload slides and a moving twist has a lower objective: about 0.5 % of random strong
-//! pushes. Now a stall falls back to a smoothed continuation. This test draws many random steps
+//! The friction step must return the minimiser of its convex problem. Newton alone can stall at
+//! a kink of the dissipation (an element of the grid at rest, or the ellipsoid's origin under
+//! strong off-axis pushes) and return zero velocity although the payload slides and a moving
+//! twist has a lower objective (about 0.5 % of random strong pushes); a stall falls back to a
+//! smoothed continuation. This test draws many random steps
 //! on both tiers and checks that no small perturbation of the returned twist lowers the
 //! objective, zero included.
 
 mod common;
 
-use compush_core::dynamics::{solve_twist, step_objective, Push};
+use compush_core::friction::dynamics::{solve_twist, step_objective, Push};
 use compush_core::Vec2;
 use nalgebra::Vector3;
 use rand::{RngExt, SeedableRng};

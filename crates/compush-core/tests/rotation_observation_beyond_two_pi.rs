@@ -1,8 +1,9 @@
 //! Observation entry 0, the rotation since the phase began, is how an agent measures rotation
-//! from a remembered moment (the study's search differences it). v0 clipped it at ±2π, so an
-//! agent went blind once a phase had turned the payload a full turn (seen on v0's paper-lab in
-//! its 120 s phases). v1 bounds it at 2π rad/s over a whole phase; the v0 presets keep the clip (their
-//! `task.rotation_observation_limit` is 2π) so that published v0 numbers stay reproducible.
+//! from a remembered moment (the study's search differences it). Clipped at ±2π, an agent goes
+//! blind once a phase has turned the payload a full turn (as on `fast-push-lab`'s 120 s
+//! phases). By default it is bounded at 2π rad/s over a whole phase; the `fast-push*` presets
+//! (`ComPush-v0`) set `task.rotation_observation_limit` to 2π, the clip their published numbers
+//! were measured with.
 
 use std::sync::Arc;
 

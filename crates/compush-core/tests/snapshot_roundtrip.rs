@@ -57,7 +57,7 @@ fn corrupt_snapshot_is_an_error_not_a_panic() {
     let other = Arc::new(Model::new(Scenario::preset("paper-lab").unwrap()).unwrap());
     let snapshot = Episode::new(model, 1).unwrap().snapshot();
     assert!(Episode::restore_with_model(other, &snapshot).is_err(), "a snapshot restored onto another scenario");
-    // Regression: a hand-edited snapshot used to panic (index out of range, clamp with min > max).
+    // A hand-edited snapshot is refused, never a panic (index out of range, clamp with min > max).
     for (from, to) in [
         ("\"phase\":0", "\"phase\":7"),
         ("\"attitude_perturbation\":{\"force_scale\":1.0", "\"attitude_perturbation\":{\"force_scale\":-3.0"),

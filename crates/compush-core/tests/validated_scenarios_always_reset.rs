@@ -1,5 +1,6 @@
 //! A scenario that validates never fails at reset: `task.com_sampling` is checked, at load, for
-//! every CoM it can draw (issue: radius 0.0859 on the 86 mm disk failed 4 resets in 200).
+//! every CoM it can draw (a radius of 0.0859 on the 86 mm disk, unchecked, fails about 4 resets
+//! in 200).
 
 mod common;
 

@@ -7,14 +7,14 @@ mod common;
 use std::sync::Arc;
 
 use common::scenario_from;
-use compush_core::scenario::PHYSICAL_RANGES;
+use compush_core::spec::PHYSICAL_RANGES;
 use compush_core::{Model, SimError, Simulator};
 use serde_json::json;
 
 #[test]
 fn values_past_their_ceiling_are_refused_naming_the_field() {
-    // The cases: a featherweight payload pushed with astronomic forces gave NaN at the
-    // second step; a mu_jitter of 40 made snapshots unloadable.
+    // Values past their ceiling break a run: a featherweight payload pushed with astronomic
+    // forces gives NaN at the second step; a mu_jitter of 40 makes snapshots unloadable.
     for (patch, field) in [
         (json!({"payload": {"mass": 1e-300}}), "payload.mass"),
         (json!({"pusher": {"max_force": 1e300}}), "pusher.max_force"),

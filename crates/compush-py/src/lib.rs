@@ -11,9 +11,10 @@ mod errors;
 use std::collections::HashMap;
 use std::sync::Arc;
 
-use compush_core::family::{PayloadFamily as CorePayloadFamily, PayloadFamilySpec, Split, FAMILIES as CORE_FAMILIES};
-use compush_core::point_pusher::{ContactMode, PointPusher as CorePointPusher, Pose};
-use compush_core::scenario::PRESETS as CORE_PRESETS;
+use compush_core::robot::point_pusher::{ComPose, ContactMode, PointPusher as CorePointPusher};
+use compush_core::spec::PRESETS as CORE_PRESETS;
+use compush_core::spec::{PayloadFamilySpec, Split, FAMILIES as CORE_FAMILIES};
+use compush_core::PayloadFamily as CorePayloadFamily;
 use compush_core::{
     Batch as CoreBatch, BatchClocks, BatchOutput, Episode as CoreEpisode, LimitSurface as CoreLimitSurface,
     Model as CoreModel, Scenario, Simulator as CoreSimulator, HEADING_LIMIT, OBS_HIGH, OBS_LOW, OBS_NAMES,
@@ -745,7 +746,7 @@ impl LimitSurface {
     }
 }
 
-/// A point pusher replayed quasi-statically (`compush_core::point_pusher::PointPusher`).
+/// A point pusher replayed quasi-statically (`compush_core::robot::point_pusher::PointPusher`).
 #[pyclass(module = "compush._core")]
 struct PointPusher {
     inner: CorePointPusher,
@@ -772,7 +773,7 @@ impl PointPusher {
             return Err(pyo3::exceptions::PyValueError::new_err("start and path must be finite numbers"));
         }
         let path: Vec<Vec2> = points.iter().map(|p| Vec2::new(p[0], p[1])).collect();
-        let start = Pose { x: start.0, y: start.1, yaw: start.2 };
+        let start = ComPose { x: start.0, y: start.1, yaw: start.2 };
         let out = core(py.detach(|| self.inner.replay_interruptible(start, &path, &mut errors::signal_pending)))?;
         let poses: Vec<Vec<f64>> = out.iter().map(|(p, _)| vec![p.x, p.y, p.yaw]).collect();
         let modes: Vec<u8> = out
@@ -851,7 +852,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("OBS_LOW", PyArray1::from_slice(py, &OBS_LOW))?;
     m.add("OBS_HIGH", PyArray1::from_slice(py, &OBS_HIGH))?;
     m.add("HEADING_LIMIT", HEADING_LIMIT)?;
-    m.add("REGION_CHI2_95", compush_core::estimate::REGION_CHI2_95)?;
+    m.add("REGION_CHI2_95", compush_core::task::estimate::REGION_CHI2_95)?;
     m.add_function(wrap_pyfunction!(preset_json, m)?)?;
     m.add_function(wrap_pyfunction!(family_json, m)?)?;
     m.add_function(wrap_pyfunction!(validate_scenario, m)?)?;

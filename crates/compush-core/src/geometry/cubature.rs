@@ -18,7 +18,7 @@
 use nalgebra::{DMatrix, DVector};
 use wide::f64x2;
 
-use crate::geometry::Vec2;
+use super::shape::Vec2;
 
 /// Degree of the moments the `cubature` tier matches: 6, i.e. 28 moments and at most 28 support
 /// points. Measured against the grid tier (`tests/fast_tier_turns_like_the_grid.rs`): degree 4

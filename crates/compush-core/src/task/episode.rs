@@ -9,146 +9,26 @@
 
 use std::sync::Arc;
 
-use rand::{RngExt, SeedableRng};
+use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
-use crate::body::Body;
-use crate::check::finite_input;
-use crate::dynamics::{self, PayloadState, Push};
-use crate::error::{ConfigError, SimError};
-use crate::estimate::{in_region, intersection_covariance, line_offset_sds, LineSample, Tolerances};
-use crate::floor_map::{FloorMap, FloorState};
-use crate::geometry::Vec2;
+use super::estimate::{in_region, intersection_covariance, line_offset_sds, LineSample, Tolerances};
+use super::observation::{LineOfAction, Observation, HEADING_LIMIT};
+use super::seeded::{stream, streams};
+use super::window::StopWindow;
+use crate::friction::body::Body;
+use crate::friction::dynamics::{self, PayloadState, Push};
+use crate::friction::floor_map::{FloorMap, FloorState};
+use crate::geometry::{CentroidPose, Vec2};
 use crate::model::{rotate, Model};
-use crate::perturbation::{AttitudeCorrection, ForcePerturbation, WheelSlip};
-use crate::pusher::{point_speed_along, Pusher, PusherState};
-use crate::scenario::{Scenario, StopRule};
-use crate::sensing::{Measurement, Mocap, Pose};
-use crate::window::StopWindow;
-
-/// RNG stream ids: one independent ChaCha8 stream per noise source, all from the episode seed,
-/// so that switching one model off leaves the others' draws unchanged.
-pub mod streams {
-    /// The per-episode CoM draw.
-    pub const COM: u64 = 1;
-    /// Physics-side noise (per-episode friction variation).
-    pub const PHYSICS: u64 = 2;
-    /// Motion-capture measurement noise.
-    pub const MOCAP_NOISE: u64 = 3;
-    /// Motion-capture occlusion chain.
-    pub const OCCLUSION: u64 = 4;
-    /// Wheel slip events.
-    pub const SLIP: u64 = 5;
-    /// The floor's μ map (`floor.mu_map`), drawn at reset.
-    pub const FLOOR: u64 = 6;
-}
-
-/// The stream `id` of `seed`.
-pub fn stream(seed: u64, id: u64) -> ChaCha8Rng {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    rng.set_stream(id);
-    rng
-}
-
-/// Largest heading magnitude \[rad\]: headings are clipped to ±π/2 from the inward normal (a
-/// push along the tangent); the environments scale the action ±1 to it.
-pub const HEADING_LIMIT: f64 = std::f64::consts::FRAC_PI_2;
-
-/// Number of entries of [`Observation::to_array`].
-pub const OBS_SIZE: usize = 8;
-/// Lower bounds of the observation entries (the values are clipped to them). Entry 0, the
-/// rotation since the phase began, has no fixed bound here: a phase may turn the payload many
-/// times before its time limit, and an agent that differences entry 0 must not go blind after
-/// one turn. [`crate::Model::observation_bounds`] gives a scenario's bounds (2π rad/s over a
-/// whole phase by default; ±2π for the v0 environments, via `task.rotation_observation_limit`).
-pub const OBS_LOW: [f32; OBS_SIZE] = [f32::NEG_INFINITY, -OBS_ROT, -OBS_RATE, -HALF_PI_F32, 0.0, 0.0, 0.0, 0.0];
-/// Upper bounds of the observation entries (entry 0: see [`OBS_LOW`]).
-pub const OBS_HIGH: [f32; OBS_SIZE] = [f32::INFINITY, OBS_ROT, OBS_RATE, HALF_PI_F32, 1.0, 1.0, 1.0, 1.0];
-const OBS_ROT: f32 = 2.0 * std::f32::consts::PI;
-const OBS_RATE: f32 = 2.0 * std::f32::consts::PI;
-const HALF_PI_F32: f32 = std::f32::consts::FRAC_PI_2;
-/// Names of the observation entries, in order.
-pub const OBS_NAMES: [&str; OBS_SIZE] = [
-    "rotation_since_phase_start",
-    "rotation_over_window",
-    "rotation_rate",
-    "heading",
-    "heading_hold_fraction",
-    "phase_fraction",
-    "valid",
-    "phase_time_fraction",
-];
-
-/// What the agent observes after each control step; everything is measured, nothing is true state.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Observation {
-    /// Measured payload rotation since the phase began \[rad\].
-    pub rotation_since_phase_start: f64,
-    /// Measured rotation over the trailing `t_check` window (since the phase began while the
-    /// window is not yet full) \[rad\]: what the stop rule looks at.
-    pub rotation_over_window: f64,
-    /// Measured rotation rate over the last control step \[rad/s\] (0 while occluded).
-    pub rotation_rate: f64,
-    /// The heading in force, from the inward normal, counter-clockwise \[rad\].
-    pub heading: f64,
-    /// How long the heading has been held (within `heading_tol`), as a fraction of `t_check`,
-    /// capped at 1.
-    pub heading_hold_fraction: f64,
-    /// Index of the current phase over the number of phases, in [0, 1).
-    pub phase_fraction: f64,
-    /// 1 while the payload is tracked, 0 while occluded (the values above are then held).
-    pub valid: bool,
-    /// Time in the current phase over `phase_time_limit`, in \[0, 1\].
-    pub phase_time_fraction: f64,
-}
-
-impl Observation {
-    /// The observation as float32 values clipped to [`OBS_LOW`], [`OBS_HIGH`], in [`OBS_NAMES`] order.
-    pub fn to_array(&self) -> [f32; OBS_SIZE] {
-        let raw = [
-            self.rotation_since_phase_start,
-            self.rotation_over_window,
-            self.rotation_rate,
-            self.heading,
-            self.heading_hold_fraction,
-            self.phase_fraction,
-            if self.valid { 1.0 } else { 0.0 },
-            self.phase_time_fraction,
-        ];
-        let mut out = [0.0f32; OBS_SIZE];
-        for i in 0..OBS_SIZE {
-            out[i] = (raw[i] as f32).clamp(OBS_LOW[i], OBS_HIGH[i]);
-        }
-        out
-    }
-}
-
-/// A line of action found in one phase, payload frame, from the centroid.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct LineOfAction {
-    /// The attachment point \[m\].
-    pub point: Vec2,
-    /// Unit direction of the heading in force when the phase ended.
-    pub direction: Vec2,
-    /// The heading, from the inward normal \[rad\].
-    pub heading: f64,
-    /// Whether the stop rule accepted it (false: the phase hit its time limit).
-    pub converged: bool,
-    /// Simulated time the phase took \[s\].
-    pub duration: f64,
-    /// The payload's measured mean speed over the phase's final hold (the measured centroid's
-    /// displacement since the heading last moved by more than `task.heading_tol`, over that
-    /// time) \[m/s\]; it sets the stop rule's band of accepted lines (estimate.rs).
-    #[serde(default)]
-    pub speed: f64,
-    /// Standard deviation of the line's perpendicular offset from the CoM \[m\] (estimate.rs):
-    /// set by [`Episode`] when the episode ends, for the lines the estimate uses; `None` for a
-    /// line the stop rule did not accept or whose payload did not move.
-    #[serde(default)]
-    pub offset_sd: Option<f64>,
-}
+use crate::robot::perturbation::{AttitudeCorrection, ForcePerturbation, WheelSlip};
+use crate::robot::pusher::{point_speed_along, Pusher, PusherState};
+use crate::robot::sensing::{Measurement, Mocap};
+use crate::spec::check::finite_input;
+use crate::spec::{ConfigError, SimError};
+use crate::spec::{Scenario, StopRule};
 
 /// The result of a finished episode.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -171,7 +51,7 @@ pub struct EpisodeResult {
     pub lines: Vec<LineOfAction>,
     /// Whether the error is below `task.success_threshold_pct`.
     pub success: bool,
-    /// Covariance of `com_estimate` \[m²\], payload frame (estimate.rs): from each used line's
+    /// Covariance of `com_estimate` \[m²\], payload frame (`task/estimate.rs`): from each used line's
     /// `offset_sd`; `None` without an estimate or when a used line has no stated uncertainty.
     #[serde(default)]
     pub com_covariance: Option<nalgebra::Matrix2<f64>>,
@@ -262,11 +142,12 @@ struct State {
     rng_physics: ChaCha8Rng,
     lines: Vec<LineOfAction>,
     result: Option<EpisodeResult>,
-    /// Control steps since the episode began (0 in a snapshot from before it was kept).
+    /// Control steps since the episode began (0 when a restored snapshot lacks the field).
     #[serde(default)]
     steps: u64,
     /// The floor's μ map, its stream and the last refresh pose; `None` while `floor.mu_map` is
-    /// off, and then left out of the snapshot (which stays as it was without the map).
+    /// off, and then left out of the snapshot, so that a map-less episode's snapshot has no
+    /// field for it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     floor: Option<FloorState>,
 }
@@ -314,7 +195,7 @@ struct StepConstants {
     time_weight: f64,
     error_weight: f64,
     diameter: f64,
-    /// What the estimate's uncertainty depends on (estimate.rs).
+    /// What the estimate's uncertainty depends on (`task/estimate.rs`).
     tolerances: Tolerances,
 }
 
@@ -416,7 +297,7 @@ impl Episode {
             hold_start: 0.0,
             hold_start_position: [0.0, 0.0],
             window: StopWindow::new(window_capacity(s)),
-            measurement: Measurement { pose: Pose { x: 0.0, y: 0.0, yaw: 0.0 }, valid: true },
+            measurement: Measurement { pose: CentroidPose { x: 0.0, y: 0.0, yaw: 0.0 }, valid: true },
             rate: 0.0,
             mocap: Mocap::new(&s.sensing, stream(seed, streams::MOCAP_NOISE), stream(seed, streams::OCCLUSION)),
             slip: WheelSlip::new(&s.slip, stream(seed, streams::SLIP)),
@@ -467,7 +348,7 @@ impl Episode {
                 None => (Vec2::new(s.payload.com[0], s.payload.com[1]), "payload.com"),
             },
         };
-        crate::check::finite_pair(field, [body_com.x, body_com.y])?;
+        crate::spec::check::finite_pair(field, [body_com.x, body_com.y])?;
         let mut body = model.body(body_com, field)?;
         if s.floor.mu_jitter > 0.0 {
             // Log-normal with unit mean: exp(σ·N − σ²/2).
@@ -508,10 +389,10 @@ impl Episode {
     /// True pose of the payload frame (centroid), world frame; the yaw's `sin_cos` is memoised
     /// for the next physics substep.
     #[inline]
-    fn centroid_pose_cached(&mut self) -> Pose {
+    fn centroid_pose_cached(&mut self) -> CentroidPose {
         let p = &self.state.payload;
         let c = p.position - rotate_sc(self.body.mass.com, self.yaw_trig.sin_cos(p.yaw));
-        Pose { x: c.x, y: c.y, yaw: p.yaw }
+        CentroidPose { x: c.x, y: c.y, yaw: p.yaw }
     }
 
     /// `substeps` physics steps under `push`, reusing the memoised `sin_cos` of the yaw.
@@ -530,8 +411,8 @@ impl Episode {
     /// so that the mapping from action to heading lives in one place.
     pub fn step_action(&mut self, action: f64) -> Result<StepOutcome, SimError> {
         let action = finite_input("action", action)?;
-        // Clip, then scale: the same two operations, in this order, as every earlier release of
-        // the envs did in Python (bit for bit the same heading; the action is finite here).
+        // Clip, then scale, in this order: an action gives bit for bit the heading of the
+        // recorded trajectories (the golden hashes). The action is finite here.
         let clipped = action.clamp(-1.0, 1.0);
         self.step(clipped * HEADING_LIMIT)
     }
@@ -717,7 +598,7 @@ impl Episode {
         // ran out of time ends on whatever heading the agent last held (a do-nothing policy
         // holding ±90° leaves tangents, which meet at the centroid by symmetry, and scored a
         // near-perfect estimate on a centred CoM). Fewer than two accepted lines: no estimate.
-        // The v0 presets count every line (`task.estimate_lines = "all"`).
+        // `task.estimate_lines = "all"` (the `fast-push*` presets) counts every line.
         let used: Vec<usize> = (0..st.lines.len()).filter(|&i| model.line_in_estimate(&st.lines[i])).collect();
         let lines: Vec<(Vec2, Vec2)> = used.iter().map(|&i| (st.lines[i].point, st.lines[i].direction)).collect();
         let com_estimate = if lines.len() >= 2 { intersect_lines(&lines) } else { None };

@@ -16,10 +16,10 @@
 //! 2.5 mm/s against 3–5 N of friction), so only the path, not its timing, matters, and μ of the
 //! floor cancels.
 
-use crate::error::{ConfigError, SimError};
+use crate::friction::limit_surface::LimitSurface;
 use crate::geometry::Vec2;
-use crate::limit_surface::LimitSurface;
 use crate::model::{rotate, Model};
+use crate::spec::{ConfigError, SimError};
 
 /// Longest pusher displacement of one quasi-static step \[m\]; longer path segments are split.
 /// At 0.1 mm per step a 16 mm push takes 160 steps and the end pose is converged to well below
@@ -38,9 +38,11 @@ pub const MAX_REPLAY_STEPS: f64 = 1e7;
 /// Most root-finding steps on the force angle inside the friction cone when the contact sticks.
 const CONE_BISECTIONS: usize = 100;
 
-/// The payload's pose: CoM position \[m\] and yaw \[rad\], world frame.
+/// Pose of the payload's CoM in the world frame: the point the quasi-static replay moves (its
+/// limit surface is about the CoM), where [`CentroidPose`](crate::geometry::CentroidPose)
+/// holds the frame origin that motion capture tracks.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Pose {
+pub struct ComPose {
     /// CoM x \[m\].
     pub x: f64,
     /// CoM y \[m\].
@@ -84,7 +86,7 @@ impl PointPusher {
 
     /// The same pusher with another contact friction coefficient (≥ 0, finite).
     pub fn with_contact_mu(mut self, contact_mu: f64) -> Result<PointPusher, ConfigError> {
-        crate::check::non_negative("pusher.contact_mu", contact_mu, "")?;
+        crate::spec::check::non_negative("pusher.contact_mu", contact_mu, "")?;
         self.contact_mu = contact_mu;
         Ok(self)
     }
@@ -101,7 +103,7 @@ impl PointPusher {
     ///
     /// The path must start outside the payload at `start`, or on its edge (at most
     /// [`START_INSIDE_TOLERANCE`] inside): a pin deeper inside pushes on no edge.
-    pub fn replay(&self, start: Pose, path: &[Vec2]) -> Result<Vec<(Pose, ContactMode)>, SimError> {
+    pub fn replay(&self, start: ComPose, path: &[Vec2]) -> Result<Vec<(ComPose, ContactMode)>, SimError> {
         self.replay_interruptible(start, path, &mut || false)
     }
 
@@ -110,10 +112,10 @@ impl PointPusher {
     /// [`SimError::Interrupted`].
     pub fn replay_interruptible(
         &self,
-        start: Pose,
+        start: ComPose,
         path: &[Vec2],
         interrupt: &mut dyn FnMut() -> bool,
-    ) -> Result<Vec<(Pose, ContactMode)>, SimError> {
+    ) -> Result<Vec<(ComPose, ContactMode)>, SimError> {
         if path.iter().any(|p| !(p.x.is_finite() && p.y.is_finite()))
             || !(start.x.is_finite() && start.y.is_finite() && start.yaw.is_finite())
         {
@@ -180,7 +182,7 @@ impl PointPusher {
 
     /// One quasi-static step: the pusher moves from `from` to `to` (world \[m\]) against the
     /// payload at `pose`; returns the new pose and what the contact did.
-    pub fn step(&self, pose: Pose, from: Vec2, to: Vec2) -> (Pose, ContactMode) {
+    pub fn step(&self, pose: ComPose, from: Vec2, to: Vec2) -> (ComPose, ContactMode) {
         let com = Vec2::new(pose.x, pose.y);
         let c = rotate(from - com, -pose.yaw);
         let d = rotate(to - from, -pose.yaw);
@@ -313,13 +315,13 @@ impl PointPusher {
 /// The pose after the body displacement twist `xi` (CoM, payload frame): the exact SE(2)
 /// exponential, as in Zhou et al.'s data (`c₁ = c₀ + R(θ₀)·[a·ξ₁ − b·ξ₂, b·ξ₁ + a·ξ₂]` with
 /// `a = sin φ/φ`, `b = (1 − cos φ)/φ`, `φ = ξ₃`).
-fn advance(pose: Pose, xi: [f64; 3]) -> Pose {
+fn advance(pose: ComPose, xi: [f64; 3]) -> ComPose {
     let phi = xi[2];
     let (a, b) =
         if phi.abs() < 1e-9 { (1.0 - phi * phi / 6.0, phi / 2.0) } else { (phi.sin() / phi, (1.0 - phi.cos()) / phi) };
     let body = Vec2::new(a * xi[0] - b * xi[1], b * xi[0] + a * xi[1]);
     let world = rotate(body, pose.yaw);
-    Pose { x: pose.x + world.x, y: pose.y + world.y, yaw: pose.yaw + phi }
+    ComPose { x: pose.x + world.x, y: pose.y + world.y, yaw: pose.yaw + phi }
 }
 
 #[cfg(test)]
@@ -328,7 +330,7 @@ mod tests {
 
     #[test]
     fn small_rotation_exponential_matches_the_closed_form() {
-        let p = Pose { x: 0.0, y: 0.0, yaw: 0.3 };
+        let p = ComPose { x: 0.0, y: 0.0, yaw: 0.3 };
         let near = advance(p, [0.01, 0.002, 1e-10]);
         let at = advance(p, [0.01, 0.002, 2e-9]);
         assert!((near.x - at.x).abs() < 1e-12 && (near.y - at.y).abs() < 1e-12);

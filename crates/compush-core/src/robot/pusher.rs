@@ -9,11 +9,11 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::dynamics::{PayloadState, Push};
+use super::perturbation::ForcePerturbation;
+use crate::friction::dynamics::{PayloadState, Push};
 use crate::geometry::Vec2;
 use crate::model::Model;
-use crate::perturbation::ForcePerturbation;
-use crate::scenario::{PushResponse, PusherMode};
+use crate::spec::{PushResponse, PusherMode};
 
 /// Stiffness of the `kinematic` pusher: its regulator gain is `KINEMATIC_STIFFNESS · m / h`
 /// (m the payload's mass \[kg\], h the physics step \[s\]). One implicit step then leaves

@@ -7,96 +7,14 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 
-use crate::check::{count_within, join, non_negative, positive};
-use crate::error::ConfigError;
-
-/// Largest accepted `latency_steps`: bounds the latency buffer's memory.
-/// [`Mocap::new`] clamps larger (unvalidated) values to it instead of allocating without bound.
-pub const MAX_LATENCY_STEPS: u32 = 1000;
-
-/// Sensing parameters (`scenario.sensing`). `Default` is ideal sensing: no noise, no latency, no quantisation, no occlusion.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct SensingSpec {
-    /// Standard deviation of the Gaussian noise added to the measured yaw \[deg\]; finite, `>= 0`; 0 disables; default 0.
-    pub yaw_noise_deg: f64,
-    /// Standard deviation of the Gaussian noise added to each axis (x and y) of the measured position \[m\]; finite, `>= 0`; 0 disables; default 0.
-    pub position_noise: f64,
-    /// Measurement delay in whole control steps \[steps\]; at most [`MAX_LATENCY_STEPS`]; default 0.
-    pub latency_steps: u32,
-    /// Yaw quantisation step \[deg\]: the measured yaw is snapped to the nearest multiple; finite, `>= 0`; 0 disables; default 0.
-    pub yaw_quantum_deg: f64,
-    /// Bursty marker dropouts; `None` (the default) means the body is always visible.
-    pub occlusion: Option<OcclusionSpec>,
-}
-
-impl Default for SensingSpec {
-    fn default() -> Self {
-        Self { yaw_noise_deg: 0.0, position_noise: 0.0, latency_steps: 0, yaw_quantum_deg: 0.0, occlusion: None }
-    }
-}
-
-impl SensingSpec {
-    /// Checks every field, naming it from `path`, this section's own path (`sensing`).
-    pub(crate) fn validate(&self, path: &str) -> Result<(), ConfigError> {
-        non_negative(&join(path, "yaw_noise_deg"), self.yaw_noise_deg, "deg")?;
-        non_negative(&join(path, "position_noise"), self.position_noise, "m")?;
-        count_within(
-            &join(path, "latency_steps"),
-            self.latency_steps as usize,
-            0,
-            MAX_LATENCY_STEPS as usize,
-            "steps",
-        )?;
-        non_negative(&join(path, "yaw_quantum_deg"), self.yaw_quantum_deg, "deg")?;
-        if let Some(occlusion) = &self.occlusion {
-            occlusion.validate(&join(path, "occlusion"))?;
-        }
-        Ok(())
-    }
-}
-
-/// Bursty dropouts as a two-state Markov chain stepped once per control step: the Gilbert–Elliott
-/// burst-error channel (Gilbert 1960, Elliott 1963), used here because marker occlusions come in runs.
-/// Both fields are required when the section is present: there is no meaningful default dropout rate.
-///
-/// The per-step switching probabilities `1 - exp(-dt / mean)` make the sojourn in each state
-/// exponential at the sample instants; counted in whole steps a dropout lasts on average
-/// `dt / (1 - exp(-dt / mean_duration)) ≈ mean_duration + dt / 2`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct OcclusionSpec {
-    /// Mean time the body stays visible between dropouts \[s\]; finite, `> 0`; required (no default).
-    pub mean_time_between: f64,
-    /// Mean length of a dropout \[s\]; finite, `> 0`; required (no default).
-    pub mean_duration: f64,
-}
-
-impl OcclusionSpec {
-    /// Checks both fields, naming them from `path`, this section's own path.
-    pub(crate) fn validate(&self, path: &str) -> Result<(), ConfigError> {
-        positive(&join(path, "mean_time_between"), self.mean_time_between, "s")?;
-        positive(&join(path, "mean_duration"), self.mean_duration, "s")
-    }
-}
-
-/// True pose of the payload's frame origin (its centroid) in the world frame.
-/// Default: the origin with yaw 0.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct Pose {
-    /// World x of the centroid \[m\].
-    pub x: f64,
-    /// World y of the centroid \[m\].
-    pub y: f64,
-    /// Heading \[rad\], unwrapped (followed continuously, so a rotation is a difference of yaws).
-    pub yaw: f64,
-}
+use crate::geometry::CentroidPose;
+use crate::spec::{OcclusionSpec, SensingSpec, MAX_LATENCY_STEPS};
 
 /// One motion-capture measurement.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Measurement {
     /// Measured pose (noisy, delayed, quantised); while occluded, the last valid measurement held.
-    pub pose: Pose,
+    pub pose: CentroidPose,
     /// `false` while the body is occluded (then `pose` is the held last valid pose).
     pub valid: bool,
 }
@@ -124,11 +42,11 @@ pub struct Mocap {
     /// Dropout model; `None` disables.
     occlusion: Option<OcclusionSpec>,
     /// The `latency_steps` most recent true poses, oldest first.
-    line: VecDeque<Pose>,
+    line: VecDeque<CentroidPose>,
     /// Whether the chain is in the occluded state.
     occluded: bool,
     /// Last valid measured pose, held while occluded.
-    last_valid: Pose,
+    last_valid: CentroidPose,
     /// Noise source: yaw, x, y draws.
     noise_rng: ChaCha8Rng,
     /// Occlusion source: one uniform per step.
@@ -148,9 +66,9 @@ impl Mocap {
             yaw_quantum: config.yaw_quantum_deg.to_radians(),
             latency_steps,
             occlusion: config.occlusion.clone(),
-            line: VecDeque::from(vec![Pose::default(); latency_steps as usize]),
+            line: VecDeque::from(vec![CentroidPose::default(); latency_steps as usize]),
             occluded: false,
-            last_valid: Pose::default(),
+            last_valid: CentroidPose::default(),
             noise_rng,
             occlusion_rng,
         }
@@ -158,7 +76,7 @@ impl Mocap {
 
     /// Start of an episode or phase: fills the latency line with `pose`, makes the body visible
     /// and returns a valid measurement of `pose` (noise and quantisation applied; no occlusion draw).
-    pub fn reset(&mut self, pose: Pose) -> Measurement {
+    pub fn reset(&mut self, pose: CentroidPose) -> Measurement {
         self.line.clear();
         self.line.resize(self.latency_steps as usize, pose);
         self.occluded = false;
@@ -172,7 +90,7 @@ impl Mocap {
     /// `p(occluded -> visible) = 1 - exp(-dt / mean_duration)`) and returns the pose from
     /// `latency_steps` steps earlier with noise then quantisation applied, or, while occluded,
     /// the last valid measurement flagged invalid. A non-positive or NaN `dt` never switches the chain.
-    pub fn measure(&mut self, pose: Pose, dt: f64) -> Measurement {
+    pub fn measure(&mut self, pose: CentroidPose, dt: f64) -> Measurement {
         let delayed = if self.latency_steps == 0 && self.line.is_empty() {
             // No delay: what the general path below returns, without the queue round trip.
             pose
@@ -207,7 +125,7 @@ impl Mocap {
     }
 
     /// Noise (yaw, then x, y) then yaw quantisation.
-    fn corrupt(&mut self, pose: Pose) -> Pose {
+    fn corrupt(&mut self, pose: CentroidPose) -> CentroidPose {
         let mut out = pose;
         if self.yaw_sigma > 0.0 {
             let z: f64 = self.noise_rng.sample(StandardNormal);
@@ -233,15 +151,16 @@ impl Mocap {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::spec::ConfigError;
     use rand::SeedableRng;
 
     fn rngs(seed: u64) -> (ChaCha8Rng, ChaCha8Rng) {
         (ChaCha8Rng::seed_from_u64(seed), ChaCha8Rng::seed_from_u64(seed.wrapping_add(1_000_003)))
     }
 
-    fn pose_at(i: usize) -> Pose {
+    fn pose_at(i: usize) -> CentroidPose {
         let t = i as f64;
-        Pose { x: 0.01 * t, y: -0.003 * t + 0.5, yaw: 0.002 * t }
+        CentroidPose { x: 0.01 * t, y: -0.003 * t + 0.5, yaw: 0.002 * t }
     }
 
     fn occluding(b: f64, d: f64) -> SensingSpec {
@@ -272,7 +191,7 @@ mod tests {
         let cfg = SensingSpec { latency_steps: k, ..SensingSpec::default() };
         let (n, o) = rngs(2);
         let mut m = Mocap::new(&cfg, n, o);
-        let start = Pose { x: -1.0, y: 2.0, yaw: 0.3 };
+        let start = CentroidPose { x: -1.0, y: 2.0, yaw: 0.3 };
         assert_eq!(m.reset(start).pose, start);
         for i in 0..50 {
             let meas = m.measure(pose_at(i), 0.01);
@@ -286,9 +205,9 @@ mod tests {
         let cfg = SensingSpec { yaw_quantum_deg: 1.0, ..SensingSpec::default() };
         let (n, o) = rngs(3);
         let mut m = Mocap::new(&cfg, n, o);
-        m.reset(Pose::default());
+        m.reset(CentroidPose::default());
         for (yaw_deg, expected_deg) in [(0.3, 0.0), (0.6, 1.0), (-1.6, -2.0), (359.4, 359.0)] {
-            let p = Pose { x: 0.25, y: 0.5, yaw: f64::to_radians(yaw_deg) };
+            let p = CentroidPose { x: 0.25, y: 0.5, yaw: f64::to_radians(yaw_deg) };
             let meas = m.measure(p, 0.01);
             assert!(
                 (meas.pose.yaw - f64::to_radians(expected_deg)).abs() < 1e-12,
@@ -304,7 +223,7 @@ mod tests {
         let cfg = SensingSpec { yaw_noise_deg: 2.0, position_noise: 0.005, ..SensingSpec::default() };
         let (n, o) = rngs(4);
         let mut m = Mocap::new(&cfg, n, o);
-        let truth = Pose { x: 1.0, y: -2.0, yaw: 10.0 };
+        let truth = CentroidPose { x: 1.0, y: -2.0, yaw: 10.0 };
         m.reset(truth);
         let count = 20_000;
         let mut sums = [0.0; 3];
@@ -355,12 +274,12 @@ mod tests {
         let (b, d, dt) = (2.0, 0.5, 0.01);
         let (n, o) = rngs(6);
         let mut m = Mocap::new(&occluding(b, d), n, o);
-        m.reset(Pose::default());
+        m.reset(CentroidPose::default());
         let steps = 1_000_000;
         let (mut occluded_steps, mut dropouts) = (0_u64, 0_u64);
         let mut was = false;
         for _ in 0..steps {
-            let valid = m.measure(Pose::default(), dt).valid;
+            let valid = m.measure(CentroidPose::default(), dt).valid;
             assert_eq!(valid, !m.occluded);
             if !valid {
                 occluded_steps += 1;

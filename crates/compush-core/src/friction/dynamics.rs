@@ -26,7 +26,7 @@ use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 use wide::f64x2;
 
-use crate::body::{Body, Contact};
+use super::body::{Body, Contact};
 use crate::geometry::Vec2;
 
 /// Kinematic state of the payload, world frame, of its centre of mass.
@@ -480,9 +480,9 @@ impl Problem<'_> {
     /// limit surface (`limit_surface::grid_load_factor`). Near breakaway the minimiser is the
     /// kink at ξ = 0, which Newton only approaches with ever shorter steps: without this test
     /// every such step ran Newton's cap and the smoothed fallback, ~1600 passes over the grid
-    /// (issue 10, item 9: 3 ms per step against 20 µs while sliding). The gauge is computed to
-    /// the solver's accuracy, so only a clear margin below 1 counts as sticking; the rest stays
-    /// undecided and goes to Newton as before.
+    /// (3 ms per step against 20 µs while sliding). The gauge is computed to the solver's
+    /// accuracy, so only a clear margin below 1 counts as sticking; the rest stays undecided
+    /// and goes to Newton.
     fn sticks_exactly(&self) -> Option<bool> {
         let decided = self.sticks();
         match (decided, self.contact) {
@@ -490,7 +490,7 @@ impl Problem<'_> {
             // is crossed in a step or two and the test would cost more than it saves.
             (None, Contact::Grid { points, bounds, f_max, .. }) if self.xi0 == Vector3::zeros() => {
                 let w = self.push.wrench_at_rest();
-                (crate::limit_surface::grid_load_factor(points, bounds, *f_max, &w) < 1.0 - STICK_MARGIN)
+                (super::limit_surface::grid_load_factor(points, bounds, *f_max, &w) < 1.0 - STICK_MARGIN)
                     .then_some(true)
             }
             _ => decided,

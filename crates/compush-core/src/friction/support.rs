@@ -16,28 +16,7 @@
 //!   `payload.com` is the centroid), and each of `payload.point_masses` pressing the floor at its
 //!   own position (weights standing inside a box, not on a rigid lid).
 
-use serde::{Deserialize, Serialize};
-
 use crate::geometry::Vec2;
-
-/// `floor.support`: what carries the payload's weight.
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
-pub enum SupportSpec {
-    /// The whole face touches; maximum-entropy pressure with its centre at the CoM. The default.
-    #[default]
-    MaxEntropy,
-    /// Feet at `points`: payload frame, from the centroid \[m\]; at least three, not all on one
-    /// line, each strictly inside the shape, and the CoM strictly inside their convex hull (or
-    /// the payload tips). Normal forces as a rigid plate on equal unilateral springs.
-    Points {
-        /// Foot positions `[x, y]` \[m\].
-        points: Vec<[f64; 2]>,
-    },
-    /// The body's weight by its areal density, plus each point mass as a point load at its
-    /// position.
-    PlateAndPointMasses,
-}
 
 /// Why a set of feet cannot carry the payload.
 #[derive(Debug, Clone, PartialEq)]

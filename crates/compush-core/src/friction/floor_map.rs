@@ -29,30 +29,9 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
-use crate::body::Grids;
-use crate::geometry::{Cell, Vec2};
-use crate::sensing::Pose;
-
-/// Default number of random Fourier features K. 64 terms make `g` close to Gaussian at every
-/// point (a sum of 64 independent bounded terms; the log-normal's mean factor is then 1 within
-/// σ⁴/(16·K) ≈ 0.1 % at σ = 1) while one evaluation stays 64 cosines per cell.
-pub const DEFAULT_FEATURES: usize = 64;
-
-/// Smallest accepted correlation length \[m\]: 1 mm. Below it the field varies faster than any
-/// integration grid resolves (a 32-cell grid on the 172 mm disk has 5 mm cells, so the cells
-/// would see uncorrelated μ that averages out), and the refresh distance ℓ/20 would fall under
-/// 50 µm, i.e. a rebuild nearly every control step.
-pub const MIN_CORRELATION_LENGTH: f64 = 1e-3;
-
-/// Largest accepted amplitude σ (standard deviation of `ln μ`): 1. Up to there μ varies by a
-/// factor `e^{±2σ}` ≤ 7.4 at two standard deviations, already beyond real floors (tens of
-/// percent); above it the log-normal is dominated by rare peaks (the median factor
-/// `e^{−σ²/2}` falls below 0.6 and the relative standard deviation `sqrt(e^{σ²} − 1)` above 1.3),
-/// and the change of μ between refreshes, O(σ/20), is no longer small.
-pub const MAX_AMPLITUDE: f64 = 1.0;
-
-/// Largest accepted number of features: 1024 (a rebuild evaluates K cosines per cell).
-pub const MAX_FEATURES: usize = 1024;
+use super::body::Grids;
+use crate::geometry::{Cell, CentroidPose, Vec2};
+use crate::spec::MuMap;
 
 /// The refresh distance as a fraction of the correlation length: the friction is rebuilt when
 /// the centroid has moved more than ℓ/20. The field's gradient has RMS 1/ℓ per unit of g, so
@@ -64,30 +43,6 @@ pub const REFRESH_DISTANCE_FRACTION: f64 = 1.0 / 20.0;
 /// since the last refresh. That moves the rim of the study's 86 mm-radius disk by 3 mm, the
 /// same order as ℓ/20 for maps of 6 cm and longer, so μ again changes by O(σ/20) there.
 pub const REFRESH_ANGLE_DEG: f64 = 2.0;
-
-/// `floor.mu_map`: the parameters of the world-frame μ map. JSON:
-/// `{"amplitude": σ, "correlation_length": ℓ, "features": K}` (`features` optional, default 64).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct MuMap {
-    /// σ: standard deviation of `ln μ` over the floor \[dimensionless\], in \[0, 1\]; for small σ the
-    /// relative standard deviation of μ. Required. σ = 0 gives `μ` exactly everywhere.
-    pub amplitude: f64,
-    /// ℓ: correlation length of the field \[m\], ≥ 1 mm: μ at two points ℓ apart is correlated
-    /// by `exp(−1/2)` in `ln μ`. Required.
-    pub correlation_length: f64,
-    /// K: number of random Fourier features, 1..=1024. Default 64. Cost: the map is
-    /// re-evaluated at the support cells as the payload moves, K cosines a cell, more often the
-    /// shorter ℓ is. Measured on `ComPush-v1` (a 2-core AMD EPYC VM, one `env.step`): 0.010 ms a
-    /// step without a map, 0.045 ms with `paper-lab`'s (ℓ = 0.1 m, K = 64), 7.9 ms with ℓ = 2 mm
-    /// and K = 1024.
-    #[serde(default = "default_features")]
-    pub features: usize,
-}
-
-fn default_features() -> usize {
-    DEFAULT_FEATURES
-}
 
 /// One random Fourier feature `cos(ω·x + b)`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -147,7 +102,7 @@ impl FloorMap {
     /// `grids` with each cell's μ multiplied by the map's factor at the cell centre's world
     /// position for the payload frame at `pose` (centroid, world frame). The payload-frame μ
     /// (`mu_at`, which already carries `floor.mu`) times the factor is `μ_world × mu_at/μ`.
-    pub fn world_grids(&self, grids: &Grids, pose: Pose) -> Grids {
+    pub fn world_grids(&self, grids: &Grids, pose: CentroidPose) -> Grids {
         let (s, c) = pose.yaw.sin_cos();
         let world = |r: Vec2| self.factor(Vec2::new(pose.x + c * r.x - s * r.y, pose.y + s * r.x + c * r.y));
         let scaled = |cells: &[Cell], mu: &[f64]| -> Vec<f64> {
@@ -167,7 +122,7 @@ impl FloorMap {
 
     /// Whether the payload at `now` has moved more than ℓ·[`REFRESH_DISTANCE_FRACTION`] or turned
     /// more than [`REFRESH_ANGLE_DEG`] since the refresh at `last` (both centroid poses, world).
-    pub fn needs_refresh(&self, last: Pose, now: Pose) -> bool {
+    pub fn needs_refresh(&self, last: CentroidPose, now: CentroidPose) -> bool {
         let d = REFRESH_DISTANCE_FRACTION * self.correlation_length;
         let (dx, dy) = (now.x - last.x, now.y - last.y);
         dx * dx + dy * dy > d * d || (now.yaw - last.yaw).abs() > REFRESH_ANGLE_DEG.to_radians()
@@ -183,7 +138,7 @@ pub(crate) struct FloorState {
     /// This episode's map.
     pub map: FloorMap,
     /// Centroid pose (world) of the last friction rebuild.
-    pub refresh: Pose,
+    pub refresh: CentroidPose,
 }
 
 #[cfg(test)]
@@ -204,10 +159,10 @@ mod tests {
     #[test]
     fn refresh_thresholds() {
         let m = map(0.5, 0.2);
-        let p = Pose { x: 0.0, y: 0.0, yaw: 0.0 };
-        assert!(!m.needs_refresh(p, Pose { x: 0.0099, ..p }));
-        assert!(m.needs_refresh(p, Pose { x: 0.0101, ..p }));
-        assert!(!m.needs_refresh(p, Pose { yaw: 1.9f64.to_radians(), ..p }));
-        assert!(m.needs_refresh(p, Pose { yaw: -2.1f64.to_radians(), ..p }));
+        let p = CentroidPose { x: 0.0, y: 0.0, yaw: 0.0 };
+        assert!(!m.needs_refresh(p, CentroidPose { x: 0.0099, ..p }));
+        assert!(m.needs_refresh(p, CentroidPose { x: 0.0101, ..p }));
+        assert!(!m.needs_refresh(p, CentroidPose { yaw: 1.9f64.to_radians(), ..p }));
+        assert!(m.needs_refresh(p, CentroidPose { yaw: -2.1f64.to_radians(), ..p }));
     }
 }

@@ -3,7 +3,7 @@
 //! Monotonic-deque algorithm (the "ascending minima" method): each deque keeps the indices whose
 //! values can still become the window's extreme. The deques are [`Deque`]s, a `Vec` with a
 //! moving front (no wrap-around arithmetic, grown lazily): the window is pushed every control
-//! step, and `VecDeque`'s general-purpose bookkeeping was most of the cost there.
+//! step, and `VecDeque`'s general-purpose bookkeeping would be most of the cost there.
 
 use serde::{Deserialize, Serialize};
 

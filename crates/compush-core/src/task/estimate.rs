@@ -24,7 +24,7 @@
 //!    `μ = μ̄·exp(σg − σ²/2)` the centre of friction moves off the CoM by
 //!    `δ ≈ σ·Σ bⱼ gⱼ (rⱼ − c) / Σ bⱼ` (first order in σ), whose component along the line's
 //!    normal `n` has variance `σ²·Σⱼ Σₖ bⱼ bₖ (rⱼ−c)·n (rₖ−c)·n exp(−|rⱼ−rₖ|²/(2ℓ²)) / (Σ b)²`
-//!    over the floor's draws (the field's correlation, floor_map.rs).
+//!    over the floor's draws (the field's correlation, `friction/floor_map.rs`).
 //!
 //! The three are independent and add in quadrature. The estimate is the unweighted
 //! least-squares intersection `x̂ = A⁻¹ Σ Pᵢ pᵢ` with `A = Σ nᵢnᵢᵀ` (task::intersect_lines), so a
@@ -39,7 +39,7 @@
 
 use nalgebra::Matrix2;
 
-use crate::body::Contact;
+use crate::friction::body::Contact;
 use crate::geometry::{Cell, Vec2};
 
 /// χ²₂ quantile at 0.95, `−2·ln 0.05`: the 95 % region is `(x − x̂)ᵀ Σ⁻¹ (x − x̂) ≤ REGION_CHI2_95`.

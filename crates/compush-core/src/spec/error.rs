@@ -2,6 +2,16 @@
 
 use std::fmt;
 
+/// The fields whose value is one of a few names, and the names (a unit test keeps them equal
+/// to the enums'): a value of another JSON type gets a message that lists them, not serde's
+/// "expected value at line 1 column 358" of text the Python package built.
+pub const NAMED_VALUES: &[(&str, &[&str])] = &[
+    ("floor.tier", &["grid", "ellipsoid", "cubature", "decoupled"]),
+    ("pusher.mode", &["proportional", "regulated", "constant", "kinematic"]),
+    ("task.estimate_lines", &["accepted", "all"]),
+    ("task.stop_rule", &["hold", "spread"]),
+];
+
 /// A scenario that cannot be simulated, with the offending field named.
 #[derive(Debug, Clone, PartialEq)]
 pub enum ConfigError {
@@ -58,7 +68,7 @@ impl ConfigError {
         if field != "scenario" && text.starts_with("trailing characters") {
             return ConfigError::Parse { field, message: "too many elements for this fixed-length array".into() };
         }
-        if let Some((_, names)) = crate::scenario::NAMED_VALUES.iter().find(|(f, _)| *f == field) {
+        if let Some((_, names)) = NAMED_VALUES.iter().find(|(f, _)| *f == field) {
             if text.starts_with("expected value") || text.starts_with("invalid type") {
                 let names: Vec<String> = names.iter().map(|n| format!("\"{n}\"")).collect();
                 return ConfigError::Parse { field, message: format!("expected one of {}", names.join(", ")) };
@@ -122,7 +132,7 @@ pub enum SimError {
         what: &'static str,
     },
     /// The interrupt check of [`crate::Simulator::set_interrupt`] (or of
-    /// [`crate::point_pusher::PointPusher::replay_interruptible`]) stopped a long call; the
+    /// [`crate::robot::point_pusher::PointPusher::replay_interruptible`]) stopped a long call; the
     /// state is left as it was before the call.
     Interrupted,
     /// Buffer lengths of a batch call (or the seed list of a new batch) disagree with the

@@ -4,13 +4,13 @@ use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
-use crate::body::Body;
-use crate::check::{finite_input, finite_pair};
-use crate::dynamics::{self, PayloadState, Push};
-use crate::error::{ConfigError, SimError};
+use crate::friction::body::Body;
+use crate::friction::dynamics::{self, PayloadState, Push};
 use crate::geometry::Vec2;
 use crate::model::{Attachment, Model};
-use crate::pusher::{point_speed_along, Pusher, PusherState};
+use crate::robot::pusher::{point_speed_along, Pusher, PusherState};
+use crate::spec::check::{finite_input, finite_pair};
+use crate::spec::{ConfigError, SimError};
 
 /// A payload on the floor with a robot attached at one edge point; world frame, CoM state.
 #[derive(Debug, Clone)]
@@ -46,7 +46,7 @@ pub const SIM_SNAPSHOT_VERSION: u32 = 1;
 #[derive(Serialize, Deserialize)]
 struct SimSnapshot {
     version: u32,
-    scenario: crate::scenario::Scenario,
+    scenario: crate::spec::Scenario,
     body_com: Vec2,
     attachment_deg: f64,
     state: PayloadState,

@@ -5,7 +5,7 @@
 //! (`must be a finite number > 0 [s]`). A section's `validate` takes its own path and passes
 //! `path.field` down, so no error is re-labelled on the way up.
 
-use crate::error::{ConfigError, SimError};
+use super::error::{ConfigError, SimError};
 
 /// `field` must be finite; `unit` (may be empty) is named in the reason.
 pub(crate) fn finite(field: &str, v: f64, unit: &str) -> Result<(), ConfigError> {

@@ -9,11 +9,11 @@
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
-use crate::cubature::{compress, CUBATURE_DEGREE};
-use crate::error::ConfigError;
+use super::support::{spring_normal_forces, SupportError};
+use crate::geometry::cubature::{compress, CUBATURE_DEGREE};
 use crate::geometry::{Cell, GeometryError, MaxEntropyCells, Shape, Vec2};
-use crate::scenario::{FrictionTier, MuField, PayloadSpec, Scenario};
-use crate::support::{spring_normal_forces, SupportError, SupportSpec};
+use crate::spec::ConfigError;
+use crate::spec::{FrictionTier, MuField, PayloadSpec, Scenario, SupportSpec};
 
 /// Mass properties of the whole payload (body plus point masses), payload frame.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -37,7 +37,7 @@ pub enum Contact {
         m_max: f64,
         /// Centre of friction relative to the CoM \[m\].
         cof: Vec2,
-        /// `Q` of the dissipation `D(ξ) = sqrt(ξᵀ Q ξ)` for the CoM twist ξ (see dynamics.rs).
+        /// `Q` of the dissipation `D(ξ) = sqrt(ξᵀ Q ξ)` for the CoM twist ξ (see `friction/dynamics.rs`).
         q: Matrix3<f64>,
         /// `Q⁻¹`: the limit surface is `{w : wᵀ Q⁻¹ w ≤ 1}`.
         q_inv: Matrix3<f64>,
@@ -170,7 +170,7 @@ impl Grids {
                         "a foot must stand strictly inside the shape (payload frame, from the centroid)",
                     ));
                 }
-                if crate::support::hull_margin(&feet, Vec2::zeros()).is_err() {
+                if super::support::hull_margin(&feet, Vec2::zeros()).is_err() {
                     return Err(ConfigError::invalid(
                         "floor.support.points",
                         format!("{points:?}"),
@@ -377,12 +377,12 @@ impl Body {
             FrictionTier::Ellipsoid => Contact::ellipsoid(sum_bound, moment_about(cof), cof - com),
             FrictionTier::Decoupled => Contact::Decoupled { f_max: sum_bound, m_spin: moment_about(com) },
             // A measure of few atoms (feet) is its own exact rule.
-            FrictionTier::Cubature if measure.len() <= crate::cubature::moment_count(CUBATURE_DEGREE) => {
+            FrictionTier::Cubature if measure.len() <= crate::geometry::cubature::moment_count(CUBATURE_DEGREE) => {
                 Contact::from_measure(&measure, com)
             }
             FrictionTier::Cubature => {
                 // Point supports that reproduce the friction measure's moments up to degree 6
-                // about the CoM (cubature.rs): its turning near pure translation.
+                // about the CoM (`geometry/cubature.rs`): its turning near pure translation.
                 let centers: Vec<Vec2> = measure.iter().map(|(r, _)| *r).collect();
                 let bounds: Vec<f64> = measure.iter().map(|(_, b)| *b).collect();
                 let rule = compress(&centers, &bounds, com, CUBATURE_DEGREE).ok_or_else(|| {

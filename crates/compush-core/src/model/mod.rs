@@ -1,11 +1,9 @@
 //! A validated scenario with everything derived from it that does not depend on the episode.
 
-use crate::body::{first_point_mass_for_com, Body, Grids};
-use crate::error::ConfigError;
-use crate::geometry::{Shape, Vec2};
-use crate::perturbation::traction_limit;
-use crate::scenario::Scenario;
-use crate::task::{LineOfAction, OBS_HIGH, OBS_LOW, OBS_SIZE};
+use crate::friction::body::{first_point_mass_for_com, Body, Grids};
+use crate::geometry::{Cell, MaxEntropyCells, Shape, Vec2};
+use crate::spec::ConfigError;
+use crate::spec::Scenario;
 
 /// An attachment point on the payload's edge.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -23,6 +21,13 @@ impl Attachment {
     pub fn direction(&self, heading: f64) -> Vec2 {
         rotate(self.inward_normal, heading)
     }
+}
+
+/// Largest force \[N\] the robot's wheels can deliver before slipping: its weight times the
+/// wheel-floor friction coefficient, `robot_mass [kg] * g [m/s^2] * wheel_mu [-]` (Coulomb).
+/// A negative or NaN product gives 0, so `force.clamp(-limit, limit)` downstream cannot panic.
+pub fn traction_limit(robot_mass: f64, wheel_mu: f64, g: f64) -> f64 {
+    (robot_mass * g * wheel_mu).max(0.0)
 }
 
 /// Rotates `v` counter-clockwise by `angle` \[rad\].
@@ -53,10 +58,28 @@ pub struct Model {
     pub nominal_body: Body,
 }
 
-/// A maximum-entropy field that a sampled CoM must be able to solve: its cells, the disk of
-/// means it gets (centre, radius, what the mean is), and the field's name for errors.
-type SampledField<'a> =
-    (&'a [crate::geometry::Cell], &'a crate::geometry::MaxEntropyCells, (Vec2, f64, &'a str), &'a str);
+/// The disk of means a maximum-entropy field gets as the CoM is sampled.
+#[derive(Debug, Clone, Copy)]
+struct MeanDisk {
+    /// Centre of the disk, payload frame, from the centroid \[m\].
+    centre: Vec2,
+    /// Its radius \[m\].
+    radius: f64,
+    /// What the mean is, for errors (`body CoM`, `total CoM`).
+    what: &'static str,
+}
+
+/// A maximum-entropy field that a sampled CoM must be able to solve.
+struct SampledField<'a> {
+    /// The field's cells.
+    cells: &'a [Cell],
+    /// The same cells prepared for the solve.
+    prepared: &'a MaxEntropyCells,
+    /// The means the field gets.
+    means: MeanDisk,
+    /// The field's name for errors.
+    name: &'static str,
+}
 
 /// Points on the sampling circle at which [`check_com_sampling`] solves the pressure fields.
 const SAMPLING_RING_POINTS: usize = 64;
@@ -69,8 +92,9 @@ const SAMPLING_RING_POINTS: usize = 64;
 /// the feet need the total CoM strictly inside theirs; each disk must clear its hull, and the
 /// fields are solved at points around each circle, where the solve is hardest.
 fn check_com_sampling(scenario: &Scenario, shape: &Shape, grids: &Grids, radius: f64) -> Result<(), ConfigError> {
-    use crate::scenario::FrictionTier;
-    use crate::support::{hull_margin, SupportSpec};
+    use crate::friction::support::hull_margin;
+    use crate::spec::FrictionTier;
+    use crate::spec::SupportSpec;
     let fail = |reason: String| Err(ConfigError::invalid("task.com_sampling.radius", radius, reason));
     if shape.distance_to_boundary(Vec2::zeros()) <= radius || !shape.contains(Vec2::zeros()) {
         return fail("the sampling disk around the centroid must lie strictly inside the shape".into());
@@ -78,50 +102,50 @@ fn check_com_sampling(scenario: &Scenario, shape: &Shape, grids: &Grids, radius:
     let p = &scenario.payload;
     let total = p.mass + p.point_masses.iter().map(|m| m.mass).sum::<f64>();
     let centre = p.point_masses.iter().map(|m| Vec2::new(m.position[0], m.position[1]) * m.mass).sum::<Vec2>() / total;
-    let body_disk = (Vec2::zeros(), radius, "body CoM");
-    let total_disk = (centre, radius * p.mass / total, "total CoM");
+    let body_disk = MeanDisk { centre: Vec2::zeros(), radius, what: "body CoM" };
+    let total_disk = MeanDisk { centre, radius: radius * p.mass / total, what: "total CoM" };
     let grid_tier = scenario.floor.tier == FrictionTier::Grid;
-    // (cells, disk of means, what the field is) for every maximum-entropy solve of Body::new.
-    let mut fields: Vec<SampledField<'_>> = vec![(
-        &grids.integration,
-        &grids.integration_max_entropy,
-        body_disk,
-        "the density on the integration grid (floor.integration_cells)",
-    )];
+    // Every maximum-entropy solve of Body::new.
+    let mut fields: Vec<SampledField<'_>> = vec![SampledField {
+        cells: &grids.integration,
+        prepared: &grids.integration_max_entropy,
+        means: body_disk,
+        name: "the density on the integration grid (floor.integration_cells)",
+    }];
     match &scenario.floor.support {
         SupportSpec::MaxEntropy => {
             if !p.point_masses.is_empty() {
-                fields.push((
-                    &grids.integration,
-                    &grids.integration_max_entropy,
-                    total_disk,
-                    "the pressure on the integration grid (floor.integration_cells)",
-                ));
+                fields.push(SampledField {
+                    cells: &grids.integration,
+                    prepared: &grids.integration_max_entropy,
+                    means: total_disk,
+                    name: "the pressure on the integration grid (floor.integration_cells)",
+                });
             }
             if grid_tier {
-                fields.push((
-                    &grids.support,
-                    &grids.support_max_entropy,
-                    total_disk,
-                    "the grid tier's pressure (floor.grid_cells)",
-                ));
+                fields.push(SampledField {
+                    cells: &grids.support,
+                    prepared: &grids.support_max_entropy,
+                    means: total_disk,
+                    name: "the grid tier's pressure (floor.grid_cells)",
+                });
             }
         }
         SupportSpec::PlateAndPointMasses if grid_tier => {
-            fields.push((
-                &grids.support,
-                &grids.support_max_entropy,
-                body_disk,
-                "the grid tier's density (floor.grid_cells)",
-            ));
+            fields.push(SampledField {
+                cells: &grids.support,
+                prepared: &grids.support_max_entropy,
+                means: body_disk,
+                name: "the grid tier's density (floor.grid_cells)",
+            });
         }
         SupportSpec::PlateAndPointMasses => {}
         SupportSpec::Points { .. } => {
             let margin = hull_margin(&grids.feet, centre).unwrap_or(f64::NEG_INFINITY);
-            if margin <= total_disk.1 {
+            if margin <= total_disk.radius {
                 return fail(format!(
                     "the sampled CoMs must all lie strictly inside the convex hull of floor.support.points (or the payload tips): the total CoM reaches {} m from {:?}, the hull's edge is {margin} m away",
-                    total_disk.1, [centre.x, centre.y]
+                    total_disk.radius, [centre.x, centre.y]
                 ));
             }
         }
@@ -129,12 +153,12 @@ fn check_com_sampling(scenario: &Scenario, shape: &Shape, grids: &Grids, radius:
     // The largest radius every field allows (each disk's radius scales with the radius).
     let mut largest = f64::INFINITY;
     let mut binding = "";
-    for (cells, _, (at, r, _), field) in &fields {
-        let centres: Vec<Vec2> = cells.iter().map(|c| c.center).collect();
-        let margin = hull_margin(&centres, *at).unwrap_or(f64::NEG_INFINITY);
-        let allowed = margin * radius / r.max(f64::MIN_POSITIVE);
+    for field in &fields {
+        let centres: Vec<Vec2> = field.cells.iter().map(|c| c.center).collect();
+        let margin = hull_margin(&centres, field.means.centre).unwrap_or(f64::NEG_INFINITY);
+        let allowed = margin * radius / field.means.radius.max(f64::MIN_POSITIVE);
         if allowed < largest {
-            (largest, binding) = (allowed, field);
+            (largest, binding) = (allowed, field.name);
         }
     }
     if radius >= largest {
@@ -143,14 +167,15 @@ fn check_com_sampling(scenario: &Scenario, shape: &Shape, grids: &Grids, radius:
             largest.max(0.0)
         ));
     }
-    for (_, prepared, (at, r, what), field) in fields {
+    for field in fields {
+        let MeanDisk { centre: at, radius: r, what } = field.means;
         for k in 0..SAMPLING_RING_POINTS {
             let a = std::f64::consts::TAU * k as f64 / SAMPLING_RING_POINTS as f64;
             let mean = at + Vec2::new(r * a.cos(), r * a.sin());
-            if prepared.weights(mean).is_err() {
+            if field.prepared.weights(mean).is_err() {
                 return fail(format!(
-                    "{field} cannot be solved for a {what} of [{}, {}] that the disk can draw; use a smaller radius",
-                    mean.x, mean.y
+                    "{} cannot be solved for a {what} of [{}, {}] that the disk can draw; use a smaller radius",
+                    field.name, mean.x, mean.y
                 ));
             }
         }
@@ -204,15 +229,6 @@ impl Model {
         Body::new(&self.scenario, &self.shape, &self.grids, com, field)
     }
 
-    /// The observation's lower and upper bounds for this scenario: [`crate::task::OBS_LOW`]
-    /// and [`crate::task::OBS_HIGH`] with entry 0 bounded by `task.rotation_observation_limit`.
-    pub fn observation_bounds(&self) -> ([f32; OBS_SIZE], [f32; OBS_SIZE]) {
-        let (mut low, mut high) = (OBS_LOW, OBS_HIGH);
-        let limit = self.rotation_observation_limit();
-        (low[0], high[0]) = (-limit as f32, limit as f32);
-        (low, high)
-    }
-
     /// Bound on observation entry 0 \[rad\]: `task.rotation_observation_limit`, or by default a
     /// turn rate of 2π rad/s (the rate entry's own bound) sustained over a whole phase, a
     /// rotation no push reaches (finite, so that spaces stay finite for Gymnasium's checker).
@@ -224,12 +240,6 @@ impl Model {
     /// Physics step \[s\].
     pub fn dt_physics(&self) -> f64 {
         self.scenario.timing.dt_control / self.substeps as f64
-    }
-
-    /// Whether the CoM estimate uses `line`: every line with `task.estimate_lines = "all"`,
-    /// else only those the stop rule accepted.
-    pub fn line_in_estimate(&self, line: &LineOfAction) -> bool {
-        line.converged || self.scenario.task.estimate_lines == crate::scenario::EstimateLines::All
     }
 }
 
@@ -250,5 +260,17 @@ pub fn scenario_for_com(scenario: &Scenario, com: Vec2) -> (Scenario, Option<Vec
             moved.task.com_sampling = None;
             (moved, None)
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn traction_limit_is_weight_times_mu() {
+        assert!((traction_limit(2.0, 0.5, 9.81) - 9.81).abs() < 1e-12);
+        assert_eq!(traction_limit(-1.0, 0.5, 9.81), 0.0);
+        assert_eq!(traction_limit(f64::NAN, 0.5, 9.81), 0.0);
     }
 }

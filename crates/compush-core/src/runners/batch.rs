@@ -7,9 +7,9 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 
-use crate::error::{ConfigError, SimError};
 use crate::geometry::Vec2;
 use crate::model::Model;
+use crate::spec::{ConfigError, SimError};
 use crate::task::{Episode, StepOutcome, OBS_SIZE};
 
 /// Below this many episodes a batch is stepped on the calling thread: rayon's fork-join costs
@@ -220,7 +220,7 @@ impl Batch {
             if !is_active(i) {
                 continue;
             }
-            crate::check::finite_input("heading", *h)?;
+            crate::spec::check::finite_input("heading", *h)?;
             if e.is_done() {
                 return Err(SimError::EpisodeOver);
             }

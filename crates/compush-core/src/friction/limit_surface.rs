@@ -3,7 +3,7 @@
 //! Quasi-static sliding (Goyal, Ruina & Papadopoulos 1991): a payload sliding with body twist
 //! `ξ = (v_x, v_y, ω)` (velocity of the CoM \[m/s\] and rate \[rad/s\], payload frame) dissipates
 //! `D(ξ) = Σ μ_i·N_i·|v_i(ξ)|` (each contact point's Coulomb bound times its speed; the tiers
-//! of `body.rs` approximate this sum). By the principle of maximal dissipation the friction
+//! of `friction/body.rs` approximate this sum). By the principle of maximal dissipation the friction
 //! wrench is `−∇D(ξ)`, so the wrench that must be *applied* to keep it sliding, the *load*
 //! `w = (f_x, f_y, m_z)` (force \[N\] and moment about the CoM \[N·m\], payload frame), is `∇D(ξ)`;
 //! the loads friction can resist form the convex limit surface's interior, and `D` is its
@@ -23,9 +23,9 @@
 
 use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
 
-use crate::body::{Body, Contact};
-use crate::error::SimError;
+use super::body::{Body, Contact};
 use crate::geometry::Vec2;
+use crate::spec::SimError;
 
 /// The limit surface of one body on the floor (one CoM, one μ distribution).
 #[derive(Debug, Clone, PartialEq)]

@@ -1,0 +1,15 @@
+//! Floor friction on the payload: its mass and pressure ([`body`]), what carries its weight
+//! (`support`), the limit surface, the implicit friction step with exact stick ([`dynamics`])
+//! and the floor's μ map drawn per episode ([`floor_map`]). Uses [`crate::geometry`] and
+//! [`crate::spec`].
+//!
+//! Inside the layer the order is `support` → `body` → `limit_surface` → `dynamics`, and
+//! `floor_map` over `body`'s grids.
+
+pub mod body;
+pub mod dynamics;
+pub mod floor_map;
+pub(crate) mod limit_surface;
+pub(crate) mod support;
+
+pub use limit_surface::{LimitSurface, Motion};
