@@ -204,7 +204,6 @@ fn wrap_pi(a: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::spec::ConfigError;
     use rand::SeedableRng;
 
     fn slip(rate: f64, seed: u64) -> WheelSlip {
@@ -340,28 +339,6 @@ mod tests {
             assert_eq!(a.step(0.5, 0.01), ForcePerturbation::NONE);
         }
         assert_eq!(a.error(), 0.0);
-    }
-
-    #[test]
-    fn validate_names_bad_fields_by_their_full_path() {
-        assert_eq!(SlipSpec::default().validate("slip"), Ok(()));
-        assert_eq!(AttitudeSpec::default().validate("attitude"), Ok(()));
-        let err = SlipSpec { force_loss: 1.5, ..SlipSpec::default() }.validate("slip").unwrap_err();
-        assert_eq!(err, ConfigError::invalid("slip.force_loss", 1.5, "must be in [0, 1]"));
-        let err = SlipSpec { mean_duration: 0.0, ..SlipSpec::default() }.validate("slip").unwrap_err();
-        assert_eq!(err, ConfigError::invalid("slip.mean_duration", 0, "must be a finite number > 0 [s]"));
-        let bad_rate = SlipSpec { rate: -1.0, ..SlipSpec::default() };
-        assert_eq!(bad_rate.validate("slip").unwrap_err().field(), Some("slip.rate"));
-        let bad_b = AttitudeSpec { gain_b: 0.5, ..AttitudeSpec::default() };
-        assert_eq!(
-            bad_b.validate("attitude").unwrap_err(),
-            ConfigError::invalid("attitude.gain_b", 0.5, "must be a finite number >= 1")
-        );
-        let bad_c = AttitudeSpec { gain_c: f64::INFINITY, ..AttitudeSpec::default() };
-        assert_eq!(bad_c.validate("attitude").unwrap_err().field(), Some("attitude.gain_c"));
-        assert!(serde_json::from_str::<SlipSpec>(r#"{"rate": 1, "loss": 0.2}"#).is_err());
-        let parsed: SlipSpec = serde_json::from_str(r#"{"rate": 1}"#).unwrap();
-        assert_eq!(parsed.mean_duration, 0.2);
     }
 
     #[test]

@@ -74,3 +74,52 @@ impl OcclusionSpec {
         positive(&join(path, "mean_duration"), self.mean_duration, "s")
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn occluding(b: f64, d: f64) -> SensingSpec {
+        SensingSpec {
+            occlusion: Some(OcclusionSpec { mean_time_between: b, mean_duration: d }),
+            ..SensingSpec::default()
+        }
+    }
+
+    #[test]
+    fn validate_names_bad_fields_by_their_full_path() {
+        assert_eq!(SensingSpec::default().validate("sensing"), Ok(()));
+        assert_eq!(occluding(2.0, 0.5).validate("sensing"), Ok(()));
+        let field_of = |c: &SensingSpec| c.validate("sensing").unwrap_err().field().map(str::to_string);
+        let bad = SensingSpec { yaw_noise_deg: -1.0, ..SensingSpec::default() };
+        let err = bad.validate("sensing").unwrap_err();
+        assert_eq!(err, ConfigError::invalid("sensing.yaw_noise_deg", -1, "must be a finite number >= 0 [deg]"));
+        let bad = SensingSpec { position_noise: f64::NAN, ..SensingSpec::default() };
+        assert_eq!(field_of(&bad).as_deref(), Some("sensing.position_noise"));
+        let bad = SensingSpec { latency_steps: 1001, ..SensingSpec::default() };
+        assert_eq!(
+            bad.validate("sensing").unwrap_err(),
+            ConfigError::invalid("sensing.latency_steps", 1001, "must be in 0..=1000 [steps]")
+        );
+        let err = occluding(2.0, 0.0).validate("sensing").unwrap_err();
+        assert_eq!(err, ConfigError::invalid("sensing.occlusion.mean_duration", 0, "must be a finite number > 0 [s]"));
+        assert_eq!(field_of(&occluding(-3.0, 1.0)).as_deref(), Some("sensing.occlusion.mean_time_between"));
+    }
+
+    #[test]
+    fn config_json_defaults_and_unknown_fields() {
+        let cfg: SensingSpec = serde_json::from_str("{}").unwrap();
+        assert_eq!(cfg, SensingSpec::default());
+        let cfg: SensingSpec = serde_json::from_str(
+            r#"{"yaw_noise_deg": 0.5, "occlusion": {"mean_time_between": 2, "mean_duration": 0.5}}"#,
+        )
+        .unwrap();
+        assert_eq!(cfg, {
+            let mut c = occluding(2.0, 0.5);
+            c.yaw_noise_deg = 0.5;
+            c
+        });
+        assert!(serde_json::from_str::<SensingSpec>(r#"{"yaw_noise": 1}"#).is_err());
+        assert!(serde_json::from_str::<SensingSpec>(r#"{"occlusion": {"mean_duration": 1}}"#).is_err());
+    }
+}
