@@ -1,7 +1,8 @@
-//! Floor friction on the payload: its mass and pressure ([`body`]), what carries its weight
-//! (`support`), the limit surface, the implicit friction step with exact stick ([`dynamics`])
-//! and the floor's μ map drawn per episode ([`floor_map`]). Uses [`crate::geometry`] and
-//! [`crate::spec`].
+//! Layer 3, floor friction on the payload: body, support, limit surface, the step, floor map.
+//!
+//! Its mass and pressure ([`body`]), what carries its weight (`support`), the limit surface,
+//! the implicit friction step with exact stick ([`dynamics`]) and the floor's μ map drawn per
+//! episode ([`floor_map`]). Uses [`crate::geometry`] and [`crate::spec`].
 //!
 //! Inside the layer the order is `support` → `body` → `limit_surface` → `dynamics`, and
 //! `floor_map` over `body`'s grids.

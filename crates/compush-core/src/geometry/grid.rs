@@ -1,5 +1,7 @@
-//! The contact face as grid cells (clipped squares) and the maximum-entropy weights over them;
-//! the convex hull of points.
+//! The contact face cut into grid cells, the maximum-entropy weights over them, convex hulls.
+//!
+//! A cell is a grid square clipped to the outline; the mass, pressure and friction fields of the
+//! layers above are sums over cells.
 
 use serde::{Deserialize, Serialize};
 

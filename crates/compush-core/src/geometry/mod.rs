@@ -1,5 +1,6 @@
-//! Geometry of the plane: vectors, the payload's shapes, their grids of cells, poses and the
-//! cubature that compresses a measure over cells. The lowest layer: it uses no other.
+//! Layer 1, geometry of the plane: vectors, shapes, grids of cells, poses, cubature.
+//!
+//! The lowest layer: it uses no other.
 //!
 //! - `shape`: [`Vec2`], [`Polygon`] and [`Shape`] with their moments and boundary queries.
 //! - `grid`: the shape cut into [`Cell`]s ([`support_grid`]), [`max_entropy_weights`] over them

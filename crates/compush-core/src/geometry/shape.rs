@@ -1,4 +1,4 @@
-//! Planar shapes of the payload's contact face: polygons, their moments, boundary queries and the support grid.
+//! Planar shapes of the payload's contact face: polygons, their moments and boundary queries.
 //!
 //! Units are SI throughout: lengths in metres, areas in m², second moments of
 //! area in m⁴, angles in radians.

@@ -1,4 +1,8 @@
-//! A validated scenario with everything derived from it that does not depend on the episode.
+//! Layer 4, the model: a validated scenario with everything derived from it that does not depend on the episode.
+//!
+//! Uses [`crate::geometry`], [`crate::spec`] and [`crate::friction`]; the task layer adds the
+//! observation bounds to [`Model`] (`Model::observation_bounds`), which need the observation's
+//! layout.
 
 use crate::friction::body::{first_point_mass_for_com, Body, Grids};
 use crate::geometry::{Cell, MaxEntropyCells, Shape, Vec2};

@@ -1,7 +1,8 @@
-//! The robot: how it pushes (the push modes, the PI regulator and the direction response of
-//! `pusher`; the edge-sliding pin of [`point_pusher`]), the imperfections of its push
-//! ([`perturbation`]: wheel slip, attitude lag) and how it sees the payload ([`sensing`]:
-//! motion capture). Uses [`crate::geometry`], [`crate::spec`], [`crate::friction`] and
+//! Layer 5, the robot: how it pushes, the imperfections of its push, and how it sees the payload.
+//!
+//! The push modes, the PI regulator and the direction response (`pusher`); the edge-sliding
+//! pin of [`point_pusher`]; wheel slip and attitude lag ([`perturbation`]); motion capture
+//! ([`sensing`]). Uses [`crate::geometry`], [`crate::spec`], [`crate::friction`] and
 //! [`crate::model`].
 
 pub mod perturbation;

@@ -1,4 +1,4 @@
-//! Imperfections of the real pushing robot acting on its push force: wheel slip, traction limit and attitude-correction lag.
+//! Imperfections of the real pushing robot acting on its push force: wheel slip and attitude-correction lag.
 
 use rand::RngExt;
 use rand_chacha::ChaCha8Rng;

@@ -1,5 +1,7 @@
-//! `floor`: the floor's friction (coefficient, tier, fields over the payload and over the floor)
-//! and what carries the payload's weight, with their checks and limits.
+//! `floor`: the floor's friction and what carries the payload's weight, with checks and limits.
+//!
+//! The coefficient, the integration tier, μ over the payload's underside and over the floor (the
+//! μ map's parameters; its draw lives in the friction layer), and the support.
 
 use serde::{Deserialize, Serialize};
 

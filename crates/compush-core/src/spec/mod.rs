@@ -1,5 +1,6 @@
-//! The scenario as data: every parameter of a run, one type per JSON section, each section's
-//! checks beside its type, the shipped presets and payload families, and the errors that name
+//! Layer 2, the scenario as data: one type per JSON section, each with its checks, and errors.
+//!
+//! Every parameter of a run, the shipped presets and payload families, and the errors that name
 //! a field. Uses only [`crate::geometry`].
 //!
 //! Nothing here simulates: a [`Scenario`] is parsed ([`Scenario::from_json`]) and its values

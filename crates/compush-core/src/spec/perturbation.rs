@@ -1,5 +1,4 @@
-//! `slip` and `attitude`: the parameters of the robot's wheel slip and attitude-correction lag,
-//! and their checks.
+//! `slip` and `attitude`: the robot's wheel-slip and attitude-lag parameters and their checks.
 
 use serde::{Deserialize, Serialize};
 

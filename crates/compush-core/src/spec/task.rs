@@ -1,5 +1,4 @@
-//! `task` and `reward`: the CoM-search task's stop rule, episode structure and reward weights,
-//! and their checks.
+//! `task` and `reward`: the search's stop rule, episode structure and reward weights, checked.
 
 use serde::{Deserialize, Serialize};
 

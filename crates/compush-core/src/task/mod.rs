@@ -1,6 +1,8 @@
-//! The CoM-search task: an [`Episode`] of search phases with its stop rule (over the stop
-//! window), the observation and the lines of action it records, the CoM estimate and how sure
-//! it is ([`estimate`]), and the seeded random streams every noise source draws from. Uses
+//! Layer 6, the CoM-search task: episode, observation, stop window, estimate, seeded streams.
+//!
+//! An [`Episode`] of search phases with its stop rule (over the stop window), the observation
+//! and the lines of action it records, the CoM estimate and how sure it is ([`estimate`]), and
+//! the seeded random streams every noise source draws from. Uses
 //! every layer below it: [`crate::geometry`], [`crate::spec`], [`crate::friction`],
 //! [`crate::model`] and [`crate::robot`].
 //!

@@ -1,5 +1,4 @@
-//! What the agent observes: the observation vector, its bounds and names, and the line of action a
-//! phase records.
+//! What the agent observes (the observation, its bounds and names) and the line a phase records.
 
 use serde::{Deserialize, Serialize};
 
