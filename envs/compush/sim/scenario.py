@@ -125,7 +125,7 @@ def load_model(scenario: ScenarioLike = None, **overrides: Any) -> _core.Model:
     return _core.Model(json.dumps(merged))
 
 
-#: The fields a payload family draws for every reset (``family.rs``): a scenario that names a
+#: The fields a payload family draws for every reset (``runners/family.rs``): a scenario that names a
 #: family and sets one of them would have it silently replaced.
 FAMILY_DRAWN = ("payload", "floor.mu", "floor.mu_field", "floor.support", "task.com_sampling")
 
