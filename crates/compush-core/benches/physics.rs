@@ -31,9 +31,15 @@ fn model(tier: FrictionTier, grid_cells: usize, dt_physics: f64) -> Arc<Model> {
     Arc::new(Model::new(scenario(tier, grid_cells, dt_physics)).expect("the bench scenario is valid"))
 }
 
-/// The v0 fast tier, v1's fast tier (the presets' default) and the reference tier.
-fn tiers() -> [(&'static str, FrictionTier); 3] {
-    [("ellipsoid", FrictionTier::Ellipsoid), ("cubature", FrictionTier::Cubature), ("grid", FrictionTier::Grid)]
+/// The v0 fast tier, v1's fast tier (the presets' default), the opt-in `fast` tier (cubature's
+/// supports, cheaper solve) and the reference tier.
+fn tiers() -> [(&'static str, FrictionTier); 4] {
+    [
+        ("ellipsoid", FrictionTier::Ellipsoid),
+        ("cubature", FrictionTier::Cubature),
+        ("fast", FrictionTier::Fast),
+        ("grid", FrictionTier::Grid),
+    ]
 }
 
 /// One physics substep (`dynamics::step`) on a payload pushed steadily through its first
@@ -148,9 +154,10 @@ fn step_batch(batch: &mut Batch, headings: &mut [f64], buffers: &mut Buffers) {
 /// `Batch::step` over N episodes (parallel on rayon's pool from 64 episodes), per episode.
 fn batch_step(c: &mut Criterion) {
     let mut group = c.benchmark_group("batch_step");
-    let cases: [(&str, FrictionTier, &[usize]); 3] = [
+    let cases: [(&str, FrictionTier, &[usize]); 4] = [
         ("ellipsoid", FrictionTier::Ellipsoid, &[1, 64, 1024, 16384]),
         ("cubature", FrictionTier::Cubature, &[1, 64, 1024, 16384]),
+        ("fast", FrictionTier::Fast, &[1, 64, 1024, 16384]),
         ("grid", FrictionTier::Grid, &[1, 1024]),
     ];
     for (name, tier, sizes) in cases {

@@ -3,7 +3,7 @@
 //!
 //! `cargo build --release -p compush-core --example profile_step`, then
 //! `valgrind --tool=callgrind target/release/examples/profile_step <TIER|reset-TIER> [n] [dt_physics]`
-//! (TIER: `cubature`, `grid`, `decoupled`, `ellipsoid`):
+//! (TIER: `cubature`, `fast`, `grid`, `decoupled`, `ellipsoid`):
 //! builds the bench scenario (`paper-sim`, `phase_time_limit = 1e5`, headings alternating
 //! ±0.3 rad as in `benches/physics.rs`), warms up, then runs `n` env steps (or `n` resets with
 //! fresh seeds and `task.com_sampling` at 30 mm, so a new CoM is drawn each time). Subtract a run with `n = 0` and divide by `n`
@@ -26,7 +26,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         None => (mode, false),
     };
     let tier: FrictionTier = serde_json::from_value(serde_json::Value::from(name))
-        .map_err(|_| "mode: TIER or reset-TIER, TIER one of cubature | grid | decoupled | ellipsoid")?;
+        .map_err(|_| "mode: TIER or reset-TIER, TIER one of cubature | fast | grid | decoupled | ellipsoid")?;
     let mut s = Scenario::preset("paper-sim")?;
     s.floor.tier = tier;
     s.floor.grid_cells = 16;

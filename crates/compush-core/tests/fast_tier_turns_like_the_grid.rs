@@ -6,9 +6,9 @@
 //!
 //! - on the grid tier, a uniform disk's quasi-static turning rate per unit of moment arm tends
 //!   to 4v/R² as m → 0 (the limit surface's curvature at the translation pole: ∫p(r·û)² = R²/4);
-//! - the `cubature` tier turns within 2 % of the grid tier for |m| ≤ 10 mm and within 10 % up
-//!   to R/2, at the study's five CoM positions and attachment points, and on a rectangle and an
-//!   L-shape with offset CoMs;
+//! - the `cubature` and `fast` tiers turn within 2 % of the grid tier for |m| ≤ 10 mm and
+//!   within 10 % up to R/2, at the study's five CoM positions and attachment points, and on a
+//!   rectangle and an L-shape with offset CoMs (`--nocapture` prints each case's worst errors);
 //! - the v0 `ellipsoid` tier turns (R/2)²/(2R/3)² = 0.5625 times as fast near translation on a
 //!   uniform disk: the documented reason it is no longer the benchmark's tier.
 //!
@@ -105,29 +105,55 @@ fn grid_tier_turns_at_4v_over_r_squared_per_unit_arm_on_a_uniform_disk() {
     }
 }
 
-#[test]
-fn cubature_tier_turns_like_the_grid_at_the_study_positions() {
+/// Both tiers held to the grid's turning rate at the study's five CoM positions.
+fn tier_turns_like_the_grid_at_the_study_positions(tier: &str) {
     let positions_mm = [(0.0, 0.0), (22.68, -15.12), (18.90, 18.90), (-15.12, 7.56), (-11.34, -17.01)];
     for (x, y) in positions_mm {
         let patch = json!({ "payload": { "com": [x * 1e-3, y * 1e-3] } });
-        let (small, large) = worst_errors(patch, "cubature", &[0.0, 90.0, 180.0], R / 2.0);
-        assert!(small <= 0.02, "CoM ({x}, {y}) mm: worst error {:.2} % for |m| ≤ 10 mm", 100.0 * small);
-        assert!(large <= 0.10, "CoM ({x}, {y}) mm: worst error {:.2} % up to R/2", 100.0 * large);
+        let (small, large) = worst_errors(patch, tier, &[0.0, 90.0, 180.0], R / 2.0);
+        println!(
+            "{tier}, CoM ({x}, {y}) mm: {:.3} % for |m| <= 10 mm, {:.3} % up to R/2",
+            100.0 * small,
+            100.0 * large
+        );
+        assert!(small <= 0.02, "{tier}, CoM ({x}, {y}) mm: worst error {:.2} % for |m| ≤ 10 mm", 100.0 * small);
+        assert!(large <= 0.10, "{tier}, CoM ({x}, {y}) mm: worst error {:.2} % up to R/2", 100.0 * large);
     }
 }
 
-#[test]
-fn cubature_tier_turns_like_the_grid_on_a_rectangle_and_an_l_shape() {
+/// Both tiers held to the grid's turning rate on a rectangle and an L-shape with offset CoMs.
+fn tier_turns_like_the_grid_on_a_rectangle_and_an_l_shape(tier: &str) {
     let rectangle = json!({ "payload": {
         "shape": { "kind": "rectangle", "width": 0.16, "height": 0.10 }, "com": [0.02, -0.01] }, "attachments_deg": [30.0, 120.0] });
     let l_shape = json!({ "payload": {
         "shape": { "kind": "polygon", "vertices": [[0.0, 0.0], [0.15, 0.0], [0.15, 0.07], [0.07, 0.07], [0.07, 0.15], [0.0, 0.15]] },
         "com": [-0.005, -0.004] }, "attachments_deg": [30.0, 120.0] });
     for (name, patch, large_arm) in [("rectangle", rectangle, 0.04), ("L-shape", l_shape, 0.04)] {
-        let (small, large) = worst_errors(patch, "cubature", &[30.0, 120.0, 200.0, 300.0], large_arm);
-        assert!(small <= 0.02, "{name}: worst error {:.2} % for |m| ≤ 10 mm", 100.0 * small);
-        assert!(large <= 0.10, "{name}: worst error {:.2} % up to {large_arm} m", 100.0 * large);
+        let (small, large) = worst_errors(patch, tier, &[30.0, 120.0, 200.0, 300.0], large_arm);
+        println!("{tier}, {name}: {:.3} % for |m| <= 10 mm, {:.3} % up to {large_arm} m", 100.0 * small, 100.0 * large);
+        assert!(small <= 0.02, "{tier}, {name}: worst error {:.2} % for |m| ≤ 10 mm", 100.0 * small);
+        assert!(large <= 0.10, "{tier}, {name}: worst error {:.2} % up to {large_arm} m", 100.0 * large);
     }
+}
+
+#[test]
+fn cubature_tier_turns_like_the_grid_at_the_study_positions() {
+    tier_turns_like_the_grid_at_the_study_positions("cubature");
+}
+
+#[test]
+fn cubature_tier_turns_like_the_grid_on_a_rectangle_and_an_l_shape() {
+    tier_turns_like_the_grid_on_a_rectangle_and_an_l_shape("cubature");
+}
+
+#[test]
+fn fast_tier_turns_like_the_grid_at_the_study_positions() {
+    tier_turns_like_the_grid_at_the_study_positions("fast");
+}
+
+#[test]
+fn fast_tier_turns_like_the_grid_on_a_rectangle_and_an_l_shape() {
+    tier_turns_like_the_grid_on_a_rectangle_and_an_l_shape("fast");
 }
 
 #[test]

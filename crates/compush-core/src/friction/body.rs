@@ -50,7 +50,7 @@ pub enum Contact {
         /// Largest friction moment about the CoM, `Σ μ_i·n_i·|r_i − com|` \[N·m\].
         m_spin: f64,
     },
-    /// Support elements with their Coulomb bounds (the `grid` and `cubature` tiers).
+    /// Support elements with their Coulomb bounds (the `grid`, `cubature` and `fast` tiers).
     Grid {
         /// Element positions relative to the CoM \[m\].
         points: Vec<Vec2>,
@@ -62,7 +62,22 @@ pub enum Contact {
         m_max_about_com: f64,
         /// Centre of friction of the elements relative to the CoM \[m\].
         cof: Vec2,
+        /// Which solver steps these supports (the same friction model either way).
+        #[serde(default)]
+        solver: GridSolver,
     },
+}
+
+/// How the implicit step of point supports is solved (`friction/dynamics.rs`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GridSolver {
+    /// Damped Newton to rounding, each sum in element order (the `grid` and `cubature` tiers,
+    /// whose trajectories the golden hashes pin).
+    #[default]
+    Exact,
+    /// Newton to a relative step of 1e-7 with lane-wise sums (the `fast` tier).
+    Fast,
 }
 
 impl Contact {
@@ -81,16 +96,22 @@ impl Contact {
     /// Point supports at `points` (from the CoM \[m\]) with Coulomb bounds `bounds` \[N\]: the
     /// grid and cubature tiers' contact, with the totals the stick test uses.
     pub fn grid(points: Vec<Vec2>, bounds: Vec<f64>) -> Contact {
+        Contact::grid_solved_by(points, bounds, GridSolver::Exact)
+    }
+
+    /// [`Contact::grid`] stepped by `solver`.
+    pub fn grid_solved_by(points: Vec<Vec2>, bounds: Vec<f64>, solver: GridSolver) -> Contact {
         let f_max: f64 = bounds.iter().sum();
         let m_max_about_com = points.iter().zip(&bounds).map(|(r, b)| b * r.norm()).sum();
         let cof = points.iter().zip(&bounds).map(|(r, b)| r * *b).sum::<Vec2>() / f_max;
-        Contact::Grid { points, bounds, f_max, m_max_about_com, cof }
+        Contact::Grid { points, bounds, f_max, m_max_about_com, cof, solver }
     }
 
-    /// [`Contact::grid`] of a friction measure: points from the centroid with their bounds \[N\],
-    /// re-centred on the CoM `com`.
-    fn from_measure(measure: &[(Vec2, f64)], com: Vec2) -> Contact {
-        Contact::grid(measure.iter().map(|(r, _)| r - com).collect(), measure.iter().map(|(_, b)| *b).collect())
+    /// [`Contact::grid_solved_by`] of a friction measure: points from the centroid with their
+    /// bounds \[N\], re-centred on the CoM `com`.
+    fn from_measure(measure: &[(Vec2, f64)], com: Vec2, solver: GridSolver) -> Contact {
+        let points = measure.iter().map(|(r, _)| r - com).collect();
+        Contact::grid_solved_by(points, measure.iter().map(|(_, b)| *b).collect(), solver)
     }
 }
 
@@ -186,7 +207,9 @@ impl Grids {
         let support = match (floor.tier, &floor.support) {
             (_, SupportSpec::Points { .. }) => Vec::new(),
             (FrictionTier::Grid, _) => crate::geometry::support_grid(shape, floor.grid_cells),
-            (FrictionTier::Ellipsoid | FrictionTier::Cubature | FrictionTier::Decoupled, _) => Vec::new(),
+            (FrictionTier::Ellipsoid | FrictionTier::Cubature | FrictionTier::Decoupled | FrictionTier::Fast, _) => {
+                Vec::new()
+            }
         };
         let mu_of = |r: Vec2| mu_at(floor.mu, &floor.mu_field, r);
         let integration_mu: Vec<f64> = integration.iter().map(|c| mu_of(c.center)).collect();
@@ -373,23 +396,27 @@ impl Body {
 
         // The largest friction moment about a point: Σ μ·N·|r − o| over the measure.
         let moment_about = |o: Vec2| -> f64 { measure.iter().map(|(r, b)| b * (r - o).norm()).sum() };
+        let solver = if scenario.floor.tier == FrictionTier::Fast { GridSolver::Fast } else { GridSolver::Exact };
         let contact = match scenario.floor.tier {
             FrictionTier::Ellipsoid => Contact::ellipsoid(sum_bound, moment_about(cof), cof - com),
             FrictionTier::Decoupled => Contact::Decoupled { f_max: sum_bound, m_spin: moment_about(com) },
             // A measure of few atoms (feet) is its own exact rule.
-            FrictionTier::Cubature if measure.len() <= crate::geometry::cubature::moment_count(CUBATURE_DEGREE) => {
-                Contact::from_measure(&measure, com)
+            FrictionTier::Cubature | FrictionTier::Fast
+                if measure.len() <= crate::geometry::cubature::moment_count(CUBATURE_DEGREE) =>
+            {
+                Contact::from_measure(&measure, com, solver)
             }
-            FrictionTier::Cubature => {
+            FrictionTier::Cubature | FrictionTier::Fast => {
                 // Point supports that reproduce the friction measure's moments up to degree 6
                 // about the CoM (`geometry/cubature.rs`): its turning near pure translation.
                 let centers: Vec<Vec2> = measure.iter().map(|(r, _)| *r).collect();
                 let bounds: Vec<f64> = measure.iter().map(|(_, b)| *b).collect();
                 let rule = compress(&centers, &bounds, com, CUBATURE_DEGREE).ok_or_else(|| {
-                    ConfigError::invalid("floor.tier", "cubature", "the friction field could not be compressed")
+                    let tier = if solver == GridSolver::Fast { "fast" } else { "cubature" };
+                    ConfigError::invalid("floor.tier", tier, "the friction field could not be compressed")
                 })?;
                 let points: Vec<Vec2> = rule.indices.iter().map(|i| centers[*i] - com).collect();
-                Contact::grid(points, rule.weights)
+                Contact::grid_solved_by(points, rule.weights, solver)
             }
             FrictionTier::Grid => {
                 let support: Vec<(Vec2, f64)> = match &scenario.floor.support {
@@ -407,7 +434,7 @@ impl Body {
                         m
                     }
                 };
-                Contact::from_measure(&support, com)
+                Contact::from_measure(&support, com, solver)
             }
         };
         Ok(Body { mass: mass_props, cof, contact })

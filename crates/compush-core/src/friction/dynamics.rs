@@ -26,7 +26,7 @@ use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 use wide::f64x2;
 
-use super::body::{Body, Contact};
+use super::body::{Body, Contact, GridSolver};
 use crate::geometry::Vec2;
 
 /// Kinematic state of the payload, world frame, of its centre of mass.
@@ -834,6 +834,11 @@ pub fn solve_twist(body: &Body, xi0: Vector3<f64>, push: Push, h: f64) -> Vector
             return xi;
         }
     }
+    if let Contact::Grid { points, bounds, solver: GridSolver::Fast, .. } = &body.contact {
+        if let Some(xi) = solve_fast(&problem, points, bounds) {
+            return xi;
+        }
+    }
     // From rest, start at the explicit prediction without friction (never zero once sliding is
     // possible, since sticks() said it is).
     let start = if xi0 == Vector3::zeros() { problem.push.wrench_at_rest().component_div(&m) * h } else { xi0 };
@@ -865,6 +870,114 @@ pub fn solve_twist(body: &Body, xi0: Vector3<f64>, push: Push, h: f64) -> Vector
         return Vector3::zeros();
     }
     best
+}
+
+/// The `fast` tier's Newton stops once its step is below this fraction of the twist (mass
+/// norm) and takes that step unchecked: Newton converges quadratically on the smooth part, so
+/// the twist is then off by about the square of it, far below the first-order error of the
+/// time step itself (`docs/physics.md`, "Step size").
+const FAST_STEP_TOLERANCE: f64 = 1e-7;
+
+/// Objective, gradient and Hessian of the exact point-support problem in one pass, for the
+/// `fast` tier: per support one square root and one division (`1/max(s, floor)`, which gives
+/// both the unit velocity `n = v/s` and the curvature weight `b/s`), the terms accumulated
+/// lane-wise and the lanes added at the end. A support at rest (s below the floor, which is
+/// 1e-9 of the twist's scale) gets `n = v/floor`, inside the unit disk: a subgradient of its
+/// kink, as the exact solver's masked zero is.
+fn eval_fast(
+    problem: &Problem<'_>,
+    points: &[Vec2],
+    bounds: &[f64],
+    xi: &Vector3<f64>,
+) -> (f64, Vector3<f64>, Matrix3<f64>) {
+    let (pv, pg, ph) = problem.push.eval(xi);
+    let scale = xi.x.abs() + xi.y.abs() + 0.1 * xi.z.abs();
+    let floor = Lanes::splat(1e-9 * scale.max(1e-12));
+    let (ux, uy, omega) = (Lanes::splat(xi.x), Lanes::splat(xi.y), Lanes::splat(xi.z));
+    let zero = Lanes::ZERO;
+    let (mut dis, mut g0, mut g1, mut g2) = (zero, zero, zero, zero);
+    let (mut h00, mut h01, mut h02, mut h11, mut h12, mut h22) = (zero, zero, zero, zero, zero, zero);
+    for_element_lanes(points, bounds, |rx, ry, b, _| {
+        // Lanes past the end have b = 0 and so add +0 to every sum.
+        let vx = ux - omega * ry;
+        let vy = uy + omega * rx;
+        let s = (vx * vx + vy * vy).sqrt();
+        let inv = Lanes::ONE / s.fast_max(floor);
+        let (nx, ny) = (vx * inv, vy * inv);
+        // The moment arm of the unit velocity: r × n; t = ẑ × n = (−n_y, n_x) through J.
+        let moment = rx * ny - ry * nx;
+        let t2 = rx * nx + ry * ny;
+        let k = b * inv;
+        dis += b * s;
+        g0 += b * nx;
+        g1 += b * ny;
+        g2 += b * moment;
+        // k·t·tᵀ with t = (−n_y, n_x, r·n).
+        let (kx, ky, kz) = (-(k * ny), k * nx, k * t2);
+        h00 += kx * -ny;
+        h01 += kx * nx;
+        h02 += kx * t2;
+        h11 += ky * nx;
+        h12 += ky * t2;
+        h22 += kz * t2;
+    });
+    let sum = |l: Lanes| l.reduce_add();
+    let h = problem.h;
+    let grad = (xi - problem.xi0).component_mul(&problem.m) + (pg + Vector3::new(sum(g0), sum(g1), sum(g2))) * h;
+    let (a01, a02, a12) = (sum(h01), sum(h02), sum(h12));
+    let hess = Matrix3::from_diagonal(&problem.m)
+        + (ph + Matrix3::new(sum(h00), a01, a02, a01, sum(h11), a12, a02, a12, sum(h22))) * h;
+    let d = xi - problem.xi0;
+    let f = 0.5 * d.component_mul(&problem.m).dot(&d) + h * (sum(dis) + pv);
+    (f, grad, hess)
+}
+
+/// The `fast` tier's step, given that [`Problem::sticks_exactly`] did not decide it sticks:
+/// damped Newton (Armijo) on [`eval_fast`] from the warm start, with the exact tiers' stick
+/// rule at its end (zero when no twist beats standing still). `None` hands the step to the exact
+/// solver: Newton did not converge (a kink stalled it) or stalled above standing still.
+fn solve_fast(problem: &Problem<'_>, points: &[Vec2], bounds: &[f64]) -> Option<Vector3<f64>> {
+    let m = problem.m;
+    let mut xi = if problem.xi0 == Vector3::zeros() {
+        problem.push.wrench_at_rest().component_div(&m) * problem.h
+    } else {
+        problem.xi0
+    };
+    if xi == Vector3::zeros() {
+        return Some(xi);
+    }
+    let rest = m.x * REST_SPEED * REST_SPEED;
+    let (mut f, mut grad, mut hess) = eval_fast(problem, points, bounds, &xi);
+    for _ in 0..MAX_NEWTON {
+        let step = -hess.cholesky()?.solve(&grad);
+        let step_norm = step.component_mul(&m).dot(&step);
+        let size = xi.component_mul(&m).dot(&xi).max(f64::MIN_POSITIVE);
+        if step_norm <= (FAST_STEP_TOLERANCE * FAST_STEP_TOLERANCE * size).max(rest) {
+            let sticks = problem.sticks();
+            let f_zero = problem.objective_at_rest();
+            return match sticks {
+                Some(false) if f >= f_zero => None,
+                Some(false) => Some(xi + step),
+                _ if f_zero <= f => Some(Vector3::zeros()),
+                _ => Some(xi + step),
+            };
+        }
+        let slope = grad.dot(&step);
+        let mut t = 1.0;
+        loop {
+            let trial = xi + step * t;
+            let (ft, gt, ht) = eval_fast(problem, points, bounds, &trial);
+            if ft <= f + 1e-4 * t * slope {
+                (xi, f, grad, hess) = (trial, ft, gt, ht);
+                break;
+            }
+            t *= 0.5;
+            if t * t * step_norm <= (FAST_STEP_TOLERANCE * FAST_STEP_TOLERANCE * size).max(rest) {
+                return None;
+            }
+        }
+    }
+    None
 }
 
 /// Damped Newton on `problem` from `start`: the last iterate, its objective, and whether the

@@ -38,6 +38,16 @@ pub enum FrictionTier {
     /// each with exact stick (`D(ξ) = f_max·|u| + m·|ω|`, a cylindrical limit surface). A push
     /// whose moment about the CoM stays below `m` does not turn the payload at all.
     Decoupled,
+    /// The `cubature` tier's friction model (the same at most 28 point supports matching the
+    /// field's moments up to degree 6, so the same limit surface, the same μ field and floor
+    /// map, the same exact stick test) stepped by a cheaper solver: one pass over the supports
+    /// gives the objective, gradient and Hessian with one square root and one division per
+    /// support, summed lane-wise; Newton stops once its step is below 1e-7 of the twist and takes
+    /// that last step without checking it (quadratic convergence leaves an error of its square).
+    /// Trajectories differ from `cubature`'s by the solver's tolerance, not by the model; its
+    /// turning rate is `cubature`'s (`tests/fast_tier_turns_like_the_grid.rs`). Opt-in
+    /// (`floor.tier = "fast"`): no registered id uses it.
+    Fast,
 }
 
 /// Variation of the friction coefficient over the payload's underside (body frame).
