@@ -16,6 +16,9 @@ fn kinetic_energy_never_rises_without_push_over_random_scenes() {
     let mut rng = ChaCha8Rng::seed_from_u64(2024);
     for scene in 0..60 {
         let tier = ["grid", "ellipsoid", "cubature", "decoupled"][rng.random_range(0..4)];
+        // Every other cubature scene on the fast tier (its supports, another solve); the draws
+        // stay those of the four exact tiers.
+        let tier = if tier == "cubature" && scene % 2 == 1 { "fast" } else { tier };
         let shape = if rng.random::<bool>() {
             json!({"kind": "disk", "radius": rng.random_range(0.03..0.2)})
         } else {

@@ -33,7 +33,7 @@ fn three_feet_carry_the_statically_determinate_forces() {
     // N1 + N2 + N3 = W; moment about y: −0.04 N1 + 0.04 N2 − 0.04 N3 = 0, so N2 = N1 + N3;
     // moment about x: −0.04 N1 − 0.02 N2 + 0.08 N3 = 0, so N1 = N3: (W/4, W/2, W/4).
     let feet = json!([[-0.04, -0.04], [0.04, -0.02], [-0.04, 0.08]]);
-    for tier in ["grid", "cubature"] {
+    for tier in ["grid", "cubature", "fast"] {
         let m = model(triangle_on_feet(feet.clone(), tier)).unwrap();
         let (points, bounds) = grid_bounds(&m);
         let w = 1.518 * 9.81;
@@ -90,7 +90,7 @@ fn bad_feet_are_config_errors_naming_the_field() {
 }
 
 fn every_tier_surface(feet: Option<serde_json::Value>) -> Vec<(String, LimitSurface)> {
-    ["grid", "cubature", "ellipsoid", "decoupled"]
+    ["grid", "cubature", "fast", "ellipsoid", "decoupled"]
         .iter()
         .map(|tier| {
             let patch = match &feet {
@@ -181,7 +181,7 @@ fn a_symmetric_layout_gives_mirrored_predictions() {
                       "support": {"kind": "points", "points": [[0.05, 0.0], [-0.04, 0.05], [-0.04, -0.05]]}}
         })
     };
-    for tier in ["grid", "cubature", "ellipsoid", "decoupled"] {
+    for tier in ["grid", "cubature", "fast", "ellipsoid", "decoupled"] {
         let m = model(patch(tier)).unwrap();
         assert!(m.nominal_body.mass.com.y.abs() < 1e-15);
         let ls = LimitSurface::new(&m.nominal_body);
