@@ -76,7 +76,7 @@ pub enum GridSolver {
     /// whose trajectories the golden hashes pin).
     #[default]
     Exact,
-    /// Newton to a relative step of 1e-7 with lane-wise sums (the `fast` tier).
+    /// Newton to a relative step of 1e-5 with lane-wise sums (the `fast` tier).
     Fast,
 }
 

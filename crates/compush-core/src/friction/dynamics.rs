@@ -873,10 +873,16 @@ pub fn solve_twist(body: &Body, xi0: Vector3<f64>, push: Push, h: f64) -> Vector
 }
 
 /// The `fast` tier's Newton stops once its step is below this fraction of the twist (mass
-/// norm) and takes that step unchecked: Newton converges quadratically on the smooth part, so
-/// the twist is then off by about the square of it, far below the first-order error of the
-/// time step itself (`docs/physics.md`, "Step size").
-const FAST_STEP_TOLERANCE: f64 = 1e-7;
+/// norm) and takes that step unchecked: Newton converges quadratically on the smooth part
+/// (on the bench workload each step is about 10× the square of the one before), so the twist
+/// is then off by ~1e-9 of itself, far below the first-order error of the time step
+/// (`docs/physics.md`, "Step size": 0.13 mm in 0.3 m).
+const FAST_STEP_TOLERANCE: f64 = 1e-5;
+
+/// The `fast` tier tries the secant point of a full Newton step whose directional derivative at
+/// its end is positive and above this fraction of its (negative) start: an overshoot by a
+/// third of the line or more.
+const OVERSHOOT: f64 = 0.5;
 
 /// Objective, gradient and Hessian of the exact point-support problem in one pass, for the
 /// `fast` tier: per support one square root and one division (`1/max(s, floor)`, which gives
@@ -968,6 +974,21 @@ fn solve_fast(problem: &Problem<'_>, points: &[Vec2], bounds: &[f64]) -> Option<
             let trial = xi + step * t;
             let (ft, gt, ht) = eval_fast(problem, points, bounds, &trial);
             if ft <= f + 1e-4 * t * slope {
+                // A full step that overshoots the minimum along its line (the directional
+                // derivative turned positive and large: the dissipation's curvature fell off
+                // away from the warm start, as when the push swings the turning rate across
+                // zero) is replaced by the secant root of that derivative, t* = s₀/(s₀ − s₁),
+                // when it is lower: Newton would otherwise oscillate about the minimiser.
+                let overshoot = gt.dot(&step);
+                if t == 1.0 && overshoot > -OVERSHOOT * slope {
+                    let t_secant = slope / (slope - overshoot);
+                    let secant = xi + step * t_secant;
+                    let (fs, gs, hs) = eval_fast(problem, points, bounds, &secant);
+                    if fs < ft {
+                        (xi, f, grad, hess) = (secant, fs, gs, hs);
+                        break;
+                    }
+                }
                 (xi, f, grad, hess) = (trial, ft, gt, ht);
                 break;
             }

@@ -42,8 +42,9 @@ pub enum FrictionTier {
     /// field's moments up to degree 6, so the same limit surface, the same μ field and floor
     /// map, the same exact stick test) stepped by a cheaper solver: one pass over the supports
     /// gives the objective, gradient and Hessian with one square root and one division per
-    /// support, summed lane-wise; Newton stops once its step is below 1e-7 of the twist and takes
-    /// that last step without checking it (quadratic convergence leaves an error of its square).
+    /// support, summed lane-wise; a full Newton step that overshoots along its line is replaced
+    /// by the secant root of the directional derivative; Newton stops once its step is below
+    /// 1e-5 of the twist and takes that last step unchecked (quadratic convergence leaves ~1e-9).
     /// Trajectories differ from `cubature`'s by the solver's tolerance, not by the model; its
     /// turning rate is `cubature`'s (`tests/fast_tier_turns_like_the_grid.rs`). Opt-in
     /// (`floor.tier = "fast"`): no registered id uses it.
