@@ -28,6 +28,7 @@ least 10x CartPole's steps per second, the vector env at least as many env-steps
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import platform
 import time
@@ -61,6 +62,8 @@ class Args:
     seed: int
     ids: list[str]
     """The ComPush ids measured."""
+    tiers: list[str]
+    """Friction tiers (``floor.tier``) each id is measured with besides its own; empty: its own only."""
     """Seed of the environments and the actions."""
 
 
@@ -75,14 +78,20 @@ def parse() -> Args:
     p.add_argument(
         "--ids", default="ComPush-v0,ComPush-v1", help="comma-separated ComPush ids (default ComPush-v0,ComPush-v1)"
     )
+    p.add_argument(
+        "--tiers",
+        default="",
+        help="comma-separated floor.tier values to measure each id with too, in the same run (e.g. fast)",
+    )
     a = p.parse_args()
+    tiers = [t.strip() for t in a.tiers.split(",") if t.strip()]
     ids = [i.strip() for i in a.ids.split(",") if i.strip()]
     unknown = [i for i in ids if i not in compush.ENV_IDS]
     if unknown or not ids:
         p.error(f"--ids: unknown id(s) {unknown}; known: {sorted(compush.ENV_IDS)}")
     if a.quick:
-        return Args(True, min(a.num_envs, 64), 2_000, 50, 1, a.seed, ids)
-    return Args(False, a.num_envs, a.steps, a.vector_steps, a.repeats, a.seed, ids)
+        return Args(True, min(a.num_envs, 64), 2_000, 50, 1, a.seed, ids, tiers)
+    return Args(False, a.num_envs, a.steps, a.vector_steps, a.repeats, a.seed, ids, tiers)
 
 
 def cpu_model() -> str:
@@ -210,27 +219,41 @@ def main() -> None:
     print()
     for env_id in args.ids:
         measure(env_id, args, rng, single_cp, vec_cp)
+        for tier in args.tiers:
+            measure(env_id, args, rng, single_cp, vec_cp, {"floor": {"tier": tier}})
     print(f"load average at the end: {load()}")
 
 
-def measure(env_id: str, args: Args, rng: np.random.Generator, single_cp: float, vec_cp: float) -> None:
-    """Measures and prints one ComPush id against the peers' figures."""
+def measure(
+    env_id: str,
+    args: Args,
+    rng: np.random.Generator,
+    single_cp: float,
+    vec_cp: float,
+    overrides: dict[str, Any] | None = None,
+) -> None:
+    """Measures and prints one ComPush id (with scenario ``overrides``) against the peers' figures."""
     n, w, k = args.num_envs, args.steps, args.vector_steps
+    over = overrides or {}
     scenario = compush.ENV_IDS[env_id]
-    actions_c = held_actions(rng, w, (1,))
-    vactions_c = held_actions(rng, k, (n, 1))
+    # Each id's workload is drawn once per id, so its tiers run the same actions.
+    if not over:
+        measure.actions = (held_actions(rng, w, (1,)), held_actions(rng, k, (n, 1)))  # type: ignore[attr-defined]
+    actions_c, vactions_c = measure.actions  # type: ignore[attr-defined]
 
     # 1. Single env through gymnasium.make; 2. the native vector env at N.
-    t_make = best(single_workload(lambda: gym.make(env_id), actions_c, args.seed), args.repeats)
-    t_vec = best(vector_workload(lambda: gym.make_vec(env_id, num_envs=n), vactions_c, args.seed), args.repeats)
+    t_make = best(single_workload(lambda: gym.make(env_id, **over), actions_c, args.seed), args.repeats)
+    t_vec = best(vector_workload(lambda: gym.make_vec(env_id, num_envs=n, **over), vactions_c, args.seed), args.repeats)
     single, vec = w / t_make, n * k / t_vec
 
     # 3. Where the time goes: the same workloads, the core's calls timed from outside.
-    t_env = best(single_workload(lambda: compush.ComPushEnv(scenario=scenario), actions_c, args.seed), args.repeats)
+    t_env = best(
+        single_workload(lambda: compush.ComPushEnv(scenario=scenario, **over), actions_c, args.seed), args.repeats
+    )
 
     # The core alone: the same episode driven by a bare loop (no env, no wrappers).
     def bare_run() -> float:
-        env = compush.ComPushEnv(scenario=scenario)
+        env = compush.ComPushEnv(scenario=scenario, **over)
         env.reset(seed=args.seed)
         episode, limit = env._episode, env.time_limit_s
         headings = [float(a[0]) * HEADING_SCALE for a in actions_c]
@@ -249,7 +272,7 @@ def measure(env_id: str, args: Args, rng: np.random.Generator, single_cp: float,
         timed_batch[0].seconds = 0.0
 
     def make_timed_vector(threshold: int | None = None) -> Any:
-        env = ComPushVectorEnv(n, scenario=scenario)
+        env = ComPushVectorEnv(n, scenario=scenario, **over)
         if threshold is not None:
             env._batch.set_parallel_threshold(threshold)
         timed_batch[:] = [Timed(env._batch)]
@@ -262,14 +285,14 @@ def measure(env_id: str, args: Args, rng: np.random.Generator, single_cp: float,
         runs.append((total, timed_batch[0].seconds))
     t_vproxy, t_batch = min(runs)
     # A reset rebuilds the episode's body (mass properties, friction field) from its CoM.
-    probe = compush._core.Episode(compush.sim.scenario.scenario_json(scenario), args.seed)
+    probe = compush._core.Episode(compush.sim.scenario.scenario_json(scenario, **over), args.seed)
     resets = 5 if args.quick else 50
     t = time.perf_counter()
     for _ in range(resets):
         probe.reset()
     t_reset = (time.perf_counter() - t) / resets
     # The first reset of a vector env: N resets in one parallel core call.
-    venv = ComPushVectorEnv(n, scenario=scenario)
+    venv = ComPushVectorEnv(n, scenario=scenario, **over)
     t = time.perf_counter()
     venv.reset(seed=args.seed)
     t_vreset = time.perf_counter() - t
@@ -278,7 +301,7 @@ def measure(env_id: str, args: Args, rng: np.random.Generator, single_cp: float,
     def us(seconds_per_item: float) -> str:
         return f"{1e6 * seconds_per_item:8.2f} us"
 
-    print(f"{env_id}")
+    print(f"{env_id}" + (f" with {json.dumps(over)}" if over else ""))
     print(f"  single env, gymnasium.make(id).step   {single:12,.0f} steps/s  {us(1 / single)}/step")
     print(f"    ratio to CartPole-v1: {single / single_cp:.3f}  (target >= 10)")
     print(f"  native vector env, N = {n}           {vec:12,.0f} env-steps/s  {us(1 / vec)}/env-step")

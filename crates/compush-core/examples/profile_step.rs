@@ -2,7 +2,7 @@
 //! per-step costs where wall-clock timing is noisy.
 //!
 //! `cargo build --release -p compush-core --example profile_step`, then
-//! `valgrind --tool=callgrind target/release/examples/profile_step <TIER|reset-TIER> [n] [dt_physics]`
+//! `valgrind --tool=callgrind target/release/examples/profile_step <TIER|reset-TIER> [n] [dt_physics] [held]`
 //! (TIER: `cubature`, `fast`, `grid`, `decoupled`, `ellipsoid`):
 //! builds the bench scenario (`paper-sim`, `phase_time_limit = 1e5`, headings alternating
 //! ±0.3 rad as in `benches/physics.rs`), warms up, then runs `n` env steps (or `n` resets with
@@ -21,6 +21,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mode = args.first().map_or("cubature", String::as_str);
     let n: usize = args.get(1).map_or(Ok(1000), |a| a.parse())?;
     let dt_physics: f64 = args.get(2).map_or(Ok(0.01), |a| a.parse())?;
+    // `held`: each heading drawn uniformly in ±0.9 rad and held for 50 steps, the workload of
+    // `benchmarks/bench_env.py` (a searching agent), instead of the bench's alternation.
+    let held = args.get(3).is_some_and(|a| a == "held");
     let (name, reset) = match mode.strip_prefix("reset-") {
         Some(name) => (name, true),
         None => (mode, false),
@@ -50,8 +53,20 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let obs = episode.reset(Some(i as u64 + 1), None)?;
             checksum += episode.body().mass.inertia + obs.heading;
         } else {
-            sign = -sign;
-            let out = episode.step(black_box(0.3 * sign))?;
+            let heading = if held {
+                // A fixed linear congruential sequence (Knuth's MMIX constants): the same
+                // headings on every run and tier.
+                let k = (i / 50) as u64;
+                let x = k.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407) >> 11;
+                0.9 * (2.0 * (x as f64 / (1u64 << 53) as f64) - 1.0)
+            } else {
+                sign = -sign;
+                0.3 * sign
+            };
+            if episode.is_done() {
+                episode.reset(None, None)?;
+            }
+            let out = episode.step(black_box(heading))?;
             checksum += out.observation.rotation_over_window + out.reward.total();
         }
     }

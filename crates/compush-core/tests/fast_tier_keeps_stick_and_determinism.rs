@@ -137,3 +137,39 @@ fn floor_tier_accepts_fast_and_refuses_near_misses_by_name() {
     let feet = json!({"floor": {"tier": "fast", "support": {"kind": "points", "points": [[0.05, 0.0], [-0.04, 0.05], [-0.04, -0.05]]}}});
     assert!(Model::new(common::scenario(feet)).is_ok(), "the fast tier refuses feet");
 }
+
+/// Held headings far off the CoM line (the pushes that pivot the payload about one of its
+/// supports, where the fast solver takes its pivot test): the fast tier's pose follows
+/// cubature's, the same friction model, to well under a micrometre and a microradian.
+#[test]
+fn held_headings_that_pivot_the_payload_follow_cubature_s_trajectory() {
+    let episode = |tier: &str| {
+        let patch = json!({"floor": {"tier": tier}, "task": {"phase_time_limit": 1e5}});
+        let model = Arc::new(Model::new(common::scenario_from("paper-sim", patch)).unwrap());
+        let mut e = Episode::new(model, 3).unwrap();
+        e.reset(Some(3), Some(Vec2::new(0.015, -0.01))).unwrap();
+        e
+    };
+    let (mut fast, mut cubature) = (episode("fast"), episode("cubature"));
+    let (mut worst, mut turned, mut steps) = ((0.0f64, 0.0f64), 0.0f64, 0);
+    for heading in [0.9, -0.6, 0.3, -0.9, 0.75] {
+        for _ in 0..100 {
+            if fast.is_done() || cubature.is_done() {
+                break;
+            }
+            fast.step(heading).unwrap();
+            cubature.step(heading).unwrap();
+            let (a, b) = (fast.payload(), cubature.payload());
+            worst = (worst.0.max((a.position - b.position).norm()), worst.1.max((a.yaw - b.yaw).abs()));
+            turned = turned.max(b.yaw.abs());
+            steps += 1;
+        }
+    }
+    assert!(steps >= 400 && turned > 0.05, "the pushes did not turn the payload ({steps} steps, at most {turned} rad)");
+    assert!(
+        worst.0 < 1e-6 && worst.1 < 1e-6,
+        "the fast tier left cubature's trajectory by {:.3e} m, {:.3e} rad",
+        worst.0,
+        worst.1
+    );
+}

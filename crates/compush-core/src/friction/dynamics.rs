@@ -954,6 +954,7 @@ fn solve_fast(problem: &Problem<'_>, points: &[Vec2], bounds: &[f64]) -> Option<
     }
     let rest = m.x * REST_SPEED * REST_SPEED;
     let (mut f, mut grad, mut hess) = eval_fast(problem, points, bounds, &xi);
+    let mut tried_pivot = false;
     for _ in 0..MAX_NEWTON {
         let step = -hess.cholesky()?.solve(&grad);
         let step_norm = step.component_mul(&m).dot(&step);
@@ -973,6 +974,17 @@ fn solve_fast(problem: &Problem<'_>, points: &[Vec2], bounds: &[f64]) -> Option<
         loop {
             let trial = xi + step * t;
             let (ft, gt, ht) = eval_fast(problem, points, bounds, &trial);
+            if t == 1.0 && ft > f + 1e-4 * slope && !tried_pivot {
+                // Newton's full step failed: the usual cause is the minimiser pivoting about
+                // the slowest support, where the dissipation has a kink Newton only creeps to.
+                tried_pivot = true;
+                let j = slowest_support(points, &xi);
+                if near_pivot(points, &xi, j) {
+                    if let Some(xi) = pivot_fast(problem, points, bounds, j, xi.z) {
+                        return Some(xi);
+                    }
+                }
+            }
             if ft <= f + 1e-4 * t * slope {
                 // A full step that overshoots the minimum along its line (the directional
                 // derivative turned positive and large: the dissipation's curvature fell off
@@ -1000,6 +1012,84 @@ fn solve_fast(problem: &Problem<'_>, points: &[Vec2], bounds: &[f64]) -> Option<
     }
     None
 }
+
+/// The support at rest under the twist, or the slowest one: `argmin |u + ω ẑ × r|`.
+fn slowest_support(points: &[Vec2], xi: &Vector3<f64>) -> usize {
+    let speed = |r: &Vec2| element_speed(xi, r).2;
+    (0..points.len()).min_by(|a, b| speed(&points[*a]).total_cmp(&speed(&points[*b]))).unwrap_or(0)
+}
+
+/// Whether support `j` moves at under a tenth of the speed the twist gives a point at its
+/// distance (`|u| + |ω|·|r_j|`): a twist close enough to pivoting about it to try the pivot.
+fn near_pivot(points: &[Vec2], xi: &Vector3<f64>, j: usize) -> bool {
+    let Some(r) = points.get(j) else { return false };
+    let scale = xi.x.hypot(xi.y) + xi.z.abs() * r.norm();
+    element_speed(xi, r).2 <= 0.1 * scale && scale > REST_SPEED
+}
+
+/// The step's minimiser if it pivots about support `j`, `None` if it does not (or the 1-D
+/// solve fails). On the line of twists `ξ = ω·p`, `p = (r_y, −r_x, 1)`, support j is at rest
+/// and the objective is smooth in ω (the other supports move); Newton in ω from `omega` finds
+/// its minimum ξ*. ξ* is the minimiser of the whole convex problem exactly when 0 is in the
+/// subdifferential there: the gradient G of everything but support j must be cancelled by a
+/// friction force of support j within its disk, `G = −h·b_j·Jᵀn` with |n| ≤ 1. G ⟂ p at the
+/// line's minimum and `Jᵀn` spans p's complement, so the test is `|(G_x, G_y)| ≤ h·b_j`
+/// (the pivot's subgradient condition, as `limit_surface::grid_twist` checks it for loads).
+fn pivot_fast(problem: &Problem<'_>, points: &[Vec2], bounds: &[f64], j: usize, omega: f64) -> Option<Vector3<f64>> {
+    let r = *points.get(j)?;
+    let b_j = *bounds.get(j)?;
+    let p = Vector3::new(r.y, -r.x, 1.0);
+    let mut others = bounds.to_vec();
+    others[j] = 0.0;
+    let mut w = omega;
+    if w == 0.0 {
+        return None;
+    }
+    let (mut f, mut g, mut hess) = eval_fast(problem, points, &others, &(p * w));
+    let mut converged = false;
+    for _ in 0..MAX_NEWTON {
+        let (d1, d2) = (g.dot(&p), p.dot(&(hess * p)));
+        if !(d2 > 0.0 && d2.is_finite()) {
+            return None;
+        }
+        let mut delta = -d1 / d2;
+        if delta.abs() <= PIVOT_TOLERANCE * w.abs() {
+            converged = true;
+            break;
+        }
+        let mut accepted = false;
+        for _ in 0..MAX_PIVOT_BACKTRACKS {
+            let (ft, gt, ht) = eval_fast(problem, points, &others, &(p * (w + delta)));
+            if ft <= f + 1e-4 * delta * d1 {
+                (w, f, g, hess) = (w + delta, ft, gt, ht);
+                accepted = true;
+                break;
+            }
+            delta *= 0.5;
+        }
+        // Through ω = 0 every support rests: the line's kink, which the stick rule decides.
+        if !accepted || w == 0.0 {
+            return None;
+        }
+    }
+    let h_b = problem.h * b_j;
+    if !converged || g.x * g.x + g.y * g.y > h_b * h_b {
+        return None;
+    }
+    let xi = p * w;
+    match problem.sticks() {
+        Some(false) => Some(xi),
+        _ if problem.objective_at_rest() <= f => Some(Vector3::zeros()),
+        _ => Some(xi),
+    }
+}
+
+/// The pivot's 1-D Newton in ω stops at a step below this fraction of ω (quadratic
+/// convergence: the error left is of the order of its square).
+const PIVOT_TOLERANCE: f64 = 1e-8;
+
+/// Most halvings of the pivot's 1-D Newton step; a line that needs more is not the answer's.
+const MAX_PIVOT_BACKTRACKS: usize = 20;
 
 /// Damped Newton on `problem` from `start`: the last iterate, its objective, and whether the
 /// step fell below the tolerance (false: the line search or the iteration cap stopped it).
