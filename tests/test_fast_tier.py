@@ -1,0 +1,45 @@
+"""The opt-in ``fast`` friction tier from Python: ``gym.make(id, floor={"tier": "fast"})`` runs
+the registered id's task on cubature's friction model with the cheaper solve, seeded episodes
+repeat bit for bit, it tracks the registered id's trajectory, and a misspelt tier is refused by
+name."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import compush  # noqa: F401  (registers the ids)
+from compush import ConfigError
+
+
+def rollout(**overrides: object) -> np.ndarray:
+    """Observations of a seeded ComPush-v1 episode under fixed held actions (resets included)."""
+    env = gym.make("ComPush-v1", **overrides)
+    obs, _ = env.reset(seed=3)
+    out = [obs]
+    actions = np.repeat(np.array([0.8, -0.5, 0.3, -0.9], dtype=np.float32), 60)
+    for a in actions:
+        obs, _, terminated, truncated, _ = env.step(np.array([a], dtype=np.float32))
+        out.append(obs)
+        if terminated or truncated:
+            obs, _ = env.reset()
+    return np.array(out)
+
+
+def test_gym_make_takes_the_fast_tier_and_repeats_a_seed_bit_for_bit() -> None:
+    env = gym.make("ComPush-v1", floor={"tier": "fast"})
+    assert env.unwrapped.scenario["floor"]["tier"] == "fast"
+    first, second = rollout(floor={"tier": "fast"}), rollout(floor={"tier": "fast"})
+    assert np.array_equal(first, second)
+
+
+def test_the_fast_tier_follows_the_registered_ids_trajectory() -> None:
+    fast, cubature = rollout(floor={"tier": "fast"}), rollout()
+    assert not np.array_equal(fast, cubature), "the override did not reach the core"
+    np.testing.assert_allclose(fast, cubature, rtol=0, atol=1e-5)
+
+
+def test_a_misspelt_tier_is_refused_by_name() -> None:
+    with pytest.raises(ConfigError, match=r"floor\.tier.*fast"):
+        gym.make("ComPush-v1", floor={"tier": "fastest"})
