@@ -43,8 +43,10 @@ pub enum FrictionTier {
     /// map, the same exact stick test) stepped by a cheaper solver: one pass over the supports
     /// gives the objective, gradient and Hessian with one square root and one division per
     /// support, summed lane-wise; a full Newton step that overshoots along its line is replaced
-    /// by the secant root of the directional derivative; Newton stops once its step is below
-    /// 1e-5 of the twist and takes that last step unchecked (quadratic convergence leaves ~1e-9).
+    /// by the secant root of the directional derivative; a payload turning about a support at
+    /// rest is solved on that pivot's line and accepted by its exact subgradient condition;
+    /// Newton stops once its step is below 1e-5 of the twist and takes that last step unchecked
+    /// (quadratic convergence leaves ~1e-9). What it cannot certify goes to the exact solver.
     /// Trajectories differ from `cubature`'s by the solver's tolerance, not by the model; its
     /// turning rate is `cubature`'s (`tests/fast_tier_turns_like_the_grid.rs`). Opt-in
     /// (`floor.tier = "fast"`): no registered id uses it.
