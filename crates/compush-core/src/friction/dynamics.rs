@@ -26,7 +26,7 @@ use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 use wide::f64x2;
 
-use super::body::{Body, Contact};
+use super::body::{Body, Contact, GridSolver};
 use crate::geometry::Vec2;
 
 /// Kinematic state of the payload, world frame, of its centre of mass.
@@ -834,6 +834,11 @@ pub fn solve_twist(body: &Body, xi0: Vector3<f64>, push: Push, h: f64) -> Vector
             return xi;
         }
     }
+    if let Contact::Grid { points, bounds, solver: GridSolver::Fast, .. } = &body.contact {
+        if let Some(xi) = solve_fast(&problem, points, bounds) {
+            return xi;
+        }
+    }
     // From rest, start at the explicit prediction without friction (never zero once sliding is
     // possible, since sticks() said it is).
     let start = if xi0 == Vector3::zeros() { problem.push.wrench_at_rest().component_div(&m) * h } else { xi0 };
@@ -866,6 +871,225 @@ pub fn solve_twist(body: &Body, xi0: Vector3<f64>, push: Push, h: f64) -> Vector
     }
     best
 }
+
+/// The `fast` tier's Newton stops once its step is below this fraction of the twist (mass
+/// norm) and takes that step unchecked: Newton converges quadratically on the smooth part
+/// (on the bench workload each step is about 10× the square of the one before), so the twist
+/// is then off by ~1e-9 of itself, far below the first-order error of the time step
+/// (`docs/physics.md`, "Step size": 0.13 mm in 0.3 m).
+const FAST_STEP_TOLERANCE: f64 = 1e-5;
+
+/// The `fast` tier tries the secant point of a full Newton step whose directional derivative at
+/// its end is positive and above this fraction of its (negative) start: an overshoot by a
+/// third of the line or more.
+const OVERSHOOT: f64 = 0.5;
+
+/// Objective, gradient and Hessian of the exact point-support problem in one pass, for the
+/// `fast` tier: per support one square root and one division (`1/max(s, floor)`, which gives
+/// both the unit velocity `n = v/s` and the curvature weight `b/s`), the terms accumulated
+/// lane-wise and the lanes added at the end. A support at rest (s below the floor, which is
+/// 1e-9 of the twist's scale) gets `n = v/floor`, inside the unit disk: a subgradient of its
+/// kink, as the exact solver's masked zero is.
+fn eval_fast(
+    problem: &Problem<'_>,
+    points: &[Vec2],
+    bounds: &[f64],
+    xi: &Vector3<f64>,
+) -> (f64, Vector3<f64>, Matrix3<f64>) {
+    let (pv, pg, ph) = problem.push.eval(xi);
+    let scale = xi.x.abs() + xi.y.abs() + 0.1 * xi.z.abs();
+    let floor = Lanes::splat(1e-9 * scale.max(1e-12));
+    let (ux, uy, omega) = (Lanes::splat(xi.x), Lanes::splat(xi.y), Lanes::splat(xi.z));
+    let zero = Lanes::ZERO;
+    let (mut dis, mut g0, mut g1, mut g2) = (zero, zero, zero, zero);
+    let (mut h00, mut h01, mut h02, mut h11, mut h12, mut h22) = (zero, zero, zero, zero, zero, zero);
+    for_element_lanes(points, bounds, |rx, ry, b, _| {
+        // Lanes past the end have b = 0 and so add +0 to every sum.
+        let vx = ux - omega * ry;
+        let vy = uy + omega * rx;
+        let s = (vx * vx + vy * vy).sqrt();
+        let inv = Lanes::ONE / s.fast_max(floor);
+        let (nx, ny) = (vx * inv, vy * inv);
+        // The moment arm of the unit velocity: r × n; t = ẑ × n = (−n_y, n_x) through J.
+        let moment = rx * ny - ry * nx;
+        let t2 = rx * nx + ry * ny;
+        let k = b * inv;
+        dis += b * s;
+        g0 += b * nx;
+        g1 += b * ny;
+        g2 += b * moment;
+        // k·t·tᵀ with t = (−n_y, n_x, r·n).
+        let (kx, ky, kz) = (-(k * ny), k * nx, k * t2);
+        h00 += kx * -ny;
+        h01 += kx * nx;
+        h02 += kx * t2;
+        h11 += ky * nx;
+        h12 += ky * t2;
+        h22 += kz * t2;
+    });
+    let sum = |l: Lanes| l.reduce_add();
+    let h = problem.h;
+    let grad = (xi - problem.xi0).component_mul(&problem.m) + (pg + Vector3::new(sum(g0), sum(g1), sum(g2))) * h;
+    let (a01, a02, a12) = (sum(h01), sum(h02), sum(h12));
+    let hess = Matrix3::from_diagonal(&problem.m)
+        + (ph + Matrix3::new(sum(h00), a01, a02, a01, sum(h11), a12, a02, a12, sum(h22))) * h;
+    let d = xi - problem.xi0;
+    let f = 0.5 * d.component_mul(&problem.m).dot(&d) + h * (sum(dis) + pv);
+    (f, grad, hess)
+}
+
+/// The `fast` tier's step, given that [`Problem::sticks_exactly`] did not decide it sticks:
+/// damped Newton (Armijo) on [`eval_fast`] from the warm start, with the exact tiers' stick
+/// rule at its end (zero when no twist beats standing still). `None` hands the step to the exact
+/// solver: Newton did not converge (a kink stalled it) or stalled above standing still.
+fn solve_fast(problem: &Problem<'_>, points: &[Vec2], bounds: &[f64]) -> Option<Vector3<f64>> {
+    let m = problem.m;
+    let mut xi = if problem.xi0 == Vector3::zeros() {
+        problem.push.wrench_at_rest().component_div(&m) * problem.h
+    } else {
+        problem.xi0
+    };
+    if xi == Vector3::zeros() {
+        return Some(xi);
+    }
+    let rest = m.x * REST_SPEED * REST_SPEED;
+    let (mut f, mut grad, mut hess) = eval_fast(problem, points, bounds, &xi);
+    let mut tried_pivot = false;
+    for _ in 0..MAX_NEWTON {
+        let step = -hess.cholesky()?.solve(&grad);
+        let step_norm = step.component_mul(&m).dot(&step);
+        let size = xi.component_mul(&m).dot(&xi).max(f64::MIN_POSITIVE);
+        if step_norm <= (FAST_STEP_TOLERANCE * FAST_STEP_TOLERANCE * size).max(rest) {
+            let sticks = problem.sticks();
+            let f_zero = problem.objective_at_rest();
+            return match sticks {
+                Some(false) if f >= f_zero => None,
+                Some(false) => Some(xi + step),
+                _ if f_zero <= f => Some(Vector3::zeros()),
+                _ => Some(xi + step),
+            };
+        }
+        let slope = grad.dot(&step);
+        let mut t = 1.0;
+        loop {
+            let trial = xi + step * t;
+            let (ft, gt, ht) = eval_fast(problem, points, bounds, &trial);
+            if t == 1.0 && ft > f + 1e-4 * slope && !tried_pivot {
+                // Newton's full step failed: the usual cause is the minimiser pivoting about
+                // the slowest support, where the dissipation has a kink Newton only creeps to.
+                tried_pivot = true;
+                let j = slowest_support(points, &xi);
+                if near_pivot(points, &xi, j) {
+                    if let Some(xi) = pivot_fast(problem, points, bounds, j, xi.z) {
+                        return Some(xi);
+                    }
+                }
+            }
+            if ft <= f + 1e-4 * t * slope {
+                // A full step that overshoots the minimum along its line (the directional
+                // derivative turned positive and large: the dissipation's curvature fell off
+                // away from the warm start, as when the push swings the turning rate across
+                // zero) is replaced by the secant root of that derivative, t* = s₀/(s₀ − s₁),
+                // when it is lower: Newton would otherwise oscillate about the minimiser.
+                let overshoot = gt.dot(&step);
+                if t == 1.0 && overshoot > -OVERSHOOT * slope {
+                    let t_secant = slope / (slope - overshoot);
+                    let secant = xi + step * t_secant;
+                    let (fs, gs, hs) = eval_fast(problem, points, bounds, &secant);
+                    if fs < ft {
+                        (xi, f, grad, hess) = (secant, fs, gs, hs);
+                        break;
+                    }
+                }
+                (xi, f, grad, hess) = (trial, ft, gt, ht);
+                break;
+            }
+            t *= 0.5;
+            if t * t * step_norm <= (FAST_STEP_TOLERANCE * FAST_STEP_TOLERANCE * size).max(rest) {
+                return None;
+            }
+        }
+    }
+    None
+}
+
+/// The support at rest under the twist, or the slowest one: `argmin |u + ω ẑ × r|`.
+fn slowest_support(points: &[Vec2], xi: &Vector3<f64>) -> usize {
+    let speed = |r: &Vec2| element_speed(xi, r).2;
+    (0..points.len()).min_by(|a, b| speed(&points[*a]).total_cmp(&speed(&points[*b]))).unwrap_or(0)
+}
+
+/// Whether support `j` moves at under a tenth of the speed the twist gives a point at its
+/// distance (`|u| + |ω|·|r_j|`): a twist close enough to pivoting about it to try the pivot.
+fn near_pivot(points: &[Vec2], xi: &Vector3<f64>, j: usize) -> bool {
+    let Some(r) = points.get(j) else { return false };
+    let scale = xi.x.hypot(xi.y) + xi.z.abs() * r.norm();
+    element_speed(xi, r).2 <= 0.1 * scale && scale > REST_SPEED
+}
+
+/// The step's minimiser if it pivots about support `j`, `None` if it does not (or the 1-D
+/// solve fails). On the line of twists `ξ = ω·p`, `p = (r_y, −r_x, 1)`, support j is at rest
+/// and the objective is smooth in ω (the other supports move); Newton in ω from `omega` finds
+/// its minimum ξ*. ξ* is the minimiser of the whole convex problem exactly when 0 is in the
+/// subdifferential there: the gradient G of everything but support j must be cancelled by a
+/// friction force of support j within its disk, `G = −h·b_j·Jᵀn` with |n| ≤ 1. G ⟂ p at the
+/// line's minimum and `Jᵀn` spans p's complement, so the test is `|(G_x, G_y)| ≤ h·b_j`
+/// (the pivot's subgradient condition, as `limit_surface::grid_twist` checks it for loads).
+fn pivot_fast(problem: &Problem<'_>, points: &[Vec2], bounds: &[f64], j: usize, omega: f64) -> Option<Vector3<f64>> {
+    let r = *points.get(j)?;
+    let b_j = *bounds.get(j)?;
+    let p = Vector3::new(r.y, -r.x, 1.0);
+    let mut others = bounds.to_vec();
+    others[j] = 0.0;
+    let mut w = omega;
+    if w == 0.0 {
+        return None;
+    }
+    let (mut f, mut g, mut hess) = eval_fast(problem, points, &others, &(p * w));
+    let mut converged = false;
+    for _ in 0..MAX_NEWTON {
+        let (d1, d2) = (g.dot(&p), p.dot(&(hess * p)));
+        if !(d2 > 0.0 && d2.is_finite()) {
+            return None;
+        }
+        let mut delta = -d1 / d2;
+        if delta.abs() <= PIVOT_TOLERANCE * w.abs() {
+            converged = true;
+            break;
+        }
+        let mut accepted = false;
+        for _ in 0..MAX_PIVOT_BACKTRACKS {
+            let (ft, gt, ht) = eval_fast(problem, points, &others, &(p * (w + delta)));
+            if ft <= f + 1e-4 * delta * d1 {
+                (w, f, g, hess) = (w + delta, ft, gt, ht);
+                accepted = true;
+                break;
+            }
+            delta *= 0.5;
+        }
+        // Through ω = 0 every support rests: the line's kink, which the stick rule decides.
+        if !accepted || w == 0.0 {
+            return None;
+        }
+    }
+    let h_b = problem.h * b_j;
+    if !converged || g.x * g.x + g.y * g.y > h_b * h_b {
+        return None;
+    }
+    let xi = p * w;
+    match problem.sticks() {
+        Some(false) => Some(xi),
+        _ if problem.objective_at_rest() <= f => Some(Vector3::zeros()),
+        _ => Some(xi),
+    }
+}
+
+/// The pivot's 1-D Newton in ω stops at a step below this fraction of ω (quadratic
+/// convergence: the error left is of the order of its square).
+const PIVOT_TOLERANCE: f64 = 1e-8;
+
+/// Most halvings of the pivot's 1-D Newton step; a line that needs more is not the answer's.
+const MAX_PIVOT_BACKTRACKS: usize = 20;
 
 /// Damped Newton on `problem` from `start`: the last iterate, its objective, and whether the
 /// step fell below the tolerance (false: the line search or the iteration cap stopped it).
