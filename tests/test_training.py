@@ -14,6 +14,7 @@ from pathlib import Path
 
 import pytest
 
+import compush
 from compush.bench import training
 from compush.bench.runs import evaluate_run
 
@@ -275,3 +276,49 @@ def test_the_evaluation_stacks_observations_as_vecframestack_did_in_training() -
     for k, (got, want) in enumerate(zip(seen, expected, strict=True)):
         assert np.array_equal(got, want), f"step {k}: {got} != {want}"
     assert training.agent_label("ppo", 1000, {}, 4) == "ppo (1000 steps, 4 stacked observations)"
+
+
+def test_train_tier_trains_on_the_tier_and_scores_on_the_env_as_registered(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """--train-tier fast sets floor.tier of the training envs only: the evaluation suite runs the
+    registered env's own tier, and the run's label and training fields say how it was trained."""
+    pytest.importorskip("stable_baselines3")
+    import compush.integrations.sb3
+
+    seen: dict[str, object] = {}
+
+    class SpyVecEnv(compush.integrations.sb3.ComPushVecEnv):  # type: ignore[misc]
+        def __init__(self, *a: object, **kw: object) -> None:
+            super().__init__(*a, **kw)
+            seen["train_tier"] = self.get_attr("scenarios", [0])[0]["floor"]["tier"]
+
+    real_suite = training.run_suite
+
+    def spy_suite(agent, scenario, **kw):  # type: ignore[no-untyped-def]
+        seen["eval_kwargs"] = kw["env_kwargs"]
+        return real_suite(agent, scenario, **kw)
+
+    monkeypatch.setattr(compush.integrations.sb3, "ComPushVecEnv", SpyVecEnv)
+    monkeypatch.setattr(training, "run_suite", spy_suite)
+    run = _train([
+        "--total-timesteps", "128", "--num-envs", "2", "--n-steps", "64", "--batch-size", "64", "--eval-episodes", "1",
+        "--run-dir", str(tmp_path), "--env-kwargs", SHORT, "--train-tier", "fast",
+    ])  # fmt: skip
+    assert seen["train_tier"] == "fast"
+    eval_kwargs = seen["eval_kwargs"]
+    assert eval_kwargs is None or "floor" not in eval_kwargs  # type: ignore[operator]
+    evaluation = json.loads((run / "eval.json").read_text())
+    assert "floor" not in evaluation["env_kwargs"]
+    assert evaluation["training"]["train_tier"] == "fast"
+    assert evaluation["agent"].endswith(", trained on the fast tier)")
+    # The env's own tier is what the board's runs record: no train_tier key, no suffix.
+    assert "train_tier" not in training.training_fields(training.parse_args([]))
+    assert training.agent_label("ppo", 10, {}) == "ppo (10 steps)"
+
+
+def test_a_misspelt_train_tier_is_refused_by_name_before_a_run_directory_exists(tmp_path: Path) -> None:
+    pytest.importorskip("stable_baselines3")
+    with pytest.raises(compush.ConfigError, match=r"floor\.tier"):
+        training.train(training.parse_args(["--run-dir", str(tmp_path / "runs"), "--train-tier", "fastest"]))
+    assert not (tmp_path / "runs").exists()

@@ -81,8 +81,16 @@ def evaluate_run(run: Path, track: str, *, episodes: int, seed: int, force: bool
     scenario = dict(ENV_IDS[track])
     records = run_suite(agent, scenario, episodes=episodes, seed=seed, env_kwargs=env_kwargs or None)
     training = {key: config[key] for key in ("algo", "env_id", "total_timesteps", "seed")}
+    if config.get("train_tier"):
+        training["train_tier"] = config["train_tier"]
     doc = {
-        "agent": agent_label(config["algo"], config["total_timesteps"], env_kwargs, int(config.get("frame_stack", 1))),
+        "agent": agent_label(
+            config["algo"],
+            config["total_timesteps"],
+            env_kwargs,
+            int(config.get("frame_stack", 1)),
+            str(config.get("train_tier", "")),
+        ),
         "scenario": track,
         "seed": seed,
         "episodes": episodes,

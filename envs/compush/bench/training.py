@@ -20,7 +20,7 @@ from typing import Any
 from compush._core import OBS_NAMES
 from compush.bench.suite import run_suite, summarize
 from compush.env.single import HEADING_SCALE
-from compush.sim.scenario import ENV_IDS
+from compush.sim.scenario import ENV_IDS, load_scenario
 
 
 def _arg(default: Any, *, help: str) -> Any:
@@ -60,6 +60,14 @@ class Args:
         ),
     )
     device: str = _arg("cpu", help="torch device; the policies are small, cpu is usually fastest")
+    train_tier: str = _arg(
+        "",
+        help=(
+            "friction tier (floor.tier) of the training envs only, e.g. 'fast' (docs/physics.md): train on a "
+            "cheaper solve of the same friction model and score on the env as registered; empty keeps the env's "
+            "own tier in training too"
+        ),
+    )
     env_kwargs: dict[str, Any] = field(
         default_factory=dict,
         metadata={"help": 'extra env keyword arguments as JSON, e.g. \'{"task": {"phase_time_limit": 30}}\''},
@@ -202,6 +210,17 @@ def env_kwargs_of(args: Args) -> dict[str, Any]:
     return kwargs
 
 
+def training_env_kwargs(args: Args) -> dict[str, Any]:
+    """The env keyword arguments of the training envs: :func:`env_kwargs_of` with --train-tier
+    (when given) set as ``floor.tier``; the evaluation uses :func:`env_kwargs_of` alone."""
+    kwargs = env_kwargs_of(args)
+    if args.train_tier:
+        floor = dict(kwargs.get("floor") or {})
+        floor["tier"] = args.train_tier
+        kwargs["floor"] = floor
+    return kwargs
+
+
 def with_penalties(venv: Any, rotation: float, heading_change: float = 0.0, signal: str = "step") -> Any:
     """``venv`` with two training-only terms taken off every step's reward: ``rotation *
     |rotation rate| * dt_control``, the rate being the step's own (``signal`` "step":
@@ -336,19 +355,24 @@ def make_run_dir(parent: Path, name: str) -> Path:
     raise FileExistsError(f"{parent / name}: 999 runs of this name already exist")
 
 
-def agent_label(algo: str, total_timesteps: int, env_kwargs: dict[str, Any], frame_stack: int = 1) -> str:
+def agent_label(
+    algo: str, total_timesteps: int, env_kwargs: dict[str, Any], frame_stack: int = 1, train_tier: str = ""
+) -> str:
     """A run's ``agent`` label: the recipe, not the seed (``compush compare`` puts the seeds of one
     recipe in one row, and says the decision period through the board when it is not the env's)."""
     timing = env_kwargs.get("timing") or {}
     decision = f", decision every {timing['dt_control']} s" if "dt_control" in timing else ""
     stacked = f", {frame_stack} stacked observations" if frame_stack > 1 else ""
-    return f"{algo} ({total_timesteps} steps{stacked}{decision})"
+    tier = f", trained on the {train_tier} tier" if train_tier else ""
+    return f"{algo} ({total_timesteps} steps{stacked}{decision}{tier})"
 
 
 def training_fields(args: Args) -> dict[str, Any]:
     """The ``training`` field of eval.json: what ``compush compare`` groups a learned agent's
     runs by (algo, env id, total timesteps) and the seed that tells the runs apart."""
-    return {"algo": args.algo, "env_id": args.env_id, "total_timesteps": args.total_timesteps, "seed": args.seed}
+    fields = {"algo": args.algo, "env_id": args.env_id, "total_timesteps": args.total_timesteps, "seed": args.seed}
+    # Only when set, so that a run on the env's own tier records what it always did.
+    return fields | ({"train_tier": args.train_tier} if args.train_tier else {})
 
 
 def train(args: Args) -> Path:
@@ -356,11 +380,15 @@ def train(args: Args) -> Path:
     # Raises an ImportError naming `pip install 'compush[sb3]'` where stable-baselines3 is missing.
     from compush.integrations.sb3 import ComPushVecEnv
 
+    env_kwargs = env_kwargs_of(args)
+    train_kwargs = training_env_kwargs(args)
+    # A misspelt --train-tier or --env-kwargs fails here, naming the field, before a run directory exists.
+    if args.env_id in ENV_IDS:  # an unknown id is refused by the vector env, as before
+        load_scenario(dict(ENV_IDS[args.env_id]), **train_kwargs)
     run = make_run_dir(Path(args.run_dir), f"{args.env_id}__{args.algo}__{args.seed}__{time.strftime('%Y%m%d-%H%M%S')}")
     (run / "args.json").write_text(json.dumps(dataclasses.asdict(args), indent=2) + "\n")
 
-    env_kwargs = env_kwargs_of(args)
-    venv: Any = ComPushVecEnv(args.env_id, num_envs=args.num_envs, **env_kwargs)
+    venv: Any = ComPushVecEnv(args.env_id, num_envs=args.num_envs, **train_kwargs)
     venv.seed(args.seed)
     if args.rotation_penalty or args.heading_change_penalty:
         venv = with_penalties(venv, args.rotation_penalty, args.heading_change_penalty, args.rotation_signal)
@@ -395,7 +423,7 @@ def train(args: Args) -> Path:
     (run / "eval.json").write_text(
         json.dumps(
             {
-                "agent": agent_label(args.algo, args.total_timesteps, env_kwargs, args.frame_stack),
+                "agent": agent_label(args.algo, args.total_timesteps, env_kwargs, args.frame_stack, args.train_tier),
                 "scenario": args.env_id,
                 "seed": args.eval_seed,
                 "episodes": args.eval_episodes,
