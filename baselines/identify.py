@@ -257,20 +257,27 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
             note(f"pusher.mode {m!r} skipped ({err})")
     speeds = speed_grid(args.speed_min_mm_s, args.speed_max_mm_s, args.speed_points)
 
-    sim: dict[str, Any] = {"tiers": {}}
-    for t in tiers:
-        tier_o = [*sim_o, {"floor": {"tier": t}}]
-        label = f"sim {t}"
-        sweep = [runner.run(f"{label} speed", args.sim_preset, [*tier_o, speed_override(v)], 1) for v in speeds]
+    def sweep_and_fit(
+        label: str, preset: str, overrides: list[dict[str, Any]], seeds: int, key: str, target: float
+    ) -> tuple[list[dict[str, Any]], dict[str, Any]]:
+        """The speed sweep of ``preset`` and the speed at which its ``key`` meets ``target``."""
+        sweep = [runner.run(f"{label} speed", preset, [*overrides, speed_override(v)], seeds) for v in speeds]
         fit = fit_speed(
-            runner.at_speed(f"{label} refine", args.sim_preset, tier_o, 1),
+            runner.at_speed(f"{label} refine", preset, overrides, seeds),
             sweep,
-            "error_mm",
-            args.target_error_mm,
+            key,
+            target,
             tol=args.refine_tol,
             max_iter=args.refine_max_iter,
             label=label,
         )
+        return sweep, fit
+
+    sim: dict[str, Any] = {"tiers": {}}
+    for t in tiers:
+        tier_o = [*sim_o, {"floor": {"tier": t}}]
+        label = f"sim {t}"
+        sweep, fit = sweep_and_fit(label, args.sim_preset, tier_o, 1, "error_mm", args.target_error_mm)
         entry: dict[str, Any] = {"sweep": sweep, "fit": fit, "lag": [], "modes": []}
         if fit["fitted"]:
             at_v = [*tier_o, speed_override(fit["speed_mm_s"])]
@@ -293,16 +300,7 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     lab: dict[str, Any] = {}
     if args.lab_preset:
         label = "lab"
-        sweep = [runner.run(f"{label} speed", args.lab_preset, [*lab_o, speed_override(v)], args.seeds) for v in speeds]
-        fit = fit_speed(
-            runner.at_speed(f"{label} refine", args.lab_preset, lab_o, args.seeds),
-            sweep,
-            "line_s",
-            args.lab_target_line_s,
-            tol=args.refine_tol,
-            max_iter=args.refine_max_iter,
-            label=label,
-        )
+        sweep, fit = sweep_and_fit(label, args.lab_preset, lab_o, args.seeds, "line_s", args.lab_target_line_s)
         lab = {"sweep": sweep, "fit": fit, "sensitivity": [], "modes": []}
         if fit["fitted"]:
             at_v = [*lab_o, speed_override(fit["speed_mm_s"])]
