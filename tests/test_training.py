@@ -322,3 +322,72 @@ def test_a_misspelt_train_tier_is_refused_by_name_before_a_run_directory_exists(
     with pytest.raises(compush.ConfigError, match=r"floor\.tier"):
         training.train(training.parse_args(["--run-dir", str(tmp_path / "runs"), "--train-tier", "fastest"]))
     assert not (tmp_path / "runs").exists()
+
+
+def test_heading_increments_move_the_heading_in_force_by_the_action_times_the_increment() -> None:
+    """--heading-increment-deg: the env gets heading-in-force + a * increment (clipped), the
+    heading read from the raw observation, so it restarts from 0 with each phase and episode."""
+    pytest.importorskip("stable_baselines3")
+    import numpy as np
+
+    from compush.integrations.sb3 import ComPushVecEnv
+
+    venv = training.with_heading_increments(ComPushVecEnv("ComPush-v1", num_envs=2), 10.0)
+    venv.seed(1)
+    obs = venv.reset()
+    assert np.all(obs[:, training.HEADING] == 0.0)
+    expected = np.zeros(2)
+    for a in ([1.0, -0.5], [1.0, -0.5], [3.0, 0.0], [-0.25, 0.0]):  # 3.0 is clipped to 1
+        obs, _, dones, _ = venv.step(np.array(a, dtype=np.float32).reshape(2, 1))
+        assert not dones.any()
+        expected = expected + np.radians(10.0) * np.clip(a, -1.0, 1.0)
+        np.testing.assert_allclose(obs[:, training.HEADING], expected, atol=1e-6)
+    # The heading saturates at the env's ±90 degrees however long the policy pushes one way.
+    for _ in range(12):
+        obs, *_ = venv.step(np.ones((2, 1), dtype=np.float32))
+    np.testing.assert_allclose(obs[:, training.HEADING], np.pi / 2, atol=1e-6)
+
+
+def test_the_increment_agent_gives_the_env_the_heading_the_training_wrapper_gave() -> None:
+    pytest.importorskip("stable_baselines3")
+    import numpy as np
+
+    class Constant:
+        def __init__(self, a: float) -> None:
+            self.a = a
+
+        def predict(self, observation, state=None, episode_start=None, deterministic=True):  # type: ignore[no-untyped-def]
+            return np.full((*np.shape(observation)[:-1], 1), self.a, dtype=np.float32), state
+
+    obs = np.zeros((2, 8), dtype=np.float32)
+    obs[:, training.HEADING] = [0.1, 1.55]
+    action, _ = training.IncrementAgent(Constant(0.5), 4.0).predict(obs)
+    scale = np.pi / 2
+    np.testing.assert_allclose(action[:, 0], [(0.1 + np.radians(2.0)) / scale, 1.0], rtol=1e-6)
+    single, _ = training.IncrementAgent(Constant(-2.0), 4.0).predict(obs[0])  # one env, clipped action
+    assert single.shape == (1,)
+    np.testing.assert_allclose(single, [(0.1 - np.radians(4.0)) / scale], rtol=1e-6)
+
+
+def test_heading_increments_reach_the_label_the_training_fields_and_the_rescoring(
+    tmp_path: Path,
+) -> None:
+    pytest.importorskip("stable_baselines3")
+    run = _train([
+        "--total-timesteps", "128", "--num-envs", "2", "--n-steps", "64", "--batch-size", "64", "--eval-episodes", "1",
+        "--run-dir", str(tmp_path), "--env-kwargs", SHORT, "--heading-increment-deg", "2",
+    ])  # fmt: skip
+    evaluation = json.loads((run / "eval.json").read_text())
+    assert evaluation["agent"] == "ppo (128 steps, heading increments of 2 deg)"
+    assert evaluation["training"]["heading_increment_deg"] == 2.0
+    rescored = json.loads(evaluate_run(run, "ComPush-v1", episodes=1, seed=evaluation["seed"]).read_text())
+    assert rescored["agent"] == "ppo (128 steps, heading increments of 2 deg)"
+    assert rescored["training"]["heading_increment_deg"] == 2.0
+    assert "heading_increment_deg" not in training.training_fields(training.parse_args([]))
+
+
+@pytest.mark.parametrize("bad", ["-1", "nan", "inf"])
+def test_a_bad_heading_increment_is_refused_by_name(bad: str, capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit):
+        training.parse_args(["--heading-increment-deg", bad])
+    assert "--heading-increment-deg" in capsys.readouterr().err

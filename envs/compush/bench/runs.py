@@ -16,7 +16,7 @@ from typing import Any
 
 from compush.bench.agent_specs import load_agent
 from compush.bench.suite import run_suite, summarize
-from compush.bench.training import Args, NormalizedAgent, StackedAgent, agent_label, env_kwargs_of
+from compush.bench.training import Args, IncrementAgent, NormalizedAgent, StackedAgent, agent_label, env_kwargs_of
 from compush.sim.args import UsageError
 from compush.sim.scenario import ENV_IDS, load_scenario
 
@@ -54,6 +54,8 @@ def load_run_agent(run: Path, track: str, env_kwargs: dict[str, Any], seed: int)
         agent = NormalizedAgent(agent, stats)
     if stack > 1:
         agent = StackedAgent(agent, stack)
+    if config.get("heading_increment_deg"):
+        agent = IncrementAgent(agent, float(config["heading_increment_deg"]))
     return agent
 
 
@@ -81,8 +83,9 @@ def evaluate_run(run: Path, track: str, *, episodes: int, seed: int, force: bool
     scenario = dict(ENV_IDS[track])
     records = run_suite(agent, scenario, episodes=episodes, seed=seed, env_kwargs=env_kwargs or None)
     training = {key: config[key] for key in ("algo", "env_id", "total_timesteps", "seed")}
-    if config.get("train_tier"):
-        training["train_tier"] = config["train_tier"]
+    for key in ("train_tier", "heading_increment_deg"):
+        if config.get(key):
+            training[key] = config[key]
     doc = {
         "agent": agent_label(
             config["algo"],
@@ -90,6 +93,7 @@ def evaluate_run(run: Path, track: str, *, episodes: int, seed: int, force: bool
             env_kwargs,
             int(config.get("frame_stack", 1)),
             str(config.get("train_tier", "")),
+            float(config.get("heading_increment_deg", 0.0)),
         ),
         "scenario": track,
         "seed": seed,

@@ -149,6 +149,17 @@ class Args:
         True,
         help=("VecNormalize the rewards during training (the evaluation scores the env's reward)"),
     )
+    heading_increment_deg: float = _arg(
+        0.0,
+        help=(
+            "act in heading increments: the policy's action a in [-1, 1] moves the heading in force "
+            "(observation entry 3) by a times this many degrees per decision, and the env gets the "
+            "resulting heading (the evaluation wraps the model the same way, so the agent still maps "
+            "public observations to the env's action). 0 (the default) acts in headings, as the env does. "
+            "An increment policy holds a heading by acting 0, where a heading policy must give the same "
+            "output to 0.5 deg while its observations drift"
+        ),
+    )
     frame_stack: int = _arg(
         1,
         help=(
@@ -172,7 +183,12 @@ def parse_args(argv: list[str] | None = None, *, description: str | None = None)
             parser.add_argument(flag, type=_boolean, default=default, metavar="BOOL", help=_help(f))
         else:
             parser.add_argument(flag, type=type(default), default=default, help=_help(f))
-    return Args(**vars(parser.parse_args(argv)))
+    args = Args(**vars(parser.parse_args(argv)))
+    try:
+        increment_action(args.heading_increment_deg)
+    except ValueError as e:
+        parser.error(str(e))
+    return args
 
 
 def _default(f: dataclasses.Field[Any]) -> Any:
@@ -261,6 +277,69 @@ def with_penalties(venv: Any, rotation: float, heading_change: float = 0.0, sign
     return Penalties(venv)
 
 
+def with_heading_increments(venv: Any, increment_deg: float) -> Any:
+    """``venv`` acting in heading increments: each action ``a`` in [-1, 1] becomes the env's
+    action ``clip(heading / HEADING_SCALE + a * increment, -1, 1)``, the heading being
+    observation entry ``heading`` of the last observation (0 at a phase's start) and the
+    increment ``increment_deg`` in action units. Must wrap the raw observations."""
+    import numpy as np
+    from stable_baselines3.common.vec_env import VecEnvWrapper
+
+    step = increment_action(increment_deg)
+
+    class HeadingIncrements(VecEnvWrapper):
+        def reset(self) -> Any:
+            self.last = np.asarray(self.venv.reset())
+            return self.last
+
+        def step_async(self, actions: Any) -> None:
+            a = np.clip(np.asarray(actions, dtype=np.float64).reshape(self.num_envs, -1), -1.0, 1.0)
+            heading = self.last[:, HEADING].astype(np.float64) / HEADING_SCALE
+            self.venv.step_async(np.clip(heading[:, None] + step * a, -1.0, 1.0).astype(np.float32))
+
+        def step_wait(self) -> Any:
+            result: Any = self.venv.step_wait()
+            self.last = np.asarray(result[0])
+            return result
+
+    return HeadingIncrements(venv)
+
+
+def increment_action(increment_deg: float) -> float:
+    """A heading increment of ``increment_deg`` degrees in the env's action units; refuses a
+    negative or non-finite one by name."""
+    import math
+
+    if not (math.isfinite(increment_deg) and increment_deg >= 0.0):
+        raise ValueError(f"--heading-increment-deg {increment_deg!r}: a finite number of degrees >= 0")
+    return math.radians(increment_deg) / HEADING_SCALE
+
+
+class IncrementAgent:
+    """An agent whose action is a heading increment (:func:`with_heading_increments`), as an
+    agent that gives the env its heading: reads the heading in force from the raw observation,
+    so it wraps anything with SB3's ``predict`` (a :class:`StackedAgent`, a model)."""
+
+    def __init__(self, agent: Any, increment_deg: float) -> None:
+        self.agent = agent
+        self.step = increment_action(increment_deg)
+
+    def predict(
+        self, observation: Any, state: Any = None, episode_start: Any = None, deterministic: bool = True
+    ) -> Any:
+        import numpy as np
+
+        obs = np.asarray(observation, dtype=np.float32)
+        action, state = self.agent.predict(
+            observation, state=state, episode_start=episode_start, deterministic=deterministic
+        )
+        a = np.clip(np.asarray(action, dtype=np.float64).reshape(*obs.shape[:-1], -1), -1.0, 1.0)
+        heading = obs[..., HEADING : HEADING + 1].astype(np.float64) / HEADING_SCALE
+        return np.clip(heading + self.step * a, -1.0, 1.0).astype(np.float32).reshape(np.shape(action)), state
+
+
+#: Index of the heading in force [rad] in the observation.
+HEADING = OBS_NAMES.index("heading")
 #: Index of the rotation rate [rad/s] in the observation (the core names the entries).
 RATE = OBS_NAMES.index("rotation_rate")
 #: Index of the measured rotation over the stop rule's window [rad].
@@ -356,7 +435,12 @@ def make_run_dir(parent: Path, name: str) -> Path:
 
 
 def agent_label(
-    algo: str, total_timesteps: int, env_kwargs: dict[str, Any], frame_stack: int = 1, train_tier: str = ""
+    algo: str,
+    total_timesteps: int,
+    env_kwargs: dict[str, Any],
+    frame_stack: int = 1,
+    train_tier: str = "",
+    heading_increment_deg: float = 0.0,
 ) -> str:
     """A run's ``agent`` label: the recipe, not the seed (``compush compare`` puts the seeds of one
     recipe in one row, and says the decision period through the board when it is not the env's)."""
@@ -364,15 +448,20 @@ def agent_label(
     decision = f", decision every {timing['dt_control']} s" if "dt_control" in timing else ""
     stacked = f", {frame_stack} stacked observations" if frame_stack > 1 else ""
     tier = f", trained on the {train_tier} tier" if train_tier else ""
-    return f"{algo} ({total_timesteps} steps{stacked}{decision}{tier})"
+    increments = f", heading increments of {heading_increment_deg:g} deg" if heading_increment_deg else ""
+    return f"{algo} ({total_timesteps} steps{stacked}{increments}{decision}{tier})"
 
 
 def training_fields(args: Args) -> dict[str, Any]:
     """The ``training`` field of eval.json: what ``compush compare`` groups a learned agent's
     runs by (algo, env id, total timesteps) and the seed that tells the runs apart."""
     fields = {"algo": args.algo, "env_id": args.env_id, "total_timesteps": args.total_timesteps, "seed": args.seed}
-    # Only when set, so that a run on the env's own tier records what it always did.
-    return fields | ({"train_tier": args.train_tier} if args.train_tier else {})
+    # Only when set, so that a run on the env's own tier and actions records what it always did.
+    if args.train_tier:
+        fields["train_tier"] = args.train_tier
+    if args.heading_increment_deg:
+        fields["heading_increment_deg"] = args.heading_increment_deg
+    return fields
 
 
 def train(args: Args) -> Path:
@@ -385,6 +474,7 @@ def train(args: Args) -> Path:
     # A misspelt --train-tier or --env-kwargs fails here, naming the field, before a run directory exists.
     if args.env_id in ENV_IDS:  # an unknown id is refused by the vector env, as before
         load_scenario(dict(ENV_IDS[args.env_id]), **train_kwargs)
+    increment_action(args.heading_increment_deg)
     run = make_run_dir(Path(args.run_dir), f"{args.env_id}__{args.algo}__{args.seed}__{time.strftime('%Y%m%d-%H%M%S')}")
     (run / "args.json").write_text(json.dumps(dataclasses.asdict(args), indent=2) + "\n")
 
@@ -392,6 +482,8 @@ def train(args: Args) -> Path:
     venv.seed(args.seed)
     if args.rotation_penalty or args.heading_change_penalty:
         venv = with_penalties(venv, args.rotation_penalty, args.heading_change_penalty, args.rotation_signal)
+    if args.heading_increment_deg:
+        venv = with_heading_increments(venv, args.heading_increment_deg)
     if args.frame_stack > 1:
         from stable_baselines3.common.vec_env import VecFrameStack
 
@@ -413,6 +505,8 @@ def train(args: Args) -> Path:
         agent = NormalizedAgent(model, venv)
     if args.frame_stack > 1:
         agent = StackedAgent(agent, args.frame_stack)
+    if args.heading_increment_deg:
+        agent = IncrementAgent(agent, args.heading_increment_deg)
     venv.close()
 
     scenario = dict(ENV_IDS[args.env_id])
@@ -423,7 +517,14 @@ def train(args: Args) -> Path:
     (run / "eval.json").write_text(
         json.dumps(
             {
-                "agent": agent_label(args.algo, args.total_timesteps, env_kwargs, args.frame_stack, args.train_tier),
+                "agent": agent_label(
+                    args.algo,
+                    args.total_timesteps,
+                    env_kwargs,
+                    args.frame_stack,
+                    args.train_tier,
+                    args.heading_increment_deg,
+                ),
                 "scenario": args.env_id,
                 "seed": args.eval_seed,
                 "episodes": args.eval_episodes,
