@@ -37,7 +37,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from compush.bench.validation import TIERS, MissingData, render, update_doc, validate
+from compush.bench.validation import TIER_CHOICES, TIERS, MissingData, render, update_doc, validate
 
 #: The repository root (this file is ``baselines/validate_real.py``).
 REPO = Path(__file__).resolve().parents[1]
@@ -82,7 +82,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--doc", default="", help="also rewrite the generated block of this Markdown file (docs/validation.md)"
     )
-    p.add_argument("--tiers", nargs="+", default=list(TIERS), choices=TIERS, help="friction tiers to validate")
+    p.add_argument("--tiers", nargs="+", default=list(TIERS), choices=TIER_CHOICES, help="friction tiers to validate")
     p.add_argument(
         "--contact-mu", type=float, default=0.5, help="pin-edge friction coefficient of the replay (data README: ~0.5)"
     )

@@ -76,6 +76,25 @@ def test_the_script_writes_its_report_and_the_doc_block(tmp_path: Path) -> None:
     assert "old" not in text and "more prose" in text and "#### Twist predicted" in text
 
 
+@needs_data
+def test_the_fast_tier_is_validated_on_request_and_answers_as_cubature(tmp_path: Path) -> None:
+    """`--tiers ... fast`: the fast tier steps cubature's supports with another solver, and these
+    questions are quasi-static, so on the real pushes its medians are cubature's."""
+    done = _script(
+        "--data", str(DATA), "--out", str(tmp_path), "--limit", "30", "--no-sensitivity", "--tiers", "cubature", "fast"
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    report = json.loads((tmp_path / "validation.json").read_text())
+    assert report["tiers"] == ["cubature", "fast"]
+    for key in ("twist", "load"):
+        for group, stats in report["limit_surface"][key]["cubature"].items():
+            fast = report["limit_surface"][key]["fast"][group]["median"]
+            assert fast == pytest.approx(stats["median"], abs=1e-6), (key, group)
+    for key in ("position_mm", "yaw_deg"):
+        for group, stats in report["replay"][key]["cubature"].items():
+            assert report["replay"][key]["fast"][group]["median"] == pytest.approx(stats["median"], abs=1e-3)
+
+
 def test_missing_data_is_a_clear_error(tmp_path: Path) -> None:
     done = _script("--data", str(tmp_path / "nowhere"), "--out", str(tmp_path))
     assert done.returncode == 2
