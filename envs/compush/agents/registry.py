@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from compush.agents.base import Agent
 from compush.agents.binary_search import BinarySearchAgent, RestingBinarySearchAgent
 from compush.agents.random_heading import RandomAgent
+from compush.agents.rate_feedback import RateFeedbackAgent
 from compush.agents.secant import SecantSearchAgent
 
 __all__ = ["AGENTS", "AgentEntry", "AgentFactory", "AgentSettings", "make_agent"]
@@ -79,6 +80,10 @@ AGENTS: dict[str, AgentEntry] = {
         preset="paper-sim-3pt",
     ),
     "secant": AgentEntry("secant steps on the measured turning rate, held within the heading tolerance", _secant),
+    "rate-feedback": AgentEntry(
+        "integral feedback of the heading on the measured turning rate, no memory",
+        lambda s: RateFeedbackAgent(gain=1.5, dt_control=s.dt_control),
+    ),
     "random": AgentEntry("a random heading every step (the floor)", lambda s: RandomAgent(s.seed)),
 }
 
