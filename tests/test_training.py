@@ -391,3 +391,21 @@ def test_a_bad_heading_increment_is_refused_by_name(bad: str, capsys: pytest.Cap
     with pytest.raises(SystemExit):
         training.parse_args(["--heading-increment-deg", bad])
     assert "--heading-increment-deg" in capsys.readouterr().err
+
+
+def test_a_run_trains_on_the_torch_threads_it_is_given(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Regression: without OMP_NUM_THREADS=1 torch took a thread per core, and the default PPO
+    recipe on ComPush-v1 stopped learning; a run now sets its threads itself (default 1)."""
+    pytest.importorskip("stable_baselines3")
+    import torch
+
+    seen: list[int] = []
+    monkeypatch.setattr(torch, "set_num_threads", seen.append)
+    _train([
+        "--total-timesteps", "64", "--num-envs", "2", "--n-steps", "32", "--batch-size", "32", "--eval-episodes", "1",
+        "--run-dir", str(tmp_path), "--env-kwargs", SHORT,
+    ])  # fmt: skip
+    assert seen == [1]
+    assert training.parse_args(["--torch-threads", "2"]).torch_threads == 2
+    with pytest.raises(SystemExit):
+        training.parse_args(["--torch-threads", "0"])
