@@ -394,8 +394,9 @@ def test_a_bad_heading_increment_is_refused_by_name(bad: str, capsys: pytest.Cap
 
 
 def test_a_run_trains_on_the_torch_threads_it_is_given(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    """Regression: without OMP_NUM_THREADS=1 torch took a thread per core, and the default PPO
-    recipe on ComPush-v1 stopped learning; a run now sets its threads itself (default 1)."""
+    """Regression: without OMP_NUM_THREADS=1 torch took a thread per core, and two runs sharing
+    the machine's 2 cores spun on each other's (1850 s instead of ~220 s each); a run now sets
+    its threads itself (default 1)."""
     pytest.importorskip("stable_baselines3")
     import torch
 

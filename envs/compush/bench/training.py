@@ -63,10 +63,10 @@ class Args:
     torch_threads: int = _arg(
         1,
         help=(
-            "torch's intra-op threads (torch.set_num_threads) for the run: 1, as the published runs trained "
-            "(OMP_NUM_THREADS=1). With torch's default of one per core, PPO's default recipe on ComPush-v1 scored "
-            "IQM 72-100 % D at 1M steps on 2 cores (3 runs: seeds 0 and 1), against 0.20 % D with 1 thread (seed 1) "
-            "and the published 0.24-1.04; the policies are small, so more threads buy no speed either"
+            "torch's intra-op threads (torch.set_num_threads) for the run: 1, as the protocol's commands train "
+            "(OMP_NUM_THREADS=1). The policies are small, so more threads buy nothing, and two runs sharing 2 cores "
+            "with torch's default of a thread per core each took 1850 s for 1M PPO steps on ComPush-v1, against "
+            "about 220 s with one thread each"
         ),
     )
     train_tier: str = _arg(
