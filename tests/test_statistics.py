@@ -235,6 +235,25 @@ def _board(paths: list[Path]) -> list[boards.Board]:
     return boards.group_boards(boards.read_runs([str(p) for p in paths]))
 
 
+def test_the_rest_of_a_recipe_keeps_a_row_of_its_own(tmp_path: Path) -> None:
+    """Regression: runs of one algorithm, budget and seed trained on another friction tier, in
+    heading increments or on stacked observations were one row, and compare refused them as one
+    seed given twice; each recipe field train_sb3.py writes now names a row of its own."""
+    fields = {"algo": "ppo", "env_id": "ComPush-v1", "total_timesteps": 1000, "seed": 0}
+    recipes = [{}, {"train_tier": "fast"}, {"heading_increment_deg": 0.5}, {"frame_stack": 4, "train_tier": "fast"}]
+    files = [
+        _write(tmp_path / f"{i}.json", _run("x", [1.0, 2.0], training={**fields, **recipe}))
+        for i, recipe in enumerate(recipes)
+    ]
+    (board,) = _board(files)
+    assert [r.label for r in board.rows] == [
+        "ppo (1000 steps)",
+        "ppo (1000 steps, trained on the fast tier)",
+        "ppo (1000 steps, heading increments of 0.5 deg)",
+        "ppo (1000 steps, 4 stacked observations, trained on the fast tier)",
+    ]
+
+
 def test_three_training_seeds_are_one_row_with_three_runs(tmp_path: Path) -> None:
     files = [_ppo_run_dir(tmp_path, s, [0.1 * s, 0.2, 0.3]) for s in (0, 1, 2)]
     files.append(_write(tmp_path / "bs.json", _run("binary-search", [4.0, 5.0, None])))

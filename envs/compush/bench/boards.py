@@ -64,6 +64,15 @@ DEFAULT_BASELINE = "binary-search"
 NONE = "—"
 
 
+#: Training fields that are part of a recipe beyond its algorithm and budget (``train_sb3.py``
+#: writes each only when set), in the order a row's label names them, with how it names them.
+RECIPE_FIELDS = {
+    "frame_stack": "{} stacked observations",
+    "heading_increment_deg": "heading increments of {:g} deg",
+    "train_tier": "trained on the {} tier",
+}
+
+
 @dataclass(frozen=True)
 class Training:
     """How a learned agent was trained: what groups its seeds into one row."""
@@ -72,11 +81,14 @@ class Training:
     env_id: str
     total_timesteps: int
     seed: int
+    #: The recipe's other fields (:data:`RECIPE_FIELDS`) as ``(name, value)`` pairs, in that order.
+    recipe: tuple[tuple[str, Any], ...] = ()
 
     @property
     def label(self) -> str:
-        """The row's name."""
-        return f"{self.algo} ({self.total_timesteps} steps)"
+        """The row's name: the algorithm, the budget and the rest of the recipe."""
+        parts = [f"{self.total_timesteps} steps"] + [RECIPE_FIELDS[k].format(v) for k, v in self.recipe]
+        return f"{self.algo} ({', '.join(parts)})"
 
 
 @dataclass(frozen=True)
@@ -114,7 +126,10 @@ def training_of(doc: Mapping[str, Any], path: str) -> Training | None:
         value = fields[key]
         if not isinstance(value, kind) or isinstance(value, bool):
             raise UsageError(f"{where}: `{key}` must be a {what}, got {quote(json.dumps(value), 40)}")
-    return Training(str(fields["algo"]), str(fields["env_id"]), int(fields["total_timesteps"]), int(fields["seed"]))
+    recipe = tuple((key, fields[key]) for key in RECIPE_FIELDS if fields.get(key) not in (None, "", 0, 1))
+    return Training(
+        str(fields["algo"]), str(fields["env_id"]), int(fields["total_timesteps"]), int(fields["seed"]), recipe
+    )
 
 
 def read_runs(paths: Sequence[str]) -> list[RunFile]:

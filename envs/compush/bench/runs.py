@@ -83,6 +83,8 @@ def evaluate_run(run: Path, track: str, *, episodes: int, seed: int, force: bool
     scenario = dict(ENV_IDS[track])
     records = run_suite(agent, scenario, episodes=episodes, seed=seed, env_kwargs=env_kwargs or None)
     training = {key: config[key] for key in ("algo", "env_id", "total_timesteps", "seed")}
+    if int(config.get("frame_stack", 1)) > 1:
+        training["frame_stack"] = config["frame_stack"]
     for key in ("train_tier", "heading_increment_deg"):
         if config.get(key):
             training[key] = config[key]

@@ -468,6 +468,8 @@ def training_fields(args: Args) -> dict[str, Any]:
     runs by (algo, env id, total timesteps) and the seed that tells the runs apart."""
     fields = {"algo": args.algo, "env_id": args.env_id, "total_timesteps": args.total_timesteps, "seed": args.seed}
     # Only when set, so that a run on the env's own tier and actions records what it always did.
+    if args.frame_stack > 1:
+        fields["frame_stack"] = args.frame_stack
     if args.train_tier:
         fields["train_tier"] = args.train_tier
     if args.heading_increment_deg:
