@@ -254,6 +254,16 @@ def test_the_rest_of_a_recipe_keeps_a_row_of_its_own(tmp_path: Path) -> None:
     ]
 
 
+def test_a_recipe_field_missing_from_the_training_field_is_read_from_args_json(tmp_path: Path) -> None:
+    fields = {"algo": "ppo", "env_id": "ComPush-v1", "total_timesteps": 1000}
+    old = tmp_path / "old" / "eval.json"
+    _write(old, _run("x", [1.0, 2.0], training={**fields, "seed": 0}))
+    _write(old.parent / "args.json", {**fields, "seed": 0, "frame_stack": 4, "train_tier": ""})
+    new = _write(tmp_path / "new.json", _run("x", [1.0, 2.0], training={**fields, "seed": 1, "frame_stack": 4}))
+    (board,) = _board([old, new])
+    assert [(r.label, r.training_seeds) for r in board.rows] == [("ppo (1000 steps, 4 stacked observations)", [0, 1])]
+
+
 def test_three_training_seeds_are_one_row_with_three_runs(tmp_path: Path) -> None:
     files = [_ppo_run_dir(tmp_path, s, [0.1 * s, 0.2, 0.3]) for s in (0, 1, 2)]
     files.append(_write(tmp_path / "bs.json", _run("binary-search", [4.0, 5.0, None])))

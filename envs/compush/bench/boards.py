@@ -126,6 +126,11 @@ def training_of(doc: Mapping[str, Any], path: str) -> Training | None:
         value = fields[key]
         if not isinstance(value, kind) or isinstance(value, bool):
             raise UsageError(f"{where}: `{key}` must be a {what}, got {quote(json.dumps(value), 40)}")
+    # A recipe field the `training` field lacks (written before train_sb3.py recorded it) is read
+    # from the args.json beside the file, which has every one.
+    beside = Path(path).parent / "args.json"
+    if doc.get("training") is not None and beside.is_file() and any(k not in fields for k in RECIPE_FIELDS):
+        fields = {**read_json_object(beside, f"{str(beside)!r} (beside run file {path!r})"), **fields}
     recipe = tuple((key, fields[key]) for key in RECIPE_FIELDS if fields.get(key) not in (None, "", 0, 1))
     return Training(
         str(fields["algo"]), str(fields["env_id"]), int(fields["total_timesteps"]), int(fields["seed"]), recipe
