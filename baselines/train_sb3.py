@@ -2,6 +2,7 @@
 
     python baselines/train_sb3.py --algo ppo --total-timesteps 1000000 --seed 0
     python baselines/train_sb3.py --algo recurrent-ppo --env-id ComPushLab-v0
+    python baselines/train_sb3.py --resume runs/ComPush-v1__ppo__0__20261222-070000   # continue a stopped run
 
 Writes ``runs/{env}__{algo}__{seed}__{time}/`` with ``model.zip``, ``vecnormalize.pkl`` (the
 normalisation statistics, when on), ``args.json`` and ``eval.json`` (the same format as

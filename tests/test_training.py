@@ -151,9 +151,10 @@ def test_penalties_charge_each_steps_rotation_and_heading_change() -> None:
     import numpy as np
 
     from compush.integrations.sb3 import ComPushVecEnv
+    from compush.integrations.sb3_wrappers import RotationPenalty
 
     plain = ComPushVecEnv("ComPush-v0", num_envs=2, timing={"dt_control": 0.5})
-    penalised = training.with_penalties(ComPushVecEnv("ComPush-v0", num_envs=2, timing={"dt_control": 0.5}), 0.3, 0.7)
+    penalised = RotationPenalty(ComPushVecEnv("ComPush-v0", num_envs=2, timing={"dt_control": 0.5}), 0.3, 0.7)
     plain.seed(3)
     penalised.seed(3)
     plain.reset()
@@ -180,9 +181,10 @@ def test_the_window_signal_charges_the_windows_mean_rate() -> None:
     import numpy as np
 
     from compush.integrations.sb3 import ComPushVecEnv
+    from compush.integrations.sb3_wrappers import RotationPenalty
 
     plain = ComPushVecEnv("ComPushLab-v2", num_envs=2)
-    penalised = training.with_penalties(ComPushVecEnv("ComPushLab-v2", num_envs=2), 0.3, 0.0, "window")
+    penalised = RotationPenalty(ComPushVecEnv("ComPushLab-v2", num_envs=2), 0.3, 0.0, "window")
     plain.seed(5)
     penalised.seed(5)
     plain.reset()
@@ -196,7 +198,7 @@ def test_the_window_signal_charges_the_windows_mean_rate() -> None:
         np.testing.assert_allclose(reward_p, expected, rtol=1e-5, atol=1e-7)
     assert np.all(np.abs(obs[:, 1]) > 0.01)  # the off-line push turned the payload
     with pytest.raises(ValueError, match="'step' or 'window'"):
-        training.with_penalties(ComPushVecEnv("ComPush-v0", num_envs=1), 0.3, 0.0, "rate")
+        RotationPenalty(ComPushVecEnv("ComPush-v0", num_envs=1), 0.3, 0.0, "rate")
 
 
 def test_a_run_is_scored_on_another_track_with_its_training_fields(
@@ -331,8 +333,9 @@ def test_heading_increments_move_the_heading_in_force_by_the_action_times_the_in
     import numpy as np
 
     from compush.integrations.sb3 import ComPushVecEnv
+    from compush.integrations.sb3_wrappers import HeadingIncrements
 
-    venv = training.with_heading_increments(ComPushVecEnv("ComPush-v1", num_envs=2), 10.0)
+    venv = HeadingIncrements(ComPushVecEnv("ComPush-v1", num_envs=2), 10.0)
     venv.seed(1)
     obs = venv.reset()
     assert np.all(obs[:, training.HEADING] == 0.0)
@@ -410,3 +413,103 @@ def test_a_run_trains_on_the_torch_threads_it_is_given(tmp_path: Path, monkeypat
     assert training.parse_args(["--torch-threads", "2"]).torch_threads == 2
     with pytest.raises(SystemExit):
         training.parse_args(["--torch-threads", "0"])
+
+
+def _run_then_resume(tmp_path: Path, algo: str, total: int, every: int) -> tuple[Path, Path]:
+    """A short run with one checkpoint, and a copy of it resumed from that checkpoint (its
+    final model and scores removed, as a run killed after the checkpoint leaves it)."""
+    import shutil
+
+    run = _train([
+        "--algo", algo, "--num-envs", "2", "--n-steps", "32", "--batch-size", "32", "--eval-episodes", "2",
+        "--env-kwargs", SHORT, "--run-dir", str(tmp_path), "--seed", "4", "--total-timesteps", str(total),
+        "--checkpoint-every", str(every), "--curve-episodes", "2", "--norm-obs", "true", "--frame-stack", "2",
+        "--heading-increment-deg", "1", "--rotation-penalty", "0.3",
+    ])  # fmt: skip
+    copy = tmp_path / "resumed"
+    shutil.copytree(run, copy)
+    for name in ("model.zip", "eval.json", "vecnormalize.pkl"):
+        (copy / name).unlink()
+    assert _train(["--resume", str(copy)]) == copy
+    return run, copy
+
+
+@pytest.mark.parametrize(
+    ("algo", "total", "every"),
+    [
+        # PPO: the checkpoint at 192 steps leaves two rollouts of 64, the first with a learning
+        # rate above 0 (the last update of an annealed run has rate 0 and would hide a difference).
+        ("ppo", 320, 192),
+        # SAC learns from step 1000 on: the checkpoint at 1000 leaves 100 steps of updates.
+        ("sac", 1100, 500),
+        ("recurrent-ppo", 320, 192),
+    ],
+)
+def test_a_resumed_run_makes_the_updates_of_a_run_never_stopped(
+    tmp_path: Path, algo: str, total: int, every: int
+) -> None:
+    # --resume continues from the checkpoint (model, optimisers, replay buffer, the env's
+    # episodes and statistics, the random generators, gSDE's noise, RecurrentPPO's LSTM
+    # states): the networks, the observation statistics, the learning curve and the scores
+    # are those of the uninterrupted run, bit for bit. Each piece was needed: without the
+    # episodes the run reset its envs, without the LSTM states RecurrentPPO's log_std moved.
+    pytest.importorskip("stable_baselines3")
+    if algo == "recurrent-ppo":
+        pytest.importorskip("sb3_contrib")
+    import pickle
+
+    import torch
+    from stable_baselines3.common.save_util import load_from_zip_file
+
+    run, copy = _run_then_resume(tmp_path, algo, total, every)
+    assert pickle.loads((copy / "checkpoint" / "state.pkl").read_bytes())["num_timesteps"] < total
+    params, again = load_from_zip_file(run / "model.zip")[1], load_from_zip_file(copy / "model.zip")[1]
+    assert params is not None and again is not None
+    for name, tensor in params["policy"].items():
+        assert torch.equal(tensor, again["policy"][name]), name
+    stats = [pickle.loads((r / "vecnormalize.pkl").read_bytes()).obs_rms for r in (run, copy)]
+    assert stats[0].count == stats[1].count
+    assert (stats[0].mean == stats[1].mean).all() and (stats[0].var == stats[1].var).all()
+    scores = [json.loads((r / "eval.json").read_text()) for r in (run, copy)]
+    assert scores[0]["records"] == scores[1]["records"]
+    curves = [json.loads((r / "curve.json").read_text())["points"] for r in (run, copy)]
+    assert [p["steps"] for p in curves[0]] == [*range(0, total, every), total]
+    strip = [[{k: v for k, v in p.items() if k != "eval_seconds"} for p in c] for c in curves]
+    assert strip[0] == strip[1]
+
+
+def test_curve_points_score_the_curve_suite(tmp_path: Path) -> None:
+    # Each point of curve.json is the policy at that step on the curve's own suite: its
+    # episodes' errors, and the IQM and success of exactly those errors.
+    pytest.importorskip("stable_baselines3")
+    from compush.bench.suite import interquartile_mean
+
+    run = _train([
+        "--num-envs", "2", "--n-steps", "32", "--batch-size", "32", "--eval-episodes", "1", "--env-kwargs", SHORT,
+        "--run-dir", str(tmp_path), "--total-timesteps", "128", "--checkpoint-every", "64", "--curve-episodes", "3",
+        "--curve-seed", "777",
+    ])  # fmt: skip
+    curve = json.loads((run / "curve.json").read_text())
+    assert curve["seed"] == 777 and curve["episodes"] == 3 and curve["scenario"] == "ComPush-v1"
+    assert curve["training"]["algo"] == "ppo"
+    assert [p["steps"] for p in curve["points"]] == [0, 64, 128]
+    for point in curve["points"]:
+        assert len(point["errors_pct"]) == 3
+        assert point["iqm_error_pct"] == pytest.approx(interquartile_mean(point["errors_pct"]))
+        assert point["success_rate"] == pytest.approx(sum(e < 5.0 for e in point["errors_pct"]) / 3)
+    assert (run / "checkpoint" / "model.zip").is_file() and (run / "checkpoint" / "state.pkl").is_file()
+
+
+def test_resume_refuses_other_flags_and_a_run_without_checkpoint(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # --resume takes the recipe from the run's args.json: a flag beside it would be ignored
+    # silently, so it is refused by name; a run with no checkpoint says which file is missing.
+    with pytest.raises(SystemExit):
+        training.parse_args(["--resume", str(tmp_path), "--seed", "3", "--total-timesteps", "10"])
+    err = capsys.readouterr().err
+    assert "--seed" in err and "--total-timesteps" in err and "args.json" in err
+    pytest.importorskip("stable_baselines3")
+    (tmp_path / "args.json").write_text(json.dumps({"env_id": "ComPush-v1", "total_timesteps": 64}))
+    with pytest.raises(FileNotFoundError, match="no checkpoint to resume from"):
+        training.resume(tmp_path)

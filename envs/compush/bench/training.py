@@ -19,7 +19,7 @@ from typing import Any
 
 from compush._core import OBS_NAMES
 from compush.bench.suite import run_suite, summarize
-from compush.env.single import HEADING_SCALE
+from compush.env.single import HEADING_SCALE, heading_change_action
 from compush.sim.scenario import ENV_IDS, load_scenario
 
 
@@ -177,6 +177,41 @@ class Args:
             "short memory, enough to average the rotation rate's noise in the lab"
         ),
     )
+    checkpoint_every: int = _arg(
+        100_000,
+        help=(
+            "environment steps between checkpoints (RUN/checkpoint: the latest only, what --resume continues "
+            "from) and learning-curve points (RUN/curve.json); 0 takes neither"
+        ),
+    )
+    curve_episodes: int = _arg(
+        10,
+        help=(
+            "episodes of each learning-curve point (deterministic policy, the curve suite below); 0 draws no "
+            "curve. Nothing is selected on it: it shows how the run learned"
+        ),
+    )
+    curve_seed: int = _arg(
+        20_000,
+        help=(
+            "first seed of the learning curve's suite (episode k is reset with curve_seed + k): a fixed suite, "
+            "apart from the boards' seeds (from 10000) and the training's"
+        ),
+    )
+    curve_env_id: str = _arg(
+        "",
+        help=(
+            "env id the learning curve is measured on, as registered (with --env-kwargs); empty: --env-id. "
+            "Name the scored id where training has its own (ComPushUnseen-v2 trains for ComPushUnseenTest-v2)"
+        ),
+    )
+    resume: str = _arg(
+        "",
+        help=(
+            "continue the run in this directory from its checkpoint, with the recipe in its args.json (give no "
+            "other flag): the updates are those of the run never stopped (docs/protocol.md, section 11)"
+        ),
+    )
 
 
 def parse_args(argv: list[str] | None = None, *, description: str | None = None) -> Args:
@@ -199,6 +234,14 @@ def parse_args(argv: list[str] | None = None, *, description: str | None = None)
         parser.error(str(e))
     if args.torch_threads < 1:
         parser.error(f"--torch-threads {args.torch_threads}: at least 1")
+    for name in ("checkpoint_every", "curve_episodes"):
+        if getattr(args, name) < 0:
+            parser.error(f"--{name.replace('_', '-')} {getattr(args, name)}: at least 0")
+    if args.resume:
+        others = [f"--{f.name.replace('_', '-')}" for f in fields(Args)
+                  if f.name != "resume" and getattr(args, f.name) != _default(f)]  # fmt: skip
+        if others:
+            parser.error(f"--resume continues the recipe in {args.resume}/args.json: drop {', '.join(others)}")
     return args
 
 
@@ -248,88 +291,20 @@ def training_env_kwargs(args: Args) -> dict[str, Any]:
     return kwargs
 
 
-def with_penalties(venv: Any, rotation: float, heading_change: float = 0.0, signal: str = "step") -> Any:
-    """``venv`` with two training-only terms taken off every step's reward: ``rotation *
-    |rotation rate| * dt_control``, the rate being the step's own (``signal`` "step":
-    observation entry 2) or the window's mean (``"window"``: entry 1 over ``task.t_check``),
-    and ``heading_change * |heading - previous heading|`` [rad] (the clipped actions, 0 on an
-    episode's first step). The env's own reward is kept in ``info["env_reward"]``."""
-    import numpy as np
-    from stable_baselines3.common.vec_env import VecEnvWrapper
-
-    if signal not in ("step", "window"):
-        raise ValueError(f"rotation signal {signal!r}: 'step' or 'window'")
-    scenario = venv.get_attr("scenarios", [0])[0]
-    dt = float(scenario["timing"]["dt_control"])
-    entry, scale = (RATE, 1.0) if signal == "step" else (WINDOW, 1.0 / float(scenario["task"]["t_check"]))
-
-    class Penalties(VecEnvWrapper):
-        def reset(self) -> Any:
-            self.previous = np.full(self.num_envs, np.nan)
-            return self.venv.reset()
-
-        def step_async(self, actions: Any) -> None:
-            self.heading = np.clip(np.asarray(actions, dtype=np.float64).reshape(self.num_envs), -1.0, 1.0)
-            self.venv.step_async(actions)
-
-        def step_wait(self) -> Any:
-            # Any: SB3 types the observation as a dict-or-array union; this env's is one array.
-            result: Any = self.venv.step_wait()
-            obs, rewards, dones, infos = result
-            rate = scale * np.array([info["terminal_observation"][entry] if done else o[entry]
-                                     for o, done, info in zip(obs, dones, infos, strict=True)])  # fmt: skip
-            turn = np.nan_to_num(np.abs(self.heading - self.previous)) * HEADING_SCALE
-            self.previous = np.where(dones, np.nan, self.heading)
-            for i, info in enumerate(infos):
-                info["env_reward"] = float(rewards[i])
-            penalty = rotation * dt * np.abs(rate) + heading_change * turn
-            return obs, (rewards - penalty).astype(np.float32), dones, infos
-
-    return Penalties(venv)
-
-
-def with_heading_increments(venv: Any, increment_deg: float) -> Any:
-    """``venv`` acting in heading increments: each action ``a`` in [-1, 1] becomes the env's
-    action ``clip(heading / HEADING_SCALE + a * increment, -1, 1)``, the heading being
-    observation entry ``heading`` of the last observation (0 at a phase's start) and the
-    increment ``increment_deg`` in action units. Must wrap the raw observations."""
-    import numpy as np
-    from stable_baselines3.common.vec_env import VecEnvWrapper
-
-    step = increment_action(increment_deg)
-
-    class HeadingIncrements(VecEnvWrapper):
-        def reset(self) -> Any:
-            self.last = np.asarray(self.venv.reset())
-            return self.last
-
-        def step_async(self, actions: Any) -> None:
-            a = np.clip(np.asarray(actions, dtype=np.float64).reshape(self.num_envs, -1), -1.0, 1.0)
-            heading = self.last[:, HEADING].astype(np.float64) / HEADING_SCALE
-            self.venv.step_async(np.clip(heading[:, None] + step * a, -1.0, 1.0).astype(np.float32))
-
-        def step_wait(self) -> Any:
-            result: Any = self.venv.step_wait()
-            self.last = np.asarray(result[0])
-            return result
-
-    return HeadingIncrements(venv)
-
-
 def increment_action(increment_deg: float) -> float:
     """A heading increment of ``increment_deg`` degrees in the env's action units; refuses a
-    negative or non-finite one by name."""
-    import math
-
-    if not (math.isfinite(increment_deg) and increment_deg >= 0.0):
-        raise ValueError(f"--heading-increment-deg {increment_deg!r}: a finite number of degrees >= 0")
-    return math.radians(increment_deg) / HEADING_SCALE
+    negative or non-finite one by its flag's name."""
+    try:
+        return heading_change_action(increment_deg)
+    except ValueError:
+        raise ValueError(f"--heading-increment-deg {increment_deg!r}: a finite number of degrees >= 0") from None
 
 
 class IncrementAgent:
-    """An agent whose action is a heading increment (:func:`with_heading_increments`), as an
-    agent that gives the env its heading: reads the heading in force from the raw observation,
-    so it wraps anything with SB3's ``predict`` (a :class:`StackedAgent`, a model)."""
+    """An agent whose action is a heading increment (as
+    :class:`compush.integrations.sb3_wrappers.HeadingIncrements` trains it), as an agent that
+    gives the env its heading: reads the heading in force from the raw observation, so it wraps
+    anything with SB3's ``predict`` (a :class:`StackedAgent`, a model)."""
 
     def __init__(self, agent: Any, increment_deg: float) -> None:
         self.agent = agent
@@ -351,10 +326,6 @@ class IncrementAgent:
 
 #: Index of the heading in force [rad] in the observation.
 HEADING = OBS_NAMES.index("heading")
-#: Index of the rotation rate [rad/s] in the observation (the core names the entries).
-RATE = OBS_NAMES.index("rotation_rate")
-#: Index of the measured rotation over the stop rule's window [rad].
-WINDOW = OBS_NAMES.index("rotation_over_window")
 
 
 class StackedAgent:
@@ -398,6 +369,28 @@ class NormalizedAgent:
     ) -> Any:
         obs = self.vecnormalize.normalize_obs(observation)
         return self.model.predict(obs, state=state, episode_start=episode_start, deterministic=deterministic)
+
+
+def run_agent(model: Any, run: Path) -> Any:
+    """A loaded model of the run in ``run`` as an agent of the raw env, wrapped as the run
+    trained it (its args.json): behind its saved observation statistics (vecnormalize.pkl; the
+    normalisation applies to the stack, as VecNormalize over VecFrameStack did), seeing its
+    stack of observations, acting in its heading increments."""
+    import pickle
+
+    config = json.loads((run / "args.json").read_text())
+    agent: Any = model
+    if config.get("norm_obs"):
+        with (run / "vecnormalize.pkl").open("rb") as f:
+            stats = pickle.load(f)  # SB3's VecNormalize, without the env it wrapped: only its statistics are used
+        stats.training = False
+        agent = NormalizedAgent(model, stats)
+    stack = int(config.get("frame_stack", 1))
+    if stack > 1:
+        agent = StackedAgent(agent, stack)
+    if config.get("heading_increment_deg"):
+        agent = IncrementAgent(agent, float(config["heading_increment_deg"]))
+    return agent
 
 
 def make_model(args: Args, venv: Any) -> Any:
@@ -477,54 +470,166 @@ def training_fields(args: Args) -> dict[str, Any]:
     return fields
 
 
-def train(args: Args) -> Path:
-    """Trains, saves and evaluates the recipe ``args``; returns the run directory."""
+def build_training_env(args: Args) -> Any:
+    """The training VecEnv of ``args``, outermost wrapper first: VecNormalize, VecFrameStack,
+    heading increments, the penalties, the native vector env (seeded with --seed)."""
     # Raises an ImportError naming `pip install 'compush[sb3]'` where stable-baselines3 is missing.
     from compush.integrations.sb3 import ComPushVecEnv
+    from compush.integrations.sb3_wrappers import HeadingIncrements, RotationPenalty
 
-    env_kwargs = env_kwargs_of(args)
-    train_kwargs = training_env_kwargs(args)
-    # A misspelt --train-tier or --env-kwargs fails here, naming the field, before a run directory exists.
-    if args.env_id in ENV_IDS:  # an unknown id is refused by the vector env, as before
-        load_scenario(dict(ENV_IDS[args.env_id]), **train_kwargs)
-    increment_action(args.heading_increment_deg)
-    run = make_run_dir(Path(args.run_dir), f"{args.env_id}__{args.algo}__{args.seed}__{time.strftime('%Y%m%d-%H%M%S')}")
-    (run / "args.json").write_text(json.dumps(dataclasses.asdict(args), indent=2) + "\n")
-
-    venv: Any = ComPushVecEnv(args.env_id, num_envs=args.num_envs, **train_kwargs)
+    venv: Any = ComPushVecEnv(args.env_id, num_envs=args.num_envs, **training_env_kwargs(args))
     venv.seed(args.seed)
     if args.rotation_penalty or args.heading_change_penalty:
-        venv = with_penalties(venv, args.rotation_penalty, args.heading_change_penalty, args.rotation_signal)
+        venv = RotationPenalty(venv, args.rotation_penalty, args.heading_change_penalty, args.rotation_signal)
     if args.heading_increment_deg:
-        venv = with_heading_increments(venv, args.heading_increment_deg)
+        venv = HeadingIncrements(venv, args.heading_increment_deg)
     if args.frame_stack > 1:
         from stable_baselines3.common.vec_env import VecFrameStack
 
         venv = VecFrameStack(venv, n_stack=args.frame_stack)
-    normalized = args.norm_obs or args.norm_reward
-    if normalized:
+    if args.norm_obs or args.norm_reward:
         from stable_baselines3.common.vec_env import VecNormalize
 
         venv = VecNormalize(venv, norm_obs=args.norm_obs, norm_reward=args.norm_reward, gamma=args.gamma)
-    import torch
+    return venv
 
-    torch.set_num_threads(args.torch_threads)
-    model = make_model(args, venv)
-    started = time.perf_counter()
-    model.learn(total_timesteps=args.total_timesteps)
-    train_s = time.perf_counter() - started
-    model.save(run / "model.zip")
+
+def evaluation_agent(model: Any, args: Args) -> Any:
+    """``model`` as an agent of the raw env: behind the training's observation statistics (the
+    model's VecNormalize, read, never updated), stacking and increments as it trained."""
     agent: Any = model
-    if normalized:
-        venv.save(str(run / "vecnormalize.pkl"))
-        venv.training = False  # freeze the statistics the evaluation normalises with
-        agent = NormalizedAgent(model, venv)
+    vecnormalize = model.get_vec_normalize_env()
+    if vecnormalize is not None:
+        agent = NormalizedAgent(model, vecnormalize)
     if args.frame_stack > 1:
         agent = StackedAgent(agent, args.frame_stack)
     if args.heading_increment_deg:
         agent = IncrementAgent(agent, args.heading_increment_deg)
+    return agent
+
+
+def curve_evaluator(args: Args) -> Any:
+    """What a learning-curve point measures: the model, deterministic, on the curve suite
+    (--curve-env-id as registered with --env-kwargs, --curve-episodes from --curve-seed)."""
+    env_id = args.curve_env_id or args.env_id
+    env_kwargs = env_kwargs_of(args)
+
+    def evaluate(model: Any) -> dict[str, Any]:
+        started = time.perf_counter()
+        records = run_suite(evaluation_agent(model, args), dict(ENV_IDS[env_id]), episodes=args.curve_episodes,
+                            seed=args.curve_seed, env_kwargs=env_kwargs or None)  # fmt: skip
+        summary = summarize(records, seed=args.seed)
+        return {
+            "iqm_error_pct": summary.iqm_error_pct,
+            "mean_error_pct": summary.mean_error_pct,
+            "success_rate": summary.success_rate,
+            "phases_converged_rate": summary.phases_converged_rate,
+            "mean_time_s": summary.mean_time_s,
+            "errors_pct": [r.error_pct for r in records],
+            "eval_seconds": time.perf_counter() - started,
+        }
+
+    return evaluate
+
+
+def _algorithm(algo: str) -> Any:
+    """The SB3 class of ``algo`` (what :func:`make_model` builds), to load a checkpoint with."""
+    import stable_baselines3 as sb3
+
+    if algo == "recurrent-ppo":
+        from sb3_contrib import RecurrentPPO
+
+        return RecurrentPPO
+    return {"ppo": sb3.PPO, "sac": sb3.SAC}[algo]
+
+
+def read_args(run: Path) -> Args:
+    """The recipe a run recorded (its args.json); a field it predates takes today's default."""
+    recorded = json.loads((run / "args.json").read_text())
+    known = {f.name for f in fields(Args)}
+    return Args(**{k: v for k, v in recorded.items() if k in known})
+
+
+def train(args: Args) -> Path:
+    """Trains, saves and evaluates the recipe ``args`` (or, with --resume, continues that run);
+    returns the run directory."""
+    if args.resume:
+        return resume(Path(args.resume))
+    # Raises an ImportError naming `pip install 'compush[sb3]'` where stable-baselines3 is
+    # missing, before a run directory exists.
+    import compush.integrations.sb3  # noqa: F401
+
+    train_kwargs = training_env_kwargs(args)
+    # A misspelt --train-tier or --env-kwargs fails here, naming the field, before a run directory exists.
+    if args.env_id in ENV_IDS:  # an unknown id is refused by the vector env, as before
+        load_scenario(dict(ENV_IDS[args.env_id]), **train_kwargs)
+    if args.curve_env_id and args.curve_env_id not in ENV_IDS:
+        raise ValueError(f"--curve-env-id {args.curve_env_id!r}: not a registered ComPush id")
+    increment_action(args.heading_increment_deg)
+    run = make_run_dir(Path(args.run_dir), f"{args.env_id}__{args.algo}__{args.seed}__{time.strftime('%Y%m%d-%H%M%S')}")
+    (run / "args.json").write_text(json.dumps(dataclasses.asdict(args), indent=2) + "\n")
+    venv = build_training_env(args)
+    import torch
+
+    torch.set_num_threads(args.torch_threads)
+    return _fit(args, run, make_model(args, venv), None)
+
+
+def resume(run: Path) -> Path:
+    """Continues the run in ``run`` from its checkpoint to its recipe's total steps, as if it had
+    never stopped (:mod:`compush.bench.checkpoints`); returns ``run``."""
+    from compush.bench.checkpoints import CHECKPOINT, load_state, restore_env, restore_model
+
+    args = read_args(run)
+    state = load_state(run)
+    import torch
+
+    torch.set_num_threads(args.torch_threads)
+    venv = build_training_env(args)
+    # force_reset=False keeps the last observations: the episodes go on, as they did.
+    model = _algorithm(args.algo).load(run / CHECKPOINT / "model.zip", env=venv, device=args.device, force_reset=False)
+    restore_model(model, state)
+    if (run / CHECKPOINT / "replay_buffer.pkl").is_file():
+        model.load_replay_buffer(run / CHECKPOINT / "replay_buffer.pkl")
+    # After load(), which seeded the env again: the episodes, generators and statistics as they were.
+    restore_env(model.get_env(), state["env"])
+    return _fit(args, run, model, state)
+
+
+def _fit(args: Args, run: Path, model: Any, state: dict[str, Any] | None) -> Path:
+    """Trains ``model`` to the recipe's total steps (from ``state``, a checkpoint, when given),
+    with checkpoints and the learning curve, then saves it and scores it into eval.json."""
+    from compush.bench.checkpoints import Checkpoints
+
+    callback = Checkpoints(
+        run,
+        args.checkpoint_every,
+        args.total_timesteps,
+        evaluate=curve_evaluator(args) if args.curve_episodes else None,
+        resume=state,
+        train_seconds=float(state["train_seconds"]) if state else 0.0,
+        curve_info={
+            "agent": _label(args),
+            "scenario": args.curve_env_id or args.env_id,
+            "seed": args.curve_seed,
+            "episodes": args.curve_episodes,
+            "training": training_fields(args),
+        },
+    )
+    remaining = args.total_timesteps - (model.num_timesteps if state else 0)
+    model.learn(total_timesteps=remaining, callback=callback, reset_num_timesteps=state is None)
+    train_s = callback.train_seconds()
+    callback.curve_point()  # the trained policy
+    model.save(run / "model.zip")
+    venv = model.get_env()
+    vecnormalize = model.get_vec_normalize_env()
+    if vecnormalize is not None:
+        vecnormalize.save(str(run / "vecnormalize.pkl"))
+        vecnormalize.training = False  # freeze the statistics the evaluation normalises with
+    agent = evaluation_agent(model, args)
     venv.close()
 
+    env_kwargs = env_kwargs_of(args)
     scenario = dict(ENV_IDS[args.env_id])
     records = run_suite(
         agent, scenario, episodes=args.eval_episodes, seed=args.eval_seed, env_kwargs=env_kwargs or None
@@ -533,14 +638,7 @@ def train(args: Args) -> Path:
     (run / "eval.json").write_text(
         json.dumps(
             {
-                "agent": agent_label(
-                    args.algo,
-                    args.total_timesteps,
-                    env_kwargs,
-                    args.frame_stack,
-                    args.train_tier,
-                    args.heading_increment_deg,
-                ),
+                "agent": _label(args),
                 "scenario": args.env_id,
                 "seed": args.eval_seed,
                 "episodes": args.eval_episodes,
@@ -559,3 +657,10 @@ def train(args: Args) -> Path:
         f"trained {args.total_timesteps} steps in {train_s:.0f} s"
     )
     return run
+
+
+def _label(args: Args) -> str:
+    return agent_label(
+        args.algo, args.total_timesteps, env_kwargs_of(args), args.frame_stack, args.train_tier,
+        args.heading_increment_deg,
+    )  # fmt: skip

@@ -20,7 +20,16 @@ from compush.sim.args import com_option, describe, numeric_array, real, seed_val
 from compush.sim.family import PayloadDraws, payload_draws
 from compush.sim.scenario import ScenarioLike, load_model
 
-__all__ = ["HEADING_SCALE", "ComPushEnv", "FinalInfo", "LineInfo", "ResetNeeded", "default_time_limit", "final_info"]
+__all__ = [
+    "HEADING_SCALE",
+    "ComPushEnv",
+    "FinalInfo",
+    "LineInfo",
+    "ResetNeeded",
+    "default_time_limit",
+    "final_info",
+    "heading_change_action",
+]
 
 ObsArray = npt.NDArray[np.float32]
 ActArray = npt.NDArray[np.float32]
@@ -28,6 +37,15 @@ ActArray = npt.NDArray[np.float32]
 #: Heading [rad] of the action +1: a quarter turn from the inward normal, the core's largest
 #: heading (``compush._core.HEADING_LIMIT``; the core clips headings to it).
 HEADING_SCALE: float = _core.HEADING_LIMIT
+
+
+def heading_change_action(degrees: float) -> float:
+    """A heading change of ``degrees`` in action units (the action is the heading over
+    :data:`HEADING_SCALE`); refuses a negative or non-finite one."""
+    if not (isinstance(degrees, int | float) and math.isfinite(degrees) and degrees >= 0.0):
+        raise ValueError(f"a heading change of {degrees!r} deg: a finite number of degrees >= 0")
+    return math.radians(degrees) / HEADING_SCALE
+
 
 #: The keys `reset(options=...)` understands.
 RESET_OPTIONS = frozenset({"com"})

@@ -1,0 +1,119 @@
+"""Training-only stable-baselines3 ``VecEnv`` wrappers: the rotation penalty and heading increments.
+
+Both are classes at module level, so that RL Zoo's hyperparameter files can name them
+(``vec_env_wrapper: compush.integrations.sb3_wrappers.RotationPenalty``) and a checkpoint can
+store their state (:mod:`compush.bench.checkpoints`). They wrap :class:`~compush.integrations.sb3.ComPushVecEnv`
+or any SB3 ``VecEnv`` over ComPush envs (RL Zoo's ``DummyVecEnv``), and read the scenario's
+public timing and stop rule only. Needs ``pip install compush[sb3]``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+try:
+    from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
+except ImportError as e:  # the one optional dependency of this module
+    raise ImportError(
+        f"compush's SB3 wrappers need stable-baselines3: pip install 'compush[sb3]' ({e})", name=e.name
+    ) from e
+
+from compush._core import OBS_NAMES
+from compush.env.single import HEADING_SCALE, heading_change_action
+
+__all__ = ["HEADING", "RATE", "WINDOW", "HeadingIncrements", "RotationPenalty"]
+
+#: Index of the heading in force [rad] in the observation.
+HEADING = OBS_NAMES.index("heading")
+#: Index of the rotation rate [rad/s] in the observation (the core names the entries).
+RATE = OBS_NAMES.index("rotation_rate")
+#: Index of the measured rotation over the stop rule's window [rad].
+WINDOW = OBS_NAMES.index("rotation_over_window")
+#: What :class:`RotationPenalty` may charge.
+ROTATION_SIGNALS = ("step", "window")
+
+
+def _scenario(venv: VecEnv) -> dict[str, Any]:
+    """The first sub-env's validated scenario: ComPushVecEnv names it ``scenarios``, a
+    ``DummyVecEnv`` of ComPush envs (RL Zoo's) reaches each env's ``scenario``."""
+    try:
+        return dict(venv.get_attr("scenarios", [0])[0])
+    except AttributeError:
+        return dict(venv.get_attr("scenario", [0])[0])
+
+
+class RotationPenalty(VecEnvWrapper):
+    """Takes two training-only terms off every step's reward: ``weight * |rotation rate| *
+    dt_control``, the rate being the step's own (``signal`` "step": observation entry 2) or the
+    window's mean (``"window"``: entry 1 over ``task.t_check``), and ``heading_change *
+    |heading - previous heading|`` [rad] (the clipped actions, 0 on an episode's first step).
+    The env's own reward is kept in ``info["env_reward"]``. Must wrap the raw observations."""
+
+    def __init__(self, venv: VecEnv, weight: float = 0.1, heading_change: float = 0.0, signal: str = "step") -> None:
+        if signal not in ROTATION_SIGNALS:
+            raise ValueError(f"rotation signal {signal!r}: 'step' or 'window'")
+        for name, value in (("weight", weight), ("heading_change", heading_change)):
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ValueError(f"{name} {value!r}: a finite penalty weight >= 0")
+        super().__init__(venv)
+        scenario = _scenario(venv)
+        self.weight = float(weight)
+        self.heading_change = float(heading_change)
+        self.dt = float(scenario["timing"]["dt_control"])
+        self.entry, self.scale = (RATE, 1.0) if signal == "step" else (WINDOW, 1.0 / float(scenario["task"]["t_check"]))
+        self.previous: npt.NDArray[np.float64] = np.full(self.num_envs, np.nan)
+        self.heading: npt.NDArray[np.float64] = np.zeros(self.num_envs)
+
+    def reset(self) -> Any:
+        self.previous = np.full(self.num_envs, np.nan)
+        return self.venv.reset()
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self.heading = np.clip(np.asarray(actions, dtype=np.float64).reshape(self.num_envs), -1.0, 1.0)
+        self.venv.step_async(actions)
+
+    def step_wait(self) -> Any:
+        # Any: SB3 types the observation as a dict-or-array union; this env's is one array.
+        result: Any = self.venv.step_wait()
+        obs, rewards, dones, infos = result
+        rate = self.scale * np.array([info["terminal_observation"][self.entry] if done else o[self.entry]
+                                      for o, done, info in zip(obs, dones, infos, strict=True)])  # fmt: skip
+        turn = np.nan_to_num(np.abs(self.heading - self.previous)) * HEADING_SCALE
+        self.previous = np.where(dones, np.nan, self.heading)
+        for i, info in enumerate(infos):
+            info["env_reward"] = float(rewards[i])
+        penalty = self.weight * self.dt * np.abs(rate) + self.heading_change * turn
+        return obs, (rewards - penalty).astype(np.float32), dones, infos
+
+
+class HeadingIncrements(VecEnvWrapper):
+    """Acts in heading increments: each action ``a`` in [-1, 1] becomes the env's action
+    ``clip(heading / HEADING_SCALE + a * increment, -1, 1)``, the heading being observation entry
+    ``heading`` of the last observation (0 at a phase's start) and the increment
+    ``increment_deg`` in action units. Must wrap the raw observations."""
+
+    def __init__(self, venv: VecEnv, increment_deg: float = 0.5) -> None:
+        try:
+            self.increment = heading_change_action(increment_deg)
+        except ValueError as e:
+            raise ValueError(f"increment_deg: {e}") from None
+        super().__init__(venv)
+        self.last: npt.NDArray[np.float32] = np.zeros((self.num_envs, len(OBS_NAMES)), dtype=np.float32)
+
+    def reset(self) -> Any:
+        self.last = np.asarray(self.venv.reset())
+        return self.last
+
+    def step_async(self, actions: np.ndarray) -> None:
+        a = np.clip(np.asarray(actions, dtype=np.float64).reshape(self.num_envs, -1), -1.0, 1.0)
+        heading = self.last[:, HEADING].astype(np.float64) / HEADING_SCALE
+        self.venv.step_async(np.clip(heading[:, None] + self.increment * a, -1.0, 1.0).astype(np.float32))
+
+    def step_wait(self) -> Any:
+        result: Any = self.venv.step_wait()
+        self.last = np.asarray(result[0])
+        return result
