@@ -86,7 +86,13 @@ def load_agent(spec: str, scenario: Mapping[str, Any], seed: int = 0, *, payload
             return _load_sb3(path)
     path = Path(spec)
     if path.exists():
-        return _load_sb3(path)
+        model = _load_sb3(path)
+        if path.name == "model.zip" and (path.parent / "args.json").is_file():
+            # A run directory's model: it acts through the wrappers it trained behind.
+            from compush.bench.training import run_agent
+
+            return run_agent(model, path.parent)  # type: ignore[no-any-return]
+        return model
     if is_factory(spec):
         module, _, attr = spec.partition(":")
         factory = getattr(importlib.import_module(module), attr)

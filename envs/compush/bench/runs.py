@@ -16,7 +16,7 @@ from typing import Any
 
 from compush.bench.agent_specs import load_agent
 from compush.bench.suite import run_suite, summarize
-from compush.bench.training import Args, IncrementAgent, NormalizedAgent, StackedAgent, agent_label, env_kwargs_of
+from compush.bench.training import Args, agent_label, env_kwargs_of
 from compush.sim.args import UsageError
 from compush.sim.scenario import ENV_IDS, load_scenario
 
@@ -33,30 +33,10 @@ def on_suite(path: Path, seed: int, episodes: int) -> bool:
 
 
 def load_run_agent(run: Path, track: str, env_kwargs: dict[str, Any], seed: int) -> Any:
-    """``run``'s model as an agent for ``track``: behind the saved observation statistics when
-    the run normalised its observations, and seeing the stack of observations it trained on
-    (the normalisation, if any, applies to the stack, as VecNormalize over VecFrameStack did)."""
-    config = json.loads((run / "args.json").read_text())
-    agent: Any = load_agent(str(run / "model.zip"), load_scenario(dict(ENV_IDS[track]), **env_kwargs), seed)
-    stack = int(config.get("frame_stack", 1))
-    if config.get("norm_obs"):
-        from stable_baselines3.common.vec_env import VecNormalize
-
-        from compush.integrations.sb3 import ComPushVecEnv
-
-        venv: Any = ComPushVecEnv(track, num_envs=1, **env_kwargs)
-        if stack > 1:
-            from stable_baselines3.common.vec_env import VecFrameStack
-
-            venv = VecFrameStack(venv, n_stack=stack)
-        stats = VecNormalize.load(str(run / "vecnormalize.pkl"), venv)
-        stats.training = False
-        agent = NormalizedAgent(agent, stats)
-    if stack > 1:
-        agent = StackedAgent(agent, stack)
-    if config.get("heading_increment_deg"):
-        agent = IncrementAgent(agent, float(config["heading_increment_deg"]))
-    return agent
+    """``run``'s model as an agent for ``track``, wrapped as the run trained it
+    (:func:`compush.bench.training.run_agent`, which :func:`load_agent` applies to a
+    ``model.zip`` with its ``args.json`` beside it)."""
+    return load_agent(str(run / "model.zip"), load_scenario(dict(ENV_IDS[track]), **env_kwargs), seed)
 
 
 def evaluate_run(run: Path, track: str, *, episodes: int, seed: int, force: bool = False) -> Path:
