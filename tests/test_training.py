@@ -72,16 +72,71 @@ def test_train_sb3_smoke(algo: str, tmp_path: Path) -> None:
     assert json.loads(again.read_text())["records"] == evaluation["records"]
 
 
-def test_rl_zoo_command_trains_on_compush(tmp_path: Path) -> None:
+#: The training ids of the v1 and v2 tracks (docs/protocol.md, sections 1 and 10).
+TRAINING_IDS = ("ComPush-v1", "ComPushLab-v1", "ComPushUnseen-v1", "ComPush-v2", "ComPushLab-v2",
+                "ComPushUnseen-v2", "ComPushLabUnseen-v2")  # fmt: skip
+#: RL Zoo's --algo name of each hyperparameter file.
+ZOO_FILES = {"ppo": "ppo.yml", "sac": "sac.yml", "ppo_lstm": "recurrentppo.yml"}
+
+
+def _zoo_file(algo: str) -> dict:  # type: ignore[type-arg]
+    yaml = pytest.importorskip("yaml")
+    return yaml.safe_load((ROOT / "baselines" / "hyperparams" / ZOO_FILES[algo]).read_text())  # type: ignore[no-any-return]
+
+
+def test_rl_zoo_files_name_every_training_id() -> None:
+    # `rl_zoo3.train --env ComPush-v1` found nothing when the files named only the v0 ids.
+    for algo in ZOO_FILES:
+        entries = _zoo_file(algo)
+        assert set(TRAINING_IDS) <= set(entries), (algo, sorted(set(TRAINING_IDS) - set(entries)))
+        for env_id in TRAINING_IDS:
+            # The boards' recipe: the env as registered (no override) with the rotation penalty.
+            assert "env_kwargs" not in entries[env_id], (algo, env_id)
+            wrapper = entries[env_id]["vec_env_wrapper"][0]
+            assert wrapper == {"compush.integrations.sb3_wrappers.RotationPenalty": {"weight": 0.1}}
+
+
+@pytest.mark.parametrize("env_id", ["ComPush-v0", *TRAINING_IDS])
+@pytest.mark.parametrize("algo", list(ZOO_FILES))
+def test_rl_zoo_command_trains_on_compush(tmp_path: Path, algo: str, env_id: str) -> None:
+    # A few hundred steps from each file and id (rollouts shortened), as a user runs it.
     pytest.importorskip("rl_zoo3")
+    if algo == "ppo_lstm":
+        pytest.importorskip("sb3_contrib")
+    short = ["n_envs:2", "n_steps:32", "batch_size:32"] if algo != "sac" else ["learning_starts:64", "batch_size:32"]
     cmd = [
-        sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", "ComPush-v0", "--gym-packages", "compush",
-        "-conf", str(ROOT / "baselines" / "hyperparams" / "ppo.yml"), "-n", "512", "--log-folder", str(tmp_path),
-        "--eval-freq", "-1", "--seed", "0",
+        sys.executable, "-m", "rl_zoo3.train", "--algo", algo, "--env", env_id, "--gym-packages", "compush",
+        "-conf", str(ROOT / "baselines" / "hyperparams" / ZOO_FILES[algo]), "-n", "128", "--log-folder",
+        str(tmp_path), "--eval-freq", "-1", "--seed", "0", "-params", *short,
     ]  # fmt: skip
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=600, cwd=tmp_path)
     assert done.returncode == 0, done.stderr[-3000:]
-    assert list((tmp_path / "ppo").glob("ComPush-v0_*/ComPush-v0.zip")), done.stdout[-2000:]
+    assert list((tmp_path / algo).glob(f"{env_id}_*/{env_id}.zip")), done.stdout[-2000:]
+
+
+def test_the_zoo_wrapper_charges_the_penalty_on_zoos_own_vec_env() -> None:
+    # RL Zoo wraps a DummyVecEnv of gymnasium.make envs, not ComPushVecEnv: the penalty finds
+    # the decision period through each env's `scenario` there.
+    pytest.importorskip("rl_zoo3")
+    import gymnasium as gym
+    import numpy as np
+    from rl_zoo3.utils import get_wrapper_class
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    wrap = get_wrapper_class(_zoo_file("ppo")["ComPushLab-v2"], "vec_env_wrapper")
+    assert wrap is not None
+    plain = DummyVecEnv([lambda: gym.make("ComPushLab-v2")])
+    penalised = wrap(DummyVecEnv([lambda: gym.make("ComPushLab-v2")]))
+    plain.seed(2)
+    penalised.seed(2)
+    plain.reset()
+    penalised.reset()
+    for _ in range(20):
+        actions = np.full((1, 1), 0.5, dtype=np.float32)
+        obs, reward, _, _ = plain.step(actions)
+        _, reward_p, _, _ = penalised.step(actions)
+        np.testing.assert_allclose(reward_p, reward - 0.1 * 0.02 * np.abs(obs[:, 2]), rtol=1e-5, atol=1e-8)
+    assert np.abs(obs[0, 2]) > 0.0
 
 
 def test_decision_period_reaches_training_and_evaluation(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
@@ -513,3 +568,33 @@ def test_resume_refuses_other_flags_and_a_run_without_checkpoint(
     (tmp_path / "args.json").write_text(json.dumps({"env_id": "ComPush-v1", "total_timesteps": 64}))
     with pytest.raises(FileNotFoundError, match="no checkpoint to resume from"):
         training.resume(tmp_path)
+
+
+def test_curves_pool_the_seeds_of_a_recipe_and_draw_the_searchers(tmp_path: Path) -> None:
+    # baselines/curves.py: one row per recipe, its IQM at each step pooled over the seeds'
+    # episodes (as the boards pool them), the binary search and secant on the same suite.
+    pytest.importorskip("stable_baselines3")
+    pytest.importorskip("rliable")
+    pytest.importorskip("matplotlib")
+    from compush.bench.curves import curve_rows, read_curves
+    from compush.bench.suite import interquartile_mean
+
+    argv = ["--num-envs", "2", "--n-steps", "32", "--batch-size", "32", "--eval-episodes", "1", "--env-kwargs", SHORT,
+            "--run-dir", str(tmp_path), "--total-timesteps", "128", "--checkpoint-every", "64",
+            "--curve-episodes", "2"]  # fmt: skip
+    runs = [_train([*argv, "--seed", str(seed)]) for seed in (0, 1)]
+    (row,) = curve_rows(read_curves(runs), reps=200)
+    assert row.runs == 2 and row.steps == [0, 64, 128]
+    points = [json.loads((r / "curve.json").read_text())["points"] for r in runs]
+    for k in range(3):
+        pooled = points[0][k]["errors_pct"] + points[1][k]["errors_pct"]
+        assert row.iqm_error_pct[k].value == pytest.approx(interquartile_mean(pooled))
+    sys.path.insert(0, str(ROOT / "baselines"))
+    try:
+        import curves
+    finally:
+        sys.path.pop(0)
+    out = curves.main([*map(str, runs), "--out", str(tmp_path / "curves"), "--reps", "200"])
+    text = out.read_text()
+    assert "binary-search (scripted)" in text and "secant (scripted)" in text and "ppo (128 steps" in text
+    assert (tmp_path / "curves" / "curves-ComPush-v1.png").is_file()

@@ -1,11 +1,17 @@
-# RL Zoo hyperparameters for ComPush (python -m rl_zoo3.train --algo ppo --env ComPush-v0
-#   --gym-packages compush -conf baselines/hyperparams/ppo.yml), the settings of the v0 runs of
-# baselines/train_sb3.py (with --dt-control 0.25) but for its training-only rotation penalty (the zoo trains on the
-# env's reward alone; at 600k steps that converged 1.45 of 2 phases, against 2 of 2 with it).
-# The agent decides every 0.25 s (the physics step stays 0.01 s): at the id's 0.02 s an episode
-# is up to 12 000 decisions. The exploration noise is small and state-dependent (gSDE) because
-# the stop rule accepts a line only when the heading holds within 0.5 deg for 3 s.
-ComPush-v0: &compush-ppo
+# RL Zoo hyperparameters for PPO on ComPush, one entry per training id:
+#   python -m rl_zoo3.train --algo ppo --env ComPushLab-v2 --gym-packages compush \
+#       -conf baselines/hyperparams/ppo.yml
+# The v1 and v2 entries are the recipe of baselines/train_sb3.py's defaults, which made the
+# boards' PPO rows: 8 envs, rollouts of 512 decisions at the env's own 0.02 s, gamma 0.995,
+# a linearly annealed step size, small state-dependent exploration noise (gSDE, log std -5:
+# the stop rule accepts a line only when the heading holds within 0.5 deg for 3 s), rewards
+# normalised, observations not, and the training-only rotation penalty (0.1 per radian turned,
+# compush.integrations.sb3_wrappers.RotationPenalty; the evaluation scores the env's own reward).
+# The unseen ids train on the family's train split and are scored on its test id.
+#
+# The v0 entries are the settings of the v0 runs (decision every 0.25 s, no rotation penalty;
+# at 600k steps that converged 1.45 of 2 phases, against 2 of 2 with it), kept as published.
+ComPush-v0: &compush-v0-ppo
   n_envs: 8
   n_timesteps: !!float 1e6
   policy: 'MlpPolicy'
@@ -26,4 +32,37 @@ ComPush-v0: &compush-ppo
   policy_kwargs: "dict(log_std_init=-5)"
 
 ComPushLab-v0:
+  <<: *compush-v0-ppo
+
+ComPush-v1: &compush-ppo
+  n_envs: 8
+  n_timesteps: !!float 1e6
+  policy: 'MlpPolicy'
+  normalize: "dict(norm_obs=False, norm_reward=True)"
+  vec_env_wrapper:
+    - compush.integrations.sb3_wrappers.RotationPenalty:
+        weight: 0.1
+  n_steps: 512
+  batch_size: 512
+  gamma: 0.995
+  gae_lambda: 0.95
+  n_epochs: 10
+  ent_coef: 0.0
+  learning_rate: lin_3e-4
+  clip_range: 0.2
+  use_sde: True
+  sde_sample_freq: -1
+  policy_kwargs: "dict(log_std_init=-5)"
+
+ComPushLab-v1:
+  <<: *compush-ppo
+ComPushUnseen-v1:
+  <<: *compush-ppo
+ComPush-v2:
+  <<: *compush-ppo
+ComPushLab-v2:
+  <<: *compush-ppo
+ComPushUnseen-v2:
+  <<: *compush-ppo
+ComPushLabUnseen-v2:
   <<: *compush-ppo

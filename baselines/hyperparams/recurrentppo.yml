@@ -1,7 +1,10 @@
-# RL Zoo hyperparameters for RecurrentPPO (sb3-contrib) on ComPush: the search needs memory of
-# the bounds, which an LSTM policy can keep. See ppo.yml for the command (--algo ppo_lstm) and
-# for why the decision period, the discount and the exploration noise are what they are.
-ComPush-v0: &compush-lstm
+# RL Zoo hyperparameters for RecurrentPPO (sb3-contrib, --algo ppo_lstm) on ComPush, one entry
+# per training id: the search needs memory of its bounds, which an LSTM policy can keep. See
+# ppo.yml for the command and for why the discount, the exploration noise and the rotation
+# penalty are what they are; the v1 and v2 entries are baselines/train_sb3.py
+# --algo recurrent-ppo's recipe (PPO's, with SB3-contrib's LSTM policy).
+# The v0 entries are the settings of the v0 runs (decision every 0.25 s), kept as published.
+ComPush-v0: &compush-v0-lstm
   n_envs: 8
   n_timesteps: !!float 1e6
   policy: 'MlpLstmPolicy'
@@ -18,4 +21,36 @@ ComPush-v0: &compush-lstm
   policy_kwargs: "dict(log_std_init=-5)"
 
 ComPushLab-v0:
+  <<: *compush-v0-lstm
+
+ComPush-v1: &compush-lstm
+  n_envs: 8
+  n_timesteps: !!float 1e6
+  policy: 'MlpLstmPolicy'
+  normalize: "dict(norm_obs=False, norm_reward=True)"
+  vec_env_wrapper:
+    - compush.integrations.sb3_wrappers.RotationPenalty:
+        weight: 0.1
+  n_steps: 512
+  batch_size: 512
+  gamma: 0.995
+  gae_lambda: 0.95
+  n_epochs: 10
+  ent_coef: 0.0
+  learning_rate: lin_3e-4
+  use_sde: True
+  sde_sample_freq: -1
+  policy_kwargs: "dict(log_std_init=-5)"
+
+ComPushLab-v1:
+  <<: *compush-lstm
+ComPushUnseen-v1:
+  <<: *compush-lstm
+ComPush-v2:
+  <<: *compush-lstm
+ComPushLab-v2:
+  <<: *compush-lstm
+ComPushUnseen-v2:
+  <<: *compush-lstm
+ComPushLabUnseen-v2:
   <<: *compush-lstm
