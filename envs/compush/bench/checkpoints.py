@@ -39,12 +39,12 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 
+from compush.bench.curves import CURVE
+
 __all__ = ["CHECKPOINT", "CURVE", "Checkpoints", "load_state", "read_curve", "restore_env", "restore_model"]
 
 #: The run directory's checkpoint folder (the latest checkpoint only).
 CHECKPOINT = "checkpoint"
-#: The run directory's learning curve: one evaluation per checkpoint, JSON.
-CURVE = "curve.json"
 #: Attributes of an SB3 VecEnvWrapper that are not its state (the wrapped env; the class's
 #: attribute table, which VecNormalize's own pickling drops too).
 _NOT_STATE = frozenset({"venv", "class_attributes"})

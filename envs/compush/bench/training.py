@@ -526,6 +526,8 @@ def curve_evaluator(args: Args) -> Any:
             "phases_converged_rate": summary.phases_converged_rate,
             "mean_time_s": summary.mean_time_s,
             "errors_pct": [r.error_pct for r in records],
+            "times_s": [r.time_s for r in records],
+            "successes": [r.success for r in records],
             "eval_seconds": time.perf_counter() - started,
         }
 
@@ -613,6 +615,7 @@ def _fit(args: Args, run: Path, model: Any, state: dict[str, Any] | None) -> Pat
             "scenario": args.curve_env_id or args.env_id,
             "seed": args.curve_seed,
             "episodes": args.curve_episodes,
+            "env_kwargs": env_kwargs_of(args),
             "training": training_fields(args),
         },
     )
