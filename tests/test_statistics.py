@@ -5,6 +5,7 @@ improvement and performance profiles (rliable), run files grouped into boards an
 from __future__ import annotations
 
 import builtins
+import dataclasses
 import json
 import subprocess
 import sys
@@ -252,6 +253,32 @@ def test_the_rest_of_a_recipe_keeps_a_row_of_its_own(tmp_path: Path) -> None:
         "ppo (1000 steps, heading increments of 0.5 deg)",
         "ppo (1000 steps, 4 stacked observations, trained on the fast tier)",
     ]
+
+
+def test_exploration_and_penalty_settings_keep_rows_of_their_own(tmp_path: Path) -> None:
+    # Regression: the recipe search on ComPushLab-v2 varied gSDE's redraw interval, the initial
+    # log std and the rotation penalty; runs that differed only there were one row, and a
+    # setting at its default (train_sb3.py's) must name nothing, so old rows keep their labels.
+    fields = {"algo": "ppo", "env_id": "ComPushLab-v2", "total_timesteps": 1000, "seed": 0}
+    recipes = [
+        {"log_std_init": -5.0, "sde_sample_freq": -1, "rotation_penalty": 0.1},
+        {"sde_sample_freq": 1, "log_std_init": -4.0},
+        {"rotation_penalty": 1.0, "rotation_signal": "window"},
+    ]
+    files = [
+        _write(tmp_path / f"{i}.json", _run("x", [1.0, 2.0], training={**fields, **recipe}))
+        for i, recipe in enumerate(recipes)
+    ]
+    (board,) = _board(files)
+    assert [r.label for r in board.rows] == [
+        "ppo (1000 steps)",
+        "ppo (1000 steps, gSDE noise redrawn every 1 steps, initial log std -4)",
+        "ppo (1000 steps, rotation penalty 1, penalty on the window rate)",
+    ]
+    from compush.bench import training
+
+    defaults = {f.name: f.default for f in dataclasses.fields(training.Args)}
+    assert {k: d for k, (_, d) in boards.RECIPE_FIELDS.items()} == {k: defaults[k] for k in boards.RECIPE_FIELDS}
 
 
 def test_a_recipe_field_missing_from_the_training_field_is_read_from_args_json(tmp_path: Path) -> None:

@@ -64,13 +64,32 @@ DEFAULT_BASELINE = "binary-search"
 NONE = "—"
 
 
-#: Training fields that are part of a recipe beyond its algorithm and budget (``train_sb3.py``
-#: writes each only when set), in the order a row's label names them, with how it names them.
-RECIPE_FIELDS = {
-    "frame_stack": "{} stacked observations",
-    "heading_increment_deg": "heading increments of {:g} deg",
-    "train_tier": "trained on the {} tier",
+#: Training fields that are part of a recipe beyond its algorithm and budget, in the order a
+#: row's label names them: how it names them, and the default (``train_sb3.py``'s) at which the
+#: label leaves a field out, so that a recipe's label says only where it differs.
+RECIPE_FIELDS: dict[str, tuple[str, Any]] = {
+    "frame_stack": ("{} stacked observations", 1),
+    "heading_increment_deg": ("heading increments of {:g} deg", 0.0),
+    "sde_sample_freq": ("gSDE noise redrawn every {} steps", -1),
+    "log_std_init": ("initial log std {:g}", -5.0),
+    "rotation_penalty": ("rotation penalty {:g}", 0.1),
+    "rotation_signal": ("penalty on the {} rate", "step"),
+    "heading_change_penalty": ("heading-change penalty {:g}", 0.0),
+    "train_tier": ("trained on the {} tier", ""),
 }
+
+
+def recipe_parts(fields: Mapping[str, Any]) -> list[str]:
+    """The label's words for each recipe field of ``fields`` that differs from its default."""
+    return [RECIPE_FIELDS[k][0].format(v) for k, v in recipe_of(fields)]
+
+
+def recipe_of(fields: Mapping[str, Any]) -> tuple[tuple[str, Any], ...]:
+    """The recipe fields of ``fields`` that differ from their defaults, as ``(name, value)``."""
+    return tuple(
+        (key, fields[key]) for key, (_, default) in RECIPE_FIELDS.items()
+        if fields.get(key) is not None and fields[key] != default
+    )  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -87,7 +106,7 @@ class Training:
     @property
     def label(self) -> str:
         """The row's name: the algorithm, the budget and the rest of the recipe."""
-        parts = [f"{self.total_timesteps} steps"] + [RECIPE_FIELDS[k].format(v) for k, v in self.recipe]
+        parts = [f"{self.total_timesteps} steps"] + [RECIPE_FIELDS[k][0].format(v) for k, v in self.recipe]
         return f"{self.algo} ({', '.join(parts)})"
 
 
@@ -131,7 +150,7 @@ def training_of(doc: Mapping[str, Any], path: str) -> Training | None:
     beside = Path(path).parent / "args.json"
     if doc.get("training") is not None and beside.is_file() and any(k not in fields for k in RECIPE_FIELDS):
         fields = {**read_json_object(beside, f"{str(beside)!r} (beside run file {path!r})"), **fields}
-    recipe = tuple((key, fields[key]) for key in RECIPE_FIELDS if fields.get(key) not in (None, "", 0, 1))
+    recipe = recipe_of(fields)
     return Training(
         str(fields["algo"]), str(fields["env_id"]), int(fields["total_timesteps"]), int(fields["seed"]), recipe
     )

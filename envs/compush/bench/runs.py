@@ -16,7 +16,7 @@ from typing import Any
 
 from compush.bench.agent_specs import load_agent
 from compush.bench.suite import run_suite, summarize
-from compush.bench.training import Args, agent_label, env_kwargs_of
+from compush.bench.training import env_kwargs_of, read_args, run_label, training_fields
 from compush.sim.args import UsageError
 from compush.sim.scenario import ENV_IDS, load_scenario
 
@@ -54,36 +54,23 @@ def evaluate_run(run: Path, track: str, *, episodes: int, seed: int, force: bool
         return out
     if track not in ENV_IDS:
         raise UsageError(f"--track {track!r}: not an env id; the registered ids are {', '.join(ENV_IDS)}")
-    config = json.loads((run / "args.json").read_text())
+    args = read_args(run)
     trained = json.loads((run / "eval.json").read_text()) if (run / "eval.json").is_file() else {}
     env_kwargs: dict[str, Any] | None = trained.get("env_kwargs")
     if env_kwargs is None:
-        env_kwargs = env_kwargs_of(Args(**config))
+        env_kwargs = env_kwargs_of(args)
     agent = load_run_agent(run, track, env_kwargs, seed)
     scenario = dict(ENV_IDS[track])
     records = run_suite(agent, scenario, episodes=episodes, seed=seed, env_kwargs=env_kwargs or None)
-    training = {key: config[key] for key in ("algo", "env_id", "total_timesteps", "seed")}
-    if int(config.get("frame_stack", 1)) > 1:
-        training["frame_stack"] = config["frame_stack"]
-    for key in ("train_tier", "heading_increment_deg"):
-        if config.get(key):
-            training[key] = config[key]
     doc = {
-        "agent": agent_label(
-            config["algo"],
-            config["total_timesteps"],
-            env_kwargs,
-            int(config.get("frame_stack", 1)),
-            str(config.get("train_tier", "")),
-            float(config.get("heading_increment_deg", 0.0)),
-        ),
+        "agent": run_label(args, env_kwargs),
         "scenario": track,
         "seed": seed,
         "episodes": episodes,
         "env_kwargs": env_kwargs,
-        "training": training,
+        "training": training_fields(args),
         "model": str(run / "model.zip"),
-        "summary": summarize(records, seed=int(config["seed"])).as_dict(),
+        "summary": summarize(records, seed=args.seed).as_dict(),
         "records": [r.as_dict() for r in records],
     }
     out.write_text(json.dumps(doc, indent=2) + "\n")

@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from compush._core import OBS_NAMES
+from compush.bench.boards import RECIPE_FIELDS, recipe_of, recipe_parts
 from compush.bench.suite import run_suite, summarize
 from compush.env.single import HEADING_SCALE, heading_change_action
 from compush.sim.scenario import ENV_IDS, load_scenario
@@ -445,28 +446,28 @@ def agent_label(
     frame_stack: int = 1,
     train_tier: str = "",
     heading_increment_deg: float = 0.0,
+    **recipe: Any,
 ) -> str:
     """A run's ``agent`` label: the recipe, not the seed (``compush compare`` puts the seeds of one
-    recipe in one row, and says the decision period through the board when it is not the env's)."""
+    recipe in one row, and says the decision period through the board when it is not the env's).
+    ``recipe``: the other recipe fields (:data:`compush.bench.boards.RECIPE_FIELDS`), named where
+    they differ from their defaults."""
     timing = env_kwargs.get("timing") or {}
     decision = f", decision every {timing['dt_control']} s" if "dt_control" in timing else ""
     stacked = f", {frame_stack} stacked observations" if frame_stack > 1 else ""
     tier = f", trained on the {train_tier} tier" if train_tier else ""
     increments = f", heading increments of {heading_increment_deg:g} deg" if heading_increment_deg else ""
-    return f"{algo} ({total_timesteps} steps{stacked}{increments}{decision}{tier})"
+    others = "".join(f", {part}" for part in recipe_parts(recipe))
+    return f"{algo} ({total_timesteps} steps{stacked}{increments}{others}{decision}{tier})"
 
 
 def training_fields(args: Args) -> dict[str, Any]:
     """The ``training`` field of eval.json: what ``compush compare`` groups a learned agent's
-    runs by (algo, env id, total timesteps) and the seed that tells the runs apart."""
+    runs by (algo, env id, total timesteps), the seed that tells the runs apart, and each recipe
+    field (:data:`compush.bench.boards.RECIPE_FIELDS`) where it differs from its default."""
     fields = {"algo": args.algo, "env_id": args.env_id, "total_timesteps": args.total_timesteps, "seed": args.seed}
-    # Only when set, so that a run on the env's own tier and actions records what it always did.
-    if args.frame_stack > 1:
-        fields["frame_stack"] = args.frame_stack
-    if args.train_tier:
-        fields["train_tier"] = args.train_tier
-    if args.heading_increment_deg:
-        fields["heading_increment_deg"] = args.heading_increment_deg
+    # Only where it differs, so that a run of the defaults records what it always did.
+    fields.update(recipe_of(dataclasses.asdict(args)))
     return fields
 
 
@@ -611,7 +612,7 @@ def _fit(args: Args, run: Path, model: Any, state: dict[str, Any] | None) -> Pat
         resume=state,
         train_seconds=float(state["train_seconds"]) if state else 0.0,
         curve_info={
-            "agent": _label(args),
+            "agent": run_label(args),
             "scenario": args.curve_env_id or args.env_id,
             "seed": args.curve_seed,
             "episodes": args.curve_episodes,
@@ -641,7 +642,7 @@ def _fit(args: Args, run: Path, model: Any, state: dict[str, Any] | None) -> Pat
     (run / "eval.json").write_text(
         json.dumps(
             {
-                "agent": _label(args),
+                "agent": run_label(args),
                 "scenario": args.env_id,
                 "seed": args.eval_seed,
                 "episodes": args.eval_episodes,
@@ -662,8 +663,11 @@ def _fit(args: Args, run: Path, model: Any, state: dict[str, Any] | None) -> Pat
     return run
 
 
-def _label(args: Args) -> str:
+def run_label(args: Args, env_kwargs: dict[str, Any] | None = None) -> str:
+    """The ``agent`` label of the run of ``args`` (scored with ``env_kwargs``; by default its own)."""
+    named = ("frame_stack", "train_tier", "heading_increment_deg")
+    others = {k: getattr(args, k) for k in RECIPE_FIELDS if k not in named}
     return agent_label(
-        args.algo, args.total_timesteps, env_kwargs_of(args), args.frame_stack, args.train_tier,
-        args.heading_increment_deg,
+        args.algo, args.total_timesteps, env_kwargs_of(args) if env_kwargs is None else env_kwargs,
+        args.frame_stack, args.train_tier, args.heading_increment_deg, **others,
     )  # fmt: skip
