@@ -550,6 +550,8 @@ def test_curve_points_score_the_curve_suite(tmp_path: Path) -> None:
     assert [p["steps"] for p in curve["points"]] == [0, 64, 128]
     for point in curve["points"]:
         assert len(point["errors_pct"]) == 3
+        # As the protocol scores them: an episode without an estimate is 100 % D, not NaN.
+        assert all(0.0 <= e <= 100.0 for e in point["errors_pct"]), point["errors_pct"]
         assert point["iqm_error_pct"] == pytest.approx(interquartile_mean(point["errors_pct"]))
         assert point["success_rate"] == pytest.approx(sum(e < 5.0 for e in point["errors_pct"]) / 3)
     assert (run / "checkpoint" / "model.zip").is_file() and (run / "checkpoint" / "state.pkl").is_file()
@@ -598,3 +600,15 @@ def test_curves_pool_the_seeds_of_a_recipe_and_draw_the_searchers(tmp_path: Path
     text = out.read_text()
     assert "binary-search (scripted)" in text and "secant (scripted)" in text and "ppo (128 steps" in text
     assert (tmp_path / "curves" / "curves-ComPush-v1.png").is_file()
+
+
+def test_a_curve_point_without_an_estimate_counts_one_hundred_percent() -> None:
+    # Regression: the first grid runs wrote NaN (JSON NaN, or None) for a degenerate episode
+    # and curves.py refused the matrix; it scores them as the boards do.
+    pytest.importorskip("rliable")
+    from compush.bench.curves import curve_rows
+
+    point = {"steps": 0, "errors_pct": [float("nan"), None, 2.0, 4.0], "phases_converged_rate": 0.5}
+    curve = {"agent": "ppo (1 steps)", "scenario": "ComPush-v2", "seed": 20000, "episodes": 4, "points": [point]}
+    (row,) = curve_rows([curve], reps=100)
+    assert row.iqm_error_pct[0].value == pytest.approx((4.0 + 100.0) / 2)

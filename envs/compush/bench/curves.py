@@ -20,7 +20,7 @@ from typing import Any
 from compush.bench.agent_specs import load_agent
 from compush.bench.leaderboard import pyplot
 from compush.bench.statistics import Interval, estimates
-from compush.bench.suite import run_suite
+from compush.bench.suite import run_suite, scored_error
 from compush.sim.args import UsageError
 from compush.sim.scenario import ENV_IDS, load_scenario
 
@@ -93,9 +93,11 @@ def curve_rows(curves: Sequence[dict[str, Any]], *, reps: int = 2000, seed: int 
         iqms, phases = [], []
         for steps in shared:
             at = [p[steps] for p in points]
-            errors = [pt["errors_pct"] for pt in at]
+            errors = [[scored_error(e) for e in pt["errors_pct"]] for pt in at]
             times = [pt.get("times_s", [0.0] * len(pt["errors_pct"])) for pt in at]
-            success = [[float(e < 5.0) for e in pt["errors_pct"]] for pt in at]
+            # The env's own success flags where the point has them (else: error below 5 % D).
+            success = [[float(x) for x in pt["successes"]] if "successes" in pt else [float(e < 5.0) for e in row]
+                       for pt, row in zip(at, errors, strict=True)]  # fmt: skip
             iqms.append(estimates(errors, times, success, reps=reps, seed=seed).iqm_error_pct)
             phases.append(sum(pt["phases_converged_rate"] for pt in at) / len(at))
         rows.append(CurveRow(agent, len(runs), shared, iqms, phases))

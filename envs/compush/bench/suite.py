@@ -236,6 +236,12 @@ def _region_major_mm(covariance: Any) -> float:
     return float(1e3 * math.sqrt(REGION_CHI2_95 * max(float(np.linalg.eigvalsh(c)[-1]), 0.0)))
 
 
+def scored_error(error_pct: float | None) -> float:
+    """An episode's error as the protocol scores it: a degenerate episode (no estimate: NaN, or
+    None in JSON) counts as 100 % of the diameter."""
+    return 100.0 if error_pct is None or math.isnan(error_pct) else float(error_pct)
+
+
 def interquartile_mean(values: Iterable[float]) -> float:
     """Mean of the middle 50 % (the 25 % trimmed mean; Agarwal et al. 2021, "Deep RL at the edge
     of the statistical precipice"), with fractional weights at the cut points."""
@@ -296,7 +302,7 @@ def summarize(records: Sequence[EpisodeRecord], *, n_boot: int = 2000, seed: int
     """Mean and IQM of the error (a degenerate episode counts as 100 % of the diameter), success
     rate, mean time, and the coverage of the 95 % CoM regions (over the episodes that have one),
     each with a percentile-bootstrap 95 % CI."""
-    err = np.array([100.0 if math.isnan(r.error_pct) else r.error_pct for r in records])
+    err = np.array([scored_error(r.error_pct) for r in records])
     ok = np.array([1.0 if r.success else 0.0 for r in records])
     t = np.array([r.time_s for r in records])
     covered = np.array([1.0 if r.covered else 0.0 for r in records if r.covered is not None])

@@ -19,7 +19,7 @@ from typing import Any
 
 from compush._core import OBS_NAMES
 from compush.bench.boards import RECIPE_FIELDS, recipe_of, recipe_parts
-from compush.bench.suite import run_suite, summarize
+from compush.bench.suite import run_suite, scored_error, summarize
 from compush.env.single import HEADING_SCALE, heading_change_action
 from compush.sim.scenario import ENV_IDS, load_scenario
 
@@ -526,7 +526,8 @@ def curve_evaluator(args: Args) -> Any:
             "success_rate": summary.success_rate,
             "phases_converged_rate": summary.phases_converged_rate,
             "mean_time_s": summary.mean_time_s,
-            "errors_pct": [r.error_pct for r in records],
+            # As the protocol scores them: an episode without an estimate counts 100 % D.
+            "errors_pct": [scored_error(r.error_pct) for r in records],
             "times_s": [r.time_s for r in records],
             "successes": [r.success for r in records],
             "eval_seconds": time.perf_counter() - started,
