@@ -73,7 +73,7 @@ def suite_key(curve: dict[str, Any]) -> tuple[str, int, int, str]:
         curve["scenario"],
         int(curve["seed"]),
         int(curve["episodes"]),
-        json.dumps(curve["env_kwargs"], sort_keys=True),
+        json.dumps(curve.get("env_kwargs", {}), sort_keys=True),
     )
 
 
@@ -106,12 +106,12 @@ def curve_rows(curves: Sequence[dict[str, Any]], *, reps: int = 2000, seed: int 
 
 def reference_lines(curve: dict[str, Any], agents: Sequence[str] = REFERENCES) -> dict[str, Interval]:
     """Each scripted agent's IQM error on ``curve``'s suite (deterministic: one run)."""
-    scenario = load_scenario(dict(ENV_IDS[curve["scenario"]]), **curve["env_kwargs"])
+    scenario = load_scenario(dict(ENV_IDS[curve["scenario"]]), **curve.get("env_kwargs", {}))
     lines = {}
     for name in agents:
         records = run_suite(
             load_agent(name, scenario, 0), dict(ENV_IDS[curve["scenario"]]), episodes=int(curve["episodes"]),
-            seed=int(curve["seed"]), env_kwargs=curve["env_kwargs"] or None,
+            seed=int(curve["seed"]), env_kwargs=curve.get("env_kwargs") or None,
         )  # fmt: skip
         errors = [[r.error_pct for r in records]]
         lines[name] = estimates(
