@@ -84,16 +84,51 @@ def _zoo_file(algo: str) -> dict:  # type: ignore[type-arg]
     return yaml.safe_load((ROOT / "baselines" / "hyperparams" / ZOO_FILES[algo]).read_text())  # type: ignore[no-any-return]
 
 
+def _zoo_recipe(entry: dict) -> dict[str, object]:  # type: ignore[type-arg]
+    """The train_sb3.py fields an RL Zoo entry sets (those a board's recipe row names)."""
+    wrappers = {name: kw for w in entry["vec_env_wrapper"] for name, kw in w.items()}
+    module = "compush.integrations.sb3_wrappers."
+    policy_kwargs = entry["policy_kwargs"]
+    assert policy_kwargs.startswith("dict(log_std_init=") and policy_kwargs.endswith(")"), policy_kwargs
+    return {
+        "num_envs": entry["n_envs"],
+        "total_timesteps": int(entry["n_timesteps"]),
+        "gamma": entry["gamma"],
+        "batch_size": entry["batch_size"],
+        "use_sde": entry["use_sde"],
+        "sde_sample_freq": entry["sde_sample_freq"],
+        "log_std_init": float(policy_kwargs[len("dict(log_std_init=") : -1]),
+        "rotation_penalty": wrappers[module + "RotationPenalty"]["weight"],
+        "heading_increment_deg": wrappers.get(module + "HeadingIncrements", {}).get("increment_deg", 0.0),
+        "train_tier": entry.get("env_kwargs", {}).get("floor", {}).get("tier", ""),
+        **({k: entry[k] for k in ("n_steps", "n_epochs", "gae_lambda", "ent_coef")} if "n_steps" in entry else {}),
+    }
+
+
 def test_rl_zoo_files_name_every_training_id() -> None:
     # `rl_zoo3.train --env ComPush-v1` found nothing when the files named only the v0 ids.
     for algo in ZOO_FILES:
         entries = _zoo_file(algo)
         assert set(TRAINING_IDS) <= set(entries), (algo, sorted(set(TRAINING_IDS) - set(entries)))
         for env_id in TRAINING_IDS:
-            # The boards' recipe: the env as registered (no override) with the rotation penalty.
-            assert "env_kwargs" not in entries[env_id], (algo, env_id)
+            # The env as registered, or its friction tier only, and the rotation penalty innermost.
+            assert set(entries[env_id].get("env_kwargs", {})) <= {"floor"}, (algo, env_id)
             wrapper = entries[env_id]["vec_env_wrapper"][0]
             assert wrapper == {"compush.integrations.sb3_wrappers.RotationPenalty": {"weight": 0.1}}
+
+
+def test_rl_zoo_ppo_entries_are_the_recipes_of_the_published_runs() -> None:
+    # "The settings that produced the boards": every committed PPO run of the published grids
+    # (v1 runs, the v2 grid) was trained with the recipe its id's entry gives, field for field.
+    entries = _zoo_file("ppo")
+    runs = [*(ROOT / "docs/results/v1/runs").glob("*__ppo__*"), *(ROOT / "docs/results/v2/grid").glob("*__ppo__*")]
+    checked = set()
+    for run in runs:
+        recorded = training.read_args(run)  # a field the run predates takes today's default
+        recipe = _zoo_recipe(entries[recorded.env_id])
+        assert {k: getattr(recorded, k) for k in recipe} == recipe, run.name
+        checked.add(recorded.env_id)
+    assert "ComPush-v1" in checked, checked  # the glob finds what the boards were made from
 
 
 @pytest.mark.parametrize("env_id", ["ComPush-v0", *TRAINING_IDS])
@@ -123,7 +158,7 @@ def test_the_zoo_wrapper_charges_the_penalty_on_zoos_own_vec_env() -> None:
     from rl_zoo3.utils import get_wrapper_class
     from stable_baselines3.common.vec_env import DummyVecEnv
 
-    wrap = get_wrapper_class(_zoo_file("ppo")["ComPushLab-v2"], "vec_env_wrapper")
+    wrap = get_wrapper_class(_zoo_file("ppo")["ComPushLab-v1"], "vec_env_wrapper")  # the penalty alone
     assert wrap is not None
     plain = DummyVecEnv([lambda: gym.make("ComPushLab-v2")])
     penalised = wrap(DummyVecEnv([lambda: gym.make("ComPushLab-v2")]))
@@ -131,12 +166,16 @@ def test_the_zoo_wrapper_charges_the_penalty_on_zoos_own_vec_env() -> None:
     penalised.seed(2)
     plain.reset()
     penalised.reset()
+    largest_rate = 0.0
     for _ in range(20):
         actions = np.full((1, 1), 0.5, dtype=np.float32)
         obs, reward, _, _ = plain.step(actions)
         _, reward_p, _, _ = penalised.step(actions)
         np.testing.assert_allclose(reward_p, reward - 0.1 * 0.02 * np.abs(obs[:, 2]), rtol=1e-5, atol=1e-8)
-    assert np.abs(obs[0, 2]) > 0.0
+        largest_rate = max(largest_rate, float(np.abs(obs[0, 2])))
+    # Some step was charged. (This asserted on the 20th step alone, which the lab's occlusion
+    # hides on this seed: an occluded sample reports a rate of 0 and costs nothing.)
+    assert largest_rate > 0.0
 
 
 def test_decision_period_reaches_training_and_evaluation(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
@@ -427,6 +466,84 @@ def test_the_increment_agent_gives_the_env_the_heading_the_training_wrapper_gave
     np.testing.assert_allclose(single, [(0.1 - np.radians(4.0)) / scale], rtol=1e-6)
 
 
+def test_inside_the_dead_band_the_heading_holds_and_outside_it_the_increment_grows_to_the_full_one() -> None:
+    pytest.importorskip("stable_baselines3")
+    import numpy as np
+    from stable_baselines3.common.vec_env import VecEnv
+
+    from compush.integrations.sb3_wrappers import HeadingIncrements, incremented_heading
+
+    obs = np.zeros((5, 8), dtype=np.float32)
+    obs[:, training.HEADING] = 0.2
+    a = np.array([[0.0], [0.09], [-0.1], [0.55], [-1.0]])
+    step = np.radians(0.5) / (np.pi / 2)
+    expected = 0.2 / (np.pi / 2) + step * np.array([0.0, 0.0, 0.0, 0.5, -1.0])
+    np.testing.assert_allclose(incremented_heading(obs, a, step, 0.1)[:, 0], expected, rtol=1e-6)
+    np.testing.assert_allclose(incremented_heading(obs, a, step)[:, 0], 0.2 / (np.pi / 2) + step * a[:, 0], rtol=1e-6)
+
+    # The training wrapper and the evaluation agent act through the same band.
+    class Recorder(VecEnv):  # type: ignore[misc]
+        def __init__(self) -> None:
+            import gymnasium as gym
+
+            box = gym.spaces.Box(-np.inf, np.inf, (8,), np.float32)
+            super().__init__(5, box, gym.spaces.Box(-1.0, 1.0, (1,), np.float32))
+
+        def reset(self):  # type: ignore[no-untyped-def]
+            return obs
+
+        def step_async(self, actions):  # type: ignore[no-untyped-def]
+            self.sent = actions
+
+        def step_wait(self):  # type: ignore[no-untyped-def]
+            return obs, np.zeros(5), np.zeros(5, dtype=bool), [{}] * 5
+
+        def close(self) -> None: ...
+        def get_attr(self, *_):  # type: ignore[no-untyped-def]
+            return [None] * 5
+
+        def set_attr(self, *_): ...  # type: ignore[no-untyped-def]
+        def env_method(self, *_, **__): ...  # type: ignore[no-untyped-def]
+        def env_is_wrapped(self, *_): ...  # type: ignore[no-untyped-def]
+
+    recorder = Recorder()
+    wrapped = HeadingIncrements(recorder, 0.5, deadband=0.1)
+    wrapped.reset()
+    wrapped.step(a.astype(np.float32))
+
+    class Constant:
+        def predict(self, observation, state=None, episode_start=None, deterministic=True):  # type: ignore[no-untyped-def]
+            return a.astype(np.float32), state
+
+    agent_action, _ = training.IncrementAgent(Constant(), 0.5, 0.1).predict(obs)
+    np.testing.assert_array_equal(agent_action, recorder.sent)
+    with pytest.raises(ValueError, match="deadband"):
+        HeadingIncrements(recorder, 0.5, deadband=1.0)
+
+
+@pytest.mark.parametrize("argv", [["--heading-deadband", "1"], ["--heading-deadband", "-0.1"],
+                                  ["--heading-deadband", "nan"], ["--heading-deadband", "0.1"]])  # fmt: skip
+def test_a_bad_dead_band_is_refused_by_name(argv: list[str], capsys: pytest.CaptureFixture[str]) -> None:
+    # The last: a dead band without increments (there is nothing for it to hold).
+    with pytest.raises(SystemExit):
+        training.parse_args(argv)
+    assert "--heading-deadband" in capsys.readouterr().err
+
+
+def test_the_dead_band_reaches_the_label_and_the_rescoring(tmp_path: Path) -> None:
+    pytest.importorskip("stable_baselines3")
+    run = _train([
+        "--total-timesteps", "64", "--num-envs", "2", "--n-steps", "32", "--batch-size", "32", "--eval-episodes", "1",
+        "--run-dir", str(tmp_path), "--env-kwargs", SHORT, "--heading-increment-deg", "0.5",
+        "--heading-deadband", "0.1",
+    ])  # fmt: skip
+    evaluation = json.loads((run / "eval.json").read_text())
+    assert evaluation["agent"] == "ppo (64 steps, heading increments of 0.5 deg, a dead band of 0.1)"
+    assert evaluation["training"]["heading_deadband"] == 0.1
+    rescored = json.loads(evaluate_run(run, "ComPush-v1", episodes=1, seed=evaluation["seed"], force=True).read_text())
+    assert rescored["records"] == evaluation["records"][:1]
+
+
 def test_heading_increments_reach_the_label_the_training_fields_and_the_rescoring(
     tmp_path: Path,
 ) -> None:
@@ -612,3 +729,54 @@ def test_a_curve_point_without_an_estimate_counts_one_hundred_percent() -> None:
     curve = {"agent": "ppo (1 steps)", "scenario": "ComPush-v2", "seed": 20000, "episodes": 4, "points": [point]}
     (row,) = curve_rows([curve], reps=100)
     assert row.iqm_error_pct[0].value == pytest.approx((4.0 + 100.0) / 2)
+
+
+def test_a_curve_is_labelled_by_its_runs_recipe_of_record(tmp_path: Path) -> None:
+    # Regression: two grid runs' curve.json stored the label of the code that started them,
+    # which did not yet name gSDE's redraw interval; curves.py drew them as another recipe than
+    # the boards (which label from args.json) and pooled them with the wrong seeds.
+    import dataclasses
+
+    from compush.bench.curves import read_curves
+
+    args = training.Args(env_id="ComPushLab-v2", sde_sample_freq=1, log_std_init=-4.0)
+    (tmp_path / "args.json").write_text(json.dumps(dataclasses.asdict(args)))
+    point = {"steps": 0, "errors_pct": [1.0], "phases_converged_rate": 1.0}
+    stale = {"agent": "ppo (1000000 steps)", "scenario": "ComPushLab-v2", "seed": 20000, "episodes": 1,
+             "env_kwargs": {}, "points": [point]}  # fmt: skip
+    (tmp_path / "curve.json").write_text(json.dumps(stale))
+    (curve,) = read_curves([tmp_path])
+    assert curve["agent"] == training.run_label(args)
+    assert "gSDE noise redrawn every 1 steps" in curve["agent"]
+
+
+def test_keep_best_makes_the_curves_best_checkpoint_the_runs_model(tmp_path: Path) -> None:
+    # --keep-best: model.zip is the model of the curve's best point (re-scored on the curve suite,
+    # it gives that point's episodes), the last one is last-model.zip, and curve.json says which.
+    pytest.importorskip("stable_baselines3")
+    from compush.bench.checkpoints import best_point
+    from compush.bench.suite import scored_error
+
+    run = _train([
+        "--total-timesteps", "192", "--num-envs", "2", "--n-steps", "32", "--batch-size", "32", "--eval-episodes", "1",
+        "--run-dir", str(tmp_path), "--env-kwargs", SHORT, "--checkpoint-every", "64", "--curve-episodes", "2",
+        "--keep-best", "true", "--learning-rate", "0.01",
+    ])  # fmt: skip
+    curve = json.loads((run / "curve.json").read_text())
+    kept = best_point(curve["points"])
+    assert curve["kept_steps"] == kept["steps"]
+    assert (run / "last-model.zip").is_file() and not (run / "best").exists()
+    again = json.loads(evaluate_run(run, "ComPush-v1", episodes=2, seed=curve["seed"], force=True).read_text())
+    assert [scored_error(r["error_pct"]) for r in again["records"]] == kept["errors_pct"]
+    assert "the curve's best checkpoint" in json.loads((run / "eval.json").read_text())["agent"]
+
+
+@pytest.mark.parametrize(
+    "argv", [["--keep-best", "true", "--curve-episodes", "0"],
+             ["--keep-best", "true", "--env-id", "ComPushUnseen-v2", "--curve-env-id", "ComPushUnseenTest-v2"]],
+)  # fmt: skip
+def test_keep_best_selects_on_the_training_id_only(argv: list[str], capsys: pytest.CaptureFixture[str]) -> None:
+    # Selecting a model on the id it is scored on (an unseen track's test split) is refused.
+    with pytest.raises(SystemExit):
+        training.parse_args(argv)
+    assert "--keep-best" in capsys.readouterr().err

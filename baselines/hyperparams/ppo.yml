@@ -58,11 +58,32 @@ ComPushLab-v1:
   <<: *compush-ppo
 ComPushUnseen-v1:
   <<: *compush-ppo
-ComPush-v2:
+
+# The v2 entries are the recipe of the v2 grid (docs/results/v2/grid, chosen by the search in
+# docs/results/v2/recipe-search): the v1 recipe, trained on the fast friction tier (scored on the
+# registered one), acting in heading increments of at most 0.5 deg a decision
+# (compush.integrations.sb3_wrappers.HeadingIncrements, outside the penalty as in train_sb3.py),
+# with gSDE's noise redrawn every step and an initial log std of -4: noise drawn once per
+# rollout integrates, under increments, into a heading that never holds still. The grid's runs
+# also kept each run's best checkpoint on its curve suite (train_sb3.py --keep-best true, on the
+# training id); RL Zoo's own evaluation (--eval-freq, --eval-episodes) saves a best_model.zip the
+# same way.
+ComPush-v2: &compush-v2-ppo
   <<: *compush-ppo
+  env_kwargs:
+    floor:
+      tier: fast
+  vec_env_wrapper:
+    - compush.integrations.sb3_wrappers.RotationPenalty:
+        weight: 0.1
+    - compush.integrations.sb3_wrappers.HeadingIncrements:
+        increment_deg: 0.5
+  sde_sample_freq: 1
+  policy_kwargs: "dict(log_std_init=-4)"
+
 ComPushLab-v2:
-  <<: *compush-ppo
+  <<: *compush-v2-ppo
 ComPushUnseen-v2:
-  <<: *compush-ppo
+  <<: *compush-v2-ppo
 ComPushLabUnseen-v2:
-  <<: *compush-ppo
+  <<: *compush-v2-ppo

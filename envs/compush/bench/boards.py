@@ -70,12 +70,14 @@ NONE = "—"
 RECIPE_FIELDS: dict[str, tuple[str, Any]] = {
     "frame_stack": ("{} stacked observations", 1),
     "heading_increment_deg": ("heading increments of {:g} deg", 0.0),
+    "heading_deadband": ("a dead band of {:g}", 0.0),
     "sde_sample_freq": ("gSDE noise redrawn every {} steps", -1),
     "log_std_init": ("initial log std {:g}", -5.0),
     "rotation_penalty": ("rotation penalty {:g}", 0.1),
     "rotation_signal": ("penalty on the {} rate", "step"),
     "heading_change_penalty": ("heading-change penalty {:g}", 0.0),
     "train_tier": ("trained on the {} tier", ""),
+    "keep_best": ("the curve's best checkpoint", False),
 }
 
 

@@ -41,10 +41,13 @@ from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 
 from compush.bench.curves import CURVE
 
-__all__ = ["CHECKPOINT", "CURVE", "Checkpoints", "load_state", "read_curve", "restore_env", "restore_model"]
+__all__ = ["BEST", "CHECKPOINT", "CURVE", "Checkpoints", "best_point", "load_state", "read_curve", "restore_env",
+           "restore_model"]  # fmt: skip
 
 #: The run directory's checkpoint folder (the latest checkpoint only).
 CHECKPOINT = "checkpoint"
+#: Where a run with ``keep_best`` holds the curve's best model until the run ends.
+BEST = "best"
 #: Attributes of an SB3 VecEnvWrapper that are not its state (the wrapped env; the class's
 #: attribute table, which VecNormalize's own pickling drops too).
 _NOT_STATE = frozenset({"venv", "class_attributes"})
@@ -146,12 +149,19 @@ def read_curve(run: Path) -> list[dict[str, Any]]:
     return points
 
 
+def best_point(points: list[dict[str, Any]]) -> dict[str, Any]:
+    """The curve's best point: the lowest IQM error, then the most phases ended, then the earliest."""
+    return min(points, key=lambda p: (p["iqm_error_pct"], -p["phases_converged_rate"], p["steps"]))
+
+
 class Checkpoints(BaseCallback):
     """Every ``every`` environment steps (at the first rollout start past each multiple):
     evaluates the model (``evaluate``, when given, appended to ``curve.json`` with the step
     count) and replaces the run's checkpoint. ``resume`` is a :func:`load_state` the run
     continues from: its random generators and gSDE noise are put back at the first rollout
-    start, where the checkpoint was taken. Shows progress on stderr when it is a terminal."""
+    start, where the checkpoint was taken. With ``keep_best``, the model (and its VecNormalize)
+    of the best curve point so far (:func:`best_point`) is kept in ``RUN/best``, and curve.json
+    names its step (``kept_steps``). Shows progress on stderr when it is a terminal."""
 
     def __init__(
         self,
@@ -162,8 +172,10 @@ class Checkpoints(BaseCallback):
         resume: dict[str, Any] | None = None,
         curve_info: dict[str, Any] | None = None,
         train_seconds: float = 0.0,
+        keep_best: bool = False,
     ) -> None:
         super().__init__(verbose=0)
+        self.keep_best = keep_best
         if every < 0:
             raise ValueError(f"checkpoint interval {every!r}: a number of steps >= 0 (0: none)")
         self.run = run
@@ -225,7 +237,21 @@ class Checkpoints(BaseCallback):
         _set_random_state(self.model, saved)
         self._eval_seconds += time.perf_counter() - started
         points = [p for p in read_curve(self.run) if p["steps"] < point["steps"]] + [point]
-        _write_json(self.run / CURVE, {**self.curve_info, "points": points})
+        kept = {}
+        if self.keep_best:
+            best = best_point(points)
+            if best is point:
+                self._save_model(self.run / BEST)
+            kept = {"kept_steps": best["steps"]}
+        _write_json(self.run / CURVE, {**self.curve_info, **kept, "points": points})
+
+    def _save_model(self, folder: Path) -> None:
+        """The model and its observation statistics (when it normalises) as a run keeps them."""
+        folder.mkdir(exist_ok=True)
+        self.model.save(folder / "model.zip")
+        vecnormalize = self.model.get_vec_normalize_env()
+        if vecnormalize is not None:
+            vecnormalize.save(str(folder / "vecnormalize.pkl"))
 
     def save(self) -> None:
         """Replaces the run's checkpoint with the state now (written beside, then renamed)."""

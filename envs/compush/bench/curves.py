@@ -53,8 +53,9 @@ class CurveRow:
 
 
 def read_curves(paths: Sequence[Path]) -> list[dict[str, Any]]:
-    """The curves of ``paths`` (run directories or their curve.json), each with its ``path``;
-    a UsageError naming a path that holds none."""
+    """The curves of ``paths`` (run directories or their curve.json), each with its ``path`` and,
+    beside an ``args.json``, the ``agent`` label of the recipe it records; a UsageError naming a
+    path that holds none."""
     curves = []
     for path in paths:
         file = path / CURVE if path.is_dir() else path
@@ -62,6 +63,12 @@ def read_curves(paths: Sequence[Path]) -> list[dict[str, Any]]:
             raise UsageError(f"{path}: no learning curve ({CURVE}; runs before checkpoints had none)")
         curve = json.loads(file.read_text())
         curve["path"] = str(file)
+        if (file.parent / "args.json").is_file():
+            # The recipe of record is args.json; the label curve.json stored at the run's start
+            # names only the fields its code knew then (boards label from args.json the same way).
+            from compush.bench.training import read_args, run_label
+
+            curve["agent"] = run_label(read_args(file.parent), curve.get("env_kwargs"))
         curves.append(curve)
     return curves
 

@@ -20,7 +20,7 @@ from typing import Any
 from compush._core import OBS_NAMES
 from compush.bench.boards import RECIPE_FIELDS, recipe_of, recipe_parts
 from compush.bench.suite import run_suite, scored_error, summarize
-from compush.env.single import HEADING_SCALE, heading_change_action
+from compush.env.single import heading_change_action, heading_deadband
 from compush.sim.scenario import ENV_IDS, load_scenario
 
 
@@ -170,6 +170,15 @@ class Args:
             "output to 0.5 deg while its observations drift"
         ),
     )
+    heading_deadband: float = _arg(
+        0.0,
+        help=(
+            "with --heading-increment-deg: the half-width of a dead band around action 0, as a fraction "
+            "of the action range in [0, 1), inside which the heading holds exactly (outside it the "
+            "increment grows from 0 to the full one at |a| = 1). 0 (the default): none. A Gaussian "
+            "policy's mean is never exactly 0, and the stop rule wants a heading held to 0.5 deg for 3 s"
+        ),
+    )
     frame_stack: int = _arg(
         1,
         help=(
@@ -189,7 +198,16 @@ class Args:
         10,
         help=(
             "episodes of each learning-curve point (deterministic policy, the curve suite below); 0 draws no "
-            "curve. Nothing is selected on it: it shows how the run learned"
+            "curve. Nothing is selected on it unless --keep-best: it shows how the run learned"
+        ),
+    )
+    keep_best: bool = _arg(
+        False,
+        help=(
+            "make the run's model the curve's best checkpoint (lowest IQM error on the curve suite, then most "
+            "phases ended, then the earliest), as SB3's EvalCallback keeps a best model: model selection on "
+            "held-out episodes of the training id (the curve must be on --env-id then). The last model is "
+            "kept too, as last-model.zip; curve.json names the kept step"
         ),
     )
     curve_seed: int = _arg(
@@ -231,10 +249,24 @@ def parse_args(argv: list[str] | None = None, *, description: str | None = None)
     args = Args(**vars(parser.parse_args(argv)))
     try:
         increment_action(args.heading_increment_deg)
+        deadband_of(args.heading_deadband)
     except ValueError as e:
         parser.error(str(e))
+    if args.heading_deadband and not args.heading_increment_deg:
+        parser.error(
+            f"--heading-deadband {args.heading_deadband}: needs --heading-increment-deg (the band is one of increments)"
+        )
     if args.torch_threads < 1:
         parser.error(f"--torch-threads {args.torch_threads}: at least 1")
+    if args.keep_best and not (args.curve_episodes and args.checkpoint_every):
+        parser.error(
+            "--keep-best: selects among the curve's checkpoints, so needs --curve-episodes and --checkpoint-every"
+        )
+    if args.keep_best and args.curve_env_id not in ("", args.env_id):
+        parser.error(
+            f"--keep-best with --curve-env-id {args.curve_env_id}: a model is selected on the training id "
+            f"({args.env_id}) only, never on the id it is scored on"
+        )
     for name in ("checkpoint_every", "curve_episodes"):
         if getattr(args, name) < 0:
             parser.error(f"--{name.replace('_', '-')} {getattr(args, name)}: at least 0")
@@ -292,6 +324,15 @@ def training_env_kwargs(args: Args) -> dict[str, Any]:
     return kwargs
 
 
+def deadband_of(deadband: float) -> float:
+    """``deadband`` if it is a fraction of the action range in [0, 1); else a ValueError naming
+    its flag."""
+    try:
+        return heading_deadband(deadband)
+    except ValueError:
+        raise ValueError(f"--heading-deadband {deadband!r}: a fraction of the action range in [0, 1)") from None
+
+
 def increment_action(increment_deg: float) -> float:
     """A heading increment of ``increment_deg`` degrees in the env's action units; refuses a
     negative or non-finite one by its flag's name."""
@@ -307,22 +348,23 @@ class IncrementAgent:
     gives the env its heading: reads the heading in force from the raw observation, so it wraps
     anything with SB3's ``predict`` (a :class:`StackedAgent`, a model)."""
 
-    def __init__(self, agent: Any, increment_deg: float) -> None:
+    def __init__(self, agent: Any, increment_deg: float, deadband: float = 0.0) -> None:
         self.agent = agent
         self.step = increment_action(increment_deg)
+        self.deadband = deadband_of(deadband)
 
     def predict(
         self, observation: Any, state: Any = None, episode_start: Any = None, deterministic: bool = True
     ) -> Any:
         import numpy as np
 
-        obs = np.asarray(observation, dtype=np.float32)
+        from compush.integrations.sb3_wrappers import incremented_heading
+
         action, state = self.agent.predict(
             observation, state=state, episode_start=episode_start, deterministic=deterministic
         )
-        a = np.clip(np.asarray(action, dtype=np.float64).reshape(*obs.shape[:-1], -1), -1.0, 1.0)
-        heading = obs[..., HEADING : HEADING + 1].astype(np.float64) / HEADING_SCALE
-        return np.clip(heading + self.step * a, -1.0, 1.0).astype(np.float32).reshape(np.shape(action)), state
+        heading = incremented_heading(observation, action, self.step, self.deadband)
+        return heading.reshape(np.shape(action)), state
 
 
 #: Index of the heading in force [rad] in the observation.
@@ -390,7 +432,8 @@ def run_agent(model: Any, run: Path) -> Any:
     if stack > 1:
         agent = StackedAgent(agent, stack)
     if config.get("heading_increment_deg"):
-        agent = IncrementAgent(agent, float(config["heading_increment_deg"]))
+        deadband = float(config.get("heading_deadband", 0.0))
+        agent = IncrementAgent(agent, float(config["heading_increment_deg"]), deadband)
     return agent
 
 
@@ -483,7 +526,7 @@ def build_training_env(args: Args) -> Any:
     if args.rotation_penalty or args.heading_change_penalty:
         venv = RotationPenalty(venv, args.rotation_penalty, args.heading_change_penalty, args.rotation_signal)
     if args.heading_increment_deg:
-        venv = HeadingIncrements(venv, args.heading_increment_deg)
+        venv = HeadingIncrements(venv, args.heading_increment_deg, args.heading_deadband)
     if args.frame_stack > 1:
         from stable_baselines3.common.vec_env import VecFrameStack
 
@@ -505,7 +548,7 @@ def evaluation_agent(model: Any, args: Args) -> Any:
     if args.frame_stack > 1:
         agent = StackedAgent(agent, args.frame_stack)
     if args.heading_increment_deg:
-        agent = IncrementAgent(agent, args.heading_increment_deg)
+        agent = IncrementAgent(agent, args.heading_increment_deg, args.heading_deadband)
     return agent
 
 
@@ -570,6 +613,7 @@ def train(args: Args) -> Path:
     if args.curve_env_id and args.curve_env_id not in ENV_IDS:
         raise ValueError(f"--curve-env-id {args.curve_env_id!r}: not a registered ComPush id")
     increment_action(args.heading_increment_deg)
+    deadband_of(args.heading_deadband)
     run = make_run_dir(Path(args.run_dir), f"{args.env_id}__{args.algo}__{args.seed}__{time.strftime('%Y%m%d-%H%M%S')}")
     (run / "args.json").write_text(json.dumps(dataclasses.asdict(args), indent=2) + "\n")
     venv = build_training_env(args)
@@ -600,6 +644,25 @@ def resume(run: Path) -> Path:
     return _fit(args, run, model, state)
 
 
+def _keep_best(run: Path, model: Any, args: Args) -> Any:
+    """Makes the curve's best model the run's (model.zip, vecnormalize.pkl), the last one
+    last-model.zip (and last-vecnormalize.pkl); returns the kept model as an agent of the raw env."""
+    import shutil
+
+    from compush.bench.checkpoints import BEST
+
+    model.save(run / "last-model.zip")
+    vecnormalize = model.get_vec_normalize_env()
+    if vecnormalize is not None:
+        vecnormalize.save(str(run / "last-vecnormalize.pkl"))
+    for name in ("model.zip", "vecnormalize.pkl"):
+        if (run / BEST / name).is_file():
+            shutil.copyfile(run / BEST / name, run / name)
+    shutil.rmtree(run / BEST)
+    kept = _algorithm(args.algo).load(run / "model.zip", device=args.device)
+    return run_agent(kept, run)
+
+
 def _fit(args: Args, run: Path, model: Any, state: dict[str, Any] | None) -> Path:
     """Trains ``model`` to the recipe's total steps (from ``state``, a checkpoint, when given),
     with checkpoints and the learning curve, then saves it and scores it into eval.json."""
@@ -612,6 +675,7 @@ def _fit(args: Args, run: Path, model: Any, state: dict[str, Any] | None) -> Pat
         evaluate=curve_evaluator(args) if args.curve_episodes else None,
         resume=state,
         train_seconds=float(state["train_seconds"]) if state else 0.0,
+        keep_best=args.keep_best,
         curve_info={
             "agent": run_label(args),
             "scenario": args.curve_env_id or args.env_id,
@@ -625,13 +689,16 @@ def _fit(args: Args, run: Path, model: Any, state: dict[str, Any] | None) -> Pat
     model.learn(total_timesteps=remaining, callback=callback, reset_num_timesteps=state is None)
     train_s = callback.train_seconds()
     callback.curve_point()  # the trained policy
-    model.save(run / "model.zip")
     venv = model.get_env()
     vecnormalize = model.get_vec_normalize_env()
-    if vecnormalize is not None:
-        vecnormalize.save(str(run / "vecnormalize.pkl"))
-        vecnormalize.training = False  # freeze the statistics the evaluation normalises with
-    agent = evaluation_agent(model, args)
+    if args.keep_best:
+        agent = _keep_best(run, model, args)
+    else:
+        model.save(run / "model.zip")
+        if vecnormalize is not None:
+            vecnormalize.save(str(run / "vecnormalize.pkl"))
+            vecnormalize.training = False  # freeze the statistics the evaluation normalises with
+        agent = evaluation_agent(model, args)
     venv.close()
 
     env_kwargs = env_kwargs_of(args)

@@ -47,6 +47,14 @@ def heading_change_action(degrees: float) -> float:
     return math.radians(degrees) / HEADING_SCALE
 
 
+def heading_deadband(fraction: float) -> float:
+    """``fraction`` as the half-width of a dead band around action 0 (a fraction of the action
+    range) if it lies in [0, 1); refuses another."""
+    if not (isinstance(fraction, int | float) and math.isfinite(fraction) and 0.0 <= fraction < 1.0):
+        raise ValueError(f"a dead band of {fraction!r}: a fraction of the action range in [0, 1)")
+    return float(fraction)
+
+
 #: The keys `reset(options=...)` understands.
 RESET_OPTIONS = frozenset({"com"})
 

@@ -23,9 +23,9 @@ except ImportError as e:  # the one optional dependency of this module
     ) from e
 
 from compush._core import OBS_NAMES
-from compush.env.single import HEADING_SCALE, heading_change_action
+from compush.env.single import HEADING_SCALE, heading_change_action, heading_deadband
 
-__all__ = ["HEADING", "RATE", "WINDOW", "HeadingIncrements", "RotationPenalty"]
+__all__ = ["HEADING", "RATE", "WINDOW", "HeadingIncrements", "RotationPenalty", "incremented_heading"]
 
 #: Index of the heading in force [rad] in the observation.
 HEADING = OBS_NAMES.index("heading")
@@ -90,17 +90,40 @@ class RotationPenalty(VecEnvWrapper):
         return obs, (rewards - penalty).astype(np.float32), dones, infos
 
 
+def incremented_heading(
+    observation: npt.ArrayLike, action: npt.ArrayLike, increment: float, deadband: float = 0.0
+) -> npt.NDArray[np.float32]:
+    """The env's action (the heading over HEADING_SCALE) when ``action`` in [-1, 1] is a heading
+    increment: ``clip(heading / HEADING_SCALE + increment * e(a), -1, 1)``, the heading being the
+    ``heading`` entry of ``observation`` (rows of raw observations) and ``e`` the action outside a
+    dead band of half-width ``deadband`` around 0, rescaled to [-1, 1]:
+    ``e(a) = sign(a) max(|a| - deadband, 0) / (1 - deadband)``. The dead band lets a Gaussian policy
+    hold a heading exactly (as the stop rule needs, 0.5 deg over 3 s, i.e. a mean increment of
+    ~1/300 of 0.5 deg) by keeping its mean inside a band, as a motor driver ignores a command below
+    its threshold. The training wrapper and the evaluation agent both act through this."""
+    obs = np.asarray(observation, dtype=np.float32)
+    a = np.clip(np.asarray(action, dtype=np.float64).reshape(*obs.shape[:-1], -1), -1.0, 1.0)
+    if deadband:
+        a = np.sign(a) * np.maximum(np.abs(a) - deadband, 0.0) / (1.0 - deadband)
+    heading = obs[..., HEADING : HEADING + 1].astype(np.float64) / HEADING_SCALE
+    return np.clip(heading + increment * a, -1.0, 1.0).astype(np.float32)
+
+
 class HeadingIncrements(VecEnvWrapper):
     """Acts in heading increments: each action ``a`` in [-1, 1] becomes the env's action
-    ``clip(heading / HEADING_SCALE + a * increment, -1, 1)``, the heading being observation entry
-    ``heading`` of the last observation (0 at a phase's start) and the increment
-    ``increment_deg`` in action units. Must wrap the raw observations."""
+    :func:`incremented_heading` of the last observation (the heading is 0 at a phase's start),
+    with the increment ``increment_deg`` in action units and the dead band ``deadband`` (a
+    fraction of the action range; 0, none, by default). Must wrap the raw observations."""
 
-    def __init__(self, venv: VecEnv, increment_deg: float = 0.5) -> None:
+    def __init__(self, venv: VecEnv, increment_deg: float = 0.5, deadband: float = 0.0) -> None:
         try:
             self.increment = heading_change_action(increment_deg)
         except ValueError as e:
             raise ValueError(f"increment_deg: {e}") from None
+        try:
+            self.deadband = heading_deadband(deadband)
+        except ValueError as e:
+            raise ValueError(f"deadband: {e}") from None
         super().__init__(venv)
         self.last: npt.NDArray[np.float32] = np.zeros((self.num_envs, len(OBS_NAMES)), dtype=np.float32)
 
@@ -109,9 +132,8 @@ class HeadingIncrements(VecEnvWrapper):
         return self.last
 
     def step_async(self, actions: np.ndarray) -> None:
-        a = np.clip(np.asarray(actions, dtype=np.float64).reshape(self.num_envs, -1), -1.0, 1.0)
-        heading = self.last[:, HEADING].astype(np.float64) / HEADING_SCALE
-        self.venv.step_async(np.clip(heading[:, None] + self.increment * a, -1.0, 1.0).astype(np.float32))
+        actions = np.asarray(actions).reshape(self.num_envs, -1)
+        self.venv.step_async(incremented_heading(self.last, actions, self.increment, self.deadband))
 
     def step_wait(self) -> Any:
         result: Any = self.venv.step_wait()
