@@ -780,3 +780,21 @@ def test_keep_best_selects_on_the_training_id_only(argv: list[str], capsys: pyte
     with pytest.raises(SystemExit):
         training.parse_args(argv)
     assert "--keep-best" in capsys.readouterr().err
+
+
+def test_a_scripted_reference_line_scores_a_degenerate_episode_one_hundred_percent(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # Regression: the binary search ended an episode of ComPushLabUnseen-v2's curve suite
+    # without an estimate, and curves.py refused the whole figure (a NaN in the error matrix);
+    # the reference lines score it as the curves and the boards do.
+    pytest.importorskip("rliable")
+    from types import SimpleNamespace
+
+    from compush.bench import curves
+
+    fake = [SimpleNamespace(error_pct=e, time_s=1.0, success=e is not None) for e in (2.0, None, 4.0, float("nan"))]
+    monkeypatch.setattr(curves, "run_suite", lambda *a, **kw: fake)
+    curve = {"scenario": "ComPush-v2", "seed": 20000, "episodes": 4, "env_kwargs": {}}
+    (line,) = curves.reference_lines(curve, ["binary-search"]).values()
+    assert line.value == pytest.approx((4.0 + 100.0) / 2)

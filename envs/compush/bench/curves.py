@@ -120,7 +120,7 @@ def reference_lines(curve: dict[str, Any], agents: Sequence[str] = REFERENCES) -
             load_agent(name, scenario, 0), dict(ENV_IDS[curve["scenario"]]), episodes=int(curve["episodes"]),
             seed=int(curve["seed"]), env_kwargs=curve.get("env_kwargs") or None,
         )  # fmt: skip
-        errors = [[r.error_pct for r in records]]
+        errors = [[scored_error(r.error_pct) for r in records]]  # a degenerate episode: 100 % D, as on a curve
         lines[name] = estimates(
             errors, [[r.time_s for r in records]], [[float(r.success) for r in records]]
         ).iqm_error_pct
