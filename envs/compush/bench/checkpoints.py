@@ -39,7 +39,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 
-from compush.bench.curves import CURVE
+from compush.bench.run_files import CURVE
 
 __all__ = ["BEST", "CHECKPOINT", "CURVE", "Checkpoints", "best_point", "load_state", "read_curve", "restore_env",
            "restore_model"]  # fmt: skip

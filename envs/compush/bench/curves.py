@@ -19,6 +19,7 @@ from typing import Any
 
 from compush.bench.agent_specs import load_agent
 from compush.bench.leaderboard import pyplot
+from compush.bench.run_files import CURVE
 from compush.bench.statistics import Interval, estimates
 from compush.bench.suite import run_suite, scored_error
 from compush.sim.args import UsageError
@@ -35,8 +36,6 @@ __all__ = [
     "reference_lines",
 ]
 
-#: A run directory's learning curve (written by :mod:`compush.bench.checkpoints`).
-CURVE = "curve.json"
 #: The scripted agents drawn as horizontal lines.
 REFERENCES = ("binary-search", "secant")
 
