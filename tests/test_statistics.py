@@ -242,17 +242,22 @@ def test_the_rest_of_a_recipe_keeps_a_row_of_its_own(tmp_path: Path) -> None:
     seed given twice; each recipe field train_sb3.py writes now names a row of its own."""
     fields = {"algo": "ppo", "env_id": "ComPush-v1", "total_timesteps": 1000, "seed": 0}
     recipes = [{}, {"train_tier": "fast"}, {"heading_increment_deg": 0.5}, {"frame_stack": 4, "train_tier": "fast"}]
-    files = [
-        _write(tmp_path / f"{i}.json", _run("x", [1.0, 2.0], training={**fields, **recipe}))
-        for i, recipe in enumerate(recipes)
-    ]
-    (board,) = _board(files)
-    assert [r.label for r in board.rows] == [
+    assert _row_labels(tmp_path, fields, recipes) == [
         "ppo (1000 steps)",
         "ppo (1000 steps, trained on the fast tier)",
         "ppo (1000 steps, heading increments of 0.5 deg)",
         "ppo (1000 steps, 4 stacked observations, trained on the fast tier)",
     ]
+
+
+def _row_labels(tmp_path: Path, fields: dict[str, Any], recipes: list[dict[str, Any]]) -> list[str]:
+    """The board's row labels for one run per recipe (same algorithm, budget and seed)."""
+    files = [
+        _write(tmp_path / f"{i}.json", _run("x", [1.0, 2.0], training={**fields, **recipe}))
+        for i, recipe in enumerate(recipes)
+    ]
+    (board,) = _board(files)
+    return [r.label for r in board.rows]
 
 
 def test_exploration_and_penalty_settings_keep_rows_of_their_own(tmp_path: Path) -> None:
@@ -265,12 +270,7 @@ def test_exploration_and_penalty_settings_keep_rows_of_their_own(tmp_path: Path)
         {"sde_sample_freq": 1, "log_std_init": -4.0},
         {"rotation_penalty": 1.0, "rotation_signal": "window"},
     ]
-    files = [
-        _write(tmp_path / f"{i}.json", _run("x", [1.0, 2.0], training={**fields, **recipe}))
-        for i, recipe in enumerate(recipes)
-    ]
-    (board,) = _board(files)
-    assert [r.label for r in board.rows] == [
+    assert _row_labels(tmp_path, fields, recipes) == [
         "ppo (1000 steps)",
         "ppo (1000 steps, gSDE noise redrawn every 1 steps, initial log std -4)",
         "ppo (1000 steps, rotation penalty 1, penalty on the window rate)",
