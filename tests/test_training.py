@@ -596,7 +596,7 @@ def _run_then_resume(tmp_path: Path, algo: str, total: int, every: int) -> tuple
         "--algo", algo, "--num-envs", "2", "--n-steps", "32", "--batch-size", "32", "--eval-episodes", "2",
         "--env-kwargs", SHORT, "--run-dir", str(tmp_path), "--seed", "4", "--total-timesteps", str(total),
         "--checkpoint-every", str(every), "--curve-episodes", "2", "--norm-obs", "true", "--frame-stack", "2",
-        "--heading-increment-deg", "1", "--rotation-penalty", "0.3",
+        "--heading-increment-deg", "1", "--rotation-penalty", "0.3", "--line-bonus", "0.5",
     ])  # fmt: skip
     copy = tmp_path / "resumed"
     shutil.copytree(run, copy)
@@ -798,3 +798,49 @@ def test_a_scripted_reference_line_scores_a_degenerate_episode_one_hundred_perce
     curve = {"scenario": "ComPush-v2", "seed": 20000, "episodes": 4, "env_kwargs": {}}
     (line,) = curves.reference_lines(curve, ["binary-search"]).values()
     assert line.value == pytest.approx((4.0 + 100.0) / 2)
+
+
+def test_the_line_bonus_credits_each_accepted_line_once_by_its_offset_from_the_true_com() -> None:
+    """--line-bonus: an episode's bonus (reward minus the env's) is the sum of line_bonus over its
+    accepted lines, read back from the final info's lines and true CoM: each line once, at its
+    phase's end, timed-out phases nothing."""
+    pytest.importorskip("stable_baselines3")
+    import numpy as np
+
+    from compush.integrations.sb3 import ComPushVecEnv
+    from compush.integrations.sb3_wrappers import LineBonus, line_bonus
+
+    venv = LineBonus(ComPushVecEnv("ComPushLab-v2", num_envs=2, floor={"tier": "fast"}), 2.0, 0.2)
+    venv.seed(3)
+    venv.reset()
+    diameter = venv.env_method("scene", indices=[0])[0].diameter
+    bonus, credits, episodes = np.zeros(2), [0, 0], 0
+    while episodes < 6:
+        _, rewards, dones, infos = venv.step(np.zeros((2, 1), dtype=np.float32))
+        for i, info in enumerate(infos):
+            extra = float(rewards[i]) - info["env_reward"]
+            bonus[i] += extra
+            credits[i] += abs(extra) > 1e-6
+            if dones[i]:
+                expected = sum(line_bonus(line["point"], line["direction"], info["com_true"], diameter, 2.0, 0.2)
+                               for line in info["lines"] if line["converged"])  # fmt: skip
+                assert bonus[i] == pytest.approx(expected, abs=1e-5)
+                assert credits[i] <= sum(line["converged"] for line in info["lines"])
+                bonus[i], credits[i], episodes = 0.0, 0, episodes + 1
+
+
+def test_the_line_bonus_is_full_through_the_com_and_nothing_beyond_its_tolerance() -> None:
+    pytest.importorskip("stable_baselines3")
+    from compush.integrations.sb3_wrappers import line_bonus
+
+    assert line_bonus((0.0, -0.1), (0.0, 1.0), (0.0, 0.02), 0.2, 1.5, 0.1) == 1.5
+    assert line_bonus((0.0, -0.1), (0.0, 1.0), (0.01, 0.02), 0.2, 1.0, 0.1) == pytest.approx(0.5)
+    assert line_bonus((0.0, -0.1), (0.0, 1.0), (-0.03, 0.0), 0.2, 1.0, 0.1) == 0.0
+
+
+@pytest.mark.parametrize(("flag", "value"), [("--line-bonus", "-1"), ("--line-bonus", "nan"),
+                                             ("--line-bonus-tolerance", "0")])  # fmt: skip
+def test_a_bad_line_bonus_is_refused_by_name(flag: str, value: str, capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit):
+        training.parse_args([flag, value])
+    assert flag in capsys.readouterr().err

@@ -11,6 +11,7 @@ import argparse
 import copy
 import dataclasses
 import json
+import math
 import sys
 import time
 from dataclasses import dataclass, field, fields
@@ -139,6 +140,20 @@ class Args:
             "decision like 'step'"
         ),
     )
+    line_bonus: float = _arg(
+        0.0,
+        help=(
+            "weight of a training-only reward credited on the step a phase ends, w*max(0, 1 - offset/(tol*D)) "
+            "for a line the stop rule accepted (offset: the true CoM's distance from the line, D the payload's "
+            "diameter; 0 for a phase that timed out): the env's reward judges the lines only at the episode's "
+            "end, ~1000 decisions later, beyond what a discount of 0.995 sees. Privileged (the true CoM), as a "
+            "reward may be; the policy still sees the public observation. 0: none"
+        ),
+    )
+    line_bonus_tolerance: float = _arg(
+        0.1,
+        help="with --line-bonus: the line offset, as a fraction of the diameter, at which the bonus reaches 0",
+    )
     heading_change_penalty: float = _arg(
         0.0,
         help=(
@@ -256,6 +271,10 @@ def parse_args(argv: list[str] | None = None, *, description: str | None = None)
         parser.error(
             f"--heading-deadband {args.heading_deadband}: needs --heading-increment-deg (the band is one of increments)"
         )
+    if not (math.isfinite(args.line_bonus) and args.line_bonus >= 0.0):
+        parser.error(f"--line-bonus {args.line_bonus}: a finite weight >= 0")
+    if not (math.isfinite(args.line_bonus_tolerance) and args.line_bonus_tolerance > 0.0):
+        parser.error(f"--line-bonus-tolerance {args.line_bonus_tolerance}: a finite fraction of the diameter > 0")
     if args.torch_threads < 1:
         parser.error(f"--torch-threads {args.torch_threads}: at least 1")
     if args.keep_best and not (args.curve_episodes and args.checkpoint_every):
@@ -516,13 +535,15 @@ def training_fields(args: Args) -> dict[str, Any]:
 
 def build_training_env(args: Args) -> Any:
     """The training VecEnv of ``args``, outermost wrapper first: VecNormalize, VecFrameStack,
-    heading increments, the penalties, the native vector env (seeded with --seed)."""
+    heading increments, the penalties, the line bonus, the native vector env (seeded with --seed)."""
     # Raises an ImportError naming `pip install 'compush[sb3]'` where stable-baselines3 is missing.
     from compush.integrations.sb3 import ComPushVecEnv
-    from compush.integrations.sb3_wrappers import HeadingIncrements, RotationPenalty
+    from compush.integrations.sb3_wrappers import HeadingIncrements, LineBonus, RotationPenalty
 
     venv: Any = ComPushVecEnv(args.env_id, num_envs=args.num_envs, **training_env_kwargs(args))
     venv.seed(args.seed)
+    if args.line_bonus:
+        venv = LineBonus(venv, args.line_bonus, args.line_bonus_tolerance)
     if args.rotation_penalty or args.heading_change_penalty:
         venv = RotationPenalty(venv, args.rotation_penalty, args.heading_change_penalty, args.rotation_signal)
     if args.heading_increment_deg:

@@ -509,6 +509,12 @@ class ComPushEnv(gym.Env[ObsArray, ActArray]):
         """The end-of-episode entries of `info` (see Episode End)."""
         return final_info(self._episode.result(), self._episode.scene, self._episode.time)
 
+    def scene(self) -> _core.Scene:
+        """The episode as it stands (what the renderer draws), as the vector env's ``scene(i)``:
+        privileged, since it holds the true CoM; for training-only rewards and pictures, never for
+        an agent's observation."""
+        return self._episode.scene()
+
     # Some Gymnasium releases (1.2.2, which Ray pins) type render's frame as an unbound TypeVar
     # that no concrete override matches; others (1.4.0) accept this signature.
     def payload_outline(self) -> tuple[npt.NDArray[np.float64], float]:

@@ -1,4 +1,4 @@
-"""Training-only stable-baselines3 ``VecEnv`` wrappers: the rotation penalty and heading increments.
+"""Training-only stable-baselines3 ``VecEnv`` wrappers: the rotation penalty, the line bonus and heading increments.
 
 Both are classes at module level, so that RL Zoo's hyperparameter files can name them
 (``vec_env_wrapper: compush.integrations.sb3_wrappers.RotationPenalty``) and a checkpoint can
@@ -25,7 +25,16 @@ except ImportError as e:  # the one optional dependency of this module
 from compush._core import OBS_NAMES
 from compush.env.single import HEADING_SCALE, heading_change_action, heading_deadband
 
-__all__ = ["HEADING", "RATE", "WINDOW", "HeadingIncrements", "RotationPenalty", "incremented_heading"]
+__all__ = [
+    "HEADING",
+    "RATE",
+    "WINDOW",
+    "HeadingIncrements",
+    "LineBonus",
+    "RotationPenalty",
+    "incremented_heading",
+    "line_bonus",
+]
 
 #: Index of the heading in force [rad] in the observation.
 HEADING = OBS_NAMES.index("heading")
@@ -33,6 +42,8 @@ HEADING = OBS_NAMES.index("heading")
 RATE = OBS_NAMES.index("rotation_rate")
 #: Index of the measured rotation over the stop rule's window [rad].
 WINDOW = OBS_NAMES.index("rotation_over_window")
+#: Index of the phase index over the number of phases (it grows when a phase ends).
+PHASE = OBS_NAMES.index("phase_fraction")
 #: What :class:`RotationPenalty` may charge.
 ROTATION_SIGNALS = ("step", "window")
 
@@ -85,9 +96,80 @@ class RotationPenalty(VecEnvWrapper):
         turn = np.nan_to_num(np.abs(self.heading - self.previous)) * HEADING_SCALE
         self.previous = np.where(dones, np.nan, self.heading)
         for i, info in enumerate(infos):
-            info["env_reward"] = float(rewards[i])
+            info.setdefault("env_reward", float(rewards[i]))  # a LineBonus inside it set it first
         penalty = self.weight * self.dt * np.abs(rate) + self.heading_change * turn
         return obs, (rewards - penalty).astype(np.float32), dones, infos
+
+
+def line_bonus(point: Any, direction: Any, com: Any, diameter: float, weight: float, tolerance: float) -> float:
+    """``weight * max(0, 1 - offset / (tolerance * diameter))``: the bonus :class:`LineBonus`
+    credits for an accepted line through ``point`` along the unit ``direction`` (payload frame),
+    ``offset`` being the true CoM's distance from it (the line of action passes through the CoM
+    when the payload stops turning: the study's Eq. 1)."""
+    p, d, c = (np.asarray(v, dtype=np.float64) for v in (point, direction, com))
+    offset = abs(float(d[0] * (c[1] - p[1]) - d[1] * (c[0] - p[0])))
+    return weight * max(0.0, 1.0 - offset / (tolerance * diameter))
+
+
+class LineBonus(VecEnvWrapper):
+    """Adds a training-only reward on the step a phase ends: :func:`line_bonus` of the phase's
+    line when the stop rule accepted it (0 for a phase that ran out of time), from the episode's
+    true CoM. Privileged, as a reward may be (the policy still sees the public observation only):
+    the env's own reward judges the lines once, at the episode's end ~1000 decisions later, which
+    a discount of 0.995 does not see; this one judges each line where it is drawn. The env's own
+    reward is kept in ``info["env_reward"]``. Must wrap the raw observations."""
+
+    def __init__(self, venv: VecEnv, weight: float = 1.0, tolerance: float = 0.1) -> None:
+        for name, value in (("weight", weight), ("tolerance", tolerance)):
+            if not (math.isfinite(value) and value > 0.0):
+                raise ValueError(f"{name} {value!r}: a finite value > 0")
+        super().__init__(venv)
+        self.weight = float(weight)
+        self.tolerance = float(tolerance)
+        self.last: npt.NDArray[np.float32] = np.zeros((self.num_envs, len(OBS_NAMES)), dtype=np.float32)
+        # Lines credited so far in each env's episode, and its payload's diameter [m].
+        self.credited = np.zeros(self.num_envs, dtype=np.int64)
+        self.diameter = np.full(self.num_envs, np.nan)
+
+    def reset(self) -> Any:
+        self.last = np.asarray(self.venv.reset())
+        self.credited[:] = 0
+        self.diameter[:] = np.nan
+        return self.last
+
+    def _credit(self, i: int, lines: list[Any], com: Any) -> float:
+        """The bonus of env i's lines not yet credited."""
+        bonus = 0.0
+        for line in lines[self.credited[i] :]:
+            converged = line["converged"] if isinstance(line, dict) else line.converged
+            if converged and np.isfinite(self.diameter[i]):
+                point = line["point"] if isinstance(line, dict) else line.point
+                direction = line["direction"] if isinstance(line, dict) else line.direction
+                bonus += line_bonus(point, direction, com, float(self.diameter[i]), self.weight, self.tolerance)
+        self.credited[i] = len(lines)
+        return bonus
+
+    def step_wait(self) -> Any:
+        result: Any = self.venv.step_wait()
+        obs, rewards, dones, infos = result
+        obs = np.asarray(obs)
+        bonus = np.zeros(self.num_envs)
+        for i, (done, info) in enumerate(zip(dones, infos, strict=True)):
+            if "env_reward" not in info:
+                info["env_reward"] = float(rewards[i])
+            if done:
+                if "lines" in info:
+                    bonus[i] = self._credit(i, info["lines"], info["com_true"])
+                self.credited[i] = 0
+                self.diameter[i] = np.nan
+            elif obs[i, PHASE] > self.last[i, PHASE]:
+                # A phase ended (not the last): its line is the scene's newest. The episode's first
+                # phase end always comes before its last, so the diameter is known by then.
+                scene = self.venv.env_method("scene", indices=[i])[0]
+                self.diameter[i] = scene.diameter
+                bonus[i] = self._credit(i, scene.lines, scene.com_true)
+        self.last = obs
+        return obs, (rewards + bonus).astype(np.float32), dones, infos
 
 
 def incremented_heading(
