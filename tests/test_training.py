@@ -844,3 +844,62 @@ def test_a_bad_line_bonus_is_refused_by_name(flag: str, value: str, capsys: pyte
     with pytest.raises(SystemExit):
         training.parse_args([flag, value])
     assert flag in capsys.readouterr().err
+
+
+def test_the_line_heading_is_the_heading_that_ends_each_phase_on_the_true_com() -> None:
+    """line_heading: holding it (noise-free sim) ends every phase at the stop rule's floor, with
+    the estimate on the true CoM: the target HeadingProgress rewards is the right one, sign included."""
+    pytest.importorskip("stable_baselines3")
+    import gymnasium as gym
+    import numpy as np
+
+    from compush.env.single import HEADING_SCALE
+    from compush.integrations.sb3_wrappers import line_heading
+
+    env = gym.make("ComPush-v2")
+    env.reset(seed=5)
+    for _ in range(2000):
+        target = line_heading(env.unwrapped.scene())  # type: ignore[attr-defined]
+        _, _, terminated, truncated, info = env.step(np.array([target / HEADING_SCALE], dtype=np.float32))
+        if terminated or truncated:
+            break
+    assert terminated and all(line["converged"] for line in info["lines"])
+    assert info["error_pct"] < 0.01
+
+
+def test_heading_progress_pays_each_phase_its_heading_gain_towards_the_line() -> None:
+    """--heading-progress: a phase's extra reward is weight * (|h*| - |h - h*|) for the heading h
+    it reached, summed step by step (the phase-ending step pays nothing), and the target follows
+    the phases and the autoreset."""
+    pytest.importorskip("stable_baselines3")
+    import numpy as np
+
+    from compush.integrations.sb3 import ComPushVecEnv
+    from compush.integrations.sb3_wrappers import HEADING, PHASE, HeadingIncrements, HeadingProgress, line_heading
+
+    progress = HeadingProgress(ComPushVecEnv("ComPush-v2", num_envs=2), 2.0)
+    venv = HeadingIncrements(progress, 0.5)
+    venv.seed(7)
+    obs = venv.reset()
+    for i in range(2):
+        assert progress.target[i] == line_heading(progress.env_method("scene", indices=[i])[0])
+    paid, phase_start_target = np.zeros(2), progress.target.copy()
+    checked = 0
+    for _ in range(3000):
+        target, before = progress.target.copy(), obs.copy()
+        # Half-way to the line and stay: the phase's pay is known in closed form.
+        aim = target / 2
+        obs, rewards, dones, infos = venv.step(np.clip((aim - obs[:, HEADING]) / np.radians(0.5), -1, 1).reshape(2, 1))
+        extra = rewards - np.array([info["env_reward"] for info in infos])
+        ended = dones | (obs[:, PHASE] > before[:, PHASE])
+        for i in np.flatnonzero(ended):
+            assert extra[i] == 0.0
+            expected = 2.0 * (abs(phase_start_target[i]) - abs(before[i, HEADING] - phase_start_target[i]))
+            assert paid[i] == pytest.approx(expected, abs=1e-4)
+            checked += 1
+            paid[i] = 0.0
+        paid[~ended] += extra[~ended]
+        phase_start_target = progress.target.copy()
+        if checked >= 3:
+            break
+    assert checked >= 3

@@ -76,6 +76,7 @@ RECIPE_FIELDS: dict[str, tuple[str, Any]] = {
     "rotation_penalty": ("rotation penalty {:g}", 0.1),
     "rotation_signal": ("penalty on the {} rate", "step"),
     "heading_change_penalty": ("heading-change penalty {:g}", 0.0),
+    "heading_progress": ("heading progress {:g}", 0.0),
     "line_bonus": ("line bonus {:g}", 0.0),
     "line_bonus_tolerance": ("bonus tolerance {:g} D", 0.1),
     "train_tier": ("trained on the {} tier", ""),

@@ -150,6 +150,16 @@ class Args:
             "reward may be; the policy still sees the public observation. 0: none"
         ),
     )
+    heading_progress: float = _arg(
+        0.0,
+        help=(
+            "weight of a training-only reward for each decision's progress of the heading towards the line "
+            "through the true CoM, w*(|h - h*| - |h' - h*|) [rad], so that a phase pays w*(|h*| - |h_end - h*|): "
+            "it says at once whether a heading change helped, where the env's reward says it ~1000 decisions "
+            "later and the rotation penalty's signal drowns in the lab's rate noise. Privileged (the true CoM), "
+            "as a reward may be; the policy still sees the public observation. 0: none"
+        ),
+    )
     line_bonus_tolerance: float = _arg(
         0.1,
         help="with --line-bonus: the line offset, as a fraction of the diameter, at which the bonus reaches 0",
@@ -273,6 +283,8 @@ def parse_args(argv: list[str] | None = None, *, description: str | None = None)
         )
     if not (math.isfinite(args.line_bonus) and args.line_bonus >= 0.0):
         parser.error(f"--line-bonus {args.line_bonus}: a finite weight >= 0")
+    if not (math.isfinite(args.heading_progress) and args.heading_progress >= 0.0):
+        parser.error(f"--heading-progress {args.heading_progress}: a finite weight >= 0")
     if not (math.isfinite(args.line_bonus_tolerance) and args.line_bonus_tolerance > 0.0):
         parser.error(f"--line-bonus-tolerance {args.line_bonus_tolerance}: a finite fraction of the diameter > 0")
     if args.torch_threads < 1:
@@ -535,15 +547,18 @@ def training_fields(args: Args) -> dict[str, Any]:
 
 def build_training_env(args: Args) -> Any:
     """The training VecEnv of ``args``, outermost wrapper first: VecNormalize, VecFrameStack,
-    heading increments, the penalties, the line bonus, the native vector env (seeded with --seed)."""
+    heading increments, the penalties, the heading progress, the line bonus, the native vector env
+    (seeded with --seed)."""
     # Raises an ImportError naming `pip install 'compush[sb3]'` where stable-baselines3 is missing.
     from compush.integrations.sb3 import ComPushVecEnv
-    from compush.integrations.sb3_wrappers import HeadingIncrements, LineBonus, RotationPenalty
+    from compush.integrations.sb3_wrappers import HeadingIncrements, HeadingProgress, LineBonus, RotationPenalty
 
     venv: Any = ComPushVecEnv(args.env_id, num_envs=args.num_envs, **training_env_kwargs(args))
     venv.seed(args.seed)
     if args.line_bonus:
         venv = LineBonus(venv, args.line_bonus, args.line_bonus_tolerance)
+    if args.heading_progress:
+        venv = HeadingProgress(venv, args.heading_progress)
     if args.rotation_penalty or args.heading_change_penalty:
         venv = RotationPenalty(venv, args.rotation_penalty, args.heading_change_penalty, args.rotation_signal)
     if args.heading_increment_deg:

@@ -172,6 +172,62 @@ class LineBonus(VecEnvWrapper):
         return obs, (rewards + bonus).astype(np.float32), dones, infos
 
 
+def line_heading(scene: Any) -> float:
+    """The heading [rad from the inward normal, counter-clockwise] whose line of action from the
+    scene's attachment point passes through its true CoM: where the payload stops turning (Eq. 1
+    of the study), the heading a perfect search ends the phase on."""
+    a, n, c = (
+        np.asarray(v, dtype=np.float64) for v in (scene.attachment_point, scene.attachment_normal, scene.com_true)
+    )
+    v = c - a
+    return math.atan2(float(n[0] * v[1] - n[1] * v[0]), float(n @ v))
+
+
+class HeadingProgress(VecEnvWrapper):
+    """Adds a training-only reward for each decision's progress of the heading in force towards
+    :func:`line_heading`, ``weight * (|h - h*| - |h' - h*|)`` [rad] (h, h' the heading before and
+    after, from the observations; 0 on the step a phase ends), so that a phase pays
+    ``weight * (|h*| - |h_end - h*|)`` in all: the most for ending on the line through the CoM,
+    never more for ending more phases than the episode has. Privileged (the true CoM), as a reward
+    may be; the policy sees the public observation. Unlike the env's reward, which judges the
+    lines ~1000 decisions later, and the rotation penalty, whose signal the lab's rate noise
+    (~7 deg/s) swamps, this one says at once whether a heading change helped. Not potential-based
+    on purpose: a potential's payback at each phase's end would pay the policy to delay ending
+    phases. The env's own reward is kept in ``info["env_reward"]``. Must wrap the raw observations."""
+
+    def __init__(self, venv: VecEnv, weight: float = 1.0) -> None:
+        if not (math.isfinite(weight) and weight > 0.0):
+            raise ValueError(f"weight {weight!r}: a finite value > 0")
+        super().__init__(venv)
+        self.weight = float(weight)
+        self.last: npt.NDArray[np.float32] = np.zeros((self.num_envs, len(OBS_NAMES)), dtype=np.float32)
+        self.target = np.zeros(self.num_envs)
+
+    def _aim(self, i: int) -> None:
+        self.target[i] = line_heading(self.venv.env_method("scene", indices=[i])[0])
+
+    def reset(self) -> Any:
+        self.last = np.asarray(self.venv.reset())
+        for i in range(self.num_envs):
+            self._aim(i)
+        return self.last
+
+    def step_wait(self) -> Any:
+        result: Any = self.venv.step_wait()
+        obs, rewards, dones, infos = result
+        obs = np.asarray(obs)
+        before = np.abs(self.last[:, HEADING].astype(np.float64) - self.target)
+        after = np.abs(obs[:, HEADING].astype(np.float64) - self.target)
+        ended = dones | (obs[:, PHASE] > self.last[:, PHASE])
+        progress = np.where(ended, 0.0, self.weight * (before - after))
+        for i, info in enumerate(infos):
+            info.setdefault("env_reward", float(rewards[i]))
+        for i in np.flatnonzero(ended):
+            self._aim(int(i))  # the next phase's, or the next episode's first (autoreset)
+        self.last = obs
+        return obs, (rewards + progress).astype(np.float32), dones, infos
+
+
 def incremented_heading(
     observation: npt.ArrayLike, action: npt.ArrayLike, increment: float, deadband: float = 0.0
 ) -> npt.NDArray[np.float32]:
