@@ -222,8 +222,8 @@ class HeadingProgress(VecEnvWrapper):
         progress = np.where(ended, 0.0, self.weight * (before - after))
         for i, info in enumerate(infos):
             info.setdefault("env_reward", float(rewards[i]))
-        for i in np.flatnonzero(ended):
-            self._aim(int(i))  # the next phase's, or the next episode's first (autoreset)
+        for k in np.flatnonzero(ended):
+            self._aim(int(k))  # the next phase's, or the next episode's first (autoreset)
         self.last = obs
         return obs, (rewards + progress).astype(np.float32), dones, infos
 
