@@ -903,3 +903,18 @@ def test_heading_progress_pays_each_phase_its_heading_gain_towards_the_line() ->
         if checked >= 3:
             break
     assert checked >= 3
+
+
+def test_net_arch_sets_the_hidden_layers_and_a_bad_one_is_refused_by_name(capsys: pytest.CaptureFixture[str]) -> None:
+    pytest.importorskip("stable_baselines3")
+    from compush.integrations.sb3 import ComPushVecEnv
+
+    args = training.parse_args(["--algo", "sac", "--net-arch", "32,16"])
+    model = training.make_model(args, ComPushVecEnv("ComPush-v1", num_envs=1))
+    widths = [layer.out_features for layer in model.actor.latent_pi if hasattr(layer, "out_features")]
+    assert widths == [32, 16]
+    assert "hidden layers 32,16" in training.run_label(args)
+    for bad in ("64,x", "0", ","):
+        with pytest.raises(SystemExit):
+            training.parse_args(["--net-arch", bad])
+        assert "--net-arch" in capsys.readouterr().err

@@ -97,6 +97,14 @@ class Args:
     n_steps: int = _arg(512, help="rollout length per env per update (ppo, recurrent-ppo)")
     batch_size: int = _arg(512, help="minibatch size (ppo, recurrent-ppo, sac)")
     n_epochs: int = _arg(10, help="optimisation epochs per rollout (ppo, recurrent-ppo)")
+    net_arch: str = _arg(
+        "",
+        help=(
+            "widths of the hidden layers of the policy's and the value's networks, comma-separated (e.g. "
+            "'64,64'); empty: SB3's default for the algorithm (64,64 for PPO, 256,256 for SAC, which on two "
+            "cores makes SAC's updates most of its time)"
+        ),
+    )
     ent_coef: float = _arg(0.0, help="entropy bonus (ppo, recurrent-ppo)")
     use_sde: bool = _arg(
         True,
@@ -283,6 +291,11 @@ def parse_args(argv: list[str] | None = None, *, description: str | None = None)
         )
     if not (math.isfinite(args.line_bonus) and args.line_bonus >= 0.0):
         parser.error(f"--line-bonus {args.line_bonus}: a finite weight >= 0")
+    if args.net_arch:
+        try:
+            net_arch_of(args.net_arch)
+        except ValueError as e:
+            parser.error(str(e))
     if not (math.isfinite(args.heading_progress) and args.heading_progress >= 0.0):
         parser.error(f"--heading-progress {args.heading_progress}: a finite weight >= 0")
     if not (math.isfinite(args.line_bonus_tolerance) and args.line_bonus_tolerance > 0.0):
@@ -353,6 +366,17 @@ def training_env_kwargs(args: Args) -> dict[str, Any]:
         floor["tier"] = args.train_tier
         kwargs["floor"] = floor
     return kwargs
+
+
+def net_arch_of(text: str) -> list[int]:
+    """The hidden layer widths ``text`` names ('64,64'); a ValueError naming --net-arch otherwise."""
+    try:
+        widths = [int(part) for part in text.split(",")]
+    except ValueError:
+        widths = []
+    if not widths or any(w < 1 for w in widths):
+        raise ValueError(f"--net-arch {text!r}: comma-separated layer widths >= 1, e.g. 64,64")
+    return widths
 
 
 def deadband_of(deadband: float) -> float:
@@ -480,7 +504,10 @@ def make_model(args: Args, venv: Any) -> Any:
         "batch_size": args.batch_size,
         "use_sde": args.use_sde,
         "sde_sample_freq": args.sde_sample_freq,
-        "policy_kwargs": {"log_std_init": args.log_std_init},
+        "policy_kwargs": {
+            "log_std_init": args.log_std_init,
+            **({"net_arch": net_arch_of(args.net_arch)} if args.net_arch else {}),
+        },
         "verbose": 0,
     }
     on_policy: dict[str, Any] = {"n_steps": args.n_steps, "n_epochs": args.n_epochs, "gae_lambda": args.gae_lambda,
