@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -76,18 +77,20 @@ def test_train_sb3_smoke(algo: str, tmp_path: Path) -> None:
 TRAINING_IDS = ("ComPush-v1", "ComPushLab-v1", "ComPushUnseen-v1", "ComPush-v2", "ComPushLab-v2",
                 "ComPushUnseen-v2", "ComPushLabUnseen-v2")  # fmt: skip
 #: RL Zoo's --algo name of each hyperparameter file.
-ZOO_FILES = {"ppo": "ppo.yml", "sac": "sac.yml", "ppo_lstm": "recurrentppo.yml"}
+ZOO_FILES = {"ppo.yml": "ppo", "sac.yml": "sac", "recurrentppo.yml": "ppo_lstm", "ppo-framestack.yml": "ppo"}
+#: The reward wrappers a zoo entry may list before the rotation penalty (train_sb3.py's order).
+REWARD_WRAPPERS = ("HeadingProgress",)
+WRAPPERS = "compush.integrations.sb3_wrappers."
 
 
-def _zoo_file(algo: str) -> dict:  # type: ignore[type-arg]
+def _zoo_file(name: str) -> dict:  # type: ignore[type-arg]
     yaml = pytest.importorskip("yaml")
-    return yaml.safe_load((ROOT / "baselines" / "hyperparams" / ZOO_FILES[algo]).read_text())  # type: ignore[no-any-return]
+    return yaml.safe_load((ROOT / "baselines" / "hyperparams" / name).read_text())  # type: ignore[no-any-return]
 
 
 def _zoo_recipe(entry: dict) -> dict[str, object]:  # type: ignore[type-arg]
     """The train_sb3.py fields an RL Zoo entry sets (those a board's recipe row names)."""
     wrappers = {name: kw for w in entry["vec_env_wrapper"] for name, kw in w.items()}
-    module = "compush.integrations.sb3_wrappers."
     policy_kwargs = entry["policy_kwargs"]
     assert policy_kwargs.startswith("dict(log_std_init=") and policy_kwargs.endswith(")"), policy_kwargs
     return {
@@ -98,50 +101,72 @@ def _zoo_recipe(entry: dict) -> dict[str, object]:  # type: ignore[type-arg]
         "use_sde": entry["use_sde"],
         "sde_sample_freq": entry["sde_sample_freq"],
         "log_std_init": float(policy_kwargs[len("dict(log_std_init=") : -1]),
-        "rotation_penalty": wrappers[module + "RotationPenalty"]["weight"],
-        "heading_increment_deg": wrappers.get(module + "HeadingIncrements", {}).get("increment_deg", 0.0),
+        "rotation_penalty": wrappers[WRAPPERS + "RotationPenalty"]["weight"],
+        "heading_progress": wrappers.get(WRAPPERS + "HeadingProgress", {}).get("weight", 0.0),
+        "heading_increment_deg": wrappers.get(WRAPPERS + "HeadingIncrements", {}).get("increment_deg", 0.0),
         "train_tier": entry.get("env_kwargs", {}).get("floor", {}).get("tier", ""),
+        "frame_stack": entry.get("frame_stack", 1),
         **({k: entry[k] for k in ("n_steps", "n_epochs", "gae_lambda", "ent_coef")} if "n_steps" in entry else {}),
     }
 
 
 def test_rl_zoo_files_name_every_training_id() -> None:
     # `rl_zoo3.train --env ComPush-v1` found nothing when the files named only the v0 ids.
-    for algo in ZOO_FILES:
-        entries = _zoo_file(algo)
-        assert set(TRAINING_IDS) <= set(entries), (algo, sorted(set(TRAINING_IDS) - set(entries)))
+    for name in ZOO_FILES:
+        entries = _zoo_file(name)
+        assert set(TRAINING_IDS) <= set(entries), (name, sorted(set(TRAINING_IDS) - set(entries)))
         for env_id in TRAINING_IDS:
-            # The env as registered, or its friction tier only, and the rotation penalty innermost.
-            assert set(entries[env_id].get("env_kwargs", {})) <= {"floor"}, (algo, env_id)
-            wrapper = entries[env_id]["vec_env_wrapper"][0]
-            assert wrapper == {"compush.integrations.sb3_wrappers.RotationPenalty": {"weight": 0.1}}
+            # The env as registered, or its friction tier only; the rotation penalty innermost but
+            # for the reward wrappers train_sb3.py puts inside it.
+            assert set(entries[env_id].get("env_kwargs", {})) <= {"floor"}, (name, env_id)
+            listed = [next(iter(w)) for w in entries[env_id]["vec_env_wrapper"]]
+            rewards = [w for w in listed if w.removeprefix(WRAPPERS) in REWARD_WRAPPERS]
+            assert listed[: len(rewards)] == rewards, (name, env_id, listed)
+            assert entries[env_id]["vec_env_wrapper"][len(rewards)] == {WRAPPERS + "RotationPenalty": {"weight": 0.1}}
 
 
-def test_rl_zoo_ppo_entries_are_the_recipes_of_the_published_runs() -> None:
-    # "The settings that produced the boards": every committed PPO run of the published grids
-    # (v1 runs, the v2 grid) was trained with the recipe its id's entry gives, field for field.
-    entries = _zoo_file("ppo")
-    runs = [*(ROOT / "docs/results/v1/runs").glob("*__ppo__*"), *(ROOT / "docs/results/v2/grid").glob("*__ppo__*")]
+@pytest.mark.parametrize(
+    ("name", "glob"),
+    [("ppo.yml", "v1/runs/*__ppo__*"), ("ppo.yml", "v2/heading-progress/*__ppo__*"),
+     ("ppo-framestack.yml", "v2/heading-progress/*__ppo__*")],
+)  # fmt: skip
+def test_rl_zoo_entries_are_the_recipes_of_the_published_runs(name: str, glob: str) -> None:
+    # "The settings that produced the boards": every committed run of the published grids with
+    # the file's algorithm and stacking (v1's PPO runs, the v2 heading-progress grid) was trained
+    # with the recipe its id's entry gives, field for field.
+    entries = _zoo_file(name)
     checked = set()
-    for run in runs:
+    for run in (ROOT / "docs/results").glob(glob):
         recorded = training.read_args(run)  # a field the run predates takes today's default
         recipe = _zoo_recipe(entries[recorded.env_id])
+        if recorded.frame_stack != recipe["frame_stack"]:
+            continue  # the other file's
         assert {k: getattr(recorded, k) for k in recipe} == recipe, run.name
         checked.add(recorded.env_id)
-    assert "ComPush-v1" in checked, checked  # the glob finds what the boards were made from
+    assert checked, glob  # the glob finds what the boards were made from
 
 
-@pytest.mark.parametrize("env_id", ["ComPush-v0", *TRAINING_IDS])
-@pytest.mark.parametrize("algo", list(ZOO_FILES))
-def test_rl_zoo_command_trains_on_compush(tmp_path: Path, algo: str, env_id: str) -> None:
+def _zoo_ids(name: str) -> list[str]:
+    """The ids a hyperparameter file has entries for (its top-level keys; read without yaml, at
+    collection, where a missing yaml must not skip the module)."""
+    text = (ROOT / "baselines" / "hyperparams" / name).read_text()
+    return re.findall(r"^(ComPush[A-Za-z]*-v[0-9]+):", text, flags=re.MULTILINE)
+
+
+@pytest.mark.parametrize(
+    ("name", "env_id"),
+    [(name, env_id) for name in ZOO_FILES for env_id in ("ComPush-v0", *TRAINING_IDS) if env_id in _zoo_ids(name)],
+)
+def test_rl_zoo_command_trains_on_compush(tmp_path: Path, name: str, env_id: str) -> None:
     # A few hundred steps from each file and id (rollouts shortened), as a user runs it.
     pytest.importorskip("rl_zoo3")
+    algo = ZOO_FILES[name]
     if algo == "ppo_lstm":
         pytest.importorskip("sb3_contrib")
     short = ["n_envs:2", "n_steps:32", "batch_size:32"] if algo != "sac" else ["learning_starts:64", "batch_size:32"]
     cmd = [
         sys.executable, "-m", "rl_zoo3.train", "--algo", algo, "--env", env_id, "--gym-packages", "compush",
-        "-conf", str(ROOT / "baselines" / "hyperparams" / ZOO_FILES[algo]), "-n", "128", "--log-folder",
+        "-conf", str(ROOT / "baselines" / "hyperparams" / name), "-n", "128", "--log-folder",
         str(tmp_path), "--eval-freq", "-1", "--seed", "0", "-params", *short,
     ]  # fmt: skip
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=600, cwd=tmp_path)
@@ -158,7 +183,7 @@ def test_the_zoo_wrapper_charges_the_penalty_on_zoos_own_vec_env() -> None:
     from rl_zoo3.utils import get_wrapper_class
     from stable_baselines3.common.vec_env import DummyVecEnv
 
-    wrap = get_wrapper_class(_zoo_file("ppo")["ComPushLab-v1"], "vec_env_wrapper")  # the penalty alone
+    wrap = get_wrapper_class(_zoo_file("ppo.yml")["ComPushLab-v1"], "vec_env_wrapper")  # the penalty alone
     assert wrap is not None
     plain = DummyVecEnv([lambda: gym.make("ComPushLab-v2")])
     penalised = wrap(DummyVecEnv([lambda: gym.make("ComPushLab-v2")]))

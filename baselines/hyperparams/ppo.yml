@@ -59,21 +59,26 @@ ComPushLab-v1:
 ComPushUnseen-v1:
   <<: *compush-ppo
 
-# The v2 entries are the recipe of the v2 grid (docs/results/v2/grid, chosen by the search in
-# docs/results/v2/recipe-search): the v1 recipe, trained on the fast friction tier (scored on the
-# registered one), acting in heading increments of at most 0.5 deg a decision
-# (compush.integrations.sb3_wrappers.HeadingIncrements, outside the penalty as in train_sb3.py),
-# with gSDE's noise redrawn every step and an initial log std of -4: noise drawn once per
-# rollout integrates, under increments, into a heading that never holds still. The grid's runs
-# also kept each run's best checkpoint on its curve suite (train_sb3.py --keep-best true, on the
+# The v2 entries are the recipe of the v2 grid with the heading-progress reward
+# (docs/results/v2/heading-progress): the v1 recipe, trained on the fast friction tier (scored on
+# the registered one), acting in heading increments of at most 0.5 deg a decision
+# (compush.integrations.sb3_wrappers.HeadingIncrements, outermost as in train_sb3.py), with
+# gSDE's noise redrawn every step and an initial log std of -4 (noise drawn once per rollout
+# integrates, under increments, into a heading that never holds still), and the training-only,
+# privileged heading-progress reward (HeadingProgress, innermost: each decision's progress of the
+# heading towards the line through the true CoM; docs/protocol.md, section 11). The runs also
+# kept each run's best checkpoint on its curve suite (train_sb3.py --keep-best true, on the
 # training id); RL Zoo's own evaluation (--eval-freq, --eval-episodes) saves a best_model.zip the
-# same way.
+# same way. The first v2 grid (docs/results/v2/grid), without the heading progress, is remade by
+# the train_sb3.py command in its README.
 ComPush-v2: &compush-v2-ppo
   <<: *compush-ppo
   env_kwargs:
     floor:
       tier: fast
   vec_env_wrapper:
+    - compush.integrations.sb3_wrappers.HeadingProgress:
+        weight: 1.0
     - compush.integrations.sb3_wrappers.RotationPenalty:
         weight: 0.1
     - compush.integrations.sb3_wrappers.HeadingIncrements:
