@@ -785,7 +785,7 @@ def test_keep_best_makes_the_curves_best_checkpoint_the_runs_model(tmp_path: Pat
     run = _train([
         "--total-timesteps", "192", "--num-envs", "2", "--n-steps", "32", "--batch-size", "32", "--eval-episodes", "1",
         "--run-dir", str(tmp_path), "--env-kwargs", SHORT, "--checkpoint-every", "64", "--curve-episodes", "2",
-        "--keep-best", "true", "--learning-rate", "0.01",
+        "--keep-best", "true", "--learning-rate", "0.01", "--frame-stack", "2",
     ])  # fmt: skip
     curve = json.loads((run / "curve.json").read_text())
     kept = best_point(curve["points"])
@@ -794,6 +794,17 @@ def test_keep_best_makes_the_curves_best_checkpoint_the_runs_model(tmp_path: Pat
     again = json.loads(evaluate_run(run, "ComPush-v1", episodes=2, seed=curve["seed"], force=True).read_text())
     assert [scored_error(r["error_pct"]) for r in again["records"]] == kept["errors_pct"]
     assert "the curve's best checkpoint" in json.loads((run / "eval.json").read_text())["agent"]
+    # The last model re-scores as the curve's last point (regression: `compush eval --agent
+    # RUN/last-model.zip` loaded it bare, without the run's stack, and refused its observations).
+    from compush.cli.commands import main
+
+    last = tmp_path / "last.json"
+    argv = ["eval", "--agent", str(run / "last-model.zip"), "--scenario", "ComPush-v1", "--overrides", SHORT,
+            "--episodes", "2", "--seed", str(curve["seed"]), "--json", str(last)]  # fmt: skip
+    assert main(argv) == 0
+    final = curve["points"][-1]
+    assert final["steps"] == 192
+    assert [scored_error(r["error_pct"]) for r in json.loads(last.read_text())["records"]] == final["errors_pct"]
 
 
 @pytest.mark.parametrize(

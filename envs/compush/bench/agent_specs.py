@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from compush.agents import AGENTS, Agent, make_agent
+from compush.bench.run_files import MODELS
 from compush.integrations.rllib import RLlibAgent
 from compush.sim.args import UsageError
 
@@ -87,11 +88,11 @@ def load_agent(spec: str, scenario: Mapping[str, Any], seed: int = 0, *, payload
     path = Path(spec)
     if path.exists():
         model = _load_sb3(path)
-        if path.name == "model.zip" and (path.parent / "args.json").is_file():
+        if path.name in MODELS and (path.parent / "args.json").is_file():
             # A run directory's model: it acts through the wrappers it trained behind.
             from compush.bench.training import run_agent
 
-            return run_agent(model, path.parent)  # type: ignore[no-any-return]
+            return run_agent(model, path.parent, MODELS[path.name])  # type: ignore[no-any-return]
         return model
     if is_factory(spec):
         module, _, attr = spec.partition(":")

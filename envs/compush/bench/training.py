@@ -469,9 +469,10 @@ class NormalizedAgent:
         return self.model.predict(obs, state=state, episode_start=episode_start, deterministic=deterministic)
 
 
-def run_agent(model: Any, run: Path) -> Any:
+def run_agent(model: Any, run: Path, statistics: str = "vecnormalize.pkl") -> Any:
     """A loaded model of the run in ``run`` as an agent of the raw env, wrapped as the run
-    trained it (its args.json): behind its saved observation statistics (vecnormalize.pkl; the
+    trained it (its args.json): behind its saved observation statistics (``statistics`` in the
+    run: vecnormalize.pkl beside model.zip, last-vecnormalize.pkl beside last-model.zip; the
     normalisation applies to the stack, as VecNormalize over VecFrameStack did), seeing its
     stack of observations, acting in its heading increments."""
     import pickle
@@ -479,7 +480,7 @@ def run_agent(model: Any, run: Path) -> Any:
     config = json.loads((run / "args.json").read_text())
     agent: Any = model
     if config.get("norm_obs"):
-        with (run / "vecnormalize.pkl").open("rb") as f:
+        with (run / statistics).open("rb") as f:
             stats = pickle.load(f)  # SB3's VecNormalize, without the env it wrapped: only its statistics are used
         stats.training = False
         agent = NormalizedAgent(model, stats)
