@@ -91,16 +91,21 @@ def _zoo_file(name: str) -> dict:  # type: ignore[type-arg]
 def _zoo_recipe(entry: dict) -> dict[str, object]:  # type: ignore[type-arg]
     """The train_sb3.py fields an RL Zoo entry sets (those a board's recipe row names)."""
     wrappers = {name: kw for w in entry["vec_env_wrapper"] for name, kw in w.items()}
-    policy_kwargs = entry["policy_kwargs"]
-    assert policy_kwargs.startswith("dict(log_std_init=") and policy_kwargs.endswith(")"), policy_kwargs
+    policy_kwargs = re.fullmatch(
+        r"dict\(log_std_init=(-?[0-9.]+)(?:, net_arch=\[([0-9, ]+)\])?\)", entry["policy_kwargs"]
+    )
+    assert policy_kwargs is not None, entry["policy_kwargs"]
     return {
-        "num_envs": entry["n_envs"],
+        "num_envs": entry.get("n_envs", 1),
         "total_timesteps": int(entry["n_timesteps"]),
         "gamma": entry["gamma"],
         "batch_size": entry["batch_size"],
         "use_sde": entry["use_sde"],
         "sde_sample_freq": entry["sde_sample_freq"],
-        "log_std_init": float(policy_kwargs[len("dict(log_std_init=") : -1]),
+        "log_std_init": float(policy_kwargs[1]),
+        "net_arch": (policy_kwargs[2] or "").replace(" ", ""),
+        "learning_rate": float(str(entry["learning_rate"]).removeprefix("lin_")),
+        "anneal_lr": str(entry["learning_rate"]).startswith("lin_"),
         "rotation_penalty": wrappers[WRAPPERS + "RotationPenalty"]["weight"],
         "heading_progress": wrappers.get(WRAPPERS + "HeadingProgress", {}).get("weight", 0.0),
         "heading_increment_deg": wrappers.get(WRAPPERS + "HeadingIncrements", {}).get("increment_deg", 0.0),
@@ -128,7 +133,7 @@ def test_rl_zoo_files_name_every_training_id() -> None:
 @pytest.mark.parametrize(
     ("name", "glob"),
     [("ppo.yml", "v1/runs/*__ppo__*"), ("ppo.yml", "v2/heading-progress/*__ppo__*"),
-     ("ppo-framestack.yml", "v2/heading-progress/*__ppo__*")],
+     ("ppo-framestack.yml", "v2/heading-progress/*__ppo__*"), ("sac.yml", "v2/heading-progress/*__sac__*")],
 )  # fmt: skip
 def test_rl_zoo_entries_are_the_recipes_of_the_published_runs(name: str, glob: str) -> None:
     # "The settings that produced the boards": every committed run of the published grids with

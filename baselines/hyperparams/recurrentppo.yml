@@ -1,7 +1,7 @@
 # RL Zoo hyperparameters for RecurrentPPO (sb3-contrib, --algo ppo_lstm) on ComPush, one entry
 # per training id: the search needs memory of its bounds, which an LSTM policy can keep. See
 # ppo.yml for the command and for why the discount, the exploration noise and the rotation
-# penalty are what they are; the v1 and v2 entries are baselines/train_sb3.py
+# penalty are what they are; the v1 entries are baselines/train_sb3.py
 # --algo recurrent-ppo's recipe (PPO's, with SB3-contrib's LSTM policy).
 # The v0 entries are the settings of the v0 runs (decision every 0.25 s), kept as published.
 ComPush-v0: &compush-v0-lstm
@@ -46,11 +46,27 @@ ComPushLab-v1:
   <<: *compush-lstm
 ComPushUnseen-v1:
   <<: *compush-lstm
-ComPush-v2:
+# The v2 entries are ppo.yml's v2 recipe (the fast tier for training, heading increments, gSDE's
+# noise redrawn every step, the heading-progress reward) with the LSTM policy. No board has a
+# RecurrentPPO row yet: the v2 boards' memory agent is PPO on 4 stacked observations
+# (ppo-framestack.yml).
+ComPush-v2: &compush-v2-lstm
   <<: *compush-lstm
+  env_kwargs:
+    floor:
+      tier: fast
+  vec_env_wrapper:
+    - compush.integrations.sb3_wrappers.HeadingProgress:
+        weight: 1.0
+    - compush.integrations.sb3_wrappers.RotationPenalty:
+        weight: 0.1
+    - compush.integrations.sb3_wrappers.HeadingIncrements:
+        increment_deg: 0.5
+  sde_sample_freq: 1
+  policy_kwargs: "dict(log_std_init=-4)"
 ComPushLab-v2:
-  <<: *compush-lstm
+  <<: *compush-v2-lstm
 ComPushUnseen-v2:
-  <<: *compush-lstm
+  <<: *compush-v2-lstm
 ComPushLabUnseen-v2:
-  <<: *compush-lstm
+  <<: *compush-v2-lstm

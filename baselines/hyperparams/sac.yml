@@ -39,9 +39,29 @@ ComPushLab-v1:
   <<: *compush-v1-sac
 ComPushUnseen-v1:
   <<: *compush-v1-sac
+# The v2 entries are the recipe of the v2 boards' SAC rows (docs/results/v2/heading-progress):
+# 8 envs (one update of a 256-transition minibatch per 8 transitions), 64x64 networks (SB3's
+# 256x256 made the updates most of the time on two cores), the step size annealed as in
+# train_sb3.py, on the fast friction tier, in heading increments of 0.5 deg with gSDE's noise
+# redrawn every step, and the training-only heading-progress reward (see ppo.yml), 300k steps.
 ComPush-v2: &compush-sac
   <<: *compush-v1-sac
   n_timesteps: !!float 3e5
+  n_envs: 8
+  env_kwargs:
+    floor:
+      tier: fast
+  vec_env_wrapper:
+    - compush.integrations.sb3_wrappers.HeadingProgress:
+        weight: 1.0
+    - compush.integrations.sb3_wrappers.RotationPenalty:
+        weight: 0.1
+    - compush.integrations.sb3_wrappers.HeadingIncrements:
+        increment_deg: 0.5
+  batch_size: 256
+  learning_rate: lin_3e-4
+  sde_sample_freq: 1
+  policy_kwargs: "dict(log_std_init=-4, net_arch=[64, 64])"
 ComPushLab-v2:
   <<: *compush-sac
 ComPushUnseen-v2:
