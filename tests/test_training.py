@@ -627,6 +627,7 @@ def _run_then_resume(tmp_path: Path, algo: str, total: int, every: int) -> tuple
         "--env-kwargs", SHORT, "--run-dir", str(tmp_path), "--seed", "4", "--total-timesteps", str(total),
         "--checkpoint-every", str(every), "--curve-episodes", "2", "--norm-obs", "true", "--frame-stack", "2",
         "--heading-increment-deg", "1", "--rotation-penalty", "0.3", "--line-bonus", "0.5",
+        "--heading-progress", "0.5",
     ])  # fmt: skip
     copy = tmp_path / "resumed"
     shutil.copytree(run, copy)
