@@ -78,7 +78,6 @@ RECIPE_FIELDS: dict[str, tuple[str, Any]] = {
     "heading_change_penalty": ("heading-change penalty {:g}", 0.0),
     "heading_progress": ("heading progress {:g}", 0.0),
     "net_arch": ("hidden layers {}", ""),
-    "batch_size": ("minibatch {}", 512),
     "line_bonus": ("line bonus {:g}", 0.0),
     "line_bonus_tolerance": ("bonus tolerance {:g} D", 0.1),
     "train_tier": ("trained on the {} tier", ""),
