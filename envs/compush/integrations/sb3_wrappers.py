@@ -141,11 +141,11 @@ class LineBonus(VecEnvWrapper):
         """The bonus of env i's lines not yet credited."""
         bonus = 0.0
         for line in lines[self.credited[i] :]:
-            converged = line["converged"] if isinstance(line, dict) else line.converged
-            if converged and np.isfinite(self.diameter[i]):
-                point = line["point"] if isinstance(line, dict) else line.point
-                direction = line["direction"] if isinstance(line, dict) else line.direction
-                bonus += line_bonus(point, direction, com, float(self.diameter[i]), self.weight, self.tolerance)
+            # A line of the final info is a dict, one of a scene a LineOfAction: read either.
+            get = line.get if isinstance(line, dict) else lambda name, line=line: getattr(line, name)
+            if get("converged") and np.isfinite(self.diameter[i]):
+                diameter = float(self.diameter[i])
+                bonus += line_bonus(get("point"), get("direction"), com, diameter, self.weight, self.tolerance)
         self.credited[i] = len(lines)
         return bonus
 
