@@ -1,7 +1,8 @@
 """The opt-in ``fast`` friction tier from Python: ``gym.make(id, floor={"tier": "fast"})`` runs
 the registered id's task on cubature's friction model with the cheaper solve, seeded episodes
 repeat bit for bit, it tracks the registered id's trajectory, and a misspelt tier is refused by
-name."""
+name. The ``reweighted`` tier (fixed supports reweighted at reset) likewise repeats a seed,
+stays near the registered id's trajectory and runs the lab's floor map and unseen payloads."""
 
 from __future__ import annotations
 
@@ -43,3 +44,33 @@ def test_the_fast_tier_follows_the_registered_ids_trajectory() -> None:
 def test_a_misspelt_tier_is_refused_by_name() -> None:
     with pytest.raises(ConfigError, match=r"floor\.tier.*fast"):
         gym.make("ComPush-v1", floor={"tier": "fastest"})
+
+
+def test_gym_make_takes_the_reweighted_tier_which_repeats_a_seed_and_tracks_the_registered_id() -> None:
+    # The reweighted tier fixes its supports per shape and reweights them at reset: a different
+    # rule of the same friction model, so the trajectory stays near the registered id's (a
+    # few milliradians over these pushes), not within the fast tier's micro-units.
+    env = gym.make("ComPush-v1", floor={"tier": "reweighted"})
+    assert env.unwrapped.scenario["floor"]["tier"] == "reweighted"
+    first, second = rollout(floor={"tier": "reweighted"}), rollout(floor={"tier": "reweighted"})
+    assert np.array_equal(first, second)
+    cubature, fast = rollout(), rollout(floor={"tier": "fast"})
+    assert not np.array_equal(first, fast), "the reweighted tier reproduced the fast tier"
+    np.testing.assert_allclose(first, cubature, rtol=0, atol=1e-2)
+
+
+@pytest.mark.parametrize("env_id", ["ComPushLab-v1", "ComPushLabUnseenTest-v2"])
+def test_the_reweighted_tier_runs_the_lab_and_its_unseen_payloads(env_id: str) -> None:
+    env = gym.make(env_id, floor={"tier": "reweighted"})
+    runs = []
+    for _ in range(2):
+        obs, _ = env.reset(seed=11)
+        seen = [obs]
+        for _ in range(200):
+            obs, reward, terminated, truncated, _ = env.step(np.array([0.4], dtype=np.float32))
+            assert np.isfinite(reward) and np.all(np.isfinite(obs))
+            seen.append(obs)
+            if terminated or truncated:
+                break
+        runs.append(np.array(seen))
+    assert np.array_equal(runs[0], runs[1])

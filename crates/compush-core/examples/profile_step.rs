@@ -2,9 +2,9 @@
 //! per-step costs where wall-clock timing is noisy.
 //!
 //! `cargo build --release -p compush-core --example profile_step`, then
-//! `valgrind --tool=callgrind target/release/examples/profile_step <TIER|reset-TIER> [n] [dt_physics] [held]`
-//! (TIER: `cubature`, `fast`, `grid`, `decoupled`, `ellipsoid`):
-//! builds the bench scenario (`paper-sim`, `phase_time_limit = 1e5`, headings alternating
+//! `valgrind --tool=callgrind target/release/examples/profile_step <TIER|reset-TIER> [n] [dt_physics] [held|alternating] [PRESET]`
+//! (TIER: `cubature`, `fast`, `reweighted`, `grid`, `decoupled`, `ellipsoid`):
+//! builds the bench scenario (PRESET, default `paper-sim`; `paper-lab` for the floor map, `phase_time_limit = 1e5`, headings alternating
 //! ±0.3 rad as in `benches/physics.rs`), warms up, then runs `n` env steps (or `n` resets with
 //! fresh seeds and `task.com_sampling` at 30 mm, so a new CoM is drawn each time). Subtract a run with `n = 0` and divide by `n`
 //! for the per-step count; the example prints a checksum of the trajectory so that a change of
@@ -24,13 +24,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     // `held`: each heading drawn uniformly in ±0.9 rad and held for 50 steps, the workload of
     // `benchmarks/bench_env.py` (a searching agent), instead of the bench's alternation.
     let held = args.get(3).is_some_and(|a| a == "held");
+    let preset = args.get(4).map_or("paper-sim", String::as_str);
     let (name, reset) = match mode.strip_prefix("reset-") {
         Some(name) => (name, true),
         None => (mode, false),
     };
-    let tier: FrictionTier = serde_json::from_value(serde_json::Value::from(name))
-        .map_err(|_| "mode: TIER or reset-TIER, TIER one of cubature | fast | grid | decoupled | ellipsoid")?;
-    let mut s = Scenario::preset("paper-sim")?;
+    let tier: FrictionTier = serde_json::from_value(serde_json::Value::from(name)).map_err(|_| {
+        "mode: TIER or reset-TIER, TIER one of cubature | fast | reweighted | grid | decoupled | ellipsoid"
+    })?;
+    let mut s = Scenario::preset(preset)?;
     s.floor.tier = tier;
     s.floor.grid_cells = 16;
     s.timing.dt_control = 0.02;

@@ -167,3 +167,13 @@ fn ellipsoid_tier_turns_too_slowly_near_translation_on_a_uniform_disk() {
     let ratio = (we / ve) / (wg / vg);
     assert!((ratio - 0.5625).abs() < 0.01, "ellipsoid/grid turning ratio {ratio}, expected (3/4)² = 0.5625");
 }
+
+#[test]
+fn reweighted_tier_turns_like_the_grid_at_the_study_positions() {
+    tier_turns_like_the_grid_at_the_study_positions("reweighted");
+}
+
+#[test]
+fn reweighted_tier_turns_like_the_grid_on_a_rectangle_and_an_l_shape() {
+    tier_turns_like_the_grid_on_a_rectangle_and_an_l_shape("reweighted");
+}

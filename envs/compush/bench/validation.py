@@ -26,10 +26,11 @@ from compush.sim.limit_surface import LimitSurface, PointPusher
 #: The friction tiers validated, in table order.
 TIERS = ("grid", "cubature", "ellipsoid", "decoupled")
 
-#: The tiers ``--tiers`` accepts: :data:`TIERS` and ``fast``, which solves ``cubature``'s supports
-#: with a cheaper step, so that it answers these quasi-static questions as ``cubature`` does
-#: (not in the published tables, whose columns are :data:`TIERS`).
-TIER_CHOICES = (*TIERS, "fast")
+#: The tiers ``--tiers`` accepts: :data:`TIERS`, ``fast``, which solves ``cubature``'s supports
+#: with a cheaper step, so that it answers these quasi-static questions as ``cubature`` does, and
+#: ``reweighted``, whose supports are a rule fixed per shape and reweighted by the pressure (not in
+#: the published tables, whose columns are :data:`TIERS`).
+TIER_CHOICES = (*TIERS, "fast", "reweighted")
 
 #: Contact friction coefficients of the replay's sensitivity run (around ``--contact-mu``).
 SENSITIVITY_CONTACT_MU = (0.3, 0.7)

@@ -10,7 +10,7 @@ use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
 use super::support::{spring_normal_forces, SupportError};
-use crate::geometry::cubature::{compress, CUBATURE_DEGREE};
+use crate::geometry::cubature::{compress, CUBATURE_DEGREE, REWEIGHTED_DEGREE};
 use crate::geometry::{Cell, GeometryError, MaxEntropyCells, Shape, Vec2};
 use crate::spec::ConfigError;
 use crate::spec::{FrictionTier, MuField, PayloadSpec, Scenario, SupportSpec};
@@ -172,9 +172,73 @@ pub struct Grids {
     pub integration_max_entropy: MaxEntropyCells,
     /// The same for the support elements (the grid tier's own pressure field).
     pub support_max_entropy: MaxEntropyCells,
+    /// The `reweighted` tier's fixed supports (`None` for the other tiers).
+    pub reweighted: Option<FixedRule>,
+}
+
+/// The body's fields on the `reweighted` tier's nodes, each a weight per node summing to 1.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NodeFields {
+    /// The plate's maximum-entropy areal density (mean: the body CoM).
+    pub density: Vec<f64>,
+    /// The pressure (mean: the total CoM) when point masses move it; `None`: the density.
+    pub pressure: Option<Vec<f64>>,
+}
+
+/// The `reweighted` tier's point supports for one shape: a positive rule of degree
+/// [`REWEIGHTED_DEGREE`] compressed once from the integration cells at uniform density, each
+/// node a pseudo-cell (the chosen cell's centre, the rule's weight as its area, the cell's own
+/// second moment scaled to that area), with μ under it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FixedRule {
+    /// The nodes as pseudo-cells, from the centroid.
+    pub nodes: Vec<Cell>,
+    /// μ under each node (payload-frame μ field; times the floor map's factor on a map).
+    pub mu: Vec<f64>,
+    /// The nodes prepared for the maximum-entropy density.
+    pub max_entropy: MaxEntropyCells,
+}
+
+impl FixedRule {
+    /// Compresses the bare underside's area measure over `integration` (with μ `mu` per cell).
+    fn new(integration: &[Cell], mu: &[f64]) -> Option<FixedRule> {
+        let centers: Vec<Vec2> = integration.iter().map(|c| c.center).collect();
+        let areas: Vec<f64> = integration.iter().map(|c| c.area).collect();
+        let rule = compress(&centers, &areas, Vec2::zeros(), REWEIGHTED_DEGREE)?;
+        let nodes: Vec<Cell> = rule
+            .indices
+            .iter()
+            .zip(&rule.weights)
+            .map(|(&i, &w)| {
+                let c = integration[i];
+                Cell { center: c.center, area: w, second_moment: c.second_moment * (w / c.area) }
+            })
+            .collect();
+        let mu = rule.indices.iter().map(|&i| mu[i]).collect();
+        let max_entropy = MaxEntropyCells::new(&nodes);
+        Some(FixedRule { nodes, mu, max_entropy })
+    }
 }
 
 impl Grids {
+    /// The `reweighted` tier's rule with the body's maximum-entropy fields on its nodes, when
+    /// the tier applies: support `max_entropy` and the means strictly inside the nodes' hull.
+    /// `None` sends the body down the `fast` tier's path.
+    pub(crate) fn fixed_rule_fields(&self, scenario: &Scenario, body_com: Vec2) -> Option<(&FixedRule, NodeFields)> {
+        let rule = self.reweighted.as_ref()?;
+        if !matches!(scenario.floor.support, SupportSpec::MaxEntropy) {
+            return None;
+        }
+        let density = rule.max_entropy.weights(body_com).ok()?.0;
+        let p = &scenario.payload;
+        let pressure = if p.point_masses.is_empty() {
+            None
+        } else {
+            Some(rule.max_entropy.weights(composite_com(p, body_com).1).ok()?.0)
+        };
+        Some((rule, NodeFields { density, pressure }))
+    }
+
     /// Builds the grids and μ values, checking that μ stays positive over the shape and that
     /// every foot stands strictly inside it.
     pub fn new(scenario: &Scenario, shape: &Shape) -> Result<Grids, ConfigError> {
@@ -207,9 +271,14 @@ impl Grids {
         let support = match (floor.tier, &floor.support) {
             (_, SupportSpec::Points { .. }) => Vec::new(),
             (FrictionTier::Grid, _) => crate::geometry::support_grid(shape, floor.grid_cells),
-            (FrictionTier::Ellipsoid | FrictionTier::Cubature | FrictionTier::Decoupled | FrictionTier::Fast, _) => {
-                Vec::new()
-            }
+            (
+                FrictionTier::Ellipsoid
+                | FrictionTier::Cubature
+                | FrictionTier::Decoupled
+                | FrictionTier::Fast
+                | FrictionTier::Reweighted,
+                _,
+            ) => Vec::new(),
         };
         let mu_of = |r: Vec2| mu_at(floor.mu, &floor.mu_field, r);
         let integration_mu: Vec<f64> = integration.iter().map(|c| mu_of(c.center)).collect();
@@ -226,6 +295,10 @@ impl Grids {
         }
         let integration_max_entropy = MaxEntropyCells::new(&integration);
         let support_max_entropy = MaxEntropyCells::new(&support);
+        let reweighted = match floor.tier {
+            FrictionTier::Reweighted => FixedRule::new(&integration, &integration_mu),
+            _ => None,
+        };
         Ok(Grids {
             integration,
             integration_mu,
@@ -235,6 +308,7 @@ impl Grids {
             feet_mu,
             integration_max_entropy,
             support_max_entropy,
+            reweighted,
         })
     }
 }
@@ -306,6 +380,11 @@ impl Body {
         // (checked above), so a failure here is the integration grid's: a shape too thin for
         // `floor.integration_cells` cells across its widest extent, or a CoM within a cell of the
         // edge, leaves no cell centres around it (a 2 mm × 70 mm rectangle at 32 cells).
+        // The `reweighted` tier: the density on its fixed nodes when they surround the CoM (no
+        // point masses, pressure = density); otherwise the integration grid, as `fast`.
+        if let Some((rule, fields)) = grids.fixed_rule_fields(scenario, body_com) {
+            return Ok(Body::on_fixed_rule(scenario, rule, &fields));
+        }
         let (density, _) = grids.integration_max_entropy.weights(body_com).map_err(|e| match e {
             GeometryError::TargetOutsideHull => ConfigError::invalid(
                 field,
@@ -396,17 +475,20 @@ impl Body {
 
         // The largest friction moment about a point: Σ μ·N·|r − o| over the measure.
         let moment_about = |o: Vec2| -> f64 { measure.iter().map(|(r, b)| b * (r - o).norm()).sum() };
-        let solver = if scenario.floor.tier == FrictionTier::Fast { GridSolver::Fast } else { GridSolver::Exact };
+        let solver = match scenario.floor.tier {
+            FrictionTier::Fast | FrictionTier::Reweighted => GridSolver::Fast,
+            _ => GridSolver::Exact,
+        };
         let contact = match scenario.floor.tier {
             FrictionTier::Ellipsoid => Contact::ellipsoid(sum_bound, moment_about(cof), cof - com),
             FrictionTier::Decoupled => Contact::Decoupled { f_max: sum_bound, m_spin: moment_about(com) },
             // A measure of few atoms (feet) is its own exact rule.
-            FrictionTier::Cubature | FrictionTier::Fast
+            FrictionTier::Cubature | FrictionTier::Fast | FrictionTier::Reweighted
                 if measure.len() <= crate::geometry::cubature::moment_count(CUBATURE_DEGREE) =>
             {
                 Contact::from_measure(&measure, com, solver)
             }
-            FrictionTier::Cubature | FrictionTier::Fast => {
+            FrictionTier::Cubature | FrictionTier::Fast | FrictionTier::Reweighted => {
                 // Point supports that reproduce the friction measure's moments up to degree 6
                 // about the CoM (`geometry/cubature.rs`): its turning near pure translation.
                 let centers: Vec<Vec2> = measure.iter().map(|(r, _)| *r).collect();
@@ -438,5 +520,32 @@ impl Body {
             }
         };
         Ok(Body { mass: mass_props, cof, contact })
+    }
+
+    /// The `reweighted` tier's body from the fields on the rule's nodes: mass properties from
+    /// the density and the point masses (as `Body::new` from the integration grid), each node's
+    /// bound `μ_i · p_i · M·g` from the pressure, the whole weight on the rigid face.
+    pub(crate) fn on_fixed_rule(scenario: &Scenario, rule: &FixedRule, fields: &NodeFields) -> Body {
+        let p = &scenario.payload;
+        let body_com = rule.nodes.iter().zip(&fields.density).map(|(c, w)| c.center * *w).sum::<Vec2>();
+        let (mass, com) = composite_com(p, body_com);
+        let mut inertia: f64 = rule
+            .nodes
+            .iter()
+            .zip(&fields.density)
+            .map(|(c, w)| p.mass * w * ((c.center - com).norm_squared() + c.second_moment / c.area))
+            .sum();
+        for pm in &p.point_masses {
+            let at = Vec2::new(pm.position[0], pm.position[1]);
+            inertia += pm.mass * ((at - com).norm_squared() + 0.5 * pm.radius * pm.radius);
+        }
+        let weight = mass * scenario.floor.gravity;
+        let pressure = fields.pressure.as_ref().unwrap_or(&fields.density);
+        let bounds: Vec<f64> = pressure.iter().zip(&rule.mu).map(|(w, m)| m * w * weight).collect();
+        let sum_bound: f64 = bounds.iter().sum();
+        let cof = rule.nodes.iter().zip(&bounds).map(|(c, b)| c.center * *b).sum::<Vec2>() / sum_bound;
+        let points = rule.nodes.iter().map(|c| c.center - com).collect();
+        let contact = Contact::grid_solved_by(points, bounds, GridSolver::Fast);
+        Body { mass: MassProperties { mass, com, inertia }, cof, contact }
     }
 }

@@ -29,7 +29,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
-use super::body::Grids;
+use super::body::{FixedRule, Grids};
 use crate::geometry::{Cell, CentroidPose, Vec2};
 use crate::spec::MuMap;
 
@@ -117,6 +117,22 @@ impl FloorMap {
             feet_mu: grids.feet.iter().zip(&grids.feet_mu).map(|(f, m)| m * world(*f)).collect(),
             integration_max_entropy: grids.integration_max_entropy.clone(),
             support_max_entropy: grids.support_max_entropy.clone(),
+            // The fixed rule on the map is `world_rule`'s; a body built from these grids is one
+            // whose CoM the rule's nodes do not surround, which takes the integration grid.
+            reweighted: None,
+        }
+    }
+
+    /// The `reweighted` tier's `rule` with each node's μ multiplied by the map's factor at the
+    /// node's world position for the payload frame at `pose`: the map evaluated at the few nodes
+    /// instead of at every integration cell.
+    pub fn world_rule(&self, rule: &FixedRule, pose: CentroidPose) -> FixedRule {
+        let (s, c) = pose.yaw.sin_cos();
+        let world = |r: Vec2| self.factor(Vec2::new(pose.x + c * r.x - s * r.y, pose.y + s * r.x + c * r.y));
+        FixedRule {
+            nodes: rule.nodes.clone(),
+            mu: rule.nodes.iter().zip(&rule.mu).map(|(cell, m)| m * world(cell.center)).collect(),
+            max_entropy: rule.max_entropy.clone(),
         }
     }
 

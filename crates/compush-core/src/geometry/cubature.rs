@@ -27,6 +27,10 @@ use super::shape::Vec2;
 /// still 18 % off at R/2; degree 6 stays within 0.5 % up to 10 mm and 3 % up to R/2.
 pub const CUBATURE_DEGREE: usize = 6;
 
+/// Degree of the fixed rule the `reweighted` tier compresses once per shape from the bare
+/// underside (uniform density) and reweights at every reset.
+pub const REWEIGHTED_DEGREE: usize = 6;
+
 /// Number of bivariate monomials of total degree at most `degree`, `(d + 1)(d + 2)/2`: the
 /// most nodes a rule of that degree needs.
 pub const fn moment_count(degree: usize) -> usize {

@@ -6,7 +6,7 @@ use std::fmt;
 /// to the enums'): a value of another JSON type gets a message that lists them, not serde's
 /// "expected value at line 1 column 358" of text the Python package built.
 pub const NAMED_VALUES: &[(&str, &[&str])] = &[
-    ("floor.tier", &["grid", "ellipsoid", "cubature", "decoupled", "fast"]),
+    ("floor.tier", &["grid", "ellipsoid", "cubature", "decoupled", "fast", "reweighted"]),
     ("pusher.mode", &["proportional", "regulated", "constant", "kinematic"]),
     ("task.estimate_lines", &["accepted", "all"]),
     ("task.stop_rule", &["hold", "spread"]),

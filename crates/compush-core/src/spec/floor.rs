@@ -51,6 +51,20 @@ pub enum FrictionTier {
     /// turning rate is `cubature`'s (`tests/fast_tier_turns_like_the_grid.rs`). Opt-in
     /// (`floor.tier = "fast"`): no registered id uses it.
     Fast,
+    /// The `fast` tier's solver on point supports fixed once per shape and reweighted at every
+    /// reset, instead of compressed anew: a positive rule of degree
+    /// [`REWEIGHTED_DEGREE`](crate::geometry::cubature::REWEIGHTED_DEGREE) for the bare
+    /// underside (uniform density, `geometry/cubature.rs`), whose nodes carry the body's
+    /// maximum-entropy density solved on the nodes themselves (mean = the CoM, exactly), times μ
+    /// under each node (the μ field, and the floor map at its refreshes). The CoM, the total
+    /// force and the friction's centre stay exact; the higher moments are the fixed rule's
+    /// approximation of the weighted field, held to the grid tier's turning rate by
+    /// `tests/fast_tier_turns_like_the_grid.rs`. A reset solves a 2-unknown Newton over the
+    /// nodes instead of a maximum-entropy field over the integration grid and a compression; a
+    /// floor-map refresh evaluates the map at the nodes only. Bodies with point masses or feet,
+    /// and CoMs outside the nodes' hull, take the `fast` tier's path. Opt-in
+    /// (`floor.tier = "reweighted"`): no registered id uses it.
+    Reweighted,
 }
 
 /// Variation of the friction coefficient over the payload's underside (body frame).

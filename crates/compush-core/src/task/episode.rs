@@ -840,8 +840,15 @@ impl Episode {
         let Some(floor) = &self.state.floor else {
             return m.body(self.state.body_com, "com");
         };
-        let grids = floor.map.world_grids(&m.grids, floor.refresh);
-        let body = Body::new(&m.scenario, &m.shape, &grids, self.state.body_com, "com")?;
+        let body = match m.grids.fixed_rule_fields(&m.scenario, self.state.body_com) {
+            Some((rule, fields)) => {
+                Body::on_fixed_rule(&m.scenario, &floor.map.world_rule(rule, floor.refresh), &fields)
+            }
+            None => {
+                let grids = floor.map.world_grids(&m.grids, floor.refresh);
+                Body::new(&m.scenario, &m.shape, &grids, self.state.body_com, "com")?
+            }
+        };
         let factor = self.state.friction_factor;
         Ok(if factor != 1.0 { body.with_friction_scaled(factor) } else { body })
     }
