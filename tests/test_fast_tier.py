@@ -6,12 +6,18 @@ stays near the registered id's trajectory and runs the lab's floor map and unsee
 
 from __future__ import annotations
 
+import importlib.util
+import json
+from pathlib import Path
+
 import gymnasium as gym
 import numpy as np
 import pytest
 
 import compush  # noqa: F401  (registers the ids)
 from compush import ConfigError
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def rollout(**overrides: object) -> np.ndarray:
@@ -74,3 +80,33 @@ def test_the_reweighted_tier_runs_the_lab_and_its_unseen_payloads(env_id: str) -
                 break
         runs.append(np.array(seen))
     assert np.array_equal(runs[0], runs[1])
+
+
+def test_tier_swap_scores_both_tiers_on_one_suite_and_judges_the_difference(tmp_path: Path) -> None:
+    """baselines/tier_swap.py: both eval files on the same suite, a table row per id and agent,
+    and an exit status that says whether every difference is within the bound."""
+    spec = importlib.util.spec_from_file_location("tier_swap", ROOT / "baselines" / "tier_swap.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    argv = [
+        "--tier",
+        "reweighted",
+        "--ids",
+        "ComPush-v2",
+        "--agents",
+        "secant",
+        "--episodes",
+        "2",
+        "--out",
+        str(tmp_path),
+    ]
+    assert module.run(argv) == 0
+    own = json.loads((tmp_path / "ComPush-v2__secant__registered.json").read_text())
+    swapped = json.loads((tmp_path / "ComPush-v2__secant__reweighted.json").read_text())
+    assert own["seed"] == swapped["seed"] == 10_000 and own["episodes"] == swapped["episodes"] == 2
+    assert own["env_kwargs"] in ({}, None) and swapped["env_kwargs"] == {"floor": {"tier": "reweighted"}}
+    table = (tmp_path / "tier-swap.md").read_text()
+    assert "| ComPush-v2 | secant |" in table and "python baselines/tier_swap.py --tier reweighted" in table
+    # A bound no difference can meet fails the run.
+    assert module.run([*argv, "--bound", "-1"]) == 1

@@ -95,6 +95,25 @@ def test_the_fast_tier_is_validated_on_request_and_answers_as_cubature(tmp_path:
             assert report["replay"][key]["fast"][group]["median"] == pytest.approx(stats["median"], abs=1e-3)
 
 
+@needs_data
+def test_the_reweighted_tier_answers_within_a_degree_of_the_grid(tmp_path: Path) -> None:
+    """`--tiers grid reweighted`: the reweighted tier's supports are a rule fixed per shape, not
+    cubature's, so its medians are its own; the fast-tier target holds them within 1 degree of the
+    exact patch's on every group of pushes."""
+    done = _script(
+        "--data", str(DATA), "--out", str(tmp_path), "--limit", "30", "--no-sensitivity",
+        "--tiers", "grid", "reweighted",
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    report = json.loads((tmp_path / "validation.json").read_text())
+    for key in ("twist", "load"):
+        for group, stats in report["limit_surface"][key]["grid"].items():
+            other = report["limit_surface"][key]["reweighted"][group]["median"]
+            assert abs(other - stats["median"]) < 1.0, (key, group, other, stats["median"])
+    for group, stats in report["replay"]["yaw_deg"]["grid"].items():
+        assert abs(report["replay"]["yaw_deg"]["reweighted"][group]["median"] - stats["median"]) < 1.0, group
+
+
 def test_missing_data_is_a_clear_error(tmp_path: Path) -> None:
     done = _script("--data", str(tmp_path / "nowhere"), "--out", str(tmp_path))
     assert done.returncode == 2

@@ -32,12 +32,14 @@ fn model(tier: FrictionTier, grid_cells: usize, dt_physics: f64) -> Arc<Model> {
 }
 
 /// The v0 fast tier, v1's fast tier (the presets' default), the opt-in `fast` tier (cubature's
-/// supports, cheaper solve) and the reference tier.
-fn tiers() -> [(&'static str, FrictionTier); 4] {
+/// supports, cheaper solve), the opt-in `reweighted` tier (supports fixed per shape) and the
+/// reference tier.
+fn tiers() -> [(&'static str, FrictionTier); 5] {
     [
         ("ellipsoid", FrictionTier::Ellipsoid),
         ("cubature", FrictionTier::Cubature),
         ("fast", FrictionTier::Fast),
+        ("reweighted", FrictionTier::Reweighted),
         ("grid", FrictionTier::Grid),
     ]
 }
@@ -154,10 +156,11 @@ fn step_batch(batch: &mut Batch, headings: &mut [f64], buffers: &mut Buffers) {
 /// `Batch::step` over N episodes (parallel on rayon's pool from 64 episodes), per episode.
 fn batch_step(c: &mut Criterion) {
     let mut group = c.benchmark_group("batch_step");
-    let cases: [(&str, FrictionTier, &[usize]); 4] = [
+    let cases: [(&str, FrictionTier, &[usize]); 5] = [
         ("ellipsoid", FrictionTier::Ellipsoid, &[1, 64, 1024, 16384]),
         ("cubature", FrictionTier::Cubature, &[1, 64, 1024, 16384]),
         ("fast", FrictionTier::Fast, &[1, 64, 1024, 16384]),
+        ("reweighted", FrictionTier::Reweighted, &[1, 64, 1024, 16384]),
         ("grid", FrictionTier::Grid, &[1, 1024]),
     ];
     for (name, tier, sizes) in cases {
