@@ -184,7 +184,20 @@ fn grid_tier_gets_the_map_too() {
 
 #[test]
 fn snapshot_with_the_map_on_restores_bit_identically() {
-    let model = lab(map_patch(0.4, 0.08));
+    snapshot_restores_bit_identically(map_patch(0.4, 0.08));
+}
+
+/// The reweighted tier rebuilds its friction from the fixed rule at each refresh, and a restore
+/// from its snapshot must rebuild the same one.
+#[test]
+fn snapshot_with_the_map_on_restores_bit_identically_on_the_reweighted_tier() {
+    let mut patch = map_patch(0.4, 0.08);
+    common::merge(&mut patch, json!({"floor": {"tier": "reweighted"}}));
+    snapshot_restores_bit_identically(patch);
+}
+
+fn snapshot_restores_bit_identically(patch: Value) {
+    let model = lab(patch);
     let mut original = Episode::new(Arc::clone(&model), 11).unwrap();
     original.reset(Some(11), Some(Vec2::new(0.01, -0.005))).unwrap();
     let mut agent = common::BinarySearch::new(10f64.to_radians());
