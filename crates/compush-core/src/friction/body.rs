@@ -186,8 +186,8 @@ pub struct NodeFields {
 }
 
 /// The `reweighted` tier's point supports for one shape: a positive rule of degree
-/// [`REWEIGHTED_DEGREE`] compressed once from the integration cells at uniform density, each
-/// node a pseudo-cell (the chosen cell's centre, the rule's weight as its area, the cell's own
+/// `REWEIGHTED_DEGREE` (6, `geometry/cubature.rs`) compressed once from the integration cells
+/// at uniform density, each node a pseudo-cell (the chosen cell's centre, the rule's weight as its area, the cell's own
 /// second moment scaled to that area), with μ under it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FixedRule {

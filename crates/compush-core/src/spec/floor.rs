@@ -52,9 +52,8 @@ pub enum FrictionTier {
     /// (`floor.tier = "fast"`): no registered id uses it.
     Fast,
     /// The `fast` tier's solver on point supports fixed once per shape and reweighted at every
-    /// reset, instead of compressed anew: a positive rule of degree
-    /// [`REWEIGHTED_DEGREE`](crate::geometry::cubature::REWEIGHTED_DEGREE) for the bare
-    /// underside (uniform density, `geometry/cubature.rs`), whose nodes carry the body's
+    /// reset, instead of compressed anew: a positive rule of degree 6 (`REWEIGHTED_DEGREE`,
+    /// `geometry/cubature.rs`) for the bare underside (uniform density), whose nodes carry the body's
     /// maximum-entropy density solved on the nodes themselves (mean = the CoM, exactly), times μ
     /// under each node (the μ field, and the floor map at its refreshes). The CoM, the total
     /// force and the friction's centre stay exact; the higher moments are the fixed rule's
