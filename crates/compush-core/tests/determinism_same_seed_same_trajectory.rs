@@ -14,17 +14,11 @@ fn lab(patch: Value) -> Arc<Model> {
     Arc::new(Model::new(common::scenario_from("paper-lab", patch)).unwrap())
 }
 
-fn run(model: &Arc<Model>, seed: u64) -> u64 {
-    let mut e = Episode::new(Arc::clone(model), seed).unwrap();
-    e.reset(Some(seed), Some(Vec2::new(-0.01, 0.012))).unwrap();
-    common::run_binary_search(&mut e, 3000)
-}
-
 #[test]
 fn same_seed_gives_the_same_trajectory_and_another_seed_another() {
     let model = lab(json!({}));
-    assert_eq!(run(&model, 5), run(&model, 5), "same seed, different trajectories");
-    assert_ne!(run(&model, 5), run(&model, 6), "different seeds, same trajectory");
+    assert_eq!(common::run_seeded(&model, 5), common::run_seeded(&model, 5), "same seed, different trajectories");
+    assert_ne!(common::run_seeded(&model, 5), common::run_seeded(&model, 6), "different seeds, same trajectory");
 }
 
 #[test]

@@ -94,18 +94,20 @@ fn fast_lab() -> Arc<Model> {
     Arc::new(Model::new(common::scenario_from("paper-lab", json!({"floor": {"tier": "fast"}}))).unwrap())
 }
 
-fn run(model: &Arc<Model>, seed: u64) -> u64 {
-    let mut e = Episode::new(Arc::clone(model), seed).unwrap();
-    e.reset(Some(seed), Some(Vec2::new(-0.01, 0.012))).unwrap();
-    common::run_binary_search(&mut e, 3000)
-}
-
 #[test]
 fn the_same_seed_gives_the_same_trajectory_bit_for_bit() {
     let model = fast_lab();
-    assert_eq!(run(&model, 5), run(&model, 5), "same seed, different trajectories on the fast tier");
-    assert_eq!(run(&fast_lab(), 5), run(&model, 5), "a second model of the same scenario steps differently");
-    assert_ne!(run(&model, 5), run(&model, 6), "different seeds, same trajectory");
+    assert_eq!(
+        common::run_seeded(&model, 5),
+        common::run_seeded(&model, 5),
+        "same seed, different trajectories on the fast tier"
+    );
+    assert_eq!(
+        common::run_seeded(&fast_lab(), 5),
+        common::run_seeded(&model, 5),
+        "a second model of the same scenario steps differently"
+    );
+    assert_ne!(common::run_seeded(&model, 5), common::run_seeded(&model, 6), "different seeds, same trajectory");
 }
 
 #[test]
@@ -113,7 +115,11 @@ fn the_fast_tier_is_its_own_trajectory_not_cubature_s() {
     // Opt-in: the preset (cubature) and its fast twin start alike but are different solves.
     let cubature = Arc::new(Model::new(common::scenario_from("paper-lab", json!({}))).unwrap());
     assert_eq!(cubature.scenario.floor.tier, compush_core::spec::FrictionTier::Cubature);
-    assert_ne!(run(&cubature, 5), run(&fast_lab(), 5), "the fast tier reproduced cubature's bits: is it wired?");
+    assert_ne!(
+        common::run_seeded(&cubature, 5),
+        common::run_seeded(&fast_lab(), 5),
+        "the fast tier reproduced cubature's bits: is it wired?"
+    );
 }
 
 #[test]

@@ -77,25 +77,27 @@ fn map_patch(amplitude: f64, l: f64) -> Value {
     json!({"floor": {"mu_map": {"amplitude": amplitude, "correlation_length": l}}})
 }
 
-fn run(model: &Arc<Model>, seed: u64) -> u64 {
-    let mut e = Episode::new(Arc::clone(model), seed).unwrap();
-    e.reset(Some(seed), Some(Vec2::new(-0.01, 0.012))).unwrap();
-    common::run_binary_search(&mut e, 3000)
-}
-
 #[test]
 fn map_is_deterministic_per_seed_and_off_changes_nothing() {
     let on = lab(map_patch(0.3, 0.1));
-    assert_eq!(run(&on, 5), run(&on, 5), "map on: same seed, different trajectories");
-    assert_ne!(run(&on, 5), run(&on, 6), "map on: different seeds, same trajectory");
+    assert_eq!(common::run_seeded(&on, 5), common::run_seeded(&on, 5), "map on: same seed, different trajectories");
+    assert_ne!(common::run_seeded(&on, 5), common::run_seeded(&on, 6), "map on: different seeds, same trajectory");
     let off = lab(json!({}));
-    assert_ne!(run(&on, 5), run(&off, 5), "the map did not change the trajectory: the tests prove nothing");
+    assert_ne!(
+        common::run_seeded(&on, 5),
+        common::run_seeded(&off, 5),
+        "the map did not change the trajectory: the tests prove nothing"
+    );
     let null = lab(json!({"floor": {"mu_map": null}}));
-    assert_eq!(run(&null, 5), run(&off, 5), "mu_map: null differs from no mu_map");
+    assert_eq!(common::run_seeded(&null, 5), common::run_seeded(&off, 5), "mu_map: null differs from no mu_map");
     // A map of zero amplitude runs the whole hook (draws, refreshes, rebuilt bodies) with μ
     // exactly as without it: the trajectory must not move by one bit.
     let flat = lab(map_patch(0.0, 0.1));
-    assert_eq!(run(&flat, 5), run(&off, 5), "a zero-amplitude map changed the trajectory");
+    assert_eq!(
+        common::run_seeded(&flat, 5),
+        common::run_seeded(&off, 5),
+        "a zero-amplitude map changed the trajectory"
+    );
     // With the map off the snapshot carries no floor state (its layout is as before).
     let snap = Episode::new(off, 5).unwrap().snapshot();
     assert!(!snap.contains("\"refresh\""), "map-off snapshot carries a floor state");

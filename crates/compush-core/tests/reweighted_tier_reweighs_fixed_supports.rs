@@ -110,19 +110,21 @@ fn a_push_through_the_com_below_breakaway_leaves_the_payload_exactly_at_rest() {
     }
 }
 
-fn run(model: &Arc<Model>, seed: u64) -> u64 {
-    let mut e = Episode::new(Arc::clone(model), seed).unwrap();
-    e.reset(Some(seed), Some(Vec2::new(-0.01, 0.012))).unwrap();
-    common::run_binary_search(&mut e, 3000)
-}
-
 #[test]
 fn the_same_seed_gives_the_same_trajectory_bit_for_bit_on_the_lab() {
     let model = reweighted("paper-lab", json!({}));
-    assert_eq!(run(&model, 5), run(&model, 5), "same seed, different trajectories");
-    assert_eq!(run(&reweighted("paper-lab", json!({})), 5), run(&model, 5), "a second model steps differently");
-    assert_ne!(run(&model, 5), run(&model, 6), "different seeds, same trajectory");
-    assert_ne!(run(&model, 5), run(&with_tier(&model, "fast"), 5), "the reweighted tier reproduced fast's bits");
+    assert_eq!(common::run_seeded(&model, 5), common::run_seeded(&model, 5), "same seed, different trajectories");
+    assert_eq!(
+        common::run_seeded(&reweighted("paper-lab", json!({})), 5),
+        common::run_seeded(&model, 5),
+        "a second model steps differently"
+    );
+    assert_ne!(common::run_seeded(&model, 5), common::run_seeded(&model, 6), "different seeds, same trajectory");
+    assert_ne!(
+        common::run_seeded(&model, 5),
+        common::run_seeded(&with_tier(&model, "fast"), 5),
+        "the reweighted tier reproduced fast's bits"
+    );
 }
 
 /// On the floor map the nodes carry the map's factor: the centre of friction at reset lands

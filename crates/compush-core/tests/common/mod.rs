@@ -122,6 +122,14 @@ pub fn hash_step(h: &mut Fnv, ep: &Episode, obs: &Observation) {
     }
 }
 
+/// A fresh episode of `model` reset with `seed` and the CoM at (−10, 12) mm, searched by the
+/// binary search for at most 3000 steps: the hash of its trajectory (the determinism tests').
+pub fn run_seeded(model: &Arc<Model>, seed: u64) -> u64 {
+    let mut e = Episode::new(Arc::clone(model), seed).unwrap();
+    e.reset(Some(seed), Some(compush_core::Vec2::new(-0.01, 0.012))).unwrap();
+    run_binary_search(&mut e, 3000)
+}
+
 /// Runs the binary search to the end (or `max_steps`), hashing every step.
 pub fn run_binary_search(ep: &mut Episode, max_steps: usize) -> u64 {
     let mut agent = BinarySearch::new(ep.model().scenario.task.theta_max_deg.to_radians());
