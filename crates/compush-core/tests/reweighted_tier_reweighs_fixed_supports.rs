@@ -2,7 +2,7 @@
 //! underside) and only reweights them at a reset or a floor-map refresh. These tests hold what
 //! that must keep: the nodes do not move with the CoM, the CoM, the total friction bound and the
 //! centre of friction stay exact, the mass properties agree with the integration grid's, a CoM
-//! the nodes cannot carry falls back to the `fast` tier's body exactly, point masses and the
+//! the nodes cannot carry falls back to the `fast` tier's supports exactly, point masses and the
 //! floor map act on the nodes, a push below breakaway sticks, and a seed is one trajectory.
 //! Its turning rate against the grid tier is held in `tests/fast_tier_turns_like_the_grid.rs`.
 
@@ -10,7 +10,7 @@ mod common;
 
 use std::sync::Arc;
 
-use compush_core::friction::body::{Body, Contact};
+use compush_core::friction::body::{Body, Contact, GridSolver};
 use compush_core::{Episode, Model, Vec2};
 use serde_json::{json, Value};
 
@@ -77,7 +77,15 @@ fn a_com_the_nodes_do_not_surround_gets_the_fast_tier_s_body_exactly() {
         .expect("every CoM up to 90 mm fits the nodes' hull");
     assert!(fast.grids.integration_max_entropy.weights(com).is_ok(), "{com:?} is outside the integration grid too");
     let body = model.body(com, "com").unwrap();
-    assert_eq!(body, fast.body(com, "com").unwrap(), "CoM {com:?}: the fallback is not the fast tier's body");
+    let fast_body = fast.body(com, "com").unwrap();
+    // The fast tier's supports, mass and centre of friction, stepped by the reweighted tier's solver.
+    let Contact::Grid { solver, .. } = &body.contact else { panic!("CoM {com:?}: not point supports") };
+    assert_eq!(*solver, GridSolver::FastContinued, "CoM {com:?}: the fallback is not stepped by the tier's solver");
+    assert_eq!(
+        (supports(&body), body.mass, body.cof),
+        (supports(&fast_body), fast_body.mass, fast_body.cof),
+        "CoM {com:?}: the fallback is not the fast tier's body"
+    );
     assert!(supports(&body).0.iter().any(|p| rule.nodes.iter().all(|n| (n.center - p).norm() > 1e-9)));
 }
 

@@ -78,6 +78,10 @@ pub enum GridSolver {
     Exact,
     /// Newton to a relative step of 1e-5 with lane-wise sums (the `fast` tier).
     Fast,
+    /// [`GridSolver::Fast`], going on by a smoothed continuation with lane-wise sums where its
+    /// Newton stalls by a kink, instead of handing the step to the exact solver (the
+    /// `reweighted` tier).
+    FastContinued,
 }
 
 impl Contact {
@@ -476,7 +480,8 @@ impl Body {
         // The largest friction moment about a point: Σ μ·N·|r − o| over the measure.
         let moment_about = |o: Vec2| -> f64 { measure.iter().map(|(r, b)| b * (r - o).norm()).sum() };
         let solver = match scenario.floor.tier {
-            FrictionTier::Fast | FrictionTier::Reweighted => GridSolver::Fast,
+            FrictionTier::Fast => GridSolver::Fast,
+            FrictionTier::Reweighted => GridSolver::FastContinued,
             _ => GridSolver::Exact,
         };
         let contact = match scenario.floor.tier {
@@ -494,7 +499,11 @@ impl Body {
                 let centers: Vec<Vec2> = measure.iter().map(|(r, _)| *r).collect();
                 let bounds: Vec<f64> = measure.iter().map(|(_, b)| *b).collect();
                 let rule = compress(&centers, &bounds, com, CUBATURE_DEGREE).ok_or_else(|| {
-                    let tier = if solver == GridSolver::Fast { "fast" } else { "cubature" };
+                    let tier = match solver {
+                        GridSolver::Fast => "fast",
+                        GridSolver::FastContinued => "reweighted",
+                        GridSolver::Exact => "cubature",
+                    };
                     ConfigError::invalid("floor.tier", tier, "the friction field could not be compressed")
                 })?;
                 let points: Vec<Vec2> = rule.indices.iter().map(|i| centers[*i] - com).collect();
@@ -545,7 +554,7 @@ impl Body {
         let sum_bound: f64 = bounds.iter().sum();
         let cof = rule.nodes.iter().zip(&bounds).map(|(c, b)| c.center * *b).sum::<Vec2>() / sum_bound;
         let points = rule.nodes.iter().map(|c| c.center - com).collect();
-        let contact = Contact::grid_solved_by(points, bounds, GridSolver::Fast);
+        let contact = Contact::grid_solved_by(points, bounds, GridSolver::FastContinued);
         Body { mass: MassProperties { mass, com, inertia }, cof, contact }
     }
 }

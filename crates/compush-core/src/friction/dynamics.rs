@@ -834,8 +834,10 @@ pub fn solve_twist(body: &Body, xi0: Vector3<f64>, push: Push, h: f64) -> Vector
             return xi;
         }
     }
-    if let Contact::Grid { points, bounds, solver: GridSolver::Fast, .. } = &body.contact {
-        if let Some(xi) = solve_fast(&problem, points, bounds) {
+    if let Contact::Grid { points, bounds, solver: solver @ (GridSolver::Fast | GridSolver::FastContinued), .. } =
+        &body.contact
+    {
+        if let Some(xi) = solve_fast(&problem, points, bounds, *solver == GridSolver::FastContinued) {
             return xi;
         }
     }
@@ -927,22 +929,61 @@ fn eval_fast(
         h12 += ky * t2;
         h22 += kz * t2;
     });
-    let sum = |l: Lanes| l.reduce_add();
+    assemble_lanes(problem, xi, (pv, pg, ph), [dis, g0, g1, g2, h00, h01, h02, h11, h12, h22])
+}
+
+/// The lane-wise sums over the supports of `terms(v_x, v_y, r_x, r_y, b)`, ten per support
+/// ([`assemble_lanes`]'s order), with `v` the support's velocity under `xi`; each sum taken
+/// chunk after chunk of [`LANES`] supports. Lanes past the end have b = 0, and every term is
+/// b times something finite there, so they add +0.
+#[inline]
+fn sum_support_lanes(
+    points: &[Vec2],
+    bounds: &[f64],
+    xi: &Vector3<f64>,
+    terms: impl Fn(Lanes, Lanes, Lanes, Lanes, Lanes) -> [Lanes; 10],
+) -> [Lanes; 10] {
+    let (ux, uy, omega) = (Lanes::splat(xi.x), Lanes::splat(xi.y), Lanes::splat(xi.z));
+    let mut sums = [Lanes::ZERO; 10];
+    for_element_lanes(points, bounds, |rx, ry, b, _| {
+        let vx = ux - omega * ry;
+        let vy = uy + omega * rx;
+        let t = terms(vx, vy, rx, ry, b);
+        for k in 0..10 {
+            sums[k] += t[k];
+        }
+    });
+    sums
+}
+
+/// The step's objective, gradient and Hessian at `xi` from the pusher's terms `(value,
+/// gradient, curvature)` and the supports' lane-wise sums `[dissipation, g0, g1, g2, h00, h01,
+/// h02, h11, h12, h22]` (the gradient and the Hessian's upper triangle of the dissipation), each
+/// sum's lanes added at the end: the shared tail of [`eval_fast`] and [`eval_fast_smoothed`].
+#[inline(always)]
+fn assemble_lanes(
+    problem: &Problem<'_>,
+    xi: &Vector3<f64>,
+    (pv, pg, ph): (f64, Vector3<f64>, Matrix3<f64>),
+    sums: [Lanes; 10],
+) -> (f64, Vector3<f64>, Matrix3<f64>) {
+    let [dis, g0, g1, g2, h00, h01, h02, h11, h12, h22] = sums.map(|l| l.reduce_add());
     let h = problem.h;
-    let grad = (xi - problem.xi0).component_mul(&problem.m) + (pg + Vector3::new(sum(g0), sum(g1), sum(g2))) * h;
-    let (a01, a02, a12) = (sum(h01), sum(h02), sum(h12));
-    let hess = Matrix3::from_diagonal(&problem.m)
-        + (ph + Matrix3::new(sum(h00), a01, a02, a01, sum(h11), a12, a02, a12, sum(h22))) * h;
+    let grad = (xi - problem.xi0).component_mul(&problem.m) + (pg + Vector3::new(g0, g1, g2)) * h;
+    let hess =
+        Matrix3::from_diagonal(&problem.m) + (ph + Matrix3::new(h00, h01, h02, h01, h11, h12, h02, h12, h22)) * h;
     let d = xi - problem.xi0;
-    let f = 0.5 * d.component_mul(&problem.m).dot(&d) + h * (sum(dis) + pv);
+    let f = 0.5 * d.component_mul(&problem.m).dot(&d) + h * (dis + pv);
     (f, grad, hess)
 }
 
 /// The `fast` tier's step, given that [`Problem::sticks_exactly`] did not decide it sticks:
 /// damped Newton (Armijo) on [`eval_fast`] from the warm start, with the exact tiers' stick
 /// rule at its end (zero when no twist beats standing still). `None` hands the step to the exact
-/// solver: Newton did not converge (a kink stalled it) or stalled above standing still.
-fn solve_fast(problem: &Problem<'_>, points: &[Vec2], bounds: &[f64]) -> Option<Vector3<f64>> {
+/// solver: Newton did not converge (a kink stalled it) or stalled above standing still. With
+/// `continued` (the `reweighted` tier), a stalled Newton goes on by [`solve_fast_continued`]
+/// first, and only what that cannot solve goes to the exact solver.
+fn solve_fast(problem: &Problem<'_>, points: &[Vec2], bounds: &[f64], continued: bool) -> Option<Vector3<f64>> {
     let m = problem.m;
     let mut xi = if problem.xi0 == Vector3::zeros() {
         problem.push.wrench_at_rest().component_div(&m) * problem.h
@@ -955,15 +996,19 @@ fn solve_fast(problem: &Problem<'_>, points: &[Vec2], bounds: &[f64]) -> Option<
     let rest = m.x * REST_SPEED * REST_SPEED;
     let (mut f, mut grad, mut hess) = eval_fast(problem, points, bounds, &xi);
     let mut tried_pivot = false;
+    let stalled = |xi: Vector3<f64>| if continued { solve_fast_continued(problem, points, bounds, xi) } else { None };
     for _ in 0..MAX_NEWTON {
-        let step = -hess.cholesky()?.solve(&grad);
+        let Some(cholesky) = hess.cholesky() else {
+            return stalled(xi);
+        };
+        let step = -cholesky.solve(&grad);
         let step_norm = step.component_mul(&m).dot(&step);
         let size = xi.component_mul(&m).dot(&xi).max(f64::MIN_POSITIVE);
         if step_norm <= (FAST_STEP_TOLERANCE * FAST_STEP_TOLERANCE * size).max(rest) {
             let sticks = problem.sticks();
             let f_zero = problem.objective_at_rest();
             return match sticks {
-                Some(false) if f >= f_zero => None,
+                Some(false) if f >= f_zero => stalled(xi),
                 Some(false) => Some(xi + step),
                 _ if f_zero <= f => Some(Vector3::zeros()),
                 _ => Some(xi + step),
@@ -1006,11 +1051,140 @@ fn solve_fast(problem: &Problem<'_>, points: &[Vec2], bounds: &[f64]) -> Option<
             }
             t *= 0.5;
             if t * t * step_norm <= (FAST_STEP_TOLERANCE * FAST_STEP_TOLERANCE * size).max(rest) {
+                return stalled(xi);
+            }
+        }
+    }
+    stalled(xi)
+}
+
+/// Smoothing speeds of [`solve_fast_continued`], as fractions of the twist's speed scale, in
+/// the order they are solved: each level starts within about its predecessor's ε of its own
+/// minimiser, and the last leaves the twist off the unsmoothed minimiser by at most ~1e-9 of
+/// itself (the smoothing moves the minimiser by O(ε)), far below [`FAST_STEP_TOLERANCE`].
+const CONTINUATION: [f64; 4] = [1e-3, 1e-5, 1e-7, 1e-9];
+
+/// The `reweighted` tier's way on when the fast Newton stalls at `start`: the minimiser of the
+/// dissipation smoothed as `Σ b·sqrt(|v|² + ε²)` (smooth and strongly convex), followed down
+/// [`CONTINUATION`] by damped Newton on [`eval_fast_smoothed`], then the exact tiers' stick rule
+/// on the unsmoothed objective. The stall is almost always a minimiser next to a kink: a support
+/// that slides slowly while the payload nearly pivots about it (the pivot's subgradient test
+/// fails by a few per cent), where the exact dissipation's curvature `b/s` grows without bound
+/// across the support's path and Newton's line search shrinks to nothing. The exact solver's
+/// own fallback takes the same road with ordered sums, ten levels and tolerance 1e-10, which
+/// cost about as much as all other steps together (`docs/performance.md`). `None`: a level's
+/// Newton failed too, or the result is no better than standing still while `sticks()` says the
+/// payload slides; the exact solver decides those.
+fn solve_fast_continued(
+    problem: &Problem<'_>,
+    points: &[Vec2],
+    bounds: &[f64],
+    start: Vector3<f64>,
+) -> Option<Vector3<f64>> {
+    let m = problem.m;
+    // The smoothing's scale: the larger of the stalled twist's speed and the step's own start
+    // (the current twist, or the explicit prediction from rest), so that a Newton that crept
+    // towards rest still gets an ε of the motion's size.
+    let speed = |xi: &Vector3<f64>| (xi.component_mul(&m).dot(xi) / m.x).sqrt();
+    let prediction = problem.push.wrench_at_rest().component_div(&m) * problem.h;
+    let scale = speed(&start).max(speed(&problem.xi0)).max(speed(&prediction));
+    if scale.is_nan() || scale <= REST_SPEED {
+        return None;
+    }
+    let mut xi = start;
+    for fraction in CONTINUATION {
+        let epsilon = scale * fraction;
+        xi = newton_smoothed(problem, points, bounds, xi, epsilon * epsilon)?;
+    }
+    let f = eval_fast(problem, points, bounds, &xi).0;
+    let f_zero = problem.objective_at_rest();
+    match problem.sticks() {
+        Some(false) if f >= f_zero => None,
+        Some(false) => Some(xi),
+        _ if f_zero <= f => Some(Vector3::zeros()),
+        _ => Some(xi),
+    }
+}
+
+/// Damped Newton (Armijo) on the objective with the dissipation smoothed by `epsilon2` (ε²)
+/// from `start`, to [`FAST_STEP_TOLERANCE`]; `None` if the Hessian is not positive definite
+/// or the line search or the iteration cap stops it first.
+fn newton_smoothed(
+    problem: &Problem<'_>,
+    points: &[Vec2],
+    bounds: &[f64],
+    start: Vector3<f64>,
+    epsilon2: f64,
+) -> Option<Vector3<f64>> {
+    let m = problem.m;
+    let rest = m.x * REST_SPEED * REST_SPEED;
+    let search_floor = (m.x * 1e-6 * epsilon2).max(rest);
+    let mut xi = start;
+    let (mut f, mut grad, mut hess) = eval_fast_smoothed(problem, points, bounds, &xi, epsilon2);
+    for _ in 0..MAX_NEWTON {
+        let step = -hess.cholesky()?.solve(&grad);
+        let step_norm = step.component_mul(&m).dot(&step);
+        let size = xi.component_mul(&m).dot(&xi).max(f64::MIN_POSITIVE);
+        let tolerance = (FAST_STEP_TOLERANCE * FAST_STEP_TOLERANCE * size).max(rest);
+        if step_norm <= tolerance {
+            return Some(xi + step);
+        }
+        let slope = grad.dot(&step);
+        let mut t = 1.0;
+        loop {
+            let trial = xi + step * t;
+            let (ft, gt, ht) = eval_fast_smoothed(problem, points, bounds, &trial, epsilon2);
+            if ft <= f + 1e-4 * t * slope {
+                (xi, f, grad, hess) = (trial, ft, gt, ht);
+                break;
+            }
+            t *= 0.5;
+            // The smoothed objective is smooth, so a short enough step descends: one about ε
+            // long, where Newton's model of the ε-wide bend holds. Below a thousandth of that
+            // the line search is rounding.
+            if t * t * step_norm <= search_floor {
                 return None;
             }
         }
     }
     None
+}
+
+/// [`eval_fast`] with the dissipation smoothed to `Σ b·sqrt(|v|² + ε²)` (`epsilon2` = ε² > 0):
+/// gradient `b·Jᵀv/σ` and curvature `(b/σ)·Jᵀ(I − n nᵀ)J` with `σ = sqrt(|v|² + ε²)` and
+/// `n = v/σ` (|n| < 1), J mapping the twist to the support's velocity.
+fn eval_fast_smoothed(
+    problem: &Problem<'_>,
+    points: &[Vec2],
+    bounds: &[f64],
+    xi: &Vector3<f64>,
+    epsilon2: f64,
+) -> (f64, Vector3<f64>, Matrix3<f64>) {
+    let (pv, pg, ph) = problem.push.eval(xi);
+    let e2 = Lanes::splat(epsilon2);
+    let sums = sum_support_lanes(points, bounds, xi, |vx, vy, rx, ry, b| {
+        let sigma = (vx * vx + vy * vy + e2).sqrt();
+        let inv = Lanes::ONE / sigma;
+        let (nx, ny) = (vx * inv, vy * inv);
+        let k = b * inv;
+        // (I − n nᵀ) through J = [[1, 0, −r_y], [0, 1, r_x]].
+        let (a00, a01, a11) = (Lanes::ONE - nx * nx, -(nx * ny), Lanes::ONE - ny * ny);
+        let c0 = a01 * rx - a00 * ry;
+        let c1 = a11 * rx - a01 * ry;
+        [
+            b * sigma,
+            b * nx,
+            b * ny,
+            b * (rx * ny - ry * nx),
+            k * a00,
+            k * a01,
+            k * c0,
+            k * a11,
+            k * c1,
+            k * (rx * c1 - ry * c0),
+        ]
+    });
+    assemble_lanes(problem, xi, (pv, pg, ph), sums)
 }
 
 /// The support at rest under the twist, or the slowest one: `argmin |u + ω ẑ × r|`.
@@ -1175,19 +1349,125 @@ fn push_term(push: Push) -> PushTerm {
 
 /// Advances `state` by one physics step of `h` seconds under `push` (body frame).
 pub fn step(state: &mut PayloadState, body: &Body, push: Push, h: f64) {
-    step_with_sin_cos(state, body, push, h, state.yaw.sin_cos());
+    step_with_sin_cos(state, body, push, h, state.yaw.sin_cos(), &mut None);
 }
 
-/// [`step`] with `state.yaw.sin_cos()` given (the caller memoises it across calls).
+/// The last step's body-frame start twist and the twist [`solve_twist`] returned for it, for
+/// steps of one body, push and `h` (a control step's substeps): the solve is a pure function
+/// of its inputs, so a start twist equal bit for bit to the last one has the same answer. That
+/// is the case of a payload that stuck and stays stuck under the same push, whose solve near
+/// breakaway (the exact stick test, `limit_surface::grid_load_factor`) is the dearest of all.
+pub(crate) type LastSolve = Option<(Vector3<f64>, Vector3<f64>)>;
+
+/// Whether two twists are equal bit for bit (signed zeros told apart, as the solver may).
+fn same_bits(a: &Vector3<f64>, b: &Vector3<f64>) -> bool {
+    a.iter().zip(b.iter()).all(|(x, y)| x.to_bits() == y.to_bits())
+}
+
+/// [`step`] with `state.yaw.sin_cos()` given (the caller memoises it across calls) and the last
+/// solve of the same body, push and `h` (`None` when there is none), which it updates.
 #[inline]
-pub(crate) fn step_with_sin_cos(state: &mut PayloadState, body: &Body, push: Push, h: f64, (s, c): (f64, f64)) {
+pub(crate) fn step_with_sin_cos(
+    state: &mut PayloadState,
+    body: &Body,
+    push: Push,
+    h: f64,
+    (s, c): (f64, f64),
+    last: &mut LastSolve,
+) {
     // World → body: u = Rᵀ v.
     let u = Vec2::new(c * state.velocity.x + s * state.velocity.y, -s * state.velocity.x + c * state.velocity.y);
     let xi0 = Vector3::new(u.x, u.y, state.omega);
-    let xi = solve_twist(body, xi0, push, h);
+    let xi = match last {
+        Some((start, xi)) if same_bits(start, &xi0) => *xi,
+        _ => solve_twist(body, xi0, push, h),
+    };
+    *last = Some((xi0, xi));
     let v_new = Vec2::new(c * xi.x - s * xi.y, s * xi.x + c * xi.y);
     state.position += (state.velocity + v_new) * (0.5 * h);
     state.yaw += (state.omega + xi.z) * 0.5 * h;
     state.velocity = v_new;
     state.omega = xi.z;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::friction::body::MassProperties;
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// A 0.18 kg disk of 86 mm radius (the study's) with its CoM at (22.68, −15.12) mm (its first test
+    /// position) on 28 point supports: the centre and rings of 6, 9 and 12 at 30, 55 and 78 mm,
+    /// bounds in proportion to the annuli they stand for, μ = 0.12; solved by `solver`.
+    fn disk(solver: GridSolver) -> Body {
+        let com = Vec2::new(0.02268, -0.01512);
+        let (radius, mass, mu) = (0.086, 0.18, 0.12);
+        let mut points = vec![Vec2::zeros()];
+        let mut areas = vec![0.015f64.powi(2)];
+        for (count, r, inner, outer) in
+            [(6, 0.030, 0.015, 0.0425), (9, 0.055, 0.0425, 0.0665), (12, 0.078, 0.0665, radius)]
+        {
+            for k in 0..count {
+                let angle = std::f64::consts::TAU * (k as f64 + 0.5 * (count % 2) as f64) / count as f64;
+                points.push(Vec2::new(r * angle.cos(), r * angle.sin()) - com);
+                areas.push((outer * outer - inner * inner) / count as f64);
+            }
+        }
+        let total: f64 = areas.iter().sum();
+        let bounds = areas.iter().map(|a| mu * mass * 9.81 * a / total).collect();
+        let inertia = mass * (0.5 * radius * radius - com.norm_squared());
+        let contact = Contact::grid_solved_by(points, bounds, solver);
+        let Contact::Grid { cof, .. } = &contact else { unreachable!() };
+        Body { mass: MassProperties { mass, com, inertia }, cof: cof + com, contact }
+    }
+
+    /// The `reweighted` tier's continuation must solve the steps where the fast Newton stalls
+    /// (before it, every one went to the exact solver: 2 % of the sim track's steps and about
+    /// half its instructions), with the exact solver's answer to the fast tier's accuracy.
+    /// Steps of the study's rim push from twists pivoting about a support, where the stalls happen
+    /// (about a quarter of these steps; half of those stop the payload).
+    #[test]
+    fn the_continuation_solves_the_fast_newton_s_stalls_as_the_exact_solver_does() {
+        let body = disk(GridSolver::FastContinued);
+        let exact = disk(GridSolver::Exact);
+        let Contact::Grid { points, bounds, .. } = &body.contact else { unreachable!() };
+        let m = Vector3::new(body.mass.mass, body.mass.mass, body.mass.inertia);
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let (mut stalls, mut solved, mut worst) = (0, 0, 0.0f64);
+        for _ in 0..4000 {
+            // Start pivoting about a random support, slightly off it.
+            let r = points[rng.random_range(0..points.len())];
+            let omega: f64 = rng.random_range(-0.1..0.1);
+            let off = Vector3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), 0.0) * 1e-4 * omega.abs();
+            let xi0 = Vector3::new(r.y, -r.x, 1.0) * omega + off;
+            let angle: f64 = rng.random_range(0.0..std::f64::consts::TAU);
+            let point = Vec2::new(0.086 * angle.cos(), 0.086 * angle.sin()) - body.mass.com;
+            let (s, c) = rng.random_range(-1.5f64..1.5).sin_cos();
+            let normal = -Vec2::new(angle.cos(), angle.sin());
+            let direction = Vec2::new(c * normal.x - s * normal.y, s * normal.x + c * normal.y);
+            // The study's push (`paper-sim`): 3.5 mm/s, 50 N/(m/s), at most 0.4 N.
+            let push = Push::Regulated { point, direction, speed: 0.0035, gain: 50.0, max_force: 0.4 };
+            let h = 0.01;
+            let problem = Problem { m, xi0, h, contact: &body.contact, push: push_term(push), smoothing: 0.0 };
+            if problem.sticks_exactly() == Some(true) || solve_fast(&problem, points, bounds, false).is_some() {
+                continue;
+            }
+            let reference = solve_twist(&exact, xi0, push, h);
+            let continued = solve_fast(&problem, points, bounds, true);
+            stalls += 1;
+            let Some(xi) = continued else { continue };
+            solved += 1;
+            // Within the fast tier's accuracy: its Newton stops at a relative step of 1e-5, and
+            // near a kink the error left after that step is of the same order.
+            let (d, size) = (xi - reference, reference.component_mul(&m).dot(&reference));
+            let relative = (d.component_mul(&m).dot(&d) / size.max(m.x * 1e-18)).sqrt();
+            worst = worst.max(relative);
+            assert!(relative <= 10.0 * FAST_STEP_TOLERANCE, "xi0 {xi0:?}: continued {xi:?}, exact {reference:?}");
+        }
+        eprintln!("{solved} of {stalls} stalls solved, worst relative difference {worst:.1e}");
+        assert!(stalls >= 20, "only {stalls} stalls of the fast Newton: the cases no longer test the continuation");
+        // Most of the few left end at rest from a twist near breakaway; the exact solver decides those.
+        assert!(solved * 10 >= stalls * 8, "the continuation solved only {solved} of {stalls} stalls");
+    }
 }

@@ -28,6 +28,7 @@ use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
+use wide::f64x2;
 
 use super::body::{FixedRule, Grids};
 use crate::geometry::{Cell, CentroidPose, Vec2};
@@ -125,15 +126,39 @@ impl FloorMap {
 
     /// The `reweighted` tier's `rule` with each node's μ multiplied by the map's factor at the
     /// node's world position for the payload frame at `pose`: the map evaluated at the few nodes
-    /// instead of at every integration cell.
+    /// instead of at every integration cell, by [`FloorMap::factor_lanes`].
     pub fn world_rule(&self, rule: &FixedRule, pose: CentroidPose) -> FixedRule {
         let (s, c) = pose.yaw.sin_cos();
-        let world = |r: Vec2| self.factor(Vec2::new(pose.x + c * r.x - s * r.y, pose.y + s * r.x + c * r.y));
+        let world = |r: Vec2| self.factor_lanes(Vec2::new(pose.x + c * r.x - s * r.y, pose.y + s * r.x + c * r.y));
         FixedRule {
             nodes: rule.nodes.clone(),
             mu: rule.nodes.iter().zip(&rule.mu).map(|(cell, m)| m * world(cell.center)).collect(),
             max_entropy: rule.max_entropy.clone(),
         }
+    }
+
+    /// [`FloorMap::factor`] with the features' cosines taken two at a time by `cos_lanes` and
+    /// summed lane-wise: the same field to ~1e-15 (a unit test holds 1e-13 of the factor) for
+    /// a fraction of libm's time; libm's cosines were a fifth of a lab step on the
+    /// `reweighted` tier (docs/performance.md).
+    pub fn factor_lanes(&self, x: Vec2) -> f64 {
+        let (px, py) = (f64x2::splat(x.x), f64x2::splat(x.y));
+        let mut sum = f64x2::ZERO;
+        let pairs = self.features.chunks_exact(2);
+        let tail = pairs.remainder();
+        for pair in pairs {
+            let wx = f64x2::new([pair[0].omega[0], pair[1].omega[0]]);
+            let wy = f64x2::new([pair[0].omega[1], pair[1].omega[1]]);
+            let phase = f64x2::new([pair[0].phase, pair[1].phase]);
+            sum += cos_lanes(wx * px + wy * py + phase);
+        }
+        let mut g = sum.reduce_add();
+        if let [f] = tail {
+            g += cos_lanes(f64x2::splat(f.omega[0] * x.x + f.omega[1] * x.y + f.phase)).to_array()[0];
+        }
+        let g = (2.0 / self.features.len() as f64).sqrt() * g;
+        let s = self.amplitude;
+        (s * g - 0.5 * s * s).exp()
     }
 
     /// Whether the payload at `now` has moved more than ℓ·[`REFRESH_DISTANCE_FRACTION`] or turned
@@ -143,6 +168,49 @@ impl FloorMap {
         let (dx, dy) = (now.x - last.x, now.y - last.y);
         dx * dx + dy * dy > d * d || (now.yaw - last.yaw).abs() > REFRESH_ANGLE_DEG.to_radians()
     }
+}
+
+/// π in three parts (26, 26 and 53 significant bits: Cody & Waite's reduction), so that
+/// `q·PI_HIGH` and `q·PI_MIDDLE` are exact for every |q| < 2²⁶.
+const PI_HIGH: f64 = 3.1415926218032837;
+const PI_MIDDLE: f64 = 3.1786509424591713e-08;
+const PI_LOW: f64 = 1.2246467991473532e-16;
+
+/// Taylor coefficients of cos, `(−1)ⁿ/(2n)!` for n = 0..=10: on |r| ≤ π/2 the first term left
+/// out, `r²²/22!`, is below 2e-17.
+const COS_TAYLOR: [f64; 11] = [
+    1.0,
+    -0.5,
+    0.041666666666666664,
+    -0.001388888888888889,
+    2.48015873015873e-05,
+    -2.755731922398589e-07,
+    2.08767569878681e-09,
+    -1.1470745597729725e-11,
+    4.779477332387385e-14,
+    -1.5619206968586225e-16,
+    4.110317623312165e-19,
+];
+
+/// `cos` of each lane to ~1e-16 (absolute) for |x| < 2²⁶·π: `x = qπ + r` with q the nearest
+/// integer to x/π (adding 1.5·2⁵² rounds it into the low bits of the sum), r reduced by the
+/// three parts of π, `cos x = (−1)^q cos r` with cos r by its Taylor polynomial in r² (Horner).
+/// Only IEEE multiplications, additions and a sign flip, no fused multiply-add, so every
+/// platform gives the same bits; a NaN stays NaN. The floor map's arguments are far inside the
+/// range: |ω·x + b| is tens of radians.
+fn cos_lanes(x: f64x2) -> f64x2 {
+    const ROUND: f64 = 6755399441055744.0;
+    let shifted = x * f64x2::splat(std::f64::consts::FRAC_1_PI) + f64x2::splat(ROUND);
+    let q = shifted - f64x2::splat(ROUND);
+    let r = ((x - q * f64x2::splat(PI_HIGH)) - q * f64x2::splat(PI_MIDDLE)) - q * f64x2::splat(PI_LOW);
+    let r2 = r * r;
+    let mut c = f64x2::splat(COS_TAYLOR[10]);
+    for coefficient in COS_TAYLOR[..10].iter().rev() {
+        c = c * r2 + f64x2::splat(*coefficient);
+    }
+    // q's parity is the lowest bit of `shifted`; moved to the sign bit it flips cos r to (−1)^q cos r.
+    let parity: wide::u64x2 = wide::bytemuck::cast::<f64x2, wide::u64x2>(shifted) << 63;
+    c ^ wide::bytemuck::cast::<wide::u64x2, f64x2>(parity)
 }
 
 /// The map's part of an episode's state: its stream, this episode's map and the pose at which
@@ -170,6 +238,40 @@ mod tests {
     fn zero_amplitude_is_exactly_one() {
         let m = map(0.0, 0.1);
         assert_eq!(m.factor(Vec2::new(0.3, -1.2)), 1.0);
+    }
+
+    /// The lane-wise factor is the libm one to rounding, for odd and even feature counts, far
+    /// from the origin too (arguments of tens of radians).
+    #[test]
+    fn lane_factor_is_the_libm_factor_to_rounding() {
+        for features in [63, 64] {
+            let mut rng = <ChaCha8Rng as rand::SeedableRng>::seed_from_u64(11);
+            let m = FloorMap::draw(&MuMap { amplitude: 0.4, correlation_length: 0.05, features }, &mut rng);
+            for k in 0..200 {
+                let x = Vec2::new(-1.5 + 0.0173 * k as f64, 2.0 - 0.0119 * k as f64);
+                let (a, b) = (m.factor(x), m.factor_lanes(x));
+                assert!((a - b).abs() <= 1e-13 * a, "{features} features at {x:?}: {a} against {b}");
+            }
+        }
+    }
+
+    /// The polynomial cosine against libm's over many periods, at the reduction's edges
+    /// (odd and even multiples of π/2, where the sign flips) and for NaN.
+    #[test]
+    fn lane_cosine_is_libm_s_to_rounding() {
+        let mut worst = 0.0f64;
+        for k in -4000..4000 {
+            for x in
+                [k as f64 * 0.0137, k as f64 * std::f64::consts::FRAC_PI_2, (k as f64 + 0.5) * std::f64::consts::PI]
+            {
+                let lanes = cos_lanes(f64x2::new([x, -x])).to_array();
+                for c in lanes {
+                    worst = worst.max((c - x.cos()).abs());
+                }
+            }
+        }
+        assert!(worst < 4e-16 * 60.0, "largest difference from libm's cos: {worst:e}");
+        assert!(cos_lanes(f64x2::splat(f64::NAN)).to_array()[0].is_nan());
     }
 
     #[test]

@@ -399,9 +399,12 @@ impl Episode {
     #[inline]
     fn physics(&mut self, push: Push, h: f64, substeps: usize) {
         self.refresh_floor_if_moved();
+        // One body, push and h for all substeps: a substep that starts as the last one did
+        // (a payload at rest that stays at rest) reuses its solve, bit for bit the same.
+        let mut last = None;
         for _ in 0..substeps {
             let sc = self.yaw_trig.sin_cos(self.state.payload.yaw);
-            dynamics::step_with_sin_cos(&mut self.state.payload, &self.body, push, h, sc);
+            dynamics::step_with_sin_cos(&mut self.state.payload, &self.body, push, h, sc, &mut last);
         }
     }
 
