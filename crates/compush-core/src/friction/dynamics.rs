@@ -948,9 +948,8 @@ fn sum_support_lanes(
     for_element_lanes(points, bounds, |rx, ry, b, _| {
         let vx = ux - omega * ry;
         let vy = uy + omega * rx;
-        let t = terms(vx, vy, rx, ry, b);
-        for k in 0..10 {
-            sums[k] += t[k];
+        for (sum, term) in sums.iter_mut().zip(terms(vx, vy, rx, ry, b)) {
+            *sum += term;
         }
     });
     sums
@@ -1071,7 +1070,7 @@ const CONTINUATION: [f64; 4] = [1e-3, 1e-5, 1e-7, 1e-9];
 /// that slides slowly while the payload nearly pivots about it (the pivot's subgradient test
 /// fails by a few per cent), where the exact dissipation's curvature `b/s` grows without bound
 /// across the support's path and Newton's line search shrinks to nothing. The exact solver's
-/// own fallback takes the same road with ordered sums, ten levels and tolerance 1e-10, which
+/// own fallback takes the same road with ordered sums, eleven levels and tolerance 1e-10, which
 /// cost about as much as all other steps together (`docs/performance.md`). `None`: a level's
 /// Newton failed too, or the result is no better than standing still while `sticks()` says the
 /// payload slides; the exact solver decides those.
