@@ -204,6 +204,20 @@ pub struct FixedRule {
 }
 
 impl FixedRule {
+    /// The body's maximum-entropy fields on the nodes for a body CoM `body_com`: the density,
+    /// and the pressure when point masses move the total CoM; `None` when a mean lies outside
+    /// the nodes' hull (the `fast` tier's path then).
+    pub(crate) fn fields(&self, scenario: &Scenario, body_com: Vec2) -> Option<NodeFields> {
+        let density = self.max_entropy.weights(body_com).ok()?.0;
+        let p = &scenario.payload;
+        let pressure = if p.point_masses.is_empty() {
+            None
+        } else {
+            Some(self.max_entropy.weights(composite_com(p, body_com).1).ok()?.0)
+        };
+        Some(NodeFields { density, pressure })
+    }
+
     /// Compresses the bare underside's area measure over `integration` (with μ `mu` per cell).
     fn new(integration: &[Cell], mu: &[f64]) -> Option<FixedRule> {
         let centers: Vec<Vec2> = integration.iter().map(|c| c.center).collect();
@@ -229,18 +243,14 @@ impl Grids {
     /// the tier applies: support `max_entropy` and the means strictly inside the nodes' hull.
     /// `None` sends the body down the `fast` tier's path.
     pub(crate) fn fixed_rule_fields(&self, scenario: &Scenario, body_com: Vec2) -> Option<(&FixedRule, NodeFields)> {
+        let rule = self.fixed_rule(scenario)?;
+        Some((rule, rule.fields(scenario, body_com)?))
+    }
+
+    /// The `reweighted` tier's rule, when the tier and the support model (`max_entropy`) apply.
+    pub(crate) fn fixed_rule(&self, scenario: &Scenario) -> Option<&FixedRule> {
         let rule = self.reweighted.as_ref()?;
-        if !matches!(scenario.floor.support, SupportSpec::MaxEntropy) {
-            return None;
-        }
-        let density = rule.max_entropy.weights(body_com).ok()?.0;
-        let p = &scenario.payload;
-        let pressure = if p.point_masses.is_empty() {
-            None
-        } else {
-            Some(rule.max_entropy.weights(composite_com(p, body_com).1).ok()?.0)
-        };
-        Some((rule, NodeFields { density, pressure }))
+        matches!(scenario.floor.support, SupportSpec::MaxEntropy).then_some(rule)
     }
 
     /// Builds the grids and μ values, checking that μ stays positive over the shape and that
@@ -387,7 +397,7 @@ impl Body {
         // The `reweighted` tier: the density on its fixed nodes when they surround the CoM (no
         // point masses, pressure = density); otherwise the integration grid, as `fast`.
         if let Some((rule, fields)) = grids.fixed_rule_fields(scenario, body_com) {
-            return Ok(Body::on_fixed_rule(scenario, rule, &fields));
+            return Ok(Body::on_fixed_rule(scenario, rule, &rule.mu, &fields));
         }
         let (density, _) = grids.integration_max_entropy.weights(body_com).map_err(|e| match e {
             GeometryError::TargetOutsideHull => ConfigError::invalid(
@@ -533,8 +543,9 @@ impl Body {
 
     /// The `reweighted` tier's body from the fields on the rule's nodes: mass properties from
     /// the density and the point masses (as `Body::new` from the integration grid), each node's
-    /// bound `μ_i · p_i · M·g` from the pressure, the whole weight on the rigid face.
-    pub(crate) fn on_fixed_rule(scenario: &Scenario, rule: &FixedRule, fields: &NodeFields) -> Body {
+    /// bound `μ_i · p_i · M·g` from the pressure, the whole weight on the rigid face; `mu` is
+    /// μ under each node (the rule's own, or on a floor map `FloorMap::world_mu`'s).
+    pub(crate) fn on_fixed_rule(scenario: &Scenario, rule: &FixedRule, mu: &[f64], fields: &NodeFields) -> Body {
         let p = &scenario.payload;
         let body_com = rule.nodes.iter().zip(&fields.density).map(|(c, w)| c.center * *w).sum::<Vec2>();
         let (mass, com) = composite_com(p, body_com);
@@ -550,7 +561,7 @@ impl Body {
         }
         let weight = mass * scenario.floor.gravity;
         let pressure = fields.pressure.as_ref().unwrap_or(&fields.density);
-        let bounds: Vec<f64> = pressure.iter().zip(&rule.mu).map(|(w, m)| m * w * weight).collect();
+        let bounds: Vec<f64> = pressure.iter().zip(mu).map(|(w, m)| m * w * weight).collect();
         let sum_bound: f64 = bounds.iter().sum();
         let cof = rule.nodes.iter().zip(&bounds).map(|(c, b)| c.center * *b).sum::<Vec2>() / sum_bound;
         let points = rule.nodes.iter().map(|c| c.center - com).collect();

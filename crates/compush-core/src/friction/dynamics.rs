@@ -192,8 +192,10 @@ fn element_speed(xi: &Vector3<f64>, r: &Vec2) -> (f64, f64, f64) {
     (vx, vy, (vx * vx + vy * vy).sqrt())
 }
 
-/// Support elements per SIMD pass of the exact grid kernels: two, one SSE2 register of f64 on
-/// the default x86-64 target (four, in two registers each, spilled and cost more instructions).
+/// Support elements per SIMD pass of the grid kernels: two, one SSE2 register of f64 on the
+/// default x86-64 target (four, in two registers each, spilled and cost more instructions). The
+/// fast tiers' pass takes four per AVX2 register where the CPU has it (`friction/avx.rs`), adding
+/// each register's halves into these two-lane sums, so the bits stay the same.
 const LANES: usize = 2;
 
 /// [`LANES`] elements' values.
@@ -898,14 +900,35 @@ fn eval_fast(
     bounds: &[f64],
     xi: &Vector3<f64>,
 ) -> (f64, Vector3<f64>, Matrix3<f64>) {
+    eval_fast_on(problem, points, bounds, xi, super::avx::enabled())
+}
+
+/// [`eval_fast`], with the supports four at a time by the AVX2 kernel (`friction/avx.rs`, the
+/// same bits) when `avx2` is set, else two at a time here.
+#[inline(always)]
+fn eval_fast_on(
+    problem: &Problem<'_>,
+    points: &[Vec2],
+    bounds: &[f64],
+    xi: &Vector3<f64>,
+    avx2: bool,
+) -> (f64, Vector3<f64>, Matrix3<f64>) {
     let (pv, pg, ph) = problem.push.eval(xi);
     let scale = xi.x.abs() + xi.y.abs() + 0.1 * xi.z.abs();
-    let floor = Lanes::splat(1e-9 * scale.max(1e-12));
+    let floor_speed = 1e-9 * scale.max(1e-12);
+    let floor = Lanes::splat(floor_speed);
     let (ux, uy, omega) = (Lanes::splat(xi.x), Lanes::splat(xi.y), Lanes::splat(xi.z));
     let zero = Lanes::ZERO;
     let (mut dis, mut g0, mut g1, mut g2) = (zero, zero, zero, zero);
     let (mut h00, mut h01, mut h02, mut h11, mut h12, mut h22) = (zero, zero, zero, zero, zero, zero);
-    for_element_lanes(points, bounds, |rx, ry, b, _| {
+    let mut done = 0;
+    if avx2 {
+        if let Some((sums, n)) = super::avx::fast_support_sums(points, bounds, xi, floor_speed) {
+            [dis, g0, g1, g2, h00, h01, h02, h11, h12, h22] = sums.map(Lanes::new);
+            done = n;
+        }
+    }
+    for_element_lanes(&points[done..], &bounds[done..], |rx, ry, b, _| {
         // Lanes past the end have b = 0 and so add +0 to every sum.
         let vx = ux - omega * ry;
         let vy = uy + omega * rx;
@@ -1419,6 +1442,54 @@ mod tests {
         let contact = Contact::grid_solved_by(points, bounds, solver);
         let Contact::Grid { cof, .. } = &contact else { unreachable!() };
         Body { mass: MassProperties { mass, com, inertia }, cof: cof + com, contact }
+    }
+
+    /// The AVX2 kernel (four supports a pass) must give the SSE2 lanes' objective, gradient and
+    /// Hessian bit for bit: at support counts with no remainder and with one, two or three left
+    /// for the SSE2 code, at twists that leave some supports at rest (under the speed floor) and
+    /// at the zero twist. Without AVX2 the kernel must decline, so that the SSE2 lanes run.
+    #[test]
+    fn avx2_fast_pass_is_the_sse2_pass_bit_for_bit() {
+        let body = disk(GridSolver::Fast);
+        let Contact::Grid { points, bounds, .. } = &body.contact else { unreachable!() };
+        if !crate::friction::avx::enabled() {
+            assert!(crate::friction::avx::fast_support_sums(points, bounds, &Vector3::x(), 1e-9).is_none());
+            return;
+        }
+        let m = Vector3::new(body.mass.mass, body.mass.mass, body.mass.inertia);
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let bits = |(f, g, h): (f64, Vector3<f64>, Matrix3<f64>)| {
+            std::iter::once(f).chain(g.iter().copied()).chain(h.iter().copied()).map(f64::to_bits).collect::<Vec<_>>()
+        };
+        for n in [28, 27, 26, 25, 4, 3] {
+            for case in 0..200 {
+                let omega: f64 = rng.random_range(-0.1..0.1);
+                let xi = match case % 4 {
+                    // Pivoting about support `case % n` exactly: that support is at rest.
+                    0 => {
+                        let r = points[case % n];
+                        Vector3::new(r.y, -r.x, 1.0) * omega
+                    }
+                    1 if case < 8 => Vector3::zeros(),
+                    _ => Vector3::new(rng.random_range(-0.01..0.01), rng.random_range(-0.01..0.01), omega),
+                };
+                let xi0 = Vector3::new(rng.random_range(-0.01..0.01), rng.random_range(-0.01..0.01), 0.0);
+                let push = Push::Regulated {
+                    point: Vec2::new(0.086, 0.0) - body.mass.com,
+                    direction: Vec2::new(-1.0, 0.0),
+                    speed: 0.0035,
+                    gain: 50.0,
+                    max_force: 0.4,
+                };
+                let problem =
+                    Problem { m, xi0, h: 0.01, contact: &body.contact, push: push_term(push), smoothing: 0.0 };
+                let (sse2, avx2) = (
+                    eval_fast_on(&problem, &points[..n], &bounds[..n], &xi, false),
+                    eval_fast_on(&problem, &points[..n], &bounds[..n], &xi, true),
+                );
+                assert_eq!(bits(sse2), bits(avx2), "{n} supports at {xi:?}: {sse2:?} against {avx2:?}");
+            }
+        }
     }
 
     /// The `reweighted` tier's continuation must solve the steps where the fast Newton stalls

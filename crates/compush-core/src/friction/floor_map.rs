@@ -30,6 +30,8 @@ use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 use wide::f64x2;
 
+use super::cosine::cos_lanes;
+
 use super::body::{FixedRule, Grids};
 use crate::geometry::{Cell, CentroidPose, Vec2};
 use crate::spec::MuMap;
@@ -118,23 +120,19 @@ impl FloorMap {
             feet_mu: grids.feet.iter().zip(&grids.feet_mu).map(|(f, m)| m * world(*f)).collect(),
             integration_max_entropy: grids.integration_max_entropy.clone(),
             support_max_entropy: grids.support_max_entropy.clone(),
-            // The fixed rule on the map is `world_rule`'s; a body built from these grids is one
+            // The fixed rule's μ on the map is `world_mu`'s; a body built from these grids is one
             // whose CoM the rule's nodes do not surround, which takes the integration grid.
             reweighted: None,
         }
     }
 
-    /// The `reweighted` tier's `rule` with each node's μ multiplied by the map's factor at the
+    /// μ under each node of the `reweighted` tier's `rule`, multiplied by the map's factor at the
     /// node's world position for the payload frame at `pose`: the map evaluated at the few nodes
     /// instead of at every integration cell, by [`FloorMap::factor_lanes`].
-    pub fn world_rule(&self, rule: &FixedRule, pose: CentroidPose) -> FixedRule {
+    pub fn world_mu(&self, rule: &FixedRule, pose: CentroidPose) -> Vec<f64> {
         let (s, c) = pose.yaw.sin_cos();
         let world = |r: Vec2| self.factor_lanes(Vec2::new(pose.x + c * r.x - s * r.y, pose.y + s * r.x + c * r.y));
-        FixedRule {
-            nodes: rule.nodes.clone(),
-            mu: rule.nodes.iter().zip(&rule.mu).map(|(cell, m)| m * world(cell.center)).collect(),
-            max_entropy: rule.max_entropy.clone(),
-        }
+        rule.nodes.iter().zip(&rule.mu).map(|(cell, m)| m * world(cell.center)).collect()
     }
 
     /// [`FloorMap::factor`] with the features' cosines taken two at a time by `cos_lanes` and
@@ -142,9 +140,24 @@ impl FloorMap {
     /// a fraction of libm's time; libm's cosines were a fifth of a lab step on the
     /// `reweighted` tier (docs/performance.md).
     pub fn factor_lanes(&self, x: Vec2) -> f64 {
+        self.factor_lanes_on(x, super::avx::enabled())
+    }
+
+    /// [`FloorMap::factor_lanes`], with the features four at a time by the AVX2 kernel
+    /// (`friction/avx.rs`, the same bits) when `avx2` is set, else two at a time here.
+    #[inline(always)]
+    fn factor_lanes_on(&self, x: Vec2, avx2: bool) -> f64 {
         let (px, py) = (f64x2::splat(x.x), f64x2::splat(x.y));
-        let mut sum = f64x2::ZERO;
-        let pairs = self.features.chunks_exact(2);
+        let feature = |i: usize| {
+            let f: &Feature = &self.features[i];
+            [f.omega[0], f.omega[1], f.phase]
+        };
+        let (mut sum, done) =
+            match avx2.then(|| super::avx::feature_cosine_sum(self.features.len(), feature, x)).flatten() {
+                Some((lanes, done)) => (f64x2::new(lanes), done),
+                None => (f64x2::ZERO, 0),
+            };
+        let pairs = self.features[done..].chunks_exact(2);
         let tail = pairs.remainder();
         for pair in pairs {
             let wx = f64x2::new([pair[0].omega[0], pair[1].omega[0]]);
@@ -168,49 +181,6 @@ impl FloorMap {
         let (dx, dy) = (now.x - last.x, now.y - last.y);
         dx * dx + dy * dy > d * d || (now.yaw - last.yaw).abs() > REFRESH_ANGLE_DEG.to_radians()
     }
-}
-
-/// π in three parts (26, 26 and 53 significant bits: Cody & Waite's reduction), so that
-/// `q·PI_HIGH` and `q·PI_MIDDLE` are exact for every |q| < 2²⁶.
-const PI_HIGH: f64 = 3.1415926218032837;
-const PI_MIDDLE: f64 = 3.1786509424591713e-08;
-const PI_LOW: f64 = 1.2246467991473532e-16;
-
-/// Taylor coefficients of cos, `(−1)ⁿ/(2n)!` for n = 0..=10: on |r| ≤ π/2 the first term left
-/// out, `r²²/22!`, is below 2e-17.
-const COS_TAYLOR: [f64; 11] = [
-    1.0,
-    -0.5,
-    0.041666666666666664,
-    -0.001388888888888889,
-    2.48015873015873e-05,
-    -2.755731922398589e-07,
-    2.08767569878681e-09,
-    -1.1470745597729725e-11,
-    4.779477332387385e-14,
-    -1.5619206968586225e-16,
-    4.110317623312165e-19,
-];
-
-/// `cos` of each lane to ~1e-16 (absolute) for |x| < 2²⁶·π: `x = qπ + r` with q the nearest
-/// integer to x/π (adding 1.5·2⁵² rounds it into the low bits of the sum), r reduced by the
-/// three parts of π, `cos x = (−1)^q cos r` with cos r by its Taylor polynomial in r² (Horner).
-/// Only IEEE multiplications, additions and a sign flip, no fused multiply-add, so every
-/// platform gives the same bits; a NaN stays NaN. The floor map's arguments are far inside the
-/// range: |ω·x + b| is tens of radians.
-fn cos_lanes(x: f64x2) -> f64x2 {
-    const ROUND: f64 = 6755399441055744.0;
-    let shifted = x * f64x2::splat(std::f64::consts::FRAC_1_PI) + f64x2::splat(ROUND);
-    let q = shifted - f64x2::splat(ROUND);
-    let r = ((x - q * f64x2::splat(PI_HIGH)) - q * f64x2::splat(PI_MIDDLE)) - q * f64x2::splat(PI_LOW);
-    let r2 = r * r;
-    let mut c = f64x2::splat(COS_TAYLOR[10]);
-    for coefficient in COS_TAYLOR[..10].iter().rev() {
-        c = c * r2 + f64x2::splat(*coefficient);
-    }
-    // q's parity is the lowest bit of `shifted`; moved to the sign bit it flips cos r to (−1)^q cos r.
-    let parity: wide::u64x2 = wide::bytemuck::cast::<f64x2, wide::u64x2>(shifted) << 63;
-    c ^ wide::bytemuck::cast::<wide::u64x2, f64x2>(parity)
 }
 
 /// The map's part of an episode's state: its stream, this episode's map and the pose at which
@@ -251,6 +221,26 @@ mod tests {
                 let x = Vec2::new(-1.5 + 0.0173 * k as f64, 2.0 - 0.0119 * k as f64);
                 let (a, b) = (m.factor(x), m.factor_lanes(x));
                 assert!((a - b).abs() <= 1e-13 * a, "{features} features at {x:?}: {a} against {b}");
+            }
+        }
+    }
+
+    /// The AVX2 kernel (four features a pass) must give the SSE2 lanes' factor bit for bit, at
+    /// feature counts that leave no remainder, a pair and a single feature for the SSE2 code.
+    /// Without AVX2 the kernel must decline, so that the SSE2 lanes run.
+    #[test]
+    fn avx2_factor_is_the_sse2_factor_bit_for_bit() {
+        if !crate::friction::avx::enabled() {
+            assert!(crate::friction::avx::feature_cosine_sum(4, |_| [1.0, 0.0, 0.0], Vec2::zeros()).is_none());
+            return;
+        }
+        for features in [1, 4, 62, 63, 64] {
+            let mut rng = <ChaCha8Rng as rand::SeedableRng>::seed_from_u64(17);
+            let m = FloorMap::draw(&MuMap { amplitude: 0.4, correlation_length: 0.05, features }, &mut rng);
+            for k in 0..500 {
+                let x = Vec2::new(-1.5 + 0.0173 * k as f64, 2.0 - 0.0119 * k as f64);
+                let (sse2, avx2) = (m.factor_lanes_on(x, false), m.factor_lanes_on(x, true));
+                assert_eq!(sse2.to_bits(), avx2.to_bits(), "{features} features at {x:?}: {sse2} against {avx2}");
             }
         }
     }

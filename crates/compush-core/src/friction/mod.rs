@@ -5,9 +5,13 @@
 //! episode ([`floor_map`]). Uses [`crate::geometry`] and [`crate::spec`].
 //!
 //! Inside the layer the order is `support` → `body` → `limit_surface` → `dynamics`, and
-//! `floor_map` over `body`'s grids.
+//! `floor_map` over `body`'s grids; `avx` holds the AVX2 forms of the `dynamics` and
+//! `floor_map` lane kernels (the same bits as their SSE2 forms, chosen at run time), over
+//! `cosine`, the floor map's portable lane-wise cosine.
 
+mod avx;
 pub mod body;
+mod cosine;
 pub mod dynamics;
 pub mod floor_map;
 pub(crate) mod limit_surface;

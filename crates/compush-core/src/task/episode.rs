@@ -18,7 +18,7 @@ use super::estimate::{in_region, intersection_covariance, line_offset_sds, LineS
 use super::observation::{LineOfAction, Observation, HEADING_LIMIT};
 use super::seeded::{stream, streams};
 use super::window::StopWindow;
-use crate::friction::body::Body;
+use crate::friction::body::{Body, FixedRule, NodeFields};
 use crate::friction::dynamics::{self, PayloadState, Push};
 use crate::friction::floor_map::{FloorMap, FloorState};
 use crate::geometry::{CentroidPose, Vec2};
@@ -177,6 +177,33 @@ pub struct Episode {
     yaw_trig: TrigCache,
     /// `sin_cos` of the last push-direction angle (derived, never serialised).
     heading_trig: TrigCache,
+    /// The `reweighted` tier's node fields for this episode's body CoM (derived, never
+    /// serialised): a floor-map refresh changes μ under the nodes, not the density.
+    node_fields: NodeFieldsMemo,
+}
+
+/// The body's fields on the `reweighted` tier's nodes (`FixedRule::fields`) for the body CoM
+/// they were solved for. Solving them (a maximum-entropy Newton) was a third of a floor-map
+/// refresh; the fields depend on the CoM only, so the memo returns the same bits.
+#[derive(Debug, Clone, Default)]
+struct NodeFieldsMemo {
+    /// The body CoM of `fields`; `None` before the first solve.
+    body_com: Option<Vec2>,
+    /// `FixedRule::fields` at `body_com`.
+    fields: Option<NodeFields>,
+}
+
+impl NodeFieldsMemo {
+    /// `rule.fields(scenario, body_com)`, solved only when `body_com` differs (in bits) from the
+    /// memo's.
+    fn get(&mut self, rule: &FixedRule, scenario: &Scenario, body_com: Vec2) -> Option<&NodeFields> {
+        let same = |c: &Vec2| c.x.to_bits() == body_com.x.to_bits() && c.y.to_bits() == body_com.y.to_bits();
+        if !self.body_com.as_ref().is_some_and(same) {
+            self.fields = rule.fields(scenario, body_com);
+            self.body_com = Some(body_com);
+        }
+        self.fields.as_ref()
+    }
 }
 
 /// The scenario quantities `Episode::step` needs, converted once per model instead of every
@@ -267,8 +294,22 @@ impl Episode {
     fn unreset(model: Arc<Model>, seed: u64) -> Episode {
         let state = Self::fresh_state(&model, seed);
         let body = model.nominal_body.clone();
+        Self::with_derived(model, body, state)
+    }
+
+    /// The episode of `model`, `body` and `state`, with what is derived from them (the step
+    /// constants, empty memos) computed afresh, as after a restore.
+    fn with_derived(model: Arc<Model>, body: Body, state: State) -> Episode {
         let consts = StepConstants::of(&model);
-        Episode { model, body, state, consts, yaw_trig: TrigCache::EMPTY, heading_trig: TrigCache::EMPTY }
+        Episode {
+            model,
+            body,
+            state,
+            consts,
+            yaw_trig: TrigCache::EMPTY,
+            heading_trig: TrigCache::EMPTY,
+            node_fields: NodeFieldsMemo::default(),
+        }
     }
 
     /// Starts a new episode on another model (a payload family's next scenario, say): afterwards
@@ -789,9 +830,7 @@ impl Episode {
         if !floor_state_consistent(&model, &state) {
             return bad("floor map missing, unexpected, or not drawn for floor.mu_map");
         }
-        let consts = StepConstants::of(&model);
-        let mut episode =
-            Episode { model, body, state, consts, yaw_trig: TrigCache::EMPTY, heading_trig: TrigCache::EMPTY };
+        let mut episode = Self::with_derived(model, body, state);
         if episode.state.floor.is_some() {
             episode.body = episode.floor_body().map_err(|e| SimError::Snapshot { message: e.to_string() })?;
         }
@@ -838,15 +877,17 @@ impl Episode {
 
     /// The body with its friction on the floor map at the last refresh pose, the per-episode
     /// friction factor on top (as at reset); mass properties are those of `model.body`.
-    fn floor_body(&self) -> Result<Body, ConfigError> {
+    fn floor_body(&mut self) -> Result<Body, ConfigError> {
         let m = &self.model;
         let Some(floor) = &self.state.floor else {
             return m.body(self.state.body_com, "com");
         };
-        let body = match m.grids.fixed_rule_fields(&m.scenario, self.state.body_com) {
-            Some((rule, fields)) => {
-                Body::on_fixed_rule(&m.scenario, &floor.map.world_rule(rule, floor.refresh), &fields)
-            }
+        let fixed = m.grids.fixed_rule(&m.scenario).and_then(|rule| {
+            let fields = self.node_fields.get(rule, &m.scenario, self.state.body_com)?;
+            Some(Body::on_fixed_rule(&m.scenario, rule, &floor.map.world_mu(rule, floor.refresh), fields))
+        });
+        let body = match fixed {
+            Some(body) => body,
             None => {
                 let grids = floor.map.world_grids(&m.grids, floor.refresh);
                 Body::new(&m.scenario, &m.shape, &grids, self.state.body_com, "com")?

@@ -1,0 +1,185 @@
+//! AVX2 forms of the layer's two hottest lane kernels, giving the same bits as their SSE2 forms.
+//!
+//! The default x86-64 target has SSE2 only: two `f64` per register, so the fast tiers' friction
+//! pass (`dynamics::eval_fast`) and the floor map's cosines (`FloorMap::factor_lanes`) handle two
+//! supports or two map features at a time. Where the CPU has AVX2 (checked at run time, once
+//! per call, by `std`'s cached detection), these kernels take four at a time: each lane runs the
+//! same IEEE operations in the same order as the SSE2 lane would (packed multiply, add, subtract,
+//! divide, square root and max round exactly as their scalar and SSE2 forms; nothing is fused),
+//! and each register's two halves are then added into the SSE2 kernels' two-lane sums, low half
+//! first, which is the order the SSE2 kernels add the same elements in. So every sum, and every
+//! trajectory, is bit for bit the SSE2 kernels' (unit tests compare them on machines with AVX2;
+//! the golden hashes and `profile_step`'s checksums hold on either path). The functions here
+//! cover whole chunks of four and return how many elements they consumed; the SSE2 code does
+//! the rest.
+
+#[cfg(target_arch = "x86_64")]
+use std::arch::x86_64::{
+    __m128d, __m256d, __m256i, _mm256_add_pd, _mm256_castpd256_pd128, _mm256_castpd_si256, _mm256_castsi256_pd,
+    _mm256_div_pd, _mm256_extractf128_pd, _mm256_max_pd, _mm256_mul_pd, _mm256_set1_pd, _mm256_setr_pd,
+    _mm256_slli_epi64, _mm256_sqrt_pd, _mm256_sub_pd, _mm256_xor_pd, _mm_add_pd, _mm_cvtsd_f64, _mm_setzero_pd,
+    _mm_unpackhi_pd,
+};
+
+use nalgebra::Vector3;
+
+use crate::geometry::Vec2;
+
+/// The ten two-lane sums of `eval_fast` (its order: dissipation, gradient, Hessian's upper
+/// triangle), each lane as `[lane 0, lane 1]`.
+pub(super) type FastSums = [[f64; 2]; 10];
+
+/// Whether this CPU runs the AVX2 kernels. Overridden to `false` by the environment variable
+/// `COMPUSH_NO_AVX2` (any value), read once, so that the SSE2 path can be timed or checked on
+/// the same machine.
+#[cfg(target_arch = "x86_64")]
+pub(super) fn enabled() -> bool {
+    static ENABLED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *ENABLED
+        .get_or_init(|| std::env::var_os("COMPUSH_NO_AVX2").is_none() && std::arch::is_x86_feature_detected!("avx2"))
+}
+
+/// No AVX2 off x86-64: every kernel runs its portable lanes.
+#[cfg(not(target_arch = "x86_64"))]
+pub(super) fn enabled() -> bool {
+    false
+}
+
+/// `eval_fast`'s per-support sums over the first `4·⌊n/4⌋` supports (n = the shorter of
+/// `points` and `bounds`), four supports per pass, with `floor` its speed floor; `None` without
+/// AVX2. Returns the sums and how many supports they cover.
+pub(super) fn fast_support_sums(
+    points: &[Vec2],
+    bounds: &[f64],
+    xi: &Vector3<f64>,
+    floor: f64,
+) -> Option<(FastSums, usize)> {
+    #[cfg(target_arch = "x86_64")]
+    if enabled() {
+        // SAFETY: `enabled()` checked that this CPU has AVX2, the only requirement of the
+        // target-feature function; it reads its slices by index, with bounds checks.
+        #[allow(unsafe_code)]
+        return Some(unsafe { fast_support_sums_avx2(points, bounds, xi, floor) });
+    }
+    let _ = (points, bounds, xi, floor);
+    None
+}
+
+/// Adds `term`'s low half, then its high half, to `sum`: the two-lane kernels' order for the
+/// same four elements (elements 0 and 1 in one pass, 2 and 3 in the next).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn add_halves(sum: __m128d, term: __m256d) -> __m128d {
+    _mm_add_pd(_mm_add_pd(sum, _mm256_castpd256_pd128(term)), _mm256_extractf128_pd::<1>(term))
+}
+
+/// The two lanes of `sum`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn store(sum: __m128d) -> [f64; 2] {
+    [_mm_cvtsd_f64(sum), _mm_cvtsd_f64(_mm_unpackhi_pd(sum, sum))]
+}
+
+/// `eval_fast`'s loop body (`friction/dynamics.rs`), four supports per pass, operation for
+/// operation: `v = (u_x − ω r_y, u_y + ω r_x)`, `s = sqrt(v_x² + v_y²)`, `inv = 1/max(s, floor)`,
+/// `n = v·inv`, the moment `r × n`, `t₂ = r·n`, `k = b·inv` and the ten products.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn fast_support_sums_avx2(points: &[Vec2], bounds: &[f64], xi: &Vector3<f64>, floor: f64) -> (FastSums, usize) {
+    let n = points.len().min(bounds.len());
+    let done = n - n % 4;
+    let (ux, uy, omega) = (_mm256_set1_pd(xi.x), _mm256_set1_pd(xi.y), _mm256_set1_pd(xi.z));
+    let (floor, one, sign) = (_mm256_set1_pd(floor), _mm256_set1_pd(1.0), _mm256_set1_pd(-0.0));
+    let mut sums = [_mm_setzero_pd(); 10];
+    for (p, b) in points[..done].chunks_exact(4).zip(bounds[..done].chunks_exact(4)) {
+        let rx = _mm256_setr_pd(p[0].x, p[1].x, p[2].x, p[3].x);
+        let ry = _mm256_setr_pd(p[0].y, p[1].y, p[2].y, p[3].y);
+        let b = _mm256_setr_pd(b[0], b[1], b[2], b[3]);
+        let vx = _mm256_sub_pd(ux, _mm256_mul_pd(omega, ry));
+        let vy = _mm256_add_pd(uy, _mm256_mul_pd(omega, rx));
+        let s = _mm256_sqrt_pd(_mm256_add_pd(_mm256_mul_pd(vx, vx), _mm256_mul_pd(vy, vy)));
+        let inv = _mm256_div_pd(one, _mm256_max_pd(s, floor));
+        let (nx, ny) = (_mm256_mul_pd(vx, inv), _mm256_mul_pd(vy, inv));
+        let moment = _mm256_sub_pd(_mm256_mul_pd(rx, ny), _mm256_mul_pd(ry, nx));
+        let t2 = _mm256_add_pd(_mm256_mul_pd(rx, nx), _mm256_mul_pd(ry, ny));
+        let k = _mm256_mul_pd(b, inv);
+        // Negation is a sign flip (xor with −0), as `wide`'s.
+        let neg_ny = _mm256_xor_pd(ny, sign);
+        let kx = _mm256_xor_pd(_mm256_mul_pd(k, ny), sign);
+        let ky = _mm256_mul_pd(k, nx);
+        let kz = _mm256_mul_pd(k, t2);
+        let terms = [
+            _mm256_mul_pd(b, s),
+            _mm256_mul_pd(b, nx),
+            _mm256_mul_pd(b, ny),
+            _mm256_mul_pd(b, moment),
+            _mm256_mul_pd(kx, neg_ny),
+            _mm256_mul_pd(kx, nx),
+            _mm256_mul_pd(kx, t2),
+            _mm256_mul_pd(ky, nx),
+            _mm256_mul_pd(ky, t2),
+            _mm256_mul_pd(kz, t2),
+        ];
+        for (sum, term) in sums.iter_mut().zip(terms) {
+            *sum = add_halves(*sum, term);
+        }
+    }
+    (sums.map(|s| store(s)), done)
+}
+
+/// The floor map's sum of feature cosines `Σ cos(ω_i·x + b_i)` over the first `4·⌊n/4⌋` of its
+/// `n` features (`feature(i)` = `[ω_x, ω_y, b]` of feature i), as `FloorMap::factor_lanes`'s
+/// two-lane sum; `None` without AVX2. Returns the sum's lanes and how many features they cover.
+pub(super) fn feature_cosine_sum(n: usize, feature: impl Fn(usize) -> [f64; 3], x: Vec2) -> Option<([f64; 2], usize)> {
+    #[cfg(target_arch = "x86_64")]
+    if enabled() {
+        // SAFETY: as in `fast_support_sums`: AVX2 is present; slices are read by index.
+        #[allow(unsafe_code)]
+        return Some(unsafe { feature_cosine_sum_avx2(n, feature, x) });
+    }
+    let _ = (n, feature, x);
+    None
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn feature_cosine_sum_avx2(n: usize, feature: impl Fn(usize) -> [f64; 3], x: Vec2) -> ([f64; 2], usize) {
+    let done = n - n % 4;
+    let (px, py) = (_mm256_set1_pd(x.x), _mm256_set1_pd(x.y));
+    let mut sum = _mm_setzero_pd();
+    for i in (0..done).step_by(4) {
+        let f = [feature(i), feature(i + 1), feature(i + 2), feature(i + 3)];
+        let wx = _mm256_setr_pd(f[0][0], f[1][0], f[2][0], f[3][0]);
+        let wy = _mm256_setr_pd(f[0][1], f[1][1], f[2][1], f[3][1]);
+        let phase = _mm256_setr_pd(f[0][2], f[1][2], f[2][2], f[3][2]);
+        let argument = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(wx, px), _mm256_mul_pd(wy, py)), phase);
+        sum = add_halves(sum, cos4(argument));
+    }
+    (store(sum), done)
+}
+
+/// `cosine::cos_lanes` on four lanes, operation for operation: Cody and Waite's reduction by
+/// π in three parts, the Taylor polynomial of cos in r² by Horner's rule, and the sign of
+/// (−1)^q from the parity bit of the rounded quotient.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn cos4(x: __m256d) -> __m256d {
+    use super::cosine::{COS_TAYLOR, PI_HIGH, PI_LOW, PI_MIDDLE, ROUND};
+    let round = _mm256_set1_pd(ROUND);
+    let shifted = _mm256_add_pd(_mm256_mul_pd(x, _mm256_set1_pd(std::f64::consts::FRAC_1_PI)), round);
+    let q = _mm256_sub_pd(shifted, round);
+    let r = _mm256_sub_pd(
+        _mm256_sub_pd(
+            _mm256_sub_pd(x, _mm256_mul_pd(q, _mm256_set1_pd(PI_HIGH))),
+            _mm256_mul_pd(q, _mm256_set1_pd(PI_MIDDLE)),
+        ),
+        _mm256_mul_pd(q, _mm256_set1_pd(PI_LOW)),
+    );
+    let r2 = _mm256_mul_pd(r, r);
+    let mut c = _mm256_set1_pd(COS_TAYLOR[10]);
+    for coefficient in COS_TAYLOR[..10].iter().rev() {
+        c = _mm256_add_pd(_mm256_mul_pd(c, r2), _mm256_set1_pd(*coefficient));
+    }
+    let parity: __m256i = _mm256_slli_epi64::<63>(_mm256_castpd_si256(shifted));
+    _mm256_xor_pd(c, _mm256_castsi256_pd(parity))
+}
