@@ -492,7 +492,10 @@ impl Problem<'_> {
             // is crossed in a step or two and the test would cost more than it saves.
             (None, Contact::Grid { points, bounds, f_max, .. }) if self.xi0 == Vector3::zeros() => {
                 let w = self.push.wrench_at_rest();
-                (super::limit_surface::grid_load_factor(points, bounds, *f_max, &w) < 1.0 - STICK_MARGIN)
+                // The dual certificate first (a few Newton steps; the same decision whenever it
+                // holds), the full load factor only where it cannot show the load inside.
+                (super::limit_surface::grid_load_inside(points, bounds, *f_max, &w, STICK_MARGIN)
+                    || super::limit_surface::grid_load_factor(points, bounds, *f_max, &w) < 1.0 - STICK_MARGIN)
                     .then_some(true)
             }
             _ => decided,

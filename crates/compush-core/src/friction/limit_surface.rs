@@ -265,9 +265,9 @@ impl LimitSurface {
 /// minimum is either a smooth stationary point or a pivot.
 fn grid_twist(points: &[Vec2], bounds: &[f64], length: f64, w: &Vector3<f64>) -> (Vector3<f64>, bool) {
     let l = length;
-    // Scaled coordinates: ξ_s = (v_x, v_y, ω·l), w_s = (f_x, f_y, m/l); wᵀξ is unchanged.
-    let ws = Vector3::new(w.x, w.y, w.z / l);
-    let unscale = |z: Vector3<f64>| Vector3::new(z.x, z.y, z.z / l);
+    let plane = LoadPlane::new(w, l);
+    let ws = plane.ws;
+    let unscale = |z: Vector3<f64>| plane.unscale(z);
     let d_of = |xs: &Vector3<f64>| -> f64 { grid_dissipation(points, bounds, &unscale(*xs)) };
     let mut best: Option<(f64, Vector3<f64>, bool)> = None;
     let consider = |xs: Vector3<f64>, pivot: bool, best: &mut Option<(f64, Vector3<f64>, bool)>| {
@@ -302,65 +302,177 @@ fn grid_twist(points: &[Vec2], bounds: &[f64], length: f64, w: &Vector3<f64>) ->
             }
         }
     }
-    // The plane wᵀξ = 1 as ξ = p + B·z with p the point nearest the origin, B orthonormal.
-    let p = ws / ws.norm_squared();
-    let n = ws.normalize();
-    let seed = if n.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
-    let b1 = (seed - n * n.dot(&seed)).normalize();
-    let b2 = n.cross(&b1);
-    let to_plane = |xs: &Vector3<f64>| Vector2::new(b1.dot(&(xs - p)), b2.dot(&(xs - p)));
-    let from_plane = |z: &Vector2<f64>| p + b1 * z.x + b2 * z.y;
     let mut starts = vec![Vector2::zeros()];
     if let Some((_, xs, _)) = &best {
-        starts.push(to_plane(xs) * 0.999);
+        starts.push(plane.coordinates(xs) * 0.999);
     }
-    let f_scale: f64 = bounds.iter().sum();
     for z0 in starts {
-        let mut z = z0;
-        let mut f = d_of(&from_plane(&z));
-        for _ in 0..MAX_NEWTON {
-            let xs = from_plane(&z);
-            let (_, g3, h3) = grid_derivatives(points, bounds, &unscale(xs), None);
-            // Chain rule through the scaling ξ = S ξ_s, S = diag(1, 1, 1/l).
-            let gs = Vector3::new(g3.x, g3.y, g3.z / l);
-            let s = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, 1.0 / l));
-            let hs = s * h3 * s;
-            let g = Vector2::new(b1.dot(&gs), b2.dot(&gs));
-            if g.norm() <= 1e-13 * f_scale {
-                break;
-            }
-            let hb = Matrix2::new(b1.dot(&(hs * b1)), b1.dot(&(hs * b2)), b2.dot(&(hs * b1)), b2.dot(&(hs * b2)));
-            let step = match (hb + Matrix2::identity() * (1e-14 * hb.trace().abs().max(1e-300))).try_inverse() {
-                Some(inv) => -(inv * g),
-                None => -g,
-            };
-            // Converged when the Newton decrement is below rounding of D.
-            if -g.dot(&step) <= 1e-15 * f {
-                break;
-            }
-            let mut t = 1.0;
-            let mut moved = false;
-            while t > 1e-10 {
-                let trial = z + step * t;
-                let ft = d_of(&from_plane(&trial));
-                if ft < f {
-                    z = trial;
-                    f = ft;
-                    moved = true;
-                    break;
-                }
-                t *= 0.5;
-            }
-            if !moved || (step * t).norm() <= 1e-13 * (1.0 + z.norm()) {
-                break;
-            }
-        }
-        consider(from_plane(&z), false, &mut best);
+        let z = plane_descent(points, bounds, &plane, z0, |_, _| false);
+        consider(plane.point(&z), false, &mut best);
     }
     match best {
         Some((_, xs, pivot)) => (unscale(xs), pivot),
         None => (Vector3::zeros(), false),
     }
+}
+
+/// The plane `w_sᵀξ_s = 1` on which [`grid_twist`] minimises `D`, in the scaled coordinates
+/// `ξ_s = (v_x, v_y, ω·l)`, `w_s = (f_x, f_y, m/l)` (`wᵀξ` is unchanged), as `ξ_s = p + B·z`
+/// with `p` its point nearest the origin and `B = (b₁, b₂)` orthonormal.
+struct LoadPlane {
+    /// The moments' length `l` \[m\].
+    l: f64,
+    /// The scaled load `w_s`.
+    ws: Vector3<f64>,
+    p: Vector3<f64>,
+    b1: Vector3<f64>,
+    b2: Vector3<f64>,
+}
+
+impl LoadPlane {
+    fn new(w: &Vector3<f64>, l: f64) -> LoadPlane {
+        let ws = Vector3::new(w.x, w.y, w.z / l);
+        let p = ws / ws.norm_squared();
+        let n = ws.normalize();
+        let seed = if n.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
+        let b1 = (seed - n * n.dot(&seed)).normalize();
+        let b2 = n.cross(&b1);
+        LoadPlane { l, ws, p, b1, b2 }
+    }
+
+    /// The scaled twist at plane coordinates `z`.
+    fn point(&self, z: &Vector2<f64>) -> Vector3<f64> {
+        self.p + self.b1 * z.x + self.b2 * z.y
+    }
+
+    /// The plane coordinates of the scaled twist `xs` (projected onto the plane).
+    fn coordinates(&self, xs: &Vector3<f64>) -> Vector2<f64> {
+        Vector2::new(self.b1.dot(&(xs - self.p)), self.b2.dot(&(xs - self.p)))
+    }
+
+    /// The body twist of the scaled twist `xs`.
+    fn unscale(&self, xs: Vector3<f64>) -> Vector3<f64> {
+        Vector3::new(xs.x, xs.y, xs.z / self.l)
+    }
+}
+
+/// Damped Newton on `D` restricted to `plane` from the coordinates `z0`, to the rounding of
+/// `D`; returns the last iterate. `visit(ξ, D(ξ))` sees each iterate's body twist before its
+/// step and ends the descent there by returning `true`.
+fn plane_descent(
+    points: &[Vec2],
+    bounds: &[f64],
+    plane: &LoadPlane,
+    z0: Vector2<f64>,
+    mut visit: impl FnMut(&Vector3<f64>, f64) -> bool,
+) -> Vector2<f64> {
+    let (l, b1, b2) = (plane.l, plane.b1, plane.b2);
+    let d_of = |xs: &Vector3<f64>| -> f64 { grid_dissipation(points, bounds, &plane.unscale(*xs)) };
+    let f_scale: f64 = bounds.iter().sum();
+    let mut z = z0;
+    let mut f = d_of(&plane.point(&z));
+    for _ in 0..MAX_NEWTON {
+        let xs = plane.point(&z);
+        let xi = plane.unscale(xs);
+        if visit(&xi, f) {
+            break;
+        }
+        let (_, g3, h3) = grid_derivatives(points, bounds, &xi, None);
+        // Chain rule through the scaling ξ = S ξ_s, S = diag(1, 1, 1/l).
+        let gs = Vector3::new(g3.x, g3.y, g3.z / l);
+        let s = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, 1.0 / l));
+        let hs = s * h3 * s;
+        let g = Vector2::new(b1.dot(&gs), b2.dot(&gs));
+        if g.norm() <= 1e-13 * f_scale {
+            break;
+        }
+        let hb = Matrix2::new(b1.dot(&(hs * b1)), b1.dot(&(hs * b2)), b2.dot(&(hs * b1)), b2.dot(&(hs * b2)));
+        let step = match (hb + Matrix2::identity() * (1e-14 * hb.trace().abs().max(1e-300))).try_inverse() {
+            Some(inv) => -(inv * g),
+            None => -g,
+        };
+        // Converged when the Newton decrement is below rounding of D.
+        if -g.dot(&step) <= 1e-15 * f {
+            break;
+        }
+        let mut t = 1.0;
+        let mut moved = false;
+        while t > 1e-10 {
+            let trial = z + step * t;
+            let ft = d_of(&plane.point(&trial));
+            if ft < f {
+                z = trial;
+                f = ft;
+                moved = true;
+                break;
+            }
+            t *= 0.5;
+        }
+        if !moved || (step * t).norm() <= 1e-13 * (1.0 + z.norm()) {
+            break;
+        }
+    }
+    z
+}
+
+/// Whether the load `w` lies strictly inside `1 − margin` times the limit set of point
+/// contacts, shown by a dual certificate; `false` means not shown, never that it slides.
+///
+/// The limit set is `{Σ b_i J_iᵀ s_i : |s_i| ≤ 1}` (`J_iᵀ s = (s_x, s_y, r_i × s)`), so unit
+/// vectors `s_i` whose wrench is `c·w` with `max |s_i| = κ` show that `w` lies in `κ/c` times
+/// it: a load factor of at most `κ/c`. At an iterate `ξ` of the descent [`grid_twist`] runs
+/// from the plane's origin, the contact directions `n_i = v_i/|v_i|` (zero at rest) have the
+/// wrench `∇D(ξ)`, which at the minimiser is `D(ξ)·w` (Euler's relation on the plane
+/// `wᵀξ = 1`); off it, the least correction `δ_i = J_i γ` with `G γ = D(ξ)·w − ∇D(ξ)`,
+/// `G = Σ b_i J_iᵀ J_i`, makes the wrench exactly `D(ξ)·w`, and `κ = max |n_i + δ_i|`. The
+/// certificate holds once `κ/D(ξ) < (1 − margin)(1 − 10⁻¹²)`; the last factor covers the
+/// rounding of these sums (~1e-15 of the load), so whenever it holds the load factor that
+/// [`grid_load_factor`] computes (a lower bound on the true one) is below `1 − margin` too: the
+/// stick test's decision is the same, found in a few Newton steps from one start instead of
+/// every pivot and two full descents. Near breakaway (or sliding) it fails, and the caller asks
+/// [`grid_load_factor`].
+pub(crate) fn grid_load_inside(points: &[Vec2], bounds: &[f64], f_max: f64, w: &Vector3<f64>, margin: f64) -> bool {
+    if !w.iter().all(|x| x.is_finite()) || *w == Vector3::zeros() {
+        return false;
+    }
+    let (mut b, mut bx, mut by, mut br2) = (0.0, 0.0, 0.0, 0.0);
+    for (r, bi) in points.iter().zip(bounds) {
+        (b, bx, by, br2) = (b + bi, bx + bi * r.x, by + bi * r.y, br2 + bi * r.norm_squared());
+    }
+    // G = Σ b_i J_iᵀ J_i, J_i = [[1, 0, −r_y], [0, 1, r_x]].
+    let Some(g) = Matrix3::new(b, 0.0, -by, 0.0, b, bx, -by, bx, br2).cholesky() else {
+        return false;
+    };
+    let limit = (1.0 - margin) * (1.0 - 1e-12);
+    let plane = LoadPlane::new(w, gyration_length(points, bounds, f_max).max(1e-9));
+    let mut shown = false;
+    plane_descent(points, bounds, &plane, Vector2::zeros(), |xi, d| {
+        let direction = |r: &Vec2| {
+            let (vx, vy) = (xi.x - xi.z * r.y, xi.y + xi.z * r.x);
+            let s = speed(vx, vy);
+            if s > 0.0 {
+                Vector2::new(vx / s, vy / s)
+            } else {
+                Vector2::zeros()
+            }
+        };
+        let wrench: Vector3<f64> = points
+            .iter()
+            .zip(bounds)
+            .map(|(r, bi)| {
+                let n = direction(r);
+                Vector3::new(n.x, n.y, r.x * n.y - r.y * n.x) * *bi
+            })
+            .sum();
+        let gamma = g.solve(&(w * d - wrench));
+        let kappa2 = points.iter().fold(0.0f64, |k, r| {
+            let s = direction(r) + Vector2::new(gamma.x - gamma.z * r.y, gamma.y + gamma.z * r.x);
+            k.max(s.norm_squared())
+        });
+        shown = d > 0.0 && kappa2 < (limit * d) * (limit * d);
+        shown
+    });
+    shown
 }
 
 /// Radius of gyration \[m\] of point contacts' friction bounds about the CoM.
@@ -431,4 +543,70 @@ fn grid_derivatives(
         }
     }
     (d, g, h)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// 28 point supports on the study's 86 mm disk (centre, rings of 6, 9 and 12), CoM off
+    /// centre, bounds in proportion to the annuli they stand for (μ·m·g = 0.2 N in all).
+    fn disk() -> (Vec<Vec2>, Vec<f64>) {
+        let com = Vec2::new(0.02268, -0.01512);
+        let mut points = vec![-com];
+        let mut areas = vec![0.015f64.powi(2)];
+        for (count, r, inner, outer) in
+            [(6, 0.030, 0.015, 0.0425), (9, 0.055, 0.0425, 0.0665), (12, 0.078, 0.0665, 0.086)]
+        {
+            for k in 0..count {
+                let angle = std::f64::consts::TAU * (k as f64 + 0.5 * (count % 2) as f64) / count as f64;
+                points.push(Vec2::new(r * angle.cos(), r * angle.sin()) - com);
+                areas.push((outer * outer - inner * inner) / count as f64);
+            }
+        }
+        let total: f64 = areas.iter().sum();
+        (points, areas.iter().map(|a| 0.2 * a / total).collect())
+    }
+
+    /// The certificate may only ever say "inside" where the full load factor is below
+    /// `1 − margin` (else the stick test's decisions, and every trajectory, would change), and
+    /// it must say so for most loads clearly inside (else it saves nothing): loads on the
+    /// surface (the gradient of D at a random twist, some of them pivoting about a support, on
+    /// a face of the surface) scaled by 0.5–1.1.
+    #[test]
+    fn the_dual_certificate_shows_only_loads_the_load_factor_puts_inside() {
+        let (points, bounds) = disk();
+        let f_max: f64 = bounds.iter().sum();
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let (mut inside, mut shown, mut shown_inside, mut outside_shown) = (0, 0, 0, 0);
+        for case in 0..3000 {
+            let xi = if case % 3 == 0 {
+                let r = points[rng.random_range(0..points.len())];
+                Vector3::new(r.y, -r.x, 1.0) * rng.random_range(-1.0..1.0)
+            } else {
+                Vector3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-30.0..30.0))
+            };
+            let (_, on_surface, _) = grid_derivatives(&points, &bounds, &xi, None);
+            let scale: f64 = rng.random_range(0.5..1.1);
+            let w = on_surface * scale;
+            let certified = grid_load_inside(&points, &bounds, f_max, &w, 1e-9);
+            let factor = grid_load_factor(&points, &bounds, f_max, &w);
+            if certified {
+                assert!(factor < 1.0 - 1e-9, "certified {w:?} with load factor {factor}");
+                shown += 1;
+            }
+            if factor < 0.98 {
+                inside += 1;
+                shown_inside += usize::from(certified);
+            }
+            if factor >= 1.0 && certified {
+                outside_shown += 1;
+            }
+        }
+        assert!(shown > 0);
+        assert_eq!(outside_shown, 0);
+        assert!(shown_inside as f64 >= 0.9 * inside as f64, "certified {shown_inside} of {inside} loads inside by 2 %");
+    }
 }
