@@ -20,7 +20,10 @@ at rest; the step that ends a phase also settles the payload), so every ComPush 
 the same workload: the same seeds and the same actions (a uniform random heading held for 50
 control steps, 1 s, as a searching agent would), resets included, so the layers differ only
 by their overhead. Each figure is the best of ``--repeats`` runs of its workload (the least
-disturbed by the rest of the machine). Targets from the project's issue: the single env at
+disturbed by the rest of the machine). The single env is also measured in ``--pairs`` runs,
+each right after a CartPole-v1 run, and the median of those pairs' ratios printed: on a
+machine whose speed drifts between the peers' measurement and an id's, that ratio sees one
+speed. Targets from the project's issue: the single env at
 least 10x CartPole's steps per second, the vector env at least as many env-steps per second as
 ``CartPoleVectorEnv``.
 """
@@ -31,6 +34,7 @@ import argparse
 import json
 import os
 import platform
+import statistics
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -60,11 +64,13 @@ class Args:
     repeats: int
     """Runs per figure; the fastest is reported."""
     seed: int
+    """Seed of the environments and the actions."""
     ids: list[str]
     """The ComPush ids measured."""
     tiers: list[str]
     """Friction tiers (``floor.tier``) each id is measured with besides its own; empty: its own only."""
-    """Seed of the environments and the actions."""
+    pairs: int
+    """Adjacent (CartPole-v1, ComPush) single-env runs whose ratios give the paired median."""
 
 
 def parse() -> Args:
@@ -75,6 +81,12 @@ def parse() -> Args:
     p.add_argument("--vector-steps", type=int, default=300, help="steps of the vector workloads (default 300)")
     p.add_argument("--repeats", type=int, default=3, help="runs per figure (default 3)")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument(
+        "--pairs",
+        type=int,
+        default=5,
+        help="single-env runs each paired with a CartPole-v1 run just before it, for the paired ratio (default 5)",
+    )
     p.add_argument(
         "--ids", default="ComPush-v0,ComPush-v1", help="comma-separated ComPush ids (default ComPush-v0,ComPush-v1)"
     )
@@ -89,9 +101,11 @@ def parse() -> Args:
     unknown = [i for i in ids if i not in compush.ENV_IDS]
     if unknown or not ids:
         p.error(f"--ids: unknown id(s) {unknown}; known: {sorted(compush.ENV_IDS)}")
+    if a.pairs < 1:
+        p.error(f"--pairs must be at least 1, got {a.pairs}")
     if a.quick:
-        return Args(True, min(a.num_envs, 64), 2_000, 50, 1, a.seed, ids, tiers)
-    return Args(False, a.num_envs, a.steps, a.vector_steps, a.repeats, a.seed, ids, tiers)
+        return Args(True, min(a.num_envs, 64), 2_000, 50, 1, a.seed, ids, tiers, 1)
+    return Args(False, a.num_envs, a.steps, a.vector_steps, a.repeats, a.seed, ids, tiers, a.pairs)
 
 
 def cpu_model() -> str:
@@ -210,6 +224,7 @@ def main() -> None:
     n, w, k = args.num_envs, args.steps, args.vector_steps
     # The peers, measured once in this run: CartPole through gymnasium.make, CartPoleVectorEnv.
     actions_p = [int(a) for a in rng.integers(0, 2, w)]
+    measure.peer_actions = actions_p  # type: ignore[attr-defined]
     t_cp = best(single_workload(lambda: gym.make("CartPole-v1"), actions_p, args.seed), args.repeats)
     vactions_p = rng.integers(0, 2, (k, n))
     t_vcp = best(vector_workload(lambda: CartPoleVectorEnv(num_envs=n), vactions_p, args.seed), args.repeats)
@@ -243,6 +258,12 @@ def measure(
 
     # 1. Single env through gymnasium.make; 2. the native vector env at N.
     t_make = best(single_workload(lambda: gym.make(env_id, **over), actions_c, args.seed), args.repeats)
+    # The same, each run paired with a CartPole-v1 run just before it: this VM's speed drifts by
+    # tens of per cent within minutes, which moves a ratio of two best-of figures taken minutes
+    # apart; a ratio of adjacent runs sees one speed.
+    cartpole_run = single_workload(lambda: gym.make("CartPole-v1"), measure.peer_actions, args.seed)  # type: ignore[attr-defined]
+    compush_run = single_workload(lambda: gym.make(env_id, **over), actions_c, args.seed)
+    paired = sorted((cartpole_run() / len(measure.peer_actions)) / (compush_run() / w) for _ in range(args.pairs))  # type: ignore[attr-defined]
     t_vec = best(vector_workload(lambda: gym.make_vec(env_id, num_envs=n, **over), vactions_c, args.seed), args.repeats)
     single, vec = w / t_make, n * k / t_vec
 
@@ -304,6 +325,10 @@ def measure(
     print(f"{env_id}" + (f" with {json.dumps(over)}" if over else ""))
     print(f"  single env, gymnasium.make(id).step   {single:12,.0f} steps/s  {us(1 / single)}/step")
     print(f"    ratio to CartPole-v1: {single / single_cp:.3f}  (target >= 10)")
+    print(
+        f"    paired with a CartPole-v1 run each: median {statistics.median(paired):.3f}, "
+        f"range {paired[0]:.3f}-{paired[-1]:.3f} over {len(paired)} pairs"
+    )
     print(f"  native vector env, N = {n}           {vec:12,.0f} env-steps/s  {us(1 / vec)}/env-step")
     print(f"    ratio to CartPoleVectorEnv: {vec / vec_cp:.4f}  (target >= 1)")
     print("  where a step's time goes (same workloads)")
