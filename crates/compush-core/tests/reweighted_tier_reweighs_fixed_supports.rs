@@ -167,3 +167,30 @@ fn the_floor_map_acts_on_the_nodes() {
         assert!((e.body().cof - cof_start).norm() > 1e-4, "seed {seed}: the friction was not refreshed");
     }
 }
+
+/// On a floor map the episode keeps the body's node fields from one refresh to the next (they
+/// depend on the CoM only): a reset to another CoM must solve them afresh, so that a used
+/// episode's body after the reset, and after the map's refreshes that follow, is bit for bit a
+/// fresh episode's. Regression guard for the memo: a stale memo would keep the old CoM's
+/// density under the new CoM's mass properties.
+#[test]
+fn a_reset_to_another_com_on_the_floor_map_solves_the_node_fields_afresh() {
+    let model = reweighted("paper-lab", json!({}));
+    let (first, second) = (Vec2::new(0.02, -0.01), Vec2::new(-0.015, 0.012));
+    let mut used = Episode::new(Arc::clone(&model), 5).unwrap();
+    used.reset(Some(5), Some(first)).unwrap();
+    for _ in 0..300 {
+        used.step(0.4).unwrap();
+    }
+    let before = used.body().clone();
+    used.reset(Some(6), Some(second)).unwrap();
+    assert_ne!(before.mass.com, used.body().mass.com, "the reset did not change the CoM");
+    let mut fresh = Episode::new(Arc::clone(&model), 6).unwrap();
+    fresh.reset(Some(6), Some(second)).unwrap();
+    assert_eq!(used.body(), fresh.body(), "the body after the reset");
+    for step in 0..600 {
+        used.step(-0.3).unwrap();
+        fresh.step(-0.3).unwrap();
+        assert_eq!(used.body(), fresh.body(), "the body at step {step} after the reset");
+    }
+}

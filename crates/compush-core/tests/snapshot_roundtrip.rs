@@ -6,11 +6,26 @@ mod common;
 
 use std::sync::Arc;
 
+use compush_core::spec::FrictionTier;
 use compush_core::{ConfigError, Episode, Model, Scenario, SimError, Simulator, Vec2};
 
 #[test]
 fn restored_snapshot_continues_bit_identically() {
-    let model = Arc::new(Model::new(Scenario::preset("paper-lab").unwrap()).unwrap());
+    restored_snapshot_continues_bit_identically_on(Scenario::preset("paper-lab").unwrap());
+}
+
+/// The `reweighted` tier on the lab preset: a floor-map refresh there reuses the node fields
+/// the episode solved at its reset (a memo that is not serialised), so a restored episode,
+/// which solves them afresh, must continue with the same bits through every refresh.
+#[test]
+fn restored_snapshot_continues_bit_identically_on_the_reweighted_tier() {
+    let mut scenario = Scenario::preset("paper-lab").unwrap();
+    scenario.floor.tier = FrictionTier::Reweighted;
+    restored_snapshot_continues_bit_identically_on(scenario);
+}
+
+fn restored_snapshot_continues_bit_identically_on(scenario: Scenario) {
+    let model = Arc::new(Model::new(scenario).unwrap());
     let mut original = Episode::new(Arc::clone(&model), 11).unwrap();
     original.reset(Some(11), Some(Vec2::new(0.01, -0.005))).unwrap();
     let mut agent = common::BinarySearch::new(10f64.to_radians());
