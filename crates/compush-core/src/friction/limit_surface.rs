@@ -446,8 +446,11 @@ pub(crate) fn grid_load_inside(points: &[Vec2], bounds: &[f64], f_max: f64, w: &
     let limit = (1.0 - margin) * (1.0 - 1e-12);
     let plane = LoadPlane::new(w, gyration_length(points, bounds, f_max).max(1e-9));
     let mut shown = false;
+    // The contact directions of the current iterate, kept for the correction's second pass.
+    let mut directions: Vec<Vector2<f64>> = Vec::with_capacity(points.len());
     plane_descent(points, bounds, &plane, Vector2::zeros(), |xi, d| {
-        let direction = |r: &Vec2| {
+        directions.clear();
+        directions.extend(points.iter().map(|r| {
             let (vx, vy) = (xi.x - xi.z * r.y, xi.y + xi.z * r.x);
             let s = speed(vx, vy);
             if s > 0.0 {
@@ -455,18 +458,16 @@ pub(crate) fn grid_load_inside(points: &[Vec2], bounds: &[f64], f_max: f64, w: &
             } else {
                 Vector2::zeros()
             }
-        };
+        }));
         let wrench: Vector3<f64> = points
             .iter()
             .zip(bounds)
-            .map(|(r, bi)| {
-                let n = direction(r);
-                Vector3::new(n.x, n.y, r.x * n.y - r.y * n.x) * *bi
-            })
+            .zip(&directions)
+            .map(|((r, bi), n)| Vector3::new(n.x, n.y, r.x * n.y - r.y * n.x) * *bi)
             .sum();
         let gamma = g.solve(&(w * d - wrench));
-        let kappa2 = points.iter().fold(0.0f64, |k, r| {
-            let s = direction(r) + Vector2::new(gamma.x - gamma.z * r.y, gamma.y + gamma.z * r.x);
+        let kappa2 = points.iter().zip(&directions).fold(0.0f64, |k, (r, n)| {
+            let s = n + Vector2::new(gamma.x - gamma.z * r.y, gamma.y + gamma.z * r.x);
             k.max(s.norm_squared())
         });
         shown = d > 0.0 && kappa2 < (limit * d) * (limit * d);
