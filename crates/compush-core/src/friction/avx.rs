@@ -1,17 +1,20 @@
-//! AVX2 forms of the layer's two hottest lane kernels, giving the same bits as their SSE2 forms.
+//! AVX2 forms of the layer's hottest lane kernels, giving the same bits as their SSE2 forms.
 //!
 //! The default x86-64 target has SSE2 only: two `f64` per register, so the fast tiers' friction
-//! pass (`dynamics::eval_fast`) and the floor map's cosines (`FloorMap::factor_lanes`) handle two
-//! supports or two map features at a time. Where the CPU has AVX2 (checked at run time, once
-//! per call, by `std`'s cached detection), these kernels take four at a time: each lane runs the
-//! same IEEE operations in the same order as the SSE2 lane would (packed multiply, add, subtract,
-//! divide, square root and max round exactly as their scalar and SSE2 forms; nothing is fused),
-//! and each register's two halves are then added into the SSE2 kernels' two-lane sums, low half
-//! first, which is the order the SSE2 kernels add the same elements in. So every sum, and every
-//! trajectory, is bit for bit the SSE2 kernels' (unit tests compare them on machines with AVX2;
-//! the golden hashes and `profile_step`'s checksums hold on either path). The functions here
-//! cover whole chunks of four and return how many elements they consumed; the SSE2 code does
-//! the rest.
+//! pass (`dynamics::eval_fast`), the floor map's cosines (`FloorMap::factor_lanes`) and the exact
+//! solver's passes (`dynamics::Problem`: the dissipation, `eval_grid_exact` and the smoothed
+//! derivatives, the `cubature` and `grid` tiers' kernels) handle two supports or two map features
+//! at a time. Where the CPU has AVX2 (checked at run time, once per call, by `std`'s cached
+//! detection), these kernels take four at a time: each lane runs the same IEEE operations in the
+//! same order as the SSE2 lane would (packed multiply, add, subtract, divide, square root and max
+//! round exactly as their scalar and SSE2 forms; nothing is fused). The fast kernels then add
+//! each register's two halves into the SSE2 kernels' two-lane sums, low half first, which is the
+//! order the SSE2 kernels add the same elements in; the exact kernels add each lane into scalar
+//! sums in element order, as their SSE2 forms and the scalar loops before them did. So every
+//! sum, and every trajectory, is bit for bit the SSE2 kernels' (unit tests compare them on
+//! machines with AVX2; the golden hashes and `profile_step`'s checksums hold on either path).
+//! The functions here cover whole chunks of four and return how many elements they consumed;
+//! the SSE2 code does the rest.
 
 #[cfg(target_arch = "x86_64")]
 use std::arch::x86_64::{
@@ -182,4 +185,176 @@ fn cos4(x: __m256d) -> __m256d {
     }
     let parity: __m256i = _mm256_slli_epi64::<63>(_mm256_castpd_si256(shifted));
     _mm256_xor_pd(c, _mm256_castsi256_pd(parity))
+}
+
+/// What the exact grid kernels (`dynamics::Problem`'s dissipation, `eval_grid_exact` and the
+/// smoothed derivatives, the `cubature` and `grid` tiers' solver) sum per element, in the
+/// order of the SSE2 kernels' per-element terms. Those kernels add each element's terms one
+/// element after another into scalar sums (the order of the scalar loops they replaced), so
+/// here too: four elements' terms per pass, then each lane added in element order.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) enum OrderedKernel {
+    /// `b·s`, the exact dissipation: one sum.
+    Dissipation,
+    /// `b·sqrt(v_x² + v_y² + ε²)` with ε² given: one sum.
+    SmoothedDissipation(f64),
+    /// `eval_grid_exact`'s ten terms (`GridTerms`), with its speed floor given.
+    Exact(f64),
+    /// The smoothed derivatives' nine terms (`SmoothedTerms`), with ε² given.
+    SmoothedDerivatives(f64),
+}
+
+/// Adds `kernel`'s terms of the first `4·⌊n/4⌋` elements (n = the shorter of `points` and
+/// `bounds`) to `sums`, each sum's terms in element order; `None` without AVX2. Returns how
+/// many elements it covered; the caller's SSE2 lanes add the rest, in order, after them.
+/// `sums` holds as many sums as the kernel has terms, in its order (unused ones untouched).
+pub(super) fn ordered_sums(
+    kernel: OrderedKernel,
+    points: &[Vec2],
+    bounds: &[f64],
+    xi: &Vector3<f64>,
+    sums: &mut [f64; 10],
+) -> Option<usize> {
+    #[cfg(target_arch = "x86_64")]
+    if enabled() {
+        // SAFETY: as in `fast_support_sums`: AVX2 is present; slices are read by index.
+        #[allow(unsafe_code)]
+        return Some(unsafe { ordered_sums_avx2(kernel, points, bounds, xi, sums) });
+    }
+    let _ = (kernel, points, bounds, xi, sums);
+    None
+}
+
+/// Adds the four lanes of each of `terms` to its sum, lane 0 first: element order.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn add_lanes_in_order<const K: usize>(sums: &mut [f64; K], terms: [__m256d; K]) {
+    for (sum, term) in sums.iter_mut().zip(terms) {
+        let (low, high) = (_mm256_castpd256_pd128(term), _mm256_extractf128_pd::<1>(term));
+        *sum += _mm_cvtsd_f64(low);
+        *sum += _mm_cvtsd_f64(_mm_unpackhi_pd(low, low));
+        *sum += _mm_cvtsd_f64(high);
+        *sum += _mm_cvtsd_f64(_mm_unpackhi_pd(high, high));
+    }
+}
+
+/// Runs `$body` on each whole chunk of four elements of `$points` and `$bounds` with
+/// `$vx`, `$vy` (the elements' velocities under `$xi`), `$squares` (`v_x² + v_y²`), `$rx`,
+/// `$ry` and `$b` bound, as `element_speed_lanes` computes them; one loop per kernel, so that
+/// no kernel's loop branches on which kernel it is.
+#[cfg(target_arch = "x86_64")]
+macro_rules! for_chunks_of_four {
+    ($points:ident, $bounds:ident, $done:ident, $xi:ident, |$vx:ident, $vy:ident, $squares:ident, $rx:ident, $ry:ident, $b:ident| $body:block) => {{
+        let (ux, uy, omega) = (_mm256_set1_pd($xi.x), _mm256_set1_pd($xi.y), _mm256_set1_pd($xi.z));
+        for (p, b) in $points[..$done].chunks_exact(4).zip($bounds[..$done].chunks_exact(4)) {
+            let $rx = _mm256_setr_pd(p[0].x, p[1].x, p[2].x, p[3].x);
+            let $ry = _mm256_setr_pd(p[0].y, p[1].y, p[2].y, p[3].y);
+            let $b = _mm256_setr_pd(b[0], b[1], b[2], b[3]);
+            let $vx = _mm256_sub_pd(ux, _mm256_mul_pd(omega, $ry));
+            let $vy = _mm256_add_pd(uy, _mm256_mul_pd(omega, $rx));
+            let $squares = _mm256_add_pd(_mm256_mul_pd($vx, $vx), _mm256_mul_pd($vy, $vy));
+            $body
+        }
+    }};
+}
+
+/// [`ordered_sums`]' kernels, four elements per pass, operation for operation their SSE2
+/// forms in `friction/dynamics.rs` (`element_speed_lanes`, `GridTerms::new`,
+/// `SmoothedTerms::new`); negation is a sign flip, as `wide`'s, and `max(s, floor)` is
+/// `floor < s ? s : floor`, as `wide`'s `fast_max` (`_mm256_max_pd` returns its second
+/// operand unless the first is greater).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn ordered_sums_avx2(
+    kernel: OrderedKernel,
+    points: &[Vec2],
+    bounds: &[f64],
+    xi: &Vector3<f64>,
+    sums: &mut [f64; 10],
+) -> usize {
+    use std::arch::x86_64::{_mm256_and_pd, _mm256_cmp_pd, _mm256_movemask_pd, _mm256_setzero_pd, _CMP_GT_OQ};
+    let n = points.len().min(bounds.len());
+    let done = n - n % 4;
+    let (one, sign, zero) = (_mm256_set1_pd(1.0), _mm256_set1_pd(-0.0), _mm256_setzero_pd());
+    match kernel {
+        OrderedKernel::Dissipation => {
+            let mut sum = [sums[0]];
+            for_chunks_of_four!(points, bounds, done, xi, |vx, vy, squares, rx, ry, b| {
+                add_lanes_in_order(&mut sum, [_mm256_mul_pd(b, _mm256_sqrt_pd(squares))]);
+            });
+            sums[0] = sum[0];
+        }
+        OrderedKernel::SmoothedDissipation(e2) => {
+            let (e2, mut sum) = (_mm256_set1_pd(e2), [sums[0]]);
+            for_chunks_of_four!(points, bounds, done, xi, |vx, vy, squares, rx, ry, b| {
+                add_lanes_in_order(&mut sum, [_mm256_mul_pd(b, _mm256_sqrt_pd(_mm256_add_pd(squares, e2)))]);
+            });
+            sums[0] = sum[0];
+        }
+        OrderedKernel::Exact(floor) => {
+            let floor = _mm256_set1_pd(floor);
+            for_chunks_of_four!(points, bounds, done, xi, |vx, vy, squares, rx, ry, b| {
+                let s = _mm256_sqrt_pd(squares);
+                let moving = _mm256_cmp_pd::<_CMP_GT_OQ>(s, zero);
+                let (nx, ny) = (_mm256_div_pd(vx, s), _mm256_div_pd(vy, s));
+                let minus_ry = _mm256_xor_pd(ry, sign);
+                let (tx, ty) = (_mm256_xor_pd(ny, sign), nx);
+                let t2 = _mm256_add_pd(_mm256_mul_pd(minus_ry, tx), _mm256_mul_pd(rx, ty));
+                let k = _mm256_div_pd(b, _mm256_max_pd(s, floor));
+                let (ktx, kty, kt2) = (_mm256_mul_pd(k, tx), _mm256_mul_pd(k, ty), _mm256_mul_pd(k, t2));
+                let mut terms = [
+                    _mm256_mul_pd(b, s),
+                    _mm256_mul_pd(b, nx),
+                    _mm256_mul_pd(b, ny),
+                    _mm256_mul_pd(b, _mm256_add_pd(_mm256_mul_pd(minus_ry, nx), _mm256_mul_pd(rx, ny))),
+                    _mm256_mul_pd(ktx, tx),
+                    _mm256_mul_pd(ktx, ty),
+                    _mm256_mul_pd(ktx, t2),
+                    _mm256_mul_pd(kty, ty),
+                    _mm256_mul_pd(kty, t2),
+                    _mm256_mul_pd(kt2, t2),
+                ];
+                // An element at rest adds +0.0 to the gradient and Hessian sums, as the SSE2
+                // kernel's mask does (its dissipation term is kept).
+                if _mm256_movemask_pd(moving) != 0b1111 {
+                    for term in &mut terms[1..] {
+                        *term = _mm256_and_pd(*term, moving);
+                    }
+                }
+                add_lanes_in_order(sums, terms);
+            });
+        }
+        OrderedKernel::SmoothedDerivatives(e2) => {
+            let e2 = _mm256_set1_pd(e2);
+            let mut nine = [sums[0], sums[1], sums[2], sums[3], sums[4], sums[5], sums[6], sums[7], sums[8]];
+            for_chunks_of_four!(points, bounds, done, xi, |vx, vy, squares, rx, ry, b| {
+                let s = _mm256_sqrt_pd(squares);
+                let sigma = _mm256_sqrt_pd(_mm256_add_pd(_mm256_mul_pd(s, s), e2));
+                let (nx, ny) = (_mm256_div_pd(vx, sigma), _mm256_div_pd(vy, sigma));
+                let k = _mm256_div_pd(b, sigma);
+                let a00 = _mm256_sub_pd(one, _mm256_mul_pd(nx, nx));
+                let a01 = _mm256_mul_pd(_mm256_xor_pd(nx, sign), ny);
+                let a11 = _mm256_sub_pd(one, _mm256_mul_pd(ny, ny));
+                let (j2x, j2y) = (_mm256_xor_pd(ry, sign), rx);
+                let row0 = _mm256_add_pd(_mm256_mul_pd(a00, j2x), _mm256_mul_pd(a01, j2y));
+                let row1 = _mm256_add_pd(_mm256_mul_pd(a01, j2x), _mm256_mul_pd(a11, j2y));
+                add_lanes_in_order(
+                    &mut nine,
+                    [
+                        _mm256_mul_pd(b, nx),
+                        _mm256_mul_pd(b, ny),
+                        _mm256_mul_pd(b, _mm256_add_pd(_mm256_mul_pd(j2x, nx), _mm256_mul_pd(rx, ny))),
+                        _mm256_mul_pd(k, a00),
+                        _mm256_mul_pd(k, a01),
+                        _mm256_mul_pd(k, a11),
+                        _mm256_mul_pd(k, row0),
+                        _mm256_mul_pd(k, row1),
+                        _mm256_mul_pd(k, _mm256_add_pd(_mm256_mul_pd(j2x, row0), _mm256_mul_pd(j2y, row1))),
+                    ],
+                );
+            });
+            sums[..9].copy_from_slice(&nine);
+        }
+    }
+    done
 }

@@ -26,6 +26,7 @@ use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 use wide::f64x2;
 
+use super::avx::OrderedKernel;
 use super::body::{Body, Contact, GridSolver};
 use crate::geometry::Vec2;
 
@@ -289,28 +290,74 @@ impl GridTerms {
     }
 }
 
+/// The smoothed grid problem's per-element terms of [`Problem::derivatives`] for [`LANES`]
+/// elements: gradient `b·v/σ` with its moment and curvature `(b/σ)·Jᵀ(I − n nᵀ)J` (σ² = s² + ε²,
+/// n = v/σ, J = [[1, 0, -r_y], [0, 1, r_x]]). Each lane runs the scalar loop's operations in
+/// its order and grouping (`-n_x·n_y` as `(-n_x)·n_y`, `s` squared after its square root), so
+/// every term is bit for bit the scalar one; σ > 0 for ε > 0, so no element needs a mask.
+struct SmoothedTerms {
+    g0: [f64; LANES],
+    g1: [f64; LANES],
+    g2: [f64; LANES],
+    h00: [f64; LANES],
+    h01: [f64; LANES],
+    h02: [f64; LANES],
+    h11: [f64; LANES],
+    h12: [f64; LANES],
+    h22: [f64; LANES],
+}
+
+impl SmoothedTerms {
+    #[inline]
+    fn new(xi: &Vector3<f64>, e2: Lanes, rx: Lanes, ry: Lanes, b: Lanes) -> SmoothedTerms {
+        let (vx, vy, s) = element_speed_lanes(xi, rx, ry);
+        let sigma = (s * s + e2).sqrt();
+        let (nx, ny) = (vx / sigma, vy / sigma);
+        let k = b / sigma;
+        let (a00, a01, a11) = (Lanes::ONE - nx * nx, -nx * ny, Lanes::ONE - ny * ny);
+        let (j2x, j2y) = (-ry, rx);
+        let (row0, row1) = (a00 * j2x + a01 * j2y, a01 * j2x + a11 * j2y);
+        SmoothedTerms {
+            g0: (b * nx).to_array(),
+            g1: (b * ny).to_array(),
+            g2: (b * (-ry * nx + rx * ny)).to_array(),
+            h00: (k * a00).to_array(),
+            h01: (k * a01).to_array(),
+            h02: (k * row0).to_array(),
+            h11: (k * a11).to_array(),
+            h12: (k * row1).to_array(),
+            h22: (k * (j2x * row0 + j2y * row1)).to_array(),
+        }
+    }
+}
+
 impl Problem<'_> {
     fn dissipation(&self, xi: &Vector3<f64>) -> f64 {
+        self.dissipation_on(xi, super::avx::enabled())
+    }
+
+    /// [`Problem::dissipation`], with the grid's elements four at a time by the AVX2 kernel
+    /// (`friction/avx.rs`, the same bits) when `avx2` is set, else two at a time here.
+    #[inline(always)]
+    fn dissipation_on(&self, xi: &Vector3<f64>, avx2: bool) -> f64 {
         match self.contact {
             Contact::Ellipsoid { q, .. } => xi.dot(&(q * xi)).max(0.0).sqrt(),
             Contact::Decoupled { f_max, m_spin } => f_max * xi.x.hypot(xi.y) + m_spin * xi.z.abs(),
-            Contact::Grid { points, bounds, .. } if self.smoothing > 0.0 => {
-                let e2 = self.smoothing * self.smoothing;
-                points
-                    .iter()
-                    .zip(bounds)
-                    .map(|(r, b)| {
-                        let (vx, vy, _) = element_speed(xi, r);
-                        b * (vx * vx + vy * vy + e2).sqrt()
-                    })
-                    .sum()
-            }
             Contact::Grid { points, bounds, .. } => {
-                // The terms b·s lane-wise, summed in element order from -0.0 as the scalar
-                // `Iterator::sum` over the elements did: the same value, bit for bit.
-                let mut dissipation = -0.0;
-                for_element_lanes(points, bounds, |rx, ry, b, len| {
-                    let terms = (b * element_speed_lanes(xi, rx, ry).2).to_array();
+                // The terms b·s, or b·sqrt(|v|² + ε²) when smoothed, lane-wise (each lane the
+                // scalar term's operations in its order), summed in element order from -0.0
+                // as the scalar `Iterator::sum` over the elements did: the same value, bit for bit.
+                let smoothed = self.smoothing > 0.0;
+                let e2 = self.smoothing * self.smoothing;
+                let kernel = if smoothed { OrderedKernel::SmoothedDissipation(e2) } else { OrderedKernel::Dissipation };
+                let mut sums = [-0.0; 10];
+                let done =
+                    if avx2 { super::avx::ordered_sums(kernel, points, bounds, xi, &mut sums).unwrap_or(0) } else { 0 };
+                let mut dissipation = sums[0];
+                let e2 = Lanes::splat(e2);
+                for_element_lanes(&points[done..], &bounds[done..], |rx, ry, b, len| {
+                    let (vx, vy, s) = element_speed_lanes(xi, rx, ry);
+                    let terms = if smoothed { b * (vx * vx + vy * vy + e2).sqrt() } else { b * s }.to_array();
                     for term in &terms[..len] {
                         dissipation += term;
                     }
@@ -329,8 +376,15 @@ impl Problem<'_> {
     /// kinks of the grid tier (an element at rest) the zero subgradient and a bounded curvature
     /// are used, which only slows Newton down there.
     fn derivatives(&self, xi: &Vector3<f64>) -> (Vector3<f64>, Matrix3<f64>) {
+        self.derivatives_on(xi, super::avx::enabled())
+    }
+
+    /// [`Problem::derivatives`], with the grid's elements four at a time by the AVX2 kernel
+    /// (`friction/avx.rs`, the same bits) when `avx2` is set, else two at a time here.
+    #[inline(always)]
+    fn derivatives_on(&self, xi: &Vector3<f64>, avx2: bool) -> (Vector3<f64>, Matrix3<f64>) {
         // The exact grid tier shares its one pass with the objective.
-        if let Some((_, grad, hess)) = self.eval_grid_exact(xi) {
+        if let Some((_, grad, hess)) = self.eval_grid_exact_on(xi, avx2) {
             return (grad, hess);
         }
         let (_, pg, ph) = self.push.eval(xi);
@@ -363,27 +417,32 @@ impl Problem<'_> {
                 // Only the smoothed problem gets here (the exact one returned above):
                 // gradient b·v/σ, curvature b·(σ²I − v vᵀ)/σ³ with σ² = |v|² + ε², accumulated
                 // in scalars (the 3×3 outer products per element dominate otherwise).
-                let (mut g0, mut g1, mut g2) = (0.0, 0.0, 0.0);
-                let (mut h00, mut h01, mut h02, mut h11, mut h12, mut h22) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+                // Each element's terms LANES at a time (`SmoothedTerms`), summed one element
+                // after the other in element order: the sums of the scalar loop, bit for bit.
                 let e2 = self.smoothing * self.smoothing;
-                for (r, b) in points.iter().zip(bounds) {
-                    let (vx, vy, s) = element_speed(xi, r);
-                    let sigma = (s * s + e2).sqrt();
-                    let (nx, ny) = (vx / sigma, vy / sigma);
-                    g0 += b * nx;
-                    g1 += b * ny;
-                    g2 += b * (-r.y * nx + r.x * ny);
-                    let k = b / sigma;
-                    // (I − n nᵀ) with |n| < 1 here; through J = [[1, 0, -r_y], [0, 1, r_x]].
-                    let (a00, a01, a11) = (1.0 - nx * nx, -nx * ny, 1.0 - ny * ny);
-                    let (j2x, j2y) = (-r.y, r.x);
-                    h00 += k * a00;
-                    h01 += k * a01;
-                    h11 += k * a11;
-                    h02 += k * (a00 * j2x + a01 * j2y);
-                    h12 += k * (a01 * j2x + a11 * j2y);
-                    h22 += k * (j2x * (a00 * j2x + a01 * j2y) + j2y * (a01 * j2x + a11 * j2y));
-                }
+                let mut sums = [0.0; 10];
+                let done = if avx2 {
+                    let kernel = OrderedKernel::SmoothedDerivatives(e2);
+                    super::avx::ordered_sums(kernel, points, bounds, xi, &mut sums).unwrap_or(0)
+                } else {
+                    0
+                };
+                let [mut g0, mut g1, mut g2, mut h00, mut h01, mut h11, mut h02, mut h12, mut h22, _] = sums;
+                let e2 = Lanes::splat(e2);
+                for_element_lanes(&points[done..], &bounds[done..], |rx, ry, b, len| {
+                    let terms = SmoothedTerms::new(xi, e2, rx, ry, b);
+                    for l in 0..len {
+                        g0 += terms.g0[l];
+                        g1 += terms.g1[l];
+                        g2 += terms.g2[l];
+                        h00 += terms.h00[l];
+                        h01 += terms.h01[l];
+                        h11 += terms.h11[l];
+                        h02 += terms.h02[l];
+                        h12 += terms.h12[l];
+                        h22 += terms.h22[l];
+                    }
+                });
                 grad += Vector3::new(g0, g1, g2) * self.h;
                 hess += Matrix3::new(h00, h01, h02, h01, h11, h12, h02, h12, h22) * self.h;
             }
@@ -396,6 +455,13 @@ impl Problem<'_> {
     /// for that tier; its objective is bit for bit [`Problem::objective`]'s (the same terms,
     /// summed in the same order, the dissipation from -0.0 as `Iterator::sum` does).
     fn eval_grid_exact(&self, xi: &Vector3<f64>) -> Option<(f64, Vector3<f64>, Matrix3<f64>)> {
+        self.eval_grid_exact_on(xi, super::avx::enabled())
+    }
+
+    /// [`Problem::eval_grid_exact`], with the elements four at a time by the AVX2 kernel
+    /// (`friction/avx.rs`, the same bits) when `avx2` is set, else two at a time here.
+    #[inline(always)]
+    fn eval_grid_exact_on(&self, xi: &Vector3<f64>, avx2: bool) -> Option<(f64, Vector3<f64>, Matrix3<f64>)> {
         let Contact::Grid { points, bounds, .. } = self.contact else {
             return None;
         };
@@ -407,14 +473,18 @@ impl Problem<'_> {
         let mut hess = Matrix3::from_diagonal(&self.m) + ph * self.h;
         let scale = xi.x.abs() + xi.y.abs() + 0.1 * xi.z.abs();
         let floor = 1e-9 * scale.max(1e-12);
-        let mut dissipation = -0.0;
-        let (mut g0, mut g1, mut g2) = (0.0, 0.0, 0.0);
-        let (mut h00, mut h01, mut h02, mut h11, mut h12, mut h22) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        let mut sums = [-0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        let done = if avx2 {
+            super::avx::ordered_sums(OrderedKernel::Exact(floor), points, bounds, xi, &mut sums).unwrap_or(0)
+        } else {
+            0
+        };
+        let [mut dissipation, mut g0, mut g1, mut g2, mut h00, mut h01, mut h02, mut h11, mut h12, mut h22] = sums;
         // Every element's terms are computed LANES at a time (each lane bit for bit its scalar
         // value, see `element_speed_lanes`), then summed one element after the other in
         // element order, as the scalar loop over the elements did: the sums are unchanged.
         let floor = Lanes::splat(floor);
-        for_element_lanes(points, bounds, |rx, ry, b, len| {
+        for_element_lanes(&points[done..], &bounds[done..], |rx, ry, b, len| {
             let terms = GridTerms::new(xi, floor, rx, ry, b);
             for l in 0..len {
                 dissipation += terms.dissipation[l];
@@ -1491,6 +1561,105 @@ mod tests {
                     eval_fast_on(&problem, &points[..n], &bounds[..n], &xi, true),
                 );
                 assert_eq!(bits(sse2), bits(avx2), "{n} supports at {xi:?}: {sse2:?} against {avx2:?}");
+            }
+        }
+    }
+
+    /// The exact solver's kernels (the `cubature` and `grid` tiers, pinned by the golden
+    /// hashes) must give the same bits three ways: the scalar loops they replaced, their SSE2
+    /// lanes, and the AVX2 lanes where the CPU has them. At support counts with no remainder of
+    /// four and with one to three left over, at twists that leave a support exactly at rest, at
+    /// the zero twist, exact and smoothed (ε from 1e-3 to 1e-12 of the speed). Fails if a lane
+    /// kernel regroups an operation or adds the elements in another order.
+    #[test]
+    fn the_exact_solver_s_lane_kernels_are_its_scalar_loops_bit_for_bit() {
+        let body = disk(GridSolver::Exact);
+        let Contact::Grid { points, bounds, .. } = &body.contact else { unreachable!() };
+        let m = Vector3::new(body.mass.mass, body.mass.mass, body.mass.inertia);
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let avx2 = crate::friction::avx::enabled();
+        if !avx2 {
+            let mut sums = [0.0; 10];
+            let kernel = OrderedKernel::Dissipation;
+            assert!(crate::friction::avx::ordered_sums(kernel, points, bounds, &Vector3::x(), &mut sums).is_none());
+        }
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        let flat = |(g, h): (Vector3<f64>, Matrix3<f64>)| g.iter().chain(h.iter()).copied().collect::<Vec<_>>();
+        let push = Push::Regulated {
+            point: Vec2::new(0.086, 0.0) - body.mass.com,
+            direction: Vec2::new(-1.0, 0.0),
+            speed: 0.0035,
+            gain: 50.0,
+            max_force: 0.4,
+        };
+        for n in [28, 27, 26, 25, 8, 5, 4, 3] {
+            let contact = Contact::grid_solved_by(points[..n].to_vec(), bounds[..n].to_vec(), GridSolver::Exact);
+            let Contact::Grid { points, bounds, .. } = &contact else { unreachable!() };
+            for case in 0..120 {
+                let omega: f64 = rng.random_range(-0.1..0.1);
+                let xi = match case % 4 {
+                    0 => {
+                        let r = points[case % n];
+                        Vector3::new(r.y, -r.x, 1.0) * omega
+                    }
+                    1 if case < 8 => Vector3::zeros(),
+                    _ => Vector3::new(rng.random_range(-0.01..0.01), rng.random_range(-0.01..0.01), omega),
+                };
+                let xi0 = Vector3::new(rng.random_range(-0.01..0.01), rng.random_range(-0.01..0.01), 0.0);
+                let smoothing = if case % 3 == 0 { 0.0 } else { 0.003 * 10f64.powi(-(case as i32 % 10)) };
+                let problem = Problem { m, xi0, h: 0.01, contact: &contact, push: push_term(push), smoothing };
+                // The scalar loops, as they stood before the lanes.
+                let e2 = smoothing * smoothing;
+                let dissipation: f64 = if smoothing > 0.0 {
+                    points
+                        .iter()
+                        .zip(bounds)
+                        .map(|(r, b)| {
+                            let (vx, vy, _) = element_speed(&xi, r);
+                            b * (vx * vx + vy * vy + e2).sqrt()
+                        })
+                        .sum()
+                } else {
+                    points.iter().zip(bounds).map(|(r, b)| b * element_speed(&xi, r).2).sum()
+                };
+                let sse2 = problem.dissipation_on(&xi, false);
+                assert_eq!(dissipation.to_bits(), sse2.to_bits(), "{n} supports at {xi:?}, ε {smoothing}");
+                assert_eq!(sse2.to_bits(), problem.dissipation_on(&xi, avx2).to_bits(), "{n} at {xi:?}");
+                let sse2 = flat(problem.derivatives_on(&xi, false));
+                assert_eq!(bits(&sse2), bits(&flat(problem.derivatives_on(&xi, avx2))), "{n} at {xi:?}");
+                if smoothing > 0.0 {
+                    let (mut g, mut hs) = ([0.0; 3], [0.0; 6]);
+                    for (r, b) in points.iter().zip(bounds) {
+                        let (vx, vy, s) = element_speed(&xi, r);
+                        let sigma = (s * s + e2).sqrt();
+                        let (nx, ny) = (vx / sigma, vy / sigma);
+                        g[0] += b * nx;
+                        g[1] += b * ny;
+                        g[2] += b * (-r.y * nx + r.x * ny);
+                        let k = b / sigma;
+                        let (a00, a01, a11) = (1.0 - nx * nx, -nx * ny, 1.0 - ny * ny);
+                        let (j2x, j2y) = (-r.y, r.x);
+                        hs[0] += k * a00;
+                        hs[1] += k * a01;
+                        hs[2] += k * a11;
+                        hs[3] += k * (a00 * j2x + a01 * j2y);
+                        hs[4] += k * (a01 * j2x + a11 * j2y);
+                        hs[5] += k * (j2x * (a00 * j2x + a01 * j2y) + j2y * (a01 * j2x + a11 * j2y));
+                    }
+                    let (_, pg, ph) = problem.push.eval(&xi);
+                    let grad = (xi - xi0).component_mul(&m) + pg * 0.01 + Vector3::new(g[0], g[1], g[2]) * 0.01;
+                    let [h00, h01, h11, h02, h12, h22] = hs;
+                    let hess = Matrix3::from_diagonal(&m)
+                        + ph * 0.01
+                        + Matrix3::new(h00, h01, h02, h01, h11, h12, h02, h12, h22) * 0.01;
+                    assert_eq!(bits(&flat((grad, hess))), bits(&sse2), "{n} supports at {xi:?}, ε {smoothing}");
+                } else {
+                    let exact = |avx2| {
+                        let (f, g, h) = problem.eval_grid_exact_on(&xi, avx2).expect("an exact grid problem");
+                        std::iter::once(f).chain(flat((g, h))).collect::<Vec<_>>()
+                    };
+                    assert_eq!(bits(&exact(false)), bits(&exact(avx2)), "{n} supports at {xi:?}");
+                }
             }
         }
     }
