@@ -20,8 +20,8 @@
 use std::arch::x86_64::{
     __m128d, __m256d, __m256i, _mm256_add_pd, _mm256_castpd256_pd128, _mm256_castpd_si256, _mm256_castsi256_pd,
     _mm256_div_pd, _mm256_extractf128_pd, _mm256_max_pd, _mm256_mul_pd, _mm256_set1_pd, _mm256_setr_pd,
-    _mm256_slli_epi64, _mm256_sqrt_pd, _mm256_sub_pd, _mm256_xor_pd, _mm_add_pd, _mm_cvtsd_f64, _mm_setzero_pd,
-    _mm_unpackhi_pd,
+    _mm256_setzero_pd, _mm256_slli_epi64, _mm256_sqrt_pd, _mm256_sub_pd, _mm256_xor_pd, _mm_add_pd, _mm_cvtsd_f64,
+    _mm_setzero_pd, _mm_unpackhi_pd,
 };
 
 use nalgebra::Vector3;
@@ -93,7 +93,8 @@ fn fast_support_sums_avx2(points: &[Vec2], bounds: &[f64], xi: &Vector3<f64>, fl
     let done = n - n % 4;
     let (ux, uy, omega) = (_mm256_set1_pd(xi.x), _mm256_set1_pd(xi.y), _mm256_set1_pd(xi.z));
     let (floor, one, sign) = (_mm256_set1_pd(floor), _mm256_set1_pd(1.0), _mm256_set1_pd(-0.0));
-    let mut sums = [_mm_setzero_pd(); 10];
+    // Two sums' two lanes per register, `[sum 2j lane 0, lane 1, sum 2j+1 lane 0, lane 1]`.
+    let mut pairs = [_mm256_setzero_pd(); 5];
     for (p, b) in points[..done].chunks_exact(4).zip(bounds[..done].chunks_exact(4)) {
         let rx = _mm256_setr_pd(p[0].x, p[1].x, p[2].x, p[3].x);
         let ry = _mm256_setr_pd(p[0].y, p[1].y, p[2].y, p[3].y);
@@ -123,11 +124,22 @@ fn fast_support_sums_avx2(points: &[Vec2], bounds: &[f64], xi: &Vector3<f64>, fl
             _mm256_mul_pd(ky, t2),
             _mm256_mul_pd(kz, t2),
         ];
-        for (sum, term) in sums.iter_mut().zip(terms) {
-            *sum = add_halves(*sum, term);
+        for (j, pair) in pairs.iter_mut().enumerate() {
+            *pair = add_pair_halves(*pair, terms[2 * j], terms[2 * j + 1]);
         }
     }
-    (sums.map(|s| store(s)), done)
+    let halves = pairs.map(|pair| [store(_mm256_castpd256_pd128(pair)), store(_mm256_extractf128_pd::<1>(pair))]);
+    (std::array::from_fn(|j| halves[j / 2][j % 2]), done)
+}
+
+/// [`add_halves`] of two sums at once, `pair` holding both (`[a₀, a₁, b₀, b₁]`): adds the low
+/// halves of `a` and `b`, then their high halves, each lane in the order `add_halves` adds it.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn add_pair_halves(pair: __m256d, a: __m256d, b: __m256d) -> __m256d {
+    use std::arch::x86_64::_mm256_permute2f128_pd;
+    let (low, high) = (_mm256_permute2f128_pd::<0x20>(a, b), _mm256_permute2f128_pd::<0x31>(a, b));
+    _mm256_add_pd(_mm256_add_pd(pair, low), high)
 }
 
 /// The floor map's sum of feature cosines `Σ cos(ω_i·x + b_i)` over the first `4·⌊n/4⌋` of its
@@ -238,6 +250,64 @@ fn add_lanes_in_order<const K: usize>(sums: &mut [f64; K], terms: [__m256d; K]) 
     }
 }
 
+/// Sums of four kernels' terms side by side in one register, `[sum 0, sum 1, sum 2, sum 3]`.
+/// Adds `terms` (`terms[j]` the four elements' terms of sum j) lane by lane: each sum gets its
+/// element 0, then 1, 2 and 3, the order [`add_lanes_in_order`] adds them in, by a 4×4
+/// transpose and four packed additions instead of four scalar additions per sum.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn add_transposed_in_order(sums: __m256d, terms: [__m256d; 4]) -> __m256d {
+    use std::arch::x86_64::{_mm256_permute2f128_pd, _mm256_unpackhi_pd, _mm256_unpacklo_pd};
+    let [t0, t1, t2, t3] = terms;
+    // [t0₀, t1₀, t0₂, t1₂], [t0₁, t1₁, t0₃, t1₃], and the same of t2 and t3.
+    let (low01, high01) = (_mm256_unpacklo_pd(t0, t1), _mm256_unpackhi_pd(t0, t1));
+    let (low23, high23) = (_mm256_unpacklo_pd(t2, t3), _mm256_unpackhi_pd(t2, t3));
+    let element0 = _mm256_permute2f128_pd::<0x20>(low01, low23);
+    let element1 = _mm256_permute2f128_pd::<0x20>(high01, high23);
+    let element2 = _mm256_permute2f128_pd::<0x31>(low01, low23);
+    let element3 = _mm256_permute2f128_pd::<0x31>(high01, high23);
+    _mm256_add_pd(_mm256_add_pd(_mm256_add_pd(_mm256_add_pd(sums, element0), element1), element2), element3)
+}
+
+/// Up to twelve ordered sums in three registers of four ([`add_transposed_in_order`]): the
+/// exact kernel's ten and the smoothed derivatives' nine, with the spare lanes summing zeros.
+#[cfg(target_arch = "x86_64")]
+struct TransposedSums([__m256d; 3]);
+
+#[cfg(target_arch = "x86_64")]
+impl TransposedSums {
+    #[target_feature(enable = "avx2")]
+    fn load(sums: &[f64; 10]) -> TransposedSums {
+        TransposedSums([
+            _mm256_setr_pd(sums[0], sums[1], sums[2], sums[3]),
+            _mm256_setr_pd(sums[4], sums[5], sums[6], sums[7]),
+            _mm256_setr_pd(sums[8], sums[9], 0.0, 0.0),
+        ])
+    }
+
+    /// Adds `terms` (as many as the kernel has sums; the rest of twelve are zeros).
+    #[target_feature(enable = "avx2")]
+    fn add<const K: usize>(&mut self, terms: [__m256d; K]) {
+        use std::arch::x86_64::_mm256_setzero_pd;
+        let term = |j: usize| if j < K { terms[j] } else { _mm256_setzero_pd() };
+        for (g, sums) in self.0.iter_mut().enumerate() {
+            *sums = add_transposed_in_order(*sums, [term(4 * g), term(4 * g + 1), term(4 * g + 2), term(4 * g + 3)]);
+        }
+    }
+
+    /// Writes the first `k` sums back to `sums`.
+    #[target_feature(enable = "avx2")]
+    fn store(&self, sums: &mut [f64; 10], k: usize) {
+        let lanes = self.0.map(|r| {
+            let (low, high) = (_mm256_castpd256_pd128(r), _mm256_extractf128_pd::<1>(r));
+            [store(low), store(high)]
+        });
+        for (j, sum) in sums.iter_mut().enumerate().take(k) {
+            *sum = lanes[j / 4][(j % 4) / 2][j % 2];
+        }
+    }
+}
+
 /// Runs `$body` on each whole chunk of four elements of `$points` and `$bounds` with
 /// `$vx`, `$vy` (the elements' velocities under `$xi`), `$squares` (`v_x² + v_y²`), `$rx`,
 /// `$ry` and `$b` bound, as `element_speed_lanes` computes them; one loop per kernel, so that
@@ -292,7 +362,7 @@ fn ordered_sums_avx2(
             sums[0] = sum[0];
         }
         OrderedKernel::Exact(floor) => {
-            let floor = _mm256_set1_pd(floor);
+            let (floor, mut acc) = (_mm256_set1_pd(floor), TransposedSums::load(sums));
             for_chunks_of_four!(points, bounds, done, xi, |vx, vy, squares, rx, ry, b| {
                 let s = _mm256_sqrt_pd(squares);
                 let moving = _mm256_cmp_pd::<_CMP_GT_OQ>(s, zero);
@@ -321,12 +391,12 @@ fn ordered_sums_avx2(
                         *term = _mm256_and_pd(*term, moving);
                     }
                 }
-                add_lanes_in_order(sums, terms);
+                acc.add(terms);
             });
+            acc.store(sums, 10);
         }
         OrderedKernel::SmoothedDerivatives(e2) => {
-            let e2 = _mm256_set1_pd(e2);
-            let mut nine = [sums[0], sums[1], sums[2], sums[3], sums[4], sums[5], sums[6], sums[7], sums[8]];
+            let (e2, mut acc) = (_mm256_set1_pd(e2), TransposedSums::load(sums));
             for_chunks_of_four!(points, bounds, done, xi, |vx, vy, squares, rx, ry, b| {
                 let s = _mm256_sqrt_pd(squares);
                 let sigma = _mm256_sqrt_pd(_mm256_add_pd(_mm256_mul_pd(s, s), e2));
@@ -338,22 +408,19 @@ fn ordered_sums_avx2(
                 let (j2x, j2y) = (_mm256_xor_pd(ry, sign), rx);
                 let row0 = _mm256_add_pd(_mm256_mul_pd(a00, j2x), _mm256_mul_pd(a01, j2y));
                 let row1 = _mm256_add_pd(_mm256_mul_pd(a01, j2x), _mm256_mul_pd(a11, j2y));
-                add_lanes_in_order(
-                    &mut nine,
-                    [
-                        _mm256_mul_pd(b, nx),
-                        _mm256_mul_pd(b, ny),
-                        _mm256_mul_pd(b, _mm256_add_pd(_mm256_mul_pd(j2x, nx), _mm256_mul_pd(rx, ny))),
-                        _mm256_mul_pd(k, a00),
-                        _mm256_mul_pd(k, a01),
-                        _mm256_mul_pd(k, a11),
-                        _mm256_mul_pd(k, row0),
-                        _mm256_mul_pd(k, row1),
-                        _mm256_mul_pd(k, _mm256_add_pd(_mm256_mul_pd(j2x, row0), _mm256_mul_pd(j2y, row1))),
-                    ],
-                );
+                acc.add([
+                    _mm256_mul_pd(b, nx),
+                    _mm256_mul_pd(b, ny),
+                    _mm256_mul_pd(b, _mm256_add_pd(_mm256_mul_pd(j2x, nx), _mm256_mul_pd(rx, ny))),
+                    _mm256_mul_pd(k, a00),
+                    _mm256_mul_pd(k, a01),
+                    _mm256_mul_pd(k, a11),
+                    _mm256_mul_pd(k, row0),
+                    _mm256_mul_pd(k, row1),
+                    _mm256_mul_pd(k, _mm256_add_pd(_mm256_mul_pd(j2x, row0), _mm256_mul_pd(j2y, row1))),
+                ]);
             });
-            sums[..9].copy_from_slice(&nine);
+            acc.store(sums, 9);
         }
     }
     done
