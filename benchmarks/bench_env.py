@@ -36,7 +36,7 @@ import os
 import platform
 import statistics
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -45,6 +45,7 @@ import numpy as np
 from gymnasium.envs.classic_control.cartpole import CartPoleVectorEnv
 
 import compush
+import compush.sim.scenario
 from compush.env.single import HEADING_SCALE
 from compush.env.vector import ComPushVectorEnv
 
@@ -173,7 +174,7 @@ def best(run: Callable[[], float], repeats: int) -> float:
 
 
 def single_workload(
-    make: Callable[[], Any], actions: np.ndarray, seed: int, started: Callable[[], None] = lambda: None
+    make: Callable[[], Any], actions: Sequence[Any] | np.ndarray, seed: int, started: Callable[[], None] = lambda: None
 ) -> Callable[[], float]:
     """Runs `actions` through a fresh env from `make`, resetting when an episode ends; [s].
 
@@ -297,7 +298,7 @@ def measure(
         if threshold is not None:
             env._batch.set_parallel_threshold(threshold)
         timed_batch[:] = [Timed(env._batch)]
-        env._batch = timed_batch[0]
+        env._batch = timed_batch[0]  # type: ignore[assignment]  # a timing proxy in the Batch's place
         return env
 
     runs = []

@@ -12,6 +12,7 @@ Usage: python3 benchmarks/summarize_criterion.py [target/criterion]
 import json
 import re
 import sys
+from collections.abc import Iterator
 from pathlib import Path
 
 
@@ -23,12 +24,12 @@ def fmt_time(ns: float) -> str:
     return f"{ns:.3g} ns"
 
 
-def natural_key(text: str):
+def natural_key(text: str) -> list[int | str]:
     """Sort key that orders embedded numbers numerically (n=64 before n=1024)."""
     return [int(part) if part.isdigit() else part for part in re.split(r"(\d+)", text)]
 
 
-def rows(root: Path):
+def rows(root: Path) -> Iterator[tuple[str, float, float, float, int | None]]:
     for estimates in root.glob("**/new/estimates.json"):
         meta_path = estimates.parent / "benchmark.json"
         meta = json.loads(meta_path.read_text()) if meta_path.exists() else {}

@@ -73,7 +73,7 @@ cargo test --release --locked -p compush-core
 step "python: format, lints and types"
 ruff format --check envs tests benchmarks baselines scripts
 ruff check envs tests benchmarks baselines scripts
-mypy envs/compush
+mypy  # the files pyproject.toml names: envs/compush and benchmarks
 
 step "python: tests against the installed package (SB3, RL Zoo, Ray)"
 # tests/test_ray.py and the SB3 tests skip where their imports fail; here they must not.
