@@ -210,9 +210,9 @@ pub(super) enum OrderedKernel {
     Dissipation,
     /// `b·sqrt(v_x² + v_y² + ε²)` with ε² given: one sum.
     SmoothedDissipation(f64),
-    /// `eval_grid_exact`'s ten terms (`GridTerms`), with its speed floor given.
+    /// `eval_grid_exact`'s ten terms (`dynamics::exact_terms`), with its speed floor given.
     Exact(f64),
-    /// The smoothed derivatives' nine terms (`SmoothedTerms`), with ε² given.
+    /// The smoothed derivatives' nine terms (`dynamics::smoothed_terms`), with ε² given.
     SmoothedDerivatives(f64),
 }
 
@@ -329,8 +329,8 @@ macro_rules! for_chunks_of_four {
 }
 
 /// [`ordered_sums`]' kernels, four elements per pass, operation for operation their SSE2
-/// forms in `friction/dynamics.rs` (`element_speed_lanes`, `GridTerms::new`,
-/// `SmoothedTerms::new`); negation is a sign flip, as `wide`'s, and `max(s, floor)` is
+/// forms in `friction/dynamics.rs` (`element_speed_lanes`, `exact_terms`,
+/// `smoothed_terms`); negation is a sign flip, as `wide`'s, and `max(s, floor)` is
 /// `floor < s ? s : floor`, as `wide`'s `fast_max` (`_mm256_max_pd` returns its second
 /// operand unless the first is greater).
 #[cfg(target_arch = "x86_64")]

@@ -237,98 +237,82 @@ fn element_speed_lanes(xi: &Vector3<f64>, rx: Lanes, ry: Lanes) -> (Lanes, Lanes
     (vx, vy, (vx * vx + vy * vy).sqrt())
 }
 
-/// The exact grid tier's per-element terms of [`Problem::eval_grid_exact`] for [`LANES`]
-/// elements: the dissipation `b·s`, the gradient `b·n` (n = v/s) with its moment, and the
-/// Hessian's upper triangle `k·t·tᵀ` (t = ẑ × n through J, k = b / max(s, floor)).
-struct GridTerms {
-    dissipation: [f64; LANES],
-    g0: [f64; LANES],
-    g1: [f64; LANES],
-    g2: [f64; LANES],
-    h00: [f64; LANES],
-    h01: [f64; LANES],
-    h02: [f64; LANES],
-    h11: [f64; LANES],
-    h12: [f64; LANES],
-    h22: [f64; LANES],
-}
-
-impl GridTerms {
-    /// Each term with the scalar form's operations and grouping (x/s a division, `k * t * t`
-    /// as `(k·t)·t`), so each lane is bit for bit the scalar term. An element at rest (s = 0,
-    /// or NaN) contributed nothing but its `b·s` to the scalar sums (`if s > 0.0`); here its
-    /// gradient and Hessian terms are masked to +0.0 instead, which leaves each sum's bits
-    /// unchanged: these sums start at +0.0 and so are never -0.0 (under round-to-nearest a sum
-    /// is -0.0 only when both addends are), and `x + (+0.0)` is `x` for every other `x`,
-    /// NaN and infinities included.
-    #[inline]
-    fn new(xi: &Vector3<f64>, floor: Lanes, rx: Lanes, ry: Lanes, b: Lanes) -> GridTerms {
-        let (vx, vy, s) = element_speed_lanes(xi, rx, ry);
-        let moving = s.simd_gt(Lanes::ZERO);
-        let (nx, ny) = (vx / s, vy / s);
-        let minus_ry = -ry;
-        let (tx, ty) = (-ny, nx);
-        let t2 = minus_ry * tx + rx * ty;
-        // `fast_max` is `floor < s ? s : floor`, which is `f64::max` here: `floor` is positive
-        // and never NaN (a NaN `s` gives `floor` either way).
-        let k = b / s.fast_max(floor);
-        // While sliding every element moves, the mask is all ones and the `and` a no-op.
-        let all_moving = moving.all();
-        let masked = |term: Lanes| if all_moving { term.to_array() } else { (term & moving).to_array() };
-        GridTerms {
-            dissipation: (b * s).to_array(),
-            g0: masked(b * nx),
-            g1: masked(b * ny),
-            g2: masked(b * (minus_ry * nx + rx * ny)),
-            h00: masked(k * tx * tx),
-            h01: masked(k * tx * ty),
-            h02: masked(k * tx * t2),
-            h11: masked(k * ty * ty),
-            h12: masked(k * ty * t2),
-            h22: masked(k * t2 * t2),
+/// Adds the first `len` lanes of each of `terms` to its sum, lane 0 first: element order, the
+/// order of the scalar loops over the elements that the exact solver's lane kernels replaced.
+#[inline(always)]
+fn add_lanes_in_order<const K: usize>(sums: &mut [f64; K], terms: [Lanes; K], len: usize) {
+    for (sum, term) in sums.iter_mut().zip(terms) {
+        for lane in &term.to_array()[..len] {
+            *sum += lane;
         }
     }
+}
+
+/// The exact grid tier's per-element terms of [`Problem::eval_grid_exact`] for [`LANES`]
+/// elements, in its sums' order: the dissipation `b·s`, the gradient `b·n` (n = v/s) with its
+/// moment, and the Hessian's upper triangle `k·t·tᵀ` (t = ẑ × n through J, k = b / max(s,
+/// floor)) as h00, h01, h02, h11, h12, h22.
+///
+/// Each term with the scalar form's operations and grouping (x/s a division, `k * t * t` as
+/// `(k·t)·t`), so each lane is bit for bit the scalar term. An element at rest (s = 0, or NaN)
+/// contributed nothing but its `b·s` to the scalar sums (`if s > 0.0`); here its gradient and
+/// Hessian terms are masked to +0.0 instead, which leaves each sum's bits unchanged: these sums
+/// start at +0.0 and so are never -0.0 (under round-to-nearest a sum is -0.0 only when both
+/// addends are), and `x + (+0.0)` is `x` for every other `x`, NaN and infinities included.
+#[inline]
+fn exact_terms(xi: &Vector3<f64>, floor: Lanes, rx: Lanes, ry: Lanes, b: Lanes) -> [Lanes; 10] {
+    let (vx, vy, s) = element_speed_lanes(xi, rx, ry);
+    let moving = s.simd_gt(Lanes::ZERO);
+    let (nx, ny) = (vx / s, vy / s);
+    let minus_ry = -ry;
+    let (tx, ty) = (-ny, nx);
+    let t2 = minus_ry * tx + rx * ty;
+    // `fast_max` is `floor < s ? s : floor`, which is `f64::max` here: `floor` is positive
+    // and never NaN (a NaN `s` gives `floor` either way).
+    let k = b / s.fast_max(floor);
+    // While sliding every element moves, the mask is all ones and the `and` a no-op.
+    let all_moving = moving.all();
+    let masked = |term: Lanes| if all_moving { term } else { term & moving };
+    [
+        b * s,
+        masked(b * nx),
+        masked(b * ny),
+        masked(b * (minus_ry * nx + rx * ny)),
+        masked(k * tx * tx),
+        masked(k * tx * ty),
+        masked(k * tx * t2),
+        masked(k * ty * ty),
+        masked(k * ty * t2),
+        masked(k * t2 * t2),
+    ]
 }
 
 /// The smoothed grid problem's per-element terms of [`Problem::derivatives`] for [`LANES`]
 /// elements: gradient `b·v/σ` with its moment and curvature `(b/σ)·Jᵀ(I − n nᵀ)J` (σ² = s² + ε²,
-/// n = v/σ, J = [[1, 0, -r_y], [0, 1, r_x]]). Each lane runs the scalar loop's operations in
-/// its order and grouping (`-n_x·n_y` as `(-n_x)·n_y`, `s` squared after its square root), so
-/// every term is bit for bit the scalar one; σ > 0 for ε > 0, so no element needs a mask.
-struct SmoothedTerms {
-    g0: [f64; LANES],
-    g1: [f64; LANES],
-    g2: [f64; LANES],
-    h00: [f64; LANES],
-    h01: [f64; LANES],
-    h02: [f64; LANES],
-    h11: [f64; LANES],
-    h12: [f64; LANES],
-    h22: [f64; LANES],
-}
-
-impl SmoothedTerms {
-    #[inline]
-    fn new(xi: &Vector3<f64>, e2: Lanes, rx: Lanes, ry: Lanes, b: Lanes) -> SmoothedTerms {
-        let (vx, vy, s) = element_speed_lanes(xi, rx, ry);
-        let sigma = (s * s + e2).sqrt();
-        let (nx, ny) = (vx / sigma, vy / sigma);
-        let k = b / sigma;
-        let (a00, a01, a11) = (Lanes::ONE - nx * nx, -nx * ny, Lanes::ONE - ny * ny);
-        let (j2x, j2y) = (-ry, rx);
-        let (row0, row1) = (a00 * j2x + a01 * j2y, a01 * j2x + a11 * j2y);
-        SmoothedTerms {
-            g0: (b * nx).to_array(),
-            g1: (b * ny).to_array(),
-            g2: (b * (-ry * nx + rx * ny)).to_array(),
-            h00: (k * a00).to_array(),
-            h01: (k * a01).to_array(),
-            h02: (k * row0).to_array(),
-            h11: (k * a11).to_array(),
-            h12: (k * row1).to_array(),
-            h22: (k * (j2x * row0 + j2y * row1)).to_array(),
-        }
-    }
+/// n = v/σ, J = [[1, 0, -r_y], [0, 1, r_x]]), in the order g0, g1, g2, h00, h01, h11, h02, h12,
+/// h22. Each lane runs the scalar loop's operations in its order and grouping (`-n_x·n_y` as
+/// `(-n_x)·n_y`, `s` squared after its square root), so every term is bit for bit the scalar
+/// one; σ > 0 for ε > 0, so no element needs a mask.
+#[inline]
+fn smoothed_terms(xi: &Vector3<f64>, e2: Lanes, rx: Lanes, ry: Lanes, b: Lanes) -> [Lanes; 9] {
+    let (vx, vy, s) = element_speed_lanes(xi, rx, ry);
+    let sigma = (s * s + e2).sqrt();
+    let (nx, ny) = (vx / sigma, vy / sigma);
+    let k = b / sigma;
+    let (a00, a01, a11) = (Lanes::ONE - nx * nx, -nx * ny, Lanes::ONE - ny * ny);
+    let (j2x, j2y) = (-ry, rx);
+    let (row0, row1) = (a00 * j2x + a01 * j2y, a01 * j2x + a11 * j2y);
+    [
+        b * nx,
+        b * ny,
+        b * (-ry * nx + rx * ny),
+        k * a00,
+        k * a01,
+        k * a11,
+        k * row0,
+        k * row1,
+        k * (j2x * row0 + j2y * row1),
+    ]
 }
 
 impl Problem<'_> {
@@ -353,16 +337,14 @@ impl Problem<'_> {
                 let mut sums = [-0.0; 10];
                 let done =
                     if avx2 { super::avx::ordered_sums(kernel, points, bounds, xi, &mut sums).unwrap_or(0) } else { 0 };
-                let mut dissipation = sums[0];
+                let mut dissipation = [sums[0]];
                 let e2 = Lanes::splat(e2);
                 for_element_lanes(&points[done..], &bounds[done..], |rx, ry, b, len| {
                     let (vx, vy, s) = element_speed_lanes(xi, rx, ry);
-                    let terms = if smoothed { b * (vx * vx + vy * vy + e2).sqrt() } else { b * s }.to_array();
-                    for term in &terms[..len] {
-                        dissipation += term;
-                    }
+                    let term = if smoothed { b * (vx * vx + vy * vy + e2).sqrt() } else { b * s };
+                    add_lanes_in_order(&mut dissipation, [term], len);
                 });
-                dissipation
+                dissipation[0]
             }
         }
     }
@@ -417,7 +399,7 @@ impl Problem<'_> {
                 // Only the smoothed problem gets here (the exact one returned above):
                 // gradient b·v/σ, curvature b·(σ²I − v vᵀ)/σ³ with σ² = |v|² + ε², accumulated
                 // in scalars (the 3×3 outer products per element dominate otherwise).
-                // Each element's terms LANES at a time (`SmoothedTerms`), summed one element
+                // Each element's terms LANES at a time (`smoothed_terms`), summed one element
                 // after the other in element order: the sums of the scalar loop, bit for bit.
                 let e2 = self.smoothing * self.smoothing;
                 let mut sums = [0.0; 10];
@@ -427,22 +409,12 @@ impl Problem<'_> {
                 } else {
                     0
                 };
-                let [mut g0, mut g1, mut g2, mut h00, mut h01, mut h11, mut h02, mut h12, mut h22, _] = sums;
+                let mut nine = [sums[0], sums[1], sums[2], sums[3], sums[4], sums[5], sums[6], sums[7], sums[8]];
                 let e2 = Lanes::splat(e2);
                 for_element_lanes(&points[done..], &bounds[done..], |rx, ry, b, len| {
-                    let terms = SmoothedTerms::new(xi, e2, rx, ry, b);
-                    for l in 0..len {
-                        g0 += terms.g0[l];
-                        g1 += terms.g1[l];
-                        g2 += terms.g2[l];
-                        h00 += terms.h00[l];
-                        h01 += terms.h01[l];
-                        h11 += terms.h11[l];
-                        h02 += terms.h02[l];
-                        h12 += terms.h12[l];
-                        h22 += terms.h22[l];
-                    }
+                    add_lanes_in_order(&mut nine, smoothed_terms(xi, e2, rx, ry, b), len);
                 });
+                let [g0, g1, g2, h00, h01, h11, h02, h12, h22] = nine;
                 grad += Vector3::new(g0, g1, g2) * self.h;
                 hess += Matrix3::new(h00, h01, h02, h01, h11, h12, h02, h12, h22) * self.h;
             }
@@ -479,26 +451,14 @@ impl Problem<'_> {
         } else {
             0
         };
-        let [mut dissipation, mut g0, mut g1, mut g2, mut h00, mut h01, mut h02, mut h11, mut h12, mut h22] = sums;
         // Every element's terms are computed LANES at a time (each lane bit for bit its scalar
         // value, see `element_speed_lanes`), then summed one element after the other in
         // element order, as the scalar loop over the elements did: the sums are unchanged.
         let floor = Lanes::splat(floor);
         for_element_lanes(&points[done..], &bounds[done..], |rx, ry, b, len| {
-            let terms = GridTerms::new(xi, floor, rx, ry, b);
-            for l in 0..len {
-                dissipation += terms.dissipation[l];
-                g0 += terms.g0[l];
-                g1 += terms.g1[l];
-                g2 += terms.g2[l];
-                h00 += terms.h00[l];
-                h01 += terms.h01[l];
-                h02 += terms.h02[l];
-                h11 += terms.h11[l];
-                h12 += terms.h12[l];
-                h22 += terms.h22[l];
-            }
+            add_lanes_in_order(&mut sums, exact_terms(xi, floor, rx, ry, b), len);
         });
+        let [dissipation, g0, g1, g2, h00, h01, h02, h11, h12, h22] = sums;
         grad += Vector3::new(g0, g1, g2) * self.h;
         hess += Matrix3::new(h00, h01, h02, h01, h11, h12, h02, h12, h22) * self.h;
         let d = xi - self.xi0;
