@@ -7,12 +7,14 @@
 //! builds the bench scenario (PRESET, default `paper-sim`; `paper-lab` for the floor map, `phase_time_limit = 1e5`, headings alternating
 //! ±0.3 rad as in `benches/physics.rs`), warms up, then runs `n` env steps (or `n` resets with
 //! fresh seeds and `task.com_sampling` at 30 mm, so a new CoM is drawn each time). Subtract a run with `n = 0` and divide by `n`
-//! for the per-step count; the example prints a checksum of the trajectory so that a change of
+//! for the per-step count; the example prints a checksum of the trajectory (of a reset: the
+//! inertia, the first observation and every support's position and bound) so that a change of
 //! arithmetic shows.
 
 use std::hint::black_box;
 use std::sync::Arc;
 
+use compush_core::friction::body::Contact;
 use compush_core::spec::FrictionTier;
 use compush_core::{Episode, Model, Scenario};
 
@@ -53,7 +55,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for i in 0..n {
         if reset {
             let obs = episode.reset(Some(i as u64 + 1), None)?;
-            checksum += episode.body().mass.inertia + obs.heading;
+            checksum += episode.body().mass.inertia + obs.heading + supports_checksum(&episode.body().contact);
         } else {
             let heading = if held {
                 // A fixed linear congruential sequence (Knuth's MMIX constants): the same
@@ -75,4 +77,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let p = episode.payload();
     println!("{mode} n={n}: checksum {checksum:.17e}, yaw {:.17e}, x {:.17e}", p.yaw, p.position.x);
     Ok(())
+}
+
+/// A sum over the body's supports (position and bound of each, weighted by its index, so that
+/// a reordering shows too); 0 for the tiers without supports.
+fn supports_checksum(contact: &Contact) -> f64 {
+    match contact {
+        Contact::Grid { points, bounds, .. } => points
+            .iter()
+            .zip(bounds)
+            .enumerate()
+            .map(|(i, (p, b))| (i as f64 + 1.0) * (p.x + 2.0 * p.y + 3.0 * b))
+            .sum(),
+        _ => 0.0,
+    }
 }

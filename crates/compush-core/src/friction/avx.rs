@@ -32,20 +32,10 @@ use crate::geometry::Vec2;
 /// triangle), each lane as `[lane 0, lane 1]`.
 pub(super) type FastSums = [[f64; 2]; 10];
 
-/// Whether this CPU runs the AVX2 kernels. Overridden to `false` by the environment variable
-/// `COMPUSH_NO_AVX2` (any value), read once, so that the SSE2 path can be timed or checked on
-/// the same machine.
-#[cfg(target_arch = "x86_64")]
+/// Whether this CPU runs the AVX2 kernels ([`crate::geometry`]'s one check, which the
+/// environment variable `COMPUSH_NO_AVX2` turns off).
 pub(super) fn enabled() -> bool {
-    static ENABLED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-    *ENABLED
-        .get_or_init(|| std::env::var_os("COMPUSH_NO_AVX2").is_none() && std::arch::is_x86_feature_detected!("avx2"))
-}
-
-/// No AVX2 off x86-64: every kernel runs its portable lanes.
-#[cfg(not(target_arch = "x86_64"))]
-pub(super) fn enabled() -> bool {
-    false
+    crate::geometry::avx2_enabled()
 }
 
 /// `eval_fast`'s per-support sums over the first `4·⌊n/4⌋` supports (n = the shorter of

@@ -16,7 +16,6 @@
 //! itself a physical set of point supports, stepped by the grid tier's exact solver.
 
 use nalgebra::{DMatrix, DVector};
-use wide::f64x2;
 
 use super::shape::Vec2;
 
@@ -52,6 +51,30 @@ pub struct Rule {
 /// Moments are matched to a relative residual of about 1e-12; `None` if the measure is empty or
 /// degenerate (all weight on one point is returned as that one point).
 pub fn compress(points: &[Vec2], weights: &[f64], origin: Vec2, degree: usize) -> Option<Rule> {
+    #[cfg(target_arch = "x86_64")]
+    if super::cpu::avx2_enabled() {
+        // SAFETY: `avx2_enabled()` checked that this CPU has AVX2, the only requirement of the
+        // target-feature function.
+        #[allow(unsafe_code)]
+        return unsafe { compress_avx2(points, weights, origin, degree) };
+    }
+    compress_body(points, weights, origin, degree)
+}
+
+/// [`compress`] compiled for AVX2: the same source as [`compress_body`], whose element-wise
+/// loops (the moment matrix, the gradient's four columns per pass, the Householder
+/// reflections) the compiler then runs four `f64` per register instead of two. Every lane
+/// runs the same IEEE operations in the same order (nothing is reassociated or fused), so the
+/// rule is the same bit for bit; a unit test compares the two on this machine.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn compress_avx2(points: &[Vec2], weights: &[f64], origin: Vec2, degree: usize) -> Option<Rule> {
+    compress_body(points, weights, origin, degree)
+}
+
+/// [`compress`]'s work, inlined into its SSE2 and AVX2 forms.
+#[inline(always)]
+fn compress_body(points: &[Vec2], weights: &[f64], origin: Vec2, degree: usize) -> Option<Rule> {
     let n = points.len().min(weights.len());
     let total: f64 = weights[..n].iter().sum();
     if n == 0 || !(total > 0.0 && total.is_finite()) {
@@ -94,6 +117,7 @@ pub fn compress(points: &[Vec2], weights: &[f64], origin: Vec2, degree: usize) -
 const NNLS_MAX_OUTER: usize = 200;
 
 /// Lawson–Hanson non-negative least squares: `argmin |A x − b|` subject to `x ≥ 0`.
+#[inline(always)]
 fn nnls(a: &DMatrix<f64>, b: &DVector<f64>) -> Option<DVector<f64>> {
     let (rows, cols) = a.shape();
     let mut x: DVector<f64> = DVector::zeros(cols);
@@ -102,18 +126,20 @@ fn nnls(a: &DMatrix<f64>, b: &DVector<f64>) -> Option<DVector<f64>> {
     let tolerance = 1e-13 * scale * (rows as f64);
     // The passive columns in ascending order, as `(0..cols).filter(passive)` lists them.
     let mut set: Vec<usize> = Vec::with_capacity(rows);
-    // Aᵀ·residual, two columns at a time: `column_pairs[p·rows + k]` holds row k of the
-    // columns 2p and 2p + 1 (a zero column pads an odd count).
-    let mut gradient = vec![0.0; cols];
-    let mut column_pairs = vec![f64x2::ZERO; cols.div_ceil(2) * rows];
-    for (p, pair) in column_pairs.chunks_exact_mut(rows).enumerate() {
-        let first = &a.as_slice()[2 * p * rows..(2 * p + 1) * rows];
-        let second = a.as_slice().get((2 * p + 1) * rows..(2 * p + 2) * rows);
-        for (k, lanes) in pair.iter_mut().enumerate() {
-            *lanes = f64x2::new([first[k], second.map_or(0.0, |c| c[k])]);
+    // Aᵀ·residual, four columns at a time: `column_quads[q·rows + k]` holds row k of the
+    // columns 4q to 4q + 3 (zero columns pad the last group).
+    let mut gradient = vec![0.0; cols.div_ceil(QUAD) * QUAD];
+    let mut column_quads = vec![[0.0; QUAD]; cols.div_ceil(QUAD) * rows];
+    for (q, quad) in column_quads.chunks_exact_mut(rows).enumerate() {
+        for lane in 0..QUAD {
+            if let Some(column) = a.as_slice().get((QUAD * q + lane) * rows..(QUAD * q + lane + 1) * rows) {
+                for (row, value) in quad.iter_mut().zip(column) {
+                    row[lane] = *value;
+                }
+            }
         }
     }
-    let mut residual_lanes = vec![f64x2::ZERO; rows];
+    let mut residual_lanes = vec![[0.0; QUAD]; rows];
     let mut least_squares = LeastSquares::new(rows);
     for _ in 0..NNLS_MAX_OUTER {
         // Only passive columns are non-zero in x.
@@ -125,16 +151,12 @@ fn nnls(a: &DMatrix<f64>, b: &DVector<f64>) -> Option<DVector<f64>> {
             break;
         }
         for (lanes, r) in residual_lanes.iter_mut().zip(residual.iter()) {
-            *lanes = f64x2::splat(*r);
+            *lanes = [*r; QUAD];
         }
-        for (p, pair) in column_pairs.chunks_exact(rows).enumerate() {
-            let g = nalgebra_dot_pair(pair, &residual_lanes).to_array();
-            gradient[2 * p] = g[0];
-            if 2 * p + 1 < cols {
-                gradient[2 * p + 1] = g[1];
-            }
+        for (quad, g) in column_quads.chunks_exact(rows).zip(gradient.chunks_exact_mut(QUAD)) {
+            g.copy_from_slice(&nalgebra_dot_quad(quad, &residual_lanes));
         }
-        let candidate = (0..cols).filter(|j| !passive[*j]).max_by(|i, j| gradient[*i].total_cmp(&gradient[*j]));
+        let candidate = last_maximum_outside(&gradient[..cols], &passive);
         let Some(j) = candidate else { break };
         if gradient[j] <= tolerance {
             break;
@@ -171,35 +193,68 @@ fn nnls(a: &DMatrix<f64>, b: &DVector<f64>) -> Option<DVector<f64>> {
     x.iter().all(|v| v.is_finite()).then_some(x)
 }
 
-/// The dot products of two columns with one vector (`y`, each element in both lanes), each
+/// The index of the largest `values[j]` with `excluded[j]` false, in `f64::total_cmp`'s order,
+/// the last of equal ones, as `filter(..).max_by(total_cmp)` picks it; `None` if every index is
+/// excluded. Each value's total-order key is computed once, as `total_cmp` computes it for
+/// both sides of every comparison.
+#[inline(always)]
+fn last_maximum_outside(values: &[f64], excluded: &[bool]) -> Option<usize> {
+    let key = |v: f64| {
+        let bits = v.to_bits() as i64;
+        bits ^ ((((bits >> 63) as u64) >> 1) as i64)
+    };
+    let mut best: Option<(usize, i64)> = None;
+    for (j, (value, skip)) in values.iter().zip(excluded).enumerate() {
+        if *skip {
+            continue;
+        }
+        let k = key(*value);
+        if best.is_none_or(|(_, b)| k >= b) {
+            best = Some((j, k));
+        }
+    }
+    best.map(|(j, _)| j)
+}
+
+/// Columns per pass of the NNLS gradient: one AVX2 register, or two SSE2 ones.
+const QUAD: usize = 4;
+
+/// The dot products of four columns (`x[k]` holds row k of each) with one vector `y`, each
 /// summed exactly as nalgebra 0.35's `Matrix::dot` sums a dynamically sized column (`dotx` in
 /// base/blas.rs), so that the gradient has the bits `a.tr_mul(&r)` gave: eight partial sums
 /// from +0.0 over the blocks of eight (partial `m` takes the elements `8p + m`), folded as
 /// `(s0 + s4), (s1 + s5), (s2 + s6), (s3 + s7)` into a sum from +0.0, then the tail one
-/// element at a time. The two lanes never mix, and packed mul and add round as the scalar ones.
-fn nalgebra_dot_pair(x: &[f64x2], y: &[f64x2]) -> f64x2 {
+/// element at a time. The four lanes never mix, so the compiler may run them in one register.
+#[inline(always)]
+fn nalgebra_dot_quad(x: &[[f64; QUAD]], y: &[[f64; QUAD]]) -> [f64; QUAD] {
     let n = x.len().min(y.len());
     let (x, y) = (&x[..n], &y[..n]);
     let blocks = n / 8 * 8;
-    let mut partial = [f64x2::ZERO; 8];
+    let mut partial = [[0.0; QUAD]; 8];
     for (xb, yb) in x[..blocks].chunks_exact(8).zip(y[..blocks].chunks_exact(8)) {
         for m in 0..8 {
-            partial[m] += xb[m] * yb[m];
+            for lane in 0..QUAD {
+                partial[m][lane] += xb[m][lane] * yb[m][lane];
+            }
         }
     }
-    let mut sum = f64x2::ZERO;
-    sum += partial[0] + partial[4];
-    sum += partial[1] + partial[5];
-    sum += partial[2] + partial[6];
-    sum += partial[3] + partial[7];
+    let mut sum = [0.0; QUAD];
+    for m in 0..4 {
+        for lane in 0..QUAD {
+            sum[lane] += partial[m][lane] + partial[m + 4][lane];
+        }
+    }
     for (xk, yk) in x[blocks..].iter().zip(&y[blocks..]) {
-        sum += *xk * *yk;
+        for lane in 0..QUAD {
+            sum[lane] += xk[lane] * yk[lane];
+        }
     }
     sum
 }
 
 /// `x · y` summed as nalgebra 0.35's `Matrix::dot` sums a dynamically sized vector (`dotx` in
-/// base/blas.rs): [`nalgebra_dot_pair`]'s order, one lane.
+/// base/blas.rs): [`nalgebra_dot_quad`]'s order, one lane.
+#[inline(always)]
 fn nalgebra_dot(x: &[f64], y: &[f64]) -> f64 {
     let n = x.len().min(y.len());
     let (x, y) = (&x[..n], &y[..n]);
@@ -224,6 +279,7 @@ fn nalgebra_dot(x: &[f64], y: &[f64]) -> f64 {
 /// nalgebra 0.35's `Reflection::reflect_with_sign` on one column: `col ← f·axis + sign·col`
 /// with `f = (axis · col − 0)·(sign·−2)` (its axpy computes `(f·axis)·1 + sign·col`, and the
 /// factor 1 is exact).
+#[inline(always)]
 fn reflect_column(axis: &[f64], column: &mut [f64], sign: f64) {
     let factor = (nalgebra_dot(axis, column) - 0.0) * (sign * -2.0);
     for (c, a) in column.iter_mut().zip(axis) {
@@ -270,6 +326,7 @@ impl LeastSquares {
         }
     }
 
+    #[inline(always)]
     fn solve(&mut self, a: &DMatrix<f64>, b: &DVector<f64>, set: &[usize]) -> Option<DVector<f64>> {
         let rows = self.rows;
         let k = set.len();
@@ -344,6 +401,7 @@ impl LeastSquares {
 
 /// nalgebra 0.35's `householder::reflection_axis_mut` on `axis` (a column from the diagonal
 /// down), operation for operation: the signed norm it returns and whether the axis is usable.
+#[inline(always)]
 fn reflection_axis(axis: &mut [f64]) -> (f64, bool) {
     let square_norm = 0.0 + nalgebra_dot(axis, axis);
     let norm = square_norm.sqrt();
@@ -392,23 +450,61 @@ mod tests {
     }
 
     #[test]
-    fn the_paired_dot_has_the_bits_of_nalgebras_dot() {
+    fn the_four_column_dot_has_the_bits_of_nalgebras_dot() {
         // Lengths on both sides of the blocks of eight; values of mixed signs and magnitudes,
         // so that any other summation order would round differently somewhere.
         let value = |k: usize, salt: f64| ((k as f64 + salt) * 0.7548776662).sin() * 10f64.powi((k % 7) as i32 - 3);
         for n in 0..=40 {
-            let (c0, c1, y): (Vec<f64>, Vec<f64>, Vec<f64>) = (
-                (0..n).map(|k| value(k, 0.1)).collect(),
-                (0..n).map(|k| value(k, 2.3)).collect(),
-                (0..n).map(|k| value(k, 5.9)).collect(),
-            );
-            let pairs: Vec<f64x2> = c0.iter().zip(&c1).map(|(a, b)| f64x2::new([*a, *b])).collect();
-            let y_lanes: Vec<f64x2> = y.iter().map(|v| f64x2::splat(*v)).collect();
-            let got = nalgebra_dot_pair(&pairs, &y_lanes).to_array();
+            let columns: Vec<Vec<f64>> =
+                [0.1, 2.3, 4.7, 8.9].iter().map(|salt| (0..n).map(|k| value(k, *salt)).collect()).collect();
+            let y: Vec<f64> = (0..n).map(|k| value(k, 5.9)).collect();
+            let quads: Vec<[f64; QUAD]> = (0..n).map(|k| std::array::from_fn(|lane| columns[lane][k])).collect();
+            let y_lanes: Vec<[f64; QUAD]> = y.iter().map(|v| [*v; QUAD]).collect();
+            let got = nalgebra_dot_quad(&quads, &y_lanes);
             let y = DVector::from_vec(y);
-            for (lane, column) in [c0, c1].into_iter().enumerate() {
+            for (lane, column) in columns.into_iter().enumerate() {
                 let expected = DVector::from_vec(column).dot(&y);
                 assert_eq!(got[lane].to_bits(), expected.to_bits(), "length {n}, lane {lane}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_candidate_is_the_one_max_by_total_cmp_picks() {
+        // Ties (the last wins), signed zeros (−0 < +0 in the total order), NaNs of both signs
+        // (above and below every number), infinities and excluded maxima.
+        let values = [1.0, -0.0, 0.0, 3.0, 3.0, f64::NAN, -f64::NAN, f64::INFINITY, -2.0, 0.0, -0.0, f64::NEG_INFINITY];
+        for mask in 0u32..(1 << values.len()) {
+            let excluded: Vec<bool> = (0..values.len()).map(|j| mask >> j & 1 == 1).collect();
+            for len in [values.len(), 5, 3, 0] {
+                let expected = (0..len).filter(|j| !excluded[*j]).max_by(|i, j| values[*i].total_cmp(&values[*j]));
+                assert_eq!(last_maximum_outside(&values[..len], &excluded[..len]), expected, "mask {mask:b}, {len}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_avx2_compression_is_the_sse2_one_bit_for_bit() {
+        // The cubature tier's own case (a disk's cells under a skewed density, degree 6) and
+        // one whose column count is not a multiple of four, both through both compilations.
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            for (count, degree) in [(800, CUBATURE_DEGREE), (397, 4)] {
+                let points: Vec<Vec2> = (0..count)
+                    .map(|k| {
+                        let (r, t) = (0.086 * ((k as f64 + 0.5) / count as f64).sqrt(), k as f64 * 2.399963);
+                        Vec2::new(r * t.cos(), r * t.sin())
+                    })
+                    .collect();
+                let weights: Vec<f64> = points.iter().map(|p| (4.0 * p.x - 2.5 * p.y).exp()).collect();
+                let origin = Vec2::new(0.0127, -0.0083);
+                let portable = compress_body(&points, &weights, origin, degree).unwrap();
+                // SAFETY: the CPU has AVX2 (checked above).
+                #[allow(unsafe_code)]
+                let avx2 = unsafe { compress_avx2(&points, &weights, origin, degree) }.unwrap();
+                assert_eq!(portable.indices, avx2.indices, "{count} points, degree {degree}");
+                let bits = |rule: &Rule| rule.weights.iter().map(|w| w.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&portable), bits(&avx2), "{count} points, degree {degree}");
             }
         }
     }
