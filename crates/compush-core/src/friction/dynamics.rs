@@ -1477,6 +1477,35 @@ mod tests {
         Body { mass: MassProperties { mass, com, inertia }, cof: cof + com, contact }
     }
 
+    /// A lane-kernel test case: the twist `xi` (every fourth case pivots about support
+    /// `case % n` exactly, so that support is at rest; cases 1 and 5 are the zero twist; the rest
+    /// random) and the previous twist `xi0`, drawn from `rng` in that order.
+    fn lane_test_twists(rng: &mut ChaCha8Rng, points: &[Vec2], case: usize) -> (Vector3<f64>, Vector3<f64>) {
+        let omega: f64 = rng.random_range(-0.1..0.1);
+        let xi = match case % 4 {
+            0 => {
+                let r = points[case % points.len()];
+                Vector3::new(r.y, -r.x, 1.0) * omega
+            }
+            1 if case < 8 => Vector3::zeros(),
+            _ => Vector3::new(rng.random_range(-0.01..0.01), rng.random_range(-0.01..0.01), omega),
+        };
+        let xi0 = Vector3::new(rng.random_range(-0.01..0.01), rng.random_range(-0.01..0.01), 0.0);
+        (xi, xi0)
+    }
+
+    /// The study's push (`paper-sim`: 3.5 mm/s, 50 N/(m/s), at most 0.4 N) at the disk's rim,
+    /// straight in along −x.
+    fn rim_push(body: &Body) -> Push {
+        Push::Regulated {
+            point: Vec2::new(0.086, 0.0) - body.mass.com,
+            direction: Vec2::new(-1.0, 0.0),
+            speed: 0.0035,
+            gain: 50.0,
+            max_force: 0.4,
+        }
+    }
+
     /// The AVX2 kernel (four supports a pass) must give the SSE2 lanes' objective, gradient and
     /// Hessian bit for bit: at support counts with no remainder and with one, two or three left
     /// for the SSE2 code, at twists that leave some supports at rest (under the speed floor) and
@@ -1496,24 +1525,8 @@ mod tests {
         };
         for n in [28, 27, 26, 25, 4, 3] {
             for case in 0..200 {
-                let omega: f64 = rng.random_range(-0.1..0.1);
-                let xi = match case % 4 {
-                    // Pivoting about support `case % n` exactly: that support is at rest.
-                    0 => {
-                        let r = points[case % n];
-                        Vector3::new(r.y, -r.x, 1.0) * omega
-                    }
-                    1 if case < 8 => Vector3::zeros(),
-                    _ => Vector3::new(rng.random_range(-0.01..0.01), rng.random_range(-0.01..0.01), omega),
-                };
-                let xi0 = Vector3::new(rng.random_range(-0.01..0.01), rng.random_range(-0.01..0.01), 0.0);
-                let push = Push::Regulated {
-                    point: Vec2::new(0.086, 0.0) - body.mass.com,
-                    direction: Vec2::new(-1.0, 0.0),
-                    speed: 0.0035,
-                    gain: 50.0,
-                    max_force: 0.4,
-                };
+                let (xi, xi0) = lane_test_twists(&mut rng, &points[..n], case);
+                let push = rim_push(&body);
                 let problem =
                     Problem { m, xi0, h: 0.01, contact: &body.contact, push: push_term(push), smoothing: 0.0 };
                 let (sse2, avx2) = (
@@ -1545,27 +1558,12 @@ mod tests {
         }
         let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
         let flat = |(g, h): (Vector3<f64>, Matrix3<f64>)| g.iter().chain(h.iter()).copied().collect::<Vec<_>>();
-        let push = Push::Regulated {
-            point: Vec2::new(0.086, 0.0) - body.mass.com,
-            direction: Vec2::new(-1.0, 0.0),
-            speed: 0.0035,
-            gain: 50.0,
-            max_force: 0.4,
-        };
+        let push = rim_push(&body);
         for n in [28, 27, 26, 25, 8, 5, 4, 3] {
             let contact = Contact::grid_solved_by(points[..n].to_vec(), bounds[..n].to_vec(), GridSolver::Exact);
             let Contact::Grid { points, bounds, .. } = &contact else { unreachable!() };
             for case in 0..120 {
-                let omega: f64 = rng.random_range(-0.1..0.1);
-                let xi = match case % 4 {
-                    0 => {
-                        let r = points[case % n];
-                        Vector3::new(r.y, -r.x, 1.0) * omega
-                    }
-                    1 if case < 8 => Vector3::zeros(),
-                    _ => Vector3::new(rng.random_range(-0.01..0.01), rng.random_range(-0.01..0.01), omega),
-                };
-                let xi0 = Vector3::new(rng.random_range(-0.01..0.01), rng.random_range(-0.01..0.01), 0.0);
+                let (xi, xi0) = lane_test_twists(&mut rng, points, case);
                 let smoothing = if case % 3 == 0 { 0.0 } else { 0.003 * 10f64.powi(-(case as i32 % 10)) };
                 let problem = Problem { m, xi0, h: 0.01, contact: &contact, push: push_term(push), smoothing };
                 // The scalar loops, as they stood before the lanes.
