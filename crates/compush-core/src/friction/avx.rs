@@ -4,8 +4,8 @@
 //! pass (`dynamics::eval_fast`), the floor map's cosines (`FloorMap::factor_lanes`) and the exact
 //! solver's passes (`dynamics::Problem`: the dissipation, `eval_grid_exact` and the smoothed
 //! derivatives, the `cubature` and `grid` tiers' kernels) handle two supports or two map features
-//! at a time. Where the CPU has AVX2 (checked at run time, once per call, by `std`'s cached
-//! detection), these kernels take four at a time: each lane runs the same IEEE operations in the
+//! at a time. Where the CPU has AVX2 (checked at run time, once per process, by
+//! `geometry::cpu`, which the cubature compression uses too), these kernels take four at a time: each lane runs the same IEEE operations in the
 //! same order as the SSE2 lane would (packed multiply, add, subtract, divide, square root and max
 //! round exactly as their scalar and SSE2 forms; nothing is fused). The fast kernels then add
 //! each register's two halves into the SSE2 kernels' two-lane sums, low half first, which is the
