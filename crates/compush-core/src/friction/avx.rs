@@ -133,32 +133,38 @@ fn add_pair_halves(pair: __m256d, a: __m256d, b: __m256d) -> __m256d {
 }
 
 /// The floor map's sum of feature cosines `Σ cos(ω_i·x + b_i)` over the first `4·⌊n/4⌋` of its
-/// `n` features (`feature(i)` = `[ω_x, ω_y, b]` of feature i), as `FloorMap::factor_lanes`'s
-/// two-lane sum; `None` without AVX2. Returns the sum's lanes and how many features they cover.
-pub(super) fn feature_cosine_sum(n: usize, feature: impl Fn(usize) -> [f64; 3], x: Vec2) -> Option<([f64; 2], usize)> {
+/// `n` features (`omega_x[i]`, `omega_y[i]`, `phase[i]` = ω_x, ω_y, b of feature i; n the
+/// shortest of the three), as `FeatureLanes::factor_on`'s two-lane sum; `None` without AVX2.
+/// Returns the sum's lanes and how many features they cover.
+pub(super) fn feature_cosine_sum(
+    omega_x: &[f64],
+    omega_y: &[f64],
+    phase: &[f64],
+    x: Vec2,
+) -> Option<([f64; 2], usize)> {
     #[cfg(target_arch = "x86_64")]
     if enabled() {
         // SAFETY: as in `fast_support_sums`: AVX2 is present; slices are read by index.
         #[allow(unsafe_code)]
-        return Some(unsafe { feature_cosine_sum_avx2(n, feature, x) });
+        return Some(unsafe { feature_cosine_sum_avx2(omega_x, omega_y, phase, x) });
     }
-    let _ = (n, feature, x);
+    let _ = (omega_x, omega_y, phase, x);
     None
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn feature_cosine_sum_avx2(n: usize, feature: impl Fn(usize) -> [f64; 3], x: Vec2) -> ([f64; 2], usize) {
-    let done = n - n % 4;
+fn feature_cosine_sum_avx2(omega_x: &[f64], omega_y: &[f64], phase: &[f64], x: Vec2) -> ([f64; 2], usize) {
     let (px, py) = (_mm256_set1_pd(x.x), _mm256_set1_pd(x.y));
     let mut sum = _mm_setzero_pd();
-    for i in (0..done).step_by(4) {
-        let f = [feature(i), feature(i + 1), feature(i + 2), feature(i + 3)];
-        let wx = _mm256_setr_pd(f[0][0], f[1][0], f[2][0], f[3][0]);
-        let wy = _mm256_setr_pd(f[0][1], f[1][1], f[2][1], f[3][1]);
-        let phase = _mm256_setr_pd(f[0][2], f[1][2], f[2][2], f[3][2]);
-        let argument = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(wx, px), _mm256_mul_pd(wy, py)), phase);
+    let mut done = 0;
+    let quads = omega_x.chunks_exact(4).zip(omega_y.chunks_exact(4)).zip(phase.chunks_exact(4));
+    for ((wx, wy), b) in quads {
+        let load = |v: &[f64]| _mm256_setr_pd(v[0], v[1], v[2], v[3]);
+        let (wx, wy, b) = (load(wx), load(wy), load(b));
+        let argument = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(wx, px), _mm256_mul_pd(wy, py)), b);
         sum = add_halves(sum, cos4(argument));
+        done += 4;
     }
     (store(sum), done)
 }

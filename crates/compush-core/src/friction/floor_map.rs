@@ -128,10 +128,12 @@ impl FloorMap {
 
     /// μ under each node of the `reweighted` tier's `rule`, multiplied by the map's factor at the
     /// node's world position for the payload frame at `pose`: the map evaluated at the few nodes
-    /// instead of at every integration cell, by [`FloorMap::factor_lanes`].
+    /// instead of at every integration cell, by [`FloorMap::factor_lanes`]'s arithmetic on the
+    /// features laid out once per call as [`FeatureLanes`].
     pub fn world_mu(&self, rule: &FixedRule, pose: CentroidPose) -> Vec<f64> {
         let (s, c) = pose.yaw.sin_cos();
-        let world = |r: Vec2| self.factor_lanes(Vec2::new(pose.x + c * r.x - s * r.y, pose.y + s * r.x + c * r.y));
+        let (lanes, avx2) = (FeatureLanes::of(self), super::avx::enabled());
+        let world = |r: Vec2| lanes.factor_on(Vec2::new(pose.x + c * r.x - s * r.y, pose.y + s * r.x + c * r.y), avx2);
         rule.nodes.iter().zip(&rule.mu).map(|(cell, m)| m * world(cell.center)).collect()
     }
 
@@ -140,38 +142,7 @@ impl FloorMap {
     /// a fraction of libm's time; libm's cosines were a fifth of a lab step on the
     /// `reweighted` tier (docs/performance.md).
     pub fn factor_lanes(&self, x: Vec2) -> f64 {
-        self.factor_lanes_on(x, super::avx::enabled())
-    }
-
-    /// [`FloorMap::factor_lanes`], with the features four at a time by the AVX2 kernel
-    /// (`friction/avx.rs`, the same bits) when `avx2` is set, else two at a time here.
-    #[inline(always)]
-    fn factor_lanes_on(&self, x: Vec2, avx2: bool) -> f64 {
-        let (px, py) = (f64x2::splat(x.x), f64x2::splat(x.y));
-        let feature = |i: usize| {
-            let f: &Feature = &self.features[i];
-            [f.omega[0], f.omega[1], f.phase]
-        };
-        let (mut sum, done) =
-            match avx2.then(|| super::avx::feature_cosine_sum(self.features.len(), feature, x)).flatten() {
-                Some((lanes, done)) => (f64x2::new(lanes), done),
-                None => (f64x2::ZERO, 0),
-            };
-        let pairs = self.features[done..].chunks_exact(2);
-        let tail = pairs.remainder();
-        for pair in pairs {
-            let wx = f64x2::new([pair[0].omega[0], pair[1].omega[0]]);
-            let wy = f64x2::new([pair[0].omega[1], pair[1].omega[1]]);
-            let phase = f64x2::new([pair[0].phase, pair[1].phase]);
-            sum += cos_lanes(wx * px + wy * py + phase);
-        }
-        let mut g = sum.reduce_add();
-        if let [f] = tail {
-            g += cos_lanes(f64x2::splat(f.omega[0] * x.x + f.omega[1] * x.y + f.phase)).to_array()[0];
-        }
-        let g = (2.0 / self.features.len() as f64).sqrt() * g;
-        let s = self.amplitude;
-        (s * g - 0.5 * s * s).exp()
+        FeatureLanes::of(self).factor_on(x, super::avx::enabled())
     }
 
     /// Whether the payload at `now` has moved more than ℓ·[`REFRESH_DISTANCE_FRACTION`] or turned
@@ -180,6 +151,56 @@ impl FloorMap {
         let d = REFRESH_DISTANCE_FRACTION * self.correlation_length;
         let (dx, dy) = (now.x - last.x, now.y - last.y);
         dx * dx + dy * dy > d * d || (now.yaw - last.yaw).abs() > REFRESH_ANGLE_DEG.to_radians()
+    }
+}
+
+/// A map's features as three arrays (ω_x, ω_y, b), the layout the lane kernels load four or two
+/// at a time from; built per refresh (K copies), where a refresh evaluates the map at every node.
+pub(crate) struct FeatureLanes {
+    omega_x: Vec<f64>,
+    omega_y: Vec<f64>,
+    phase: Vec<f64>,
+    amplitude: f64,
+}
+
+impl FeatureLanes {
+    pub(crate) fn of(map: &FloorMap) -> FeatureLanes {
+        let f = &map.features;
+        FeatureLanes {
+            omega_x: f.iter().map(|f| f.omega[0]).collect(),
+            omega_y: f.iter().map(|f| f.omega[1]).collect(),
+            phase: f.iter().map(|f| f.phase).collect(),
+            amplitude: map.amplitude,
+        }
+    }
+
+    /// [`FloorMap::factor_lanes`] at `x`, with the features four at a time by the AVX2 kernel
+    /// (`friction/avx.rs`, the same bits) when `avx2` is set, else two at a time here.
+    #[inline(always)]
+    fn factor_on(&self, x: Vec2, avx2: bool) -> f64 {
+        let (px, py) = (f64x2::splat(x.x), f64x2::splat(x.y));
+        let (mut sum, done) = match avx2
+            .then(|| super::avx::feature_cosine_sum(&self.omega_x, &self.omega_y, &self.phase, x))
+            .flatten()
+        {
+            Some((lanes, done)) => (f64x2::new(lanes), done),
+            None => (f64x2::ZERO, 0),
+        };
+        let (wx, wy, phase) = (&self.omega_x[done..], &self.omega_y[done..], &self.phase[done..]);
+        let pairs = wx.chunks_exact(2).zip(wy.chunks_exact(2)).zip(phase.chunks_exact(2));
+        for ((wx, wy), phase) in pairs {
+            let (wx, wy, phase) =
+                (f64x2::new([wx[0], wx[1]]), f64x2::new([wy[0], wy[1]]), f64x2::new([phase[0], phase[1]]));
+            sum += cos_lanes(wx * px + wy * py + phase);
+        }
+        let mut g = sum.reduce_add();
+        if wx.len() % 2 == 1 {
+            let last = wx.len() - 1;
+            g += cos_lanes(f64x2::splat(wx[last] * x.x + wy[last] * x.y + phase[last])).to_array()[0];
+        }
+        let g = (2.0 / self.omega_x.len() as f64).sqrt() * g;
+        let s = self.amplitude;
+        (s * g - 0.5 * s * s).exp()
     }
 }
 
@@ -231,7 +252,8 @@ mod tests {
     #[test]
     fn avx2_factor_is_the_sse2_factor_bit_for_bit() {
         if !crate::friction::avx::enabled() {
-            assert!(crate::friction::avx::feature_cosine_sum(4, |_| [1.0, 0.0, 0.0], Vec2::zeros()).is_none());
+            let one = [1.0; 4];
+            assert!(crate::friction::avx::feature_cosine_sum(&one, &one, &one, Vec2::zeros()).is_none());
             return;
         }
         for features in [1, 4, 62, 63, 64] {
@@ -239,7 +261,8 @@ mod tests {
             let m = FloorMap::draw(&MuMap { amplitude: 0.4, correlation_length: 0.05, features }, &mut rng);
             for k in 0..500 {
                 let x = Vec2::new(-1.5 + 0.0173 * k as f64, 2.0 - 0.0119 * k as f64);
-                let (sse2, avx2) = (m.factor_lanes_on(x, false), m.factor_lanes_on(x, true));
+                let lanes = FeatureLanes::of(&m);
+                let (sse2, avx2) = (lanes.factor_on(x, false), lanes.factor_on(x, true));
                 assert_eq!(sse2.to_bits(), avx2.to_bits(), "{features} features at {x:?}: {sse2} against {avx2}");
             }
         }
