@@ -632,3 +632,28 @@ def test_an_agent_label_cannot_break_its_boards_table(tmp_path: Path, capsys: py
     rows = [line for line in md.read_text().splitlines() if line.startswith("| a \\|")]
     assert rows and rows[0].startswith("| a \\| b c |")
     assert rows[0].count(" | ") == 9  # ten cells, as in the header
+
+
+def test_per_run_lists_each_training_seed_with_its_own_figures(tmp_path: Path) -> None:
+    # A row pools its seeds; --per-run shows how they spread: one line per trained run, by seed,
+    # each run's own IQM (the board's IQM of that run alone), the built-in agents left out.
+    pytest.importorskip("rliable")
+    files = [
+        _ppo_run_dir(tmp_path, 1, [100.0, None, 100.0, 100.0]),
+        _ppo_run_dir(tmp_path, 0, [0.5, 1.0, 1.5, 40.0]),
+        _write(tmp_path / "bs.json", _run("binary-search", [4.0, 5.0, 6.0, 7.0])),
+    ]
+    (board,) = _board(files)
+    scored = boards.score_board(board, reps=20)
+    text = boards.board_markdown(board, scored, reps=20, per_run=True)
+    assert "--per-run" in text.splitlines()[2], "the printed command makes the same section"
+    lines = [line for line in text.splitlines() if line.startswith("| ppo")]
+    per_run = lines[1:]
+    assert len(lines) == 3 and len(per_run) == 2, text
+    cells = [[c.strip() for c in line.strip("|").split("|")] for line in per_run]
+    assert [c[2] for c in cells] == ["0", "1"], "ordered by training seed"
+    # Seed 0: the middle two of (0.5, 1.0, 1.5, 40) are 1.0 and 1.5; seed 1 is degenerate throughout.
+    assert [c[3] for c in cells] == ["1.25", "100.00"]
+    assert cells[0][-1] == str(files[1]) and cells[1][-1] == str(files[0])
+    assert not any(line.startswith("| binary-search") for line in text.split("Per training seed")[1].splitlines())
+    assert "Per training seed" not in boards.board_markdown(board, scored, reps=20)

@@ -392,9 +392,9 @@ def _ci(i: Interval, fmt: str = ".2f") -> str:
     return f"{i.value:{fmt}} [{i.lo:{fmt}}, {i.hi:{fmt}}]"
 
 
-def compare_command(board: Board, *, baseline: str, reps: int, seed: int) -> str:
+def compare_command(board: Board, *, baseline: str, reps: int, seed: int, per_run: bool = False) -> str:
     """The `compush compare` command that makes ``board`` alone from its run files."""
-    flags = []
+    flags = ["--per-run"] if per_run else []
     if baseline != DEFAULT_BASELINE:
         flags += ["--baseline", baseline]
     if reps != statistics.DEFAULT_REPS:
@@ -412,15 +412,17 @@ def board_markdown(
     reps: int = statistics.DEFAULT_REPS,
     seed: int = 0,
     profile: str | None = None,
+    per_run: bool = False,
 ) -> str:
     """The board as a markdown section: its name, the command that makes it, what the figures
-    are, the table, and the performance-profile figure at ``profile`` (a path relative to the
-    markdown file) when given."""
+    are, the table, with ``per_run`` each trained run's own figures (:func:`per_run_markdown`),
+    and the performance-profile figure at ``profile`` (a path relative to the markdown file)
+    when given."""
     poi = f"P(improvement over {baseline})"
     lines = [
         f"## {board.name}",
         "",
-        f"`{compare_command(board, baseline=baseline, reps=reps, seed=seed)}`",
+        f"`{compare_command(board, baseline=baseline, reps=reps, seed=seed, per_run=per_run)}`",
         "",
         f"Every run scored on the same {_describe(board.seeds)}. IQM error, mean time and {poi} with 95 % "
         f"stratified-bootstrap CIs over runs and episodes (rliable, {reps} resamples, seed {seed}); a degenerate "
@@ -446,8 +448,35 @@ def board_markdown(
             f"{e.mean_error_pct.value:.2f} | {e.success_rate.value:.2f} | {_ci(e.mean_time_s, '.1f')} | "
             f"{improvement} | {coverage} |"
         )
+    if per_run:
+        lines += ["", per_run_markdown(scored)]
     if profile is not None:
         lines += ["", f'<img src="{profile}" width="60%" alt="performance profiles on {board.name}">']
+    return "\n".join(lines)
+
+
+def per_run_markdown(scored: Sequence[ScoredRow]) -> str:
+    """Each trained run of the board's rows (in the board's order, then by training seed) with
+    its own IQM error, success rate and mean time over the board's episodes: how the seeds that
+    a row pools spread (a recipe that learns on half its seeds shows as such, not only as a wide
+    CI)."""
+    lines = [
+        "Per training seed (each run's own figures over the same episodes):",
+        "",
+        "| agent | trained on | seed | IQM error (% D) | mean error (% D) | success | mean time (s) | run file |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for s in scored:
+        row = s.row
+        if not row.training_seeds:
+            continue  # a built-in agent: no training seeds to tell apart
+        runs = zip(row.training_seeds, row.files, row.error_pct, row.success, row.time_s, strict=True)
+        for training_seed, path, error, success, time in sorted(runs):
+            lines.append(
+                f"| {markdown_cell(row.label)} | {markdown_cell(row.trained_on or NONE)} | {training_seed} | "
+                f"{statistics.iqm(error):.2f} | {np.mean(error):.2f} | {np.mean(success):.2f} | "
+                f"{np.mean(time):.1f} | {markdown_cell(path)} |"
+            )
     return "\n".join(lines)
 
 

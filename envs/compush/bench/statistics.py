@@ -170,6 +170,13 @@ def estimates(
     return Estimates(err.shape[0], err.shape[1], iqm, mean, rate, time)
 
 
+def iqm(scores: Sequence[float] | np.ndarray) -> float:
+    """The interquartile mean of one run's scores, as the boards' IQM takes it (rliable's
+    ``aggregate_iqm``)."""
+    _, metrics = require_rliable()
+    return float(metrics.aggregate_iqm(np.asarray(scores, dtype=float)))
+
+
 def probability_of_improvement(
     error_x: np.ndarray | Sequence[Sequence[float]],
     error_y: np.ndarray | Sequence[Sequence[float]],

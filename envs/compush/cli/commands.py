@@ -168,7 +168,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
     require_rliable()
     options = {"baseline": args.baseline or boards.DEFAULT_BASELINE, "reps": args.reps, "seed": args.seed}
     scored = [boards.score_board(b, **options) for b in grouped]
-    print("\n\n".join(boards.board_markdown(b, s, **options) for b, s in zip(grouped, scored, strict=True)))
+    shown = {**options, "per_run": args.per_run}
+    print("\n\n".join(boards.board_markdown(b, s, **shown) for b, s in zip(grouped, scored, strict=True)))
     profiles: list[Path] = []
     if profile_dir is not None:
         with writing("--profile-dir", profile_dir):
@@ -183,7 +184,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
         links: list[str | None] = [boards.relative_to(f, markdown_out.parent) for f in profiles]
         links = links or [None] * len(grouped)
         sections = [
-            boards.board_markdown(b, s, **options, profile=link)
+            boards.board_markdown(b, s, **shown, profile=link)
             for b, s, link in zip(grouped, scored, links, strict=True)
         ]
         with writing("--markdown", markdown_out):

@@ -201,6 +201,11 @@ def build_parser() -> argparse.ArgumentParser:
         "needs compush[plot]); --markdown links them",
     )
     c.add_argument(
+        "--per-run",
+        action="store_true",
+        help="also list each trained run of a board with its own figures (a row pools its training seeds)",
+    )
+    c.add_argument(
         "--reps", type=positive_int, default=2000, metavar="N", help="bootstrap resamples of every CI (default 2000)"
     )
     c.add_argument(
