@@ -129,7 +129,7 @@ impl FloorMap {
     /// μ under each node of the `reweighted` tier's `rule`, multiplied by the map's factor at the
     /// node's world position for the payload frame at `pose`: the map evaluated at the few nodes
     /// instead of at every integration cell, by [`FloorMap::factor_lanes`]'s arithmetic on the
-    /// features laid out once per call as [`FeatureLanes`].
+    /// features laid out once per call as `FeatureLanes`.
     pub fn world_mu(&self, rule: &FixedRule, pose: CentroidPose) -> Vec<f64> {
         let (s, c) = pose.yaw.sin_cos();
         let (lanes, avx2) = (FeatureLanes::of(self), super::avx::enabled());
