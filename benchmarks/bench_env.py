@@ -23,7 +23,10 @@ by their overhead. Each figure is the best of ``--repeats`` runs of its workload
 disturbed by the rest of the machine). The single env is also measured in ``--pairs`` runs,
 each right after a CartPole-v1 run, and the median of those pairs' ratios printed: on a
 machine whose speed drifts between the peers' measurement and an id's, that ratio sees one
-speed. Targets from the project's issue: the single env at
+speed. With ``--versus ID`` each id is also paired with ``ID`` under the same tier on the same
+actions (``--ids ComPushLab-v1 --versus ComPush-v1``: the lab against its sim track), the
+median of those pairs' speed ratios printed beside the ratio of the two ids' best-of figures,
+which come from runs minutes apart. Targets from the project's issue: the single env at
 least 10x CartPole's steps per second, the vector env at least as many env-steps per second as
 ``CartPoleVectorEnv``.
 """
@@ -72,6 +75,8 @@ class Args:
     """Friction tiers (``floor.tier``) each id is measured with besides its own; empty: its own only."""
     pairs: int
     """Adjacent (CartPole-v1, ComPush) single-env runs whose ratios give the paired median."""
+    versus: str | None = None
+    """An id each measured id is also paired with, under the same tier and actions; None: none."""
 
 
 def parse() -> Args:
@@ -92,6 +97,12 @@ def parse() -> Args:
         "--ids", default="ComPush-v0,ComPush-v1", help="comma-separated ComPush ids (default ComPush-v0,ComPush-v1)"
     )
     p.add_argument(
+        "--versus",
+        default=None,
+        metavar="ID",
+        help="a ComPush id each id is also paired with (same tier, same actions), e.g. ComPush-v1 for the lab",
+    )
+    p.add_argument(
         "--tiers",
         default="",
         help="comma-separated floor.tier values to measure each id with too, in the same run (e.g. fast)",
@@ -102,11 +113,13 @@ def parse() -> Args:
     unknown = [i for i in ids if i not in compush.ENV_IDS]
     if unknown or not ids:
         p.error(f"--ids: unknown id(s) {unknown}; known: {sorted(compush.ENV_IDS)}")
+    if a.versus is not None and a.versus not in compush.ENV_IDS:
+        p.error(f"--versus: unknown id {a.versus!r}; known: {sorted(compush.ENV_IDS)}")
     if a.pairs < 1:
         p.error(f"--pairs must be at least 1, got {a.pairs}")
     if a.quick:
-        return Args(True, min(a.num_envs, 64), 2_000, 50, 1, a.seed, ids, tiers, 1)
-    return Args(False, a.num_envs, a.steps, a.vector_steps, a.repeats, a.seed, ids, tiers, a.pairs)
+        return Args(True, min(a.num_envs, 64), 2_000, 50, 1, a.seed, ids, tiers, 1, a.versus)
+    return Args(False, a.num_envs, a.steps, a.vector_steps, a.repeats, a.seed, ids, tiers, a.pairs, a.versus)
 
 
 def cpu_model() -> str:
@@ -265,6 +278,14 @@ def measure(
     cartpole_run = single_workload(lambda: gym.make("CartPole-v1"), measure.peer_actions, args.seed)  # type: ignore[attr-defined]
     compush_run = single_workload(lambda: gym.make(env_id, **over), actions_c, args.seed)
     paired = sorted((cartpole_run() / len(measure.peer_actions)) / (compush_run() / w) for _ in range(args.pairs))  # type: ignore[attr-defined]
+    # The same again against --versus's id, on this id's actions, each run right after that id's.
+    versus: list[float] = []
+    t_versus = 0.0
+    if args.versus is not None and args.versus != env_id:
+        versus_id = args.versus
+        versus_run = single_workload(lambda: gym.make(versus_id, **over), actions_c, args.seed)
+        t_versus = best(versus_run, args.repeats)
+        versus = sorted(versus_run() / compush_run() for _ in range(args.pairs))
     t_vec = best(vector_workload(lambda: gym.make_vec(env_id, num_envs=n, **over), vactions_c, args.seed), args.repeats)
     single, vec = w / t_make, n * k / t_vec
 
@@ -330,6 +351,12 @@ def measure(
         f"    paired with a CartPole-v1 run each: median {statistics.median(paired):.3f}, "
         f"range {paired[0]:.3f}-{paired[-1]:.3f} over {len(paired)} pairs"
     )
+    if versus:
+        print(
+            f"    against {args.versus} (same tier, these actions): best-of ratio {t_versus / t_make:.3f}; "
+            f"paired with a {args.versus} run each: median {statistics.median(versus):.3f}, "
+            f"range {versus[0]:.3f}-{versus[-1]:.3f} over {len(versus)} pairs"
+        )
     print(f"  native vector env, N = {n}           {vec:12,.0f} env-steps/s  {us(1 / vec)}/env-step")
     print(f"    ratio to CartPoleVectorEnv: {vec / vec_cp:.4f}  (target >= 1)")
     print("  where a step's time goes (same workloads)")
