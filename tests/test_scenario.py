@@ -131,6 +131,36 @@ def test_unknown_preset_lists_the_known_ones() -> None:
         load_scenario({"preset": "paper-nope"})
 
 
+def test_unknown_preset_in_a_mapping_names_the_key_and_lists_presets_and_ids() -> None:
+    with pytest.raises(
+        ConfigError, match=r"unknown scenario preset \"paper-nope\".*paper-lab.*ComPushLab-v2"
+    ) as caught:
+        load_scenario({"preset": "paper-nope"})
+    assert caught.value.field == "preset"
+
+
+@pytest.mark.parametrize("env_id", sorted(compush.ENV_IDS))
+def test_a_mapping_over_a_registered_id_is_what_gym_make_runs_with_those_overrides(env_id: str) -> None:
+    # A sweep or the Simulator could swap the tier only over a preset, so running a registered
+    # id on another tier meant copying its task fields (the CoM's sampling radius) by hand.
+    over = {"floor": {"tier": "fast"}}
+    given = load_scenario({"preset": env_id, **over})
+    assert given == load_scenario(compush.ENV_IDS[env_id], **over)
+    assert given["floor"]["tier"] == "fast"
+    env = compush.ComPushEnv(scenario={"preset": env_id, **over})
+    assert env.scenario == load_scenario(compush.ENV_IDS[env_id], **over)
+
+
+def test_a_mapping_over_a_registered_id_keeps_the_ids_own_fields() -> None:
+    base = load_scenario(compush.ENV_IDS["ComPushLab-v2"])
+    swapped = load_scenario({"preset": "ComPushLab-v2", "floor": {"tier": "reweighted"}})
+    assert swapped["task"]["com_sampling"] == base["task"]["com_sampling"] is not None
+    assert {k: v for k, v in swapped["floor"].items() if k != "tier"} == {
+        k: v for k, v in base["floor"].items() if k != "tier"
+    }
+    assert {k: v for k, v in swapped.items() if k != "floor"} == {k: v for k, v in base.items() if k != "floor"}
+
+
 def test_missing_file(tmp_path: Path) -> None:
     with pytest.raises(ConfigError, match=r"cannot be read"):
         load_scenario(tmp_path / "missing.json")

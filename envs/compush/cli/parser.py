@@ -227,7 +227,8 @@ def build_parser() -> argparse.ArgumentParser:
         nargs="+",
         default=["ComPush-v1"],
         metavar="SCENARIO",
-        help=f'{_SCENARIO}, e.g. \'{{"preset": "paper-sim", "floor": {{"mu": 0.2}}}}\' (default ComPush-v1)',
+        help=f'{_SCENARIO}, e.g. \'{{"preset": "paper-sim", "floor": {{"mu": 0.2}}}}\' or, over an env id, '
+        f'\'{{"preset": "ComPush-v1", "floor": {{"tier": "fast"}}}}\' (default ComPush-v1)',
     )
     w.add_argument(
         "--seeds", type=positive_int, default=1, metavar="K", help="seed blocks per agent and scenario (default 1)"

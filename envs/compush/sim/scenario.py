@@ -5,7 +5,10 @@ A scenario is given as one of
 - a preset name (see :data:`PRESETS`): ``"paper-sim"``, ``"paper-lab"``, ``"paper-sim-3pt"``;
 - a mapping, deep-merged over a preset: the one named by its ``"preset"`` key, ``"paper-sim"``
   when it has none. Only the fields that differ need to be written, e.g.
-  ``{"floor": {"mu": 0.2}}`` or ``{"preset": "paper-lab", "slip": {"rate": 0.0}}``;
+  ``{"floor": {"mu": 0.2}}`` or ``{"preset": "paper-lab", "slip": {"rate": 0.0}}``. The key may
+  name a registered env id instead (:data:`ENV_IDS`), whose scenario is then the base:
+  ``{"preset": "ComPush-v1", "floor": {"tier": "fast"}}`` is what
+  ``gymnasium.make("ComPush-v1", floor={"tier": "fast"})`` runs;
 - a path (``str`` ending in ``.json``, or any :class:`os.PathLike`) to a JSON file holding such a
   mapping (or a complete scenario);
 - ``None``: ``"paper-sim"``.
@@ -271,7 +274,19 @@ def _over_preset(mapping: Mapping[str, Any], what: str) -> dict[str, Any]:
     body = dict(mapping)
     base = body.pop(PRESET_KEY, PRESETS[0])
     if not isinstance(base, str):
-        raise config_error(f"{what}: `{PRESET_KEY}` must be a preset name, got {base!r}")
+        raise config_error(f"{what}: `{PRESET_KEY}` must be a preset name or a registered env id, got {base!r}")
+    if base in ENV_IDS:
+        # A registered id's scenario is itself a mapping over a preset: merging over it makes
+        # {"preset": "ComPush-v1", "floor": {"tier": "fast"}} the id's scenario with its tier
+        # swapped, as gymnasium.make("ComPush-v1", floor={"tier": "fast"}) is, for the command
+        # lines and the Simulator too.
+        return _merge(_over_preset(ENV_IDS[base], base), body, "")
+    if base not in PRESETS:
+        raise config_error(
+            f"{what}: unknown scenario preset {json.dumps(base)}; known presets: {', '.join(PRESETS)}; "
+            f"or a registered env id: {', '.join(ENV_IDS)}",
+            PRESET_KEY,
+        )
     return _merge(_preset(base), body, "")
 
 
